@@ -1,0 +1,124 @@
+//! The image every renderer produces, and how it is written out whole or not at all.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use crate::{Error, Result};
+
+/// Linear RGB, one `[r, g, b]` per pixel, rows from the top. Values are what the shading
+/// formulas give (docs/shading.md); they are clamped only when quantised for a PNG.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// File formats an image can be written in, chosen by the file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImageFormat {
+    Png,
+}
+
+impl ImageFormat {
+    /// The format for `path`'s extension, or a clear error naming the ones there are.
+    pub fn from_path(path: &Path) -> Result<ImageFormat> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("png") => Ok(ImageFormat::Png),
+            _ => Err(Error::Invalid(format!(
+                "{}: unknown image format; the output name must end in .png",
+                path.display()
+            ))),
+        }
+    }
+}
+
+impl Image {
+    /// A black image.
+    pub fn new(width: u32, height: u32) -> Image {
+        Image {
+            width,
+            height,
+            pixels: vec![[0.0; 3]; width as usize * height as usize],
+        }
+    }
+
+    pub fn pixel(&self, x: u32, y: u32) -> [f32; 3] {
+        self.pixels[y as usize * self.width as usize + x as usize]
+    }
+
+    /// How many channel values are NaN or infinite. Always 0 for a correct render.
+    pub fn non_finite_count(&self) -> usize {
+        self.pixels
+            .iter()
+            .flatten()
+            .filter(|v| !v.is_finite())
+            .count()
+    }
+
+    /// 8-bit RGB: each channel clamped to [0, 1] and rounded to the nearest of 256 levels,
+    /// with no gamma curve (docs/shading.md, "Output").
+    pub fn to_rgb8(&self) -> Vec<u8> {
+        self.pixels.iter().flatten().map(|&v| quantize(v)).collect()
+    }
+
+    /// Writes the image to `path` in the format its extension names. The image goes to a
+    /// temporary file beside `path` that is renamed over it once complete, so a failure
+    /// leaves `path` as it was. An image with NaN or Inf values is refused.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let format = ImageFormat::from_path(path)?;
+        let bad = self.non_finite_count();
+        if bad > 0 {
+            return Err(Error::NonFinite { count: bad });
+        }
+        write_atomically(path, |out| match format {
+            ImageFormat::Png => {
+                use image::ImageEncoder;
+                image::codecs::png::PngEncoder::new(out)
+                    .write_image(
+                        &self.to_rgb8(),
+                        self.width,
+                        self.height,
+                        image::ExtendedColorType::Rgb8,
+                    )
+                    .map_err(|e| e.to_string())
+            }
+        })
+    }
+}
+
+/// One channel to 8 bits.
+pub fn quantize(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Runs `fill` on a temporary file in `path`'s folder, then renames it to `path`. On any
+/// failure the temporary file is removed and `path` is untouched.
+pub fn write_atomically(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::result::Result<(), String>,
+) -> Result<()> {
+    let fail = |reason: String| Error::Write {
+        path: path.to_owned(),
+        reason,
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let temp = tempfile::Builder::new()
+        .prefix(".paprsek-")
+        .suffix(".partial")
+        .tempfile_in(dir)
+        .map_err(|e| fail(e.to_string()))?;
+    let mut out = BufWriter::new(temp);
+    fill(&mut out).map_err(fail)?;
+    let temp = out.into_inner().map_err(|e| fail(e.error().to_string()))?;
+    temp.as_file().sync_all().map_err(|e| fail(e.to_string()))?;
+    temp.persist(path).map_err(|e| fail(e.error.to_string()))?;
+    Ok(())
+}

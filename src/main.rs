@@ -1,0 +1,273 @@
+//! The `paprsek` command line: parses arguments, calls the library, prints, and maps
+//! errors to exit codes (0 success, 2 bad input, 1 runtime failure).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use paprsek::scene::generate::{generate, GenerateOptions};
+use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
+use paprsek::{Error, Result};
+
+#[derive(Parser)]
+#[command(
+    name = "paprsek",
+    version,
+    about = "A Whitted ray tracer: f64 CPU reference, Vulkan compute backend"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file to an image.
+    Render(RenderArgs),
+    /// Validate a scene file and report what rendering it involves.
+    Check {
+        /// The scene file.
+        scene: PathBuf,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+    },
+    /// Make scene files.
+    Scene {
+        #[command(subcommand)]
+        action: SceneCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum SceneCommand {
+    /// Generate a deterministic scene for the thesis's measurement series.
+    Generate(GenerateArgs),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The f64 CPU reference tracer.
+    Cpu,
+    /// The GPU renderer on Vulkan compute.
+    Vulkan,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The scene file.
+    scene: PathBuf,
+    /// Output image (.png). Default: the scene's name with .png, in the current folder.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Which renderer to use.
+    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+    backend: Backend,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+}
+
+/// Values that replace the Screen block's.
+#[derive(Args)]
+struct OverrideArgs {
+    /// Image width in pixels (keeps the file's horizontal field of view).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Ray-tracing depth (0 = ray casting).
+    #[arg(long)]
+    depth: Option<u32>,
+}
+
+impl OverrideArgs {
+    fn get(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            depth: self.depth,
+        }
+    }
+}
+
+#[derive(Args)]
+struct GenerateArgs {
+    /// Objects (spheres + triangles), the floor included.
+    #[arg(long, default_value_t = 111)]
+    objects: u32,
+    /// Point lights.
+    #[arg(long, default_value_t = 1)]
+    lights: u32,
+    /// Only spheres (the thesis's CPU comparison scenes).
+    #[arg(long)]
+    spheres_only: bool,
+    #[arg(long, default_value_t = 700)]
+    width: u32,
+    #[arg(long, default_value_t = 700)]
+    height: u32,
+    #[arg(long, default_value_t = 4)]
+    depth: u32,
+    /// Seed of the deterministic generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Where to write the scene; standard output when left out.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(&args),
+        Command::Check { scene, overrides } => check(&scene, &overrides.get()),
+        Command::Scene {
+            action: SceneCommand::Generate(args),
+        } => generate_scene(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
+        }
+    }
+}
+
+/// Reads a scene and prints its warnings.
+fn load(path: &Path) -> Result<paprsek::Scene> {
+    let parsed = scene::parse_file(path)?;
+    for warning in &parsed.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(parsed.scene)
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    let output = match &args.output {
+        Some(path) => path.clone(),
+        None => default_output(&args.scene),
+    };
+    // Refuse an unknown output format before spending time on the render.
+    paprsek::image::ImageFormat::from_path(&output)?;
+    if args.backend == Backend::Vulkan {
+        return Err(Error::Invalid(
+            "the Vulkan backend is not part of this build yet; use --backend cpu".into(),
+        ));
+    }
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let start = Instant::now();
+    let image = paprsek::trace::render(&scene, &settings);
+    let elapsed = start.elapsed();
+    image.save(&output)?;
+    println!(
+        "{}: {}x{}, depth {}, backend cpu (f64 reference, {} threads)",
+        args.scene.display(),
+        settings.width,
+        settings.height,
+        settings.depth,
+        rayon::current_num_threads()
+    );
+    println!("render time {:.3} s", elapsed.as_secs_f64());
+    println!("wrote {}", output.display());
+    Ok(())
+}
+
+fn default_output(scene: &Path) -> PathBuf {
+    let stem = scene.file_stem().unwrap_or_else(|| "render".as_ref());
+    let mut name = PathBuf::from(stem);
+    name.set_extension("png");
+    name
+}
+
+fn check(path: &Path, overrides: &Overrides) -> Result<()> {
+    let scene = load(path)?;
+    let settings = scene.settings_with(overrides)?;
+    println!("{}: a valid scene file, version 1.0", path.display());
+    println!(
+        "objects: {} ({} spheres, {} triangles); lights: {}; materials: {}",
+        scene.object_count(),
+        scene.spheres.len(),
+        scene.triangles.len(),
+        scene.lights.len(),
+        scene.materials.len()
+    );
+    let source = if scene.screen.is_some() {
+        "the Screen block"
+    } else {
+        "no Screen block: defaults"
+    };
+    let Screen {
+        width,
+        height,
+        depth,
+    } = scene.screen();
+    println!("file asks for {width}x{height}, depth {depth} ({source})");
+    print_render_plan(&scene, &settings);
+    Ok(())
+}
+
+fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
+    println!(
+        "rendering at {}x{}, depth {}",
+        settings.width, settings.height, settings.depth
+    );
+    match scene.bounds() {
+        Some((lo, hi)) => println!(
+            "bounds: ({}, {}, {}) to ({}, {}, {})",
+            lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+        ),
+        None => println!("bounds: none (no objects)"),
+    }
+    let features = Features::of(scene, settings);
+    let names = features.names();
+    println!(
+        "effects called for: {}",
+        if names.is_empty() {
+            "none (flat colours only)".to_owned()
+        } else {
+            names.join(", ")
+        }
+    );
+    let depth = u64::from(settings.depth);
+    let bytes = thesis_stack_bytes(settings);
+    println!(
+        "thesis GPU stacks: {} hit nodes x 56 B + {} colour entries x 16 B per pixel = {} B; {:.1} MiB in all",
+        depth + 1,
+        2 * depth + 1,
+        (depth + 1) * 56 + (2 * depth + 1) * 16,
+        bytes as f64 / (1024.0 * 1024.0)
+    );
+    println!(
+        "thesis ray tree: {} segments per pixel (full binary tree of depth {})",
+        (2u128 << settings.depth) - 1,
+        settings.depth
+    );
+}
+
+fn generate_scene(args: &GenerateArgs) -> Result<()> {
+    let options = GenerateOptions {
+        objects: args.objects,
+        lights: args.lights,
+        spheres_only: args.spheres_only,
+        settings: RenderSettings {
+            width: args.width,
+            height: args.height,
+            depth: args.depth,
+        },
+        seed: args.seed,
+    };
+    let text = scene::write_scene(&generate(&options)?);
+    match &args.output {
+        Some(path) => {
+            paprsek::image::write_atomically(path, |out| {
+                out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+            })?;
+            println!("wrote {}", path.display());
+        }
+        None => print!("{text}"),
+    }
+    Ok(())
+}

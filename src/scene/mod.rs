@@ -1,0 +1,17 @@
+//! The scene: its model, the thesis text format (parse and write), what effects it calls
+//! for, and a generator of scenes for the thesis's measurement series.
+
+mod error;
+mod features;
+pub mod generate;
+mod model;
+mod parse;
+mod settings;
+mod write;
+
+pub use error::{Diagnostic, SceneError};
+pub use features::{thesis_stack_bytes, Features};
+pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
+pub use parse::{parse_file, parse_str, Parsed};
+pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
+pub use write::write_scene;

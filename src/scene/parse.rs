@@ -1,0 +1,1011 @@
+//! The thesis scene format, version 1.0 (docs/scene-format.md): lenient about spaces and
+//! blank lines, strict about structure. Every error names file, line and column, what was
+//! found and what was expected. Nothing is allocated from a header count: counts are only
+//! compared with what the file really defines, after the whole file has been read.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::error::{Diagnostic, SceneError};
+use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
+use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
+use crate::{Error, Result};
+
+/// Largest magnitude accepted for any number: keeps every product the tracers form finite.
+pub const MAX_MAGNITUDE: f64 = 1e30;
+/// Largest accepted Phong exponent.
+pub const MAX_SHININESS: u64 = 100_000;
+/// How far from perpendicular (in cosine) the camera's vectors may be.
+pub const CAMERA_COSINE_TOLERANCE: f64 = 1e-3;
+
+/// A parsed scene and the warnings found on the way (each also a file:line:column).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parsed {
+    pub scene: Scene,
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Reads and parses a scene file; the file name in diagnostics is `path` as given.
+pub fn parse_file(path: &Path) -> Result<Parsed> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let label = path.display().to_string();
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let text = String::from_utf8_lossy(valid);
+        let line = text.matches('\n').count() + 1;
+        let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        SceneError(Box::new(Diagnostic {
+            file: label.clone(),
+            line,
+            column,
+            found: "a byte that is not UTF-8".into(),
+            expected: "text encoded as UTF-8".into(),
+        }))
+    })?;
+    Ok(parse_str(&text, &label)?)
+}
+
+/// Parses scene text; `file` names it in diagnostics.
+pub fn parse_str(text: &str, file: &str) -> Result<Parsed, SceneError> {
+    Parser::new(text, file).parse()
+}
+
+/// A position in the file: 1-based line and character column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Pos {
+    line: usize,
+    column: usize,
+}
+
+/// One line of the file, without its line ending.
+#[derive(Debug, Clone, Copy)]
+struct Line<'a> {
+    number: usize,
+    text: &'a str,
+}
+
+impl<'a> Line<'a> {
+    /// Position of byte offset `at` in this line.
+    fn pos(&self, at: usize) -> Pos {
+        Pos {
+            line: self.number,
+            column: self.text[..at].chars().count() + 1,
+        }
+    }
+
+    /// Position of the first non-blank character.
+    fn start(&self) -> Pos {
+        self.pos(self.text.len() - self.text.trim_start().len())
+    }
+
+    fn shown(&self) -> String {
+        quote(self.text.trim())
+    }
+}
+
+/// Quotes a piece of the file for a message, shortened if long.
+fn quote(text: &str) -> String {
+    const MAX: usize = 48;
+    if text.chars().count() > MAX {
+        let head: String = text.chars().take(MAX).collect();
+        format!("`{head}...`")
+    } else {
+        format!("`{text}`")
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BlockKind {
+    Light,
+    Sphere,
+    Triangle,
+    Material,
+    Screen,
+    Camera,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ValueKind {
+    /// `x, y, z`
+    Vector,
+    /// `x, y, z; x, y, z; x, y, z`
+    Vertices,
+    /// `x`
+    Number,
+    /// `i`
+    Integer,
+}
+
+const ALL_BLOCKS: [BlockKind; 6] = [
+    BlockKind::Light,
+    BlockKind::Sphere,
+    BlockKind::Triangle,
+    BlockKind::Material,
+    BlockKind::Screen,
+    BlockKind::Camera,
+];
+
+impl BlockKind {
+    fn name(self) -> &'static str {
+        match self {
+            BlockKind::Light => "Light",
+            BlockKind::Sphere => "Sphere",
+            BlockKind::Triangle => "Triangle",
+            BlockKind::Material => "Material",
+            BlockKind::Screen => "Screen",
+            BlockKind::Camera => "Camera",
+        }
+    }
+
+    fn noun(self) -> &'static str {
+        match self {
+            BlockKind::Light => "light",
+            BlockKind::Sphere => "sphere",
+            BlockKind::Triangle => "triangle",
+            BlockKind::Material => "material",
+            BlockKind::Screen => "screen",
+            BlockKind::Camera => "camera",
+        }
+    }
+
+    fn from_tag(tag: &str) -> Option<BlockKind> {
+        ALL_BLOCKS.into_iter().find(|k| k.name() == tag)
+    }
+
+    /// Camera and Screen describe the one view; the others list items separated by `<next>`.
+    fn is_list(self) -> bool {
+        !matches!(self, BlockKind::Camera | BlockKind::Screen)
+    }
+
+    /// The block's properties, all of them required, in the order the writer uses.
+    fn properties(self) -> &'static [(&'static str, ValueKind)] {
+        use ValueKind::*;
+        match self {
+            BlockKind::Light => &[("position", Vector), ("color", Vector)],
+            BlockKind::Sphere => &[
+                ("position", Vector),
+                ("radius", Number),
+                ("color", Vector),
+                ("material", Integer),
+            ],
+            BlockKind::Triangle => &[
+                ("vertices", Vertices),
+                ("color", Vector),
+                ("material", Integer),
+            ],
+            BlockKind::Material => &[
+                ("shininess", Integer),
+                ("specular", Integer),
+                ("reflection", Number),
+                ("refraction", Number),
+                ("transparency", Number),
+            ],
+            BlockKind::Screen => &[("width", Integer), ("height", Integer), ("depth", Integer)],
+            BlockKind::Camera => &[
+                ("position", Vector),
+                ("direction", Vector),
+                ("up direction", Vector),
+                ("right direction", Vector),
+                ("zoom", Number),
+            ],
+        }
+    }
+
+    fn property_list(self) -> String {
+        self.properties()
+            .iter()
+            .map(|(name, _)| format!("`{name}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn block_list() -> String {
+    ALL_BLOCKS
+        .iter()
+        .map(|k| format!("<{}>", k.name()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A parsed property value with the position of each number in it.
+#[derive(Debug, Clone)]
+struct Prop {
+    name: &'static str,
+    numbers: Vec<f64>,
+    /// Whole-number properties keep their exact value.
+    integer: u64,
+    positions: Vec<Pos>,
+    /// Position of the value as a whole.
+    at: Pos,
+}
+
+impl Prop {
+    fn vector(&self) -> DVec3 {
+        DVec3::new(self.numbers[0], self.numbers[1], self.numbers[2])
+    }
+}
+
+/// The properties of one item (one object, light, material, camera or screen).
+struct Item {
+    kind: BlockKind,
+    start: Pos,
+    props: Vec<Prop>,
+}
+
+impl Item {
+    fn get(&self, name: &str) -> &Prop {
+        // Presence of every property was checked when the item was closed.
+        self.props
+            .iter()
+            .find(|p| p.name == name)
+            .expect("required property checked at close")
+    }
+}
+
+/// A material reference, checked once all materials are known.
+struct MaterialRef {
+    number: u64,
+    at: Pos,
+}
+
+/// A header count and where it stands.
+struct Count {
+    value: u64,
+    at: Pos,
+}
+
+/// A block of which the file may have only one, and where it started.
+struct Single<T> {
+    value: T,
+    start: Pos,
+}
+
+#[derive(Default)]
+struct Contents {
+    camera: Option<Single<Camera>>,
+    screen: Option<Single<Screen>>,
+    lights: Vec<Light>,
+    spheres: Vec<(Sphere, MaterialRef)>,
+    triangles: Vec<(Triangle, MaterialRef)>,
+    materials: Vec<Material>,
+}
+
+struct Parser<'a> {
+    file: &'a str,
+    lines: Vec<Line<'a>>,
+    next: usize,
+    /// Where the file ends, for "found end of file" errors.
+    end: Pos,
+    warnings: Vec<Diagnostic>,
+}
+
+impl<'a> Parser<'a> {
+    fn new(text: &'a str, file: &'a str) -> Self {
+        let lines: Vec<Line<'a>> = text
+            .split('\n')
+            .enumerate()
+            .map(|(i, raw)| Line {
+                number: i + 1,
+                text: raw.strip_suffix('\r').unwrap_or(raw),
+            })
+            .collect();
+        let last = lines.last().copied().unwrap_or(Line {
+            number: 1,
+            text: "",
+        });
+        let end = last.pos(last.text.len());
+        Parser {
+            file,
+            lines,
+            next: 0,
+            end,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn diagnostic(
+        &self,
+        at: Pos,
+        found: impl Into<String>,
+        expected: impl Into<String>,
+    ) -> Diagnostic {
+        Diagnostic {
+            file: self.file.to_owned(),
+            line: at.line,
+            column: at.column,
+            found: found.into(),
+            expected: expected.into(),
+        }
+    }
+
+    fn error(&self, at: Pos, found: impl Into<String>, expected: impl Into<String>) -> SceneError {
+        SceneError(Box::new(self.diagnostic(at, found, expected)))
+    }
+
+    fn warn(&mut self, at: Pos, found: impl Into<String>, expected: impl Into<String>) {
+        let warning = self.diagnostic(at, found, expected);
+        self.warnings.push(warning);
+    }
+
+    /// The next line that is neither blank nor a `#` comment.
+    fn next_line(&mut self) -> Option<Line<'a>> {
+        while let Some(line) = self.lines.get(self.next).copied() {
+            self.next += 1;
+            let trimmed = line.text.trim();
+            if !trimmed.is_empty() && !trimmed.starts_with('#') {
+                return Some(line);
+            }
+        }
+        None
+    }
+
+    fn parse(mut self) -> Result<Parsed, SceneError> {
+        self.version()?;
+        let lights = self.count("lights")?;
+        let objects = self.count("objects")?;
+        let materials = self.count("materials")?;
+        let mut contents = Contents::default();
+        while let Some(line) = self.next_line() {
+            self.block(line, &mut contents)?;
+        }
+        self.check_count(&lights, contents.lights.len(), "lights", "lights")?;
+        self.check_count(
+            &objects,
+            contents.spheres.len() + contents.triangles.len(),
+            "objects",
+            "objects (spheres and triangles)",
+        )?;
+        self.check_count(
+            &materials,
+            contents.materials.len(),
+            "materials",
+            "materials",
+        )?;
+        let scene = self.assemble(contents)?;
+        Ok(Parsed {
+            scene,
+            warnings: self.warnings,
+        })
+    }
+
+    /// Finds `words` at the start of `line`, separated by any spaces; returns the byte
+    /// offset just after the last word.
+    fn words(line: &str, words: &[&str]) -> Option<usize> {
+        let mut at = 0;
+        for word in words {
+            let rest = &line[at..];
+            let skipped = rest.len() - rest.trim_start().len();
+            let rest = &rest[skipped..];
+            if !rest.starts_with(word) {
+                return None;
+            }
+            at += skipped + word.len();
+            let follows = line[at..].chars().next();
+            if follows.is_some_and(|c| !c.is_whitespace() && c != ':') {
+                return None;
+            }
+        }
+        Some(at)
+    }
+
+    fn header_line(
+        &mut self,
+        words: &[&str],
+        shape: &str,
+    ) -> Result<(Line<'a>, usize), SceneError> {
+        let expected = format!("the header line `{shape}`");
+        let Some(line) = self.next_line() else {
+            return Err(self.error(self.end, "end of file", expected));
+        };
+        match Self::words(line.text, words) {
+            Some(at) => Ok((line, at)),
+            None => Err(self.error(line.start(), line.shown(), expected)),
+        }
+    }
+
+    fn version(&mut self) -> Result<(), SceneError> {
+        let (line, at) =
+            self.header_line(&["scene", "file", "version"], "scene file version 1.0")?;
+        let (token, token_at) = trimmed(line.text, at, line.text.len());
+        let pos = line.pos(token_at);
+        match token.parse::<f64>() {
+            Ok(1.0) => Ok(()),
+            Ok(_) => Err(self.error(pos, format!("version {token}"), "version 1.0")),
+            Err(_) => Err(self.error(pos, found_token(token), "a version number (1.0)")),
+        }
+    }
+
+    fn count(&mut self, what: &str) -> Result<Count, SceneError> {
+        let shape = format!("Number of {what}: <count>");
+        let (line, at) = self.header_line(&["Number", "of", what], &shape)?;
+        let rest = &line.text[at..];
+        let colon = rest.len() - rest.trim_start().len();
+        if !rest[colon..].starts_with(':') {
+            return Err(self.error(line.pos(at + colon), found_rest(&rest[colon..]), "`:`"));
+        }
+        let value_at = at + colon + 1;
+        let (token, token_at) = trimmed(line.text, value_at, line.text.len());
+        let pos = line.pos(token_at);
+        let value = self.integer(token, pos, &format!("a whole number of {what}"))?;
+        Ok(Count { value, at: pos })
+    }
+
+    fn check_count(
+        &self,
+        count: &Count,
+        defined: usize,
+        what: &str,
+        defined_what: &str,
+    ) -> Result<(), SceneError> {
+        if count.value == defined as u64 {
+            return Ok(());
+        }
+        Err(self.error(
+            count.at,
+            format!("{defined} {defined_what} defined in the file"),
+            format!("{} {what}, as the header says", count.value),
+        ))
+    }
+
+    /// One block, from its opening tag (already read as `open`) to `<end>`.
+    fn block(&mut self, open: Line<'a>, contents: &mut Contents) -> Result<(), SceneError> {
+        let start = open.start();
+        let kind = match tag(open.text) {
+            Some(name) => BlockKind::from_tag(name).ok_or_else(|| {
+                self.error(
+                    start,
+                    format!("<{name}>"),
+                    format!("a block start: one of {}", block_list()),
+                )
+            })?,
+            None => {
+                return Err(self.error(
+                    start,
+                    open.shown(),
+                    format!("a block start: one of {}", block_list()),
+                ))
+            }
+        };
+        self.check_single(kind, start, contents)?;
+        let mut item = Item {
+            kind,
+            start,
+            props: Vec::new(),
+        };
+        loop {
+            let Some(line) = self.next_line() else {
+                return Err(self.error(
+                    self.end,
+                    "end of file",
+                    format!(
+                        "<end> closing the <{}> block opened at line {}",
+                        kind.name(),
+                        start.line
+                    ),
+                ));
+            };
+            match tag(line.text) {
+                Some("end") => {
+                    self.close(item, line.start(), "<end>", contents)?;
+                    return Ok(());
+                }
+                Some("next") if kind.is_list() => {
+                    self.close(item, line.start(), "<next>", contents)?;
+                    item = Item {
+                        kind,
+                        start: line.start(),
+                        props: Vec::new(),
+                    };
+                }
+                Some("next") => {
+                    return Err(self.error(
+                        line.start(),
+                        "<next>",
+                        format!("<end>: a scene has one {}", kind.noun()),
+                    ))
+                }
+                Some(other) => {
+                    return Err(self.error(
+                        line.start(),
+                        format!("<{other}>"),
+                        format!(
+                            "<next> or <end> closing the <{}> block opened at line {}",
+                            kind.name(),
+                            start.line
+                        ),
+                    ))
+                }
+                None => {
+                    let prop = self.property(line, kind)?;
+                    if let Some(first) = item.props.iter().find(|p| p.name == prop.name) {
+                        return Err(self.error(
+                            line.start(),
+                            format!(
+                                "`{}` a second time (first at line {})",
+                                prop.name, first.at.line
+                            ),
+                            format!("each property once per {}", kind.noun()),
+                        ));
+                    }
+                    item.props.push(prop);
+                }
+            }
+        }
+    }
+
+    fn check_single(
+        &self,
+        kind: BlockKind,
+        start: Pos,
+        contents: &Contents,
+    ) -> Result<(), SceneError> {
+        let first = match kind {
+            BlockKind::Camera => contents.camera.as_ref().map(|c| c.start),
+            BlockKind::Screen => contents.screen.as_ref().map(|s| s.start),
+            _ => None,
+        };
+        match first {
+            Some(first) => Err(self.error(
+                start,
+                format!("a second <{}> block", kind.name()),
+                format!(
+                    "one <{}> block (the first starts at line {})",
+                    kind.name(),
+                    first.line
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// A `name: value` line inside a block of `kind`.
+    fn property(&mut self, line: Line<'a>, kind: BlockKind) -> Result<Prop, SceneError> {
+        let start = line.start();
+        let Some(colon) = line.text.find(':') else {
+            return Err(self.error(
+                start,
+                line.shown(),
+                format!(
+                    "a property line `name: value` ({}), <next> or <end>",
+                    kind.property_list()
+                ),
+            ));
+        };
+        let name = line.text[..colon]
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        let Some(&(name, value_kind)) = kind.properties().iter().find(|(n, _)| *n == name) else {
+            let home = ALL_BLOCKS
+                .iter()
+                .find(|k| k.properties().iter().any(|(n, _)| *n == name));
+            let found = match home {
+                Some(home) => format!("`{name}`, which belongs in a <{}> block", home.name()),
+                None => format!("`{name}`"),
+            };
+            return Err(self.error(
+                start,
+                found,
+                format!(
+                    "a <{}> property: one of {}",
+                    kind.name(),
+                    kind.property_list()
+                ),
+            ));
+        };
+        let value_start = colon + 1;
+        let whole = trimmed(line.text, value_start, line.text.len());
+        let at = line.pos(whole.1);
+        if whole.0.is_empty() {
+            return Err(self.error(at, "nothing", format!("a value for `{name}`")));
+        }
+        let mut prop = Prop {
+            name,
+            numbers: Vec::new(),
+            integer: 0,
+            positions: Vec::new(),
+            at,
+        };
+        match value_kind {
+            ValueKind::Number => {
+                let (token, token_at) = whole;
+                prop.numbers.push(self.number(token, line.pos(token_at))?);
+                prop.positions.push(line.pos(token_at));
+            }
+            ValueKind::Integer => {
+                let (token, token_at) = whole;
+                prop.integer = self.integer(token, line.pos(token_at), "a whole number")?;
+                prop.positions.push(line.pos(token_at));
+            }
+            ValueKind::Vector => self.vector(line, value_start, line.text.len(), &mut prop)?,
+            ValueKind::Vertices => {
+                let parts = split(line.text, value_start, line.text.len(), ';');
+                if parts.len() != 3 {
+                    return Err(self.error(
+                        at,
+                        format!("{} group(s) separated by `;`", parts.len()),
+                        "3 vertices `x, y, z; x, y, z; x, y, z`",
+                    ));
+                }
+                for (from, to) in parts {
+                    self.vector(line, from, to, &mut prop)?;
+                }
+            }
+        }
+        Ok(prop)
+    }
+
+    /// Three comma-separated numbers in `line.text[from..to]`, appended to `prop`.
+    fn vector(
+        &self,
+        line: Line<'a>,
+        from: usize,
+        to: usize,
+        prop: &mut Prop,
+    ) -> Result<(), SceneError> {
+        let parts = split(line.text, from, to, ',');
+        if parts.len() != 3 {
+            let (_, at) = trimmed(line.text, from, to);
+            return Err(self.error(
+                line.pos(at),
+                format!("{} item(s) separated by `,`", parts.len()),
+                "3 numbers `x, y, z`",
+            ));
+        }
+        for (a, b) in parts {
+            let (token, at) = trimmed(line.text, a, b);
+            prop.numbers.push(self.number(token, line.pos(at))?);
+            prop.positions.push(line.pos(at));
+        }
+        Ok(())
+    }
+
+    fn number(&self, token: &str, at: Pos) -> Result<f64, SceneError> {
+        let looks_numeric = !token.is_empty()
+            && token
+                .chars()
+                .all(|c| c.is_ascii_digit() || "+-.eE".contains(c))
+            && token.chars().any(|c| c.is_ascii_digit());
+        let value = if looks_numeric {
+            token.parse::<f64>().ok()
+        } else {
+            None
+        };
+        match value {
+            None if matches!(
+                token.to_ascii_lowercase().trim_start_matches(['+', '-']),
+                "nan" | "inf" | "infinity"
+            ) =>
+            {
+                Err(self.error(at, found_token(token), "a finite number"))
+            }
+            None => Err(self.error(at, found_token(token), "a number")),
+            Some(v) if !v.is_finite() || v.abs() > MAX_MAGNITUDE => Err(self.error(
+                at,
+                found_token(token),
+                format!("a finite number of magnitude at most {MAX_MAGNITUDE:e}"),
+            )),
+            Some(v) => Ok(v),
+        }
+    }
+
+    fn integer(&self, token: &str, at: Pos, expected: &str) -> Result<u64, SceneError> {
+        let digits = token.strip_prefix('+').unwrap_or(token);
+        if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
+            let expected = if token.starts_with('-') && self.number(token, at).is_ok() {
+                format!("{expected} (not negative)")
+            } else {
+                expected.to_owned()
+            };
+            return Err(self.error(at, found_token(token), expected));
+        }
+        digits
+            .parse::<u64>()
+            .map_err(|_| self.error(at, found_token(token), format!("{expected} below 2^64")))
+    }
+
+    /// Checks a finished item and adds it to `contents`; `closer` is the tag at `at`.
+    fn close(
+        &mut self,
+        item: Item,
+        at: Pos,
+        closer: &str,
+        contents: &mut Contents,
+    ) -> Result<(), SceneError> {
+        for (name, _) in item.kind.properties() {
+            if !item.props.iter().any(|p| p.name == *name) {
+                return Err(self.error(
+                    at,
+                    closer,
+                    format!(
+                        "property `{name}` in the {} that starts at line {}",
+                        item.kind.noun(),
+                        item.start.line
+                    ),
+                ));
+            }
+        }
+        match item.kind {
+            BlockKind::Light => {
+                let color = item.get("color");
+                self.check_components(
+                    color,
+                    0.0,
+                    f64::INFINITY,
+                    "light colour components of at least 0",
+                )?;
+                contents.lights.push(Light {
+                    position: item.get("position").vector(),
+                    color: color.vector(),
+                });
+            }
+            BlockKind::Sphere => {
+                let radius = item.get("radius");
+                if radius.numbers[0] <= 0.0 {
+                    return Err(self.error(
+                        radius.at,
+                        format!("radius {}", radius.numbers[0]),
+                        "a radius greater than 0",
+                    ));
+                }
+                let sphere = Sphere {
+                    center: item.get("position").vector(),
+                    radius: radius.numbers[0],
+                    color: self.object_color(&item)?,
+                    material: 0,
+                };
+                contents.spheres.push((sphere, material_ref(&item)));
+            }
+            BlockKind::Triangle => {
+                let vertices = item.get("vertices");
+                let n = &vertices.numbers;
+                let triangle = Triangle {
+                    vertices: [
+                        DVec3::new(n[0], n[1], n[2]),
+                        DVec3::new(n[3], n[4], n[5]),
+                        DVec3::new(n[6], n[7], n[8]),
+                    ],
+                    color: self.object_color(&item)?,
+                    material: 0,
+                };
+                if triangle.is_degenerate() {
+                    self.warn(
+                        vertices.at,
+                        "a triangle of zero area, which is never hit",
+                        "three vertices that span a triangle",
+                    );
+                }
+                contents.triangles.push((triangle, material_ref(&item)));
+            }
+            BlockKind::Material => contents.materials.push(self.material(&item)?),
+            BlockKind::Screen => {
+                let screen = self.screen(&item)?;
+                contents.screen = Some(Single {
+                    value: screen,
+                    start: item.start,
+                });
+            }
+            BlockKind::Camera => {
+                let camera = self.camera(&item)?;
+                contents.camera = Some(Single {
+                    value: camera,
+                    start: item.start,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn check_components(
+        &self,
+        prop: &Prop,
+        lo: f64,
+        hi: f64,
+        expected: &str,
+    ) -> Result<(), SceneError> {
+        for (&v, &at) in prop.numbers.iter().zip(&prop.positions) {
+            if !(lo..=hi).contains(&v) {
+                return Err(self.error(at, format!("{v}"), expected));
+            }
+        }
+        Ok(())
+    }
+
+    fn object_color(&self, item: &Item) -> Result<DVec3, SceneError> {
+        let color = item.get("color");
+        self.check_components(color, 0.0, 1.0, "colour components from 0 to 1")?;
+        Ok(color.vector())
+    }
+
+    fn bounded(&self, prop: &Prop, lo: u64, hi: u64) -> Result<u32, SceneError> {
+        if (lo..=hi).contains(&prop.integer) {
+            // hi never exceeds u32::MAX for the properties that use this.
+            Ok(prop.integer as u32)
+        } else {
+            Err(self.error(
+                prop.at,
+                format!("{} {}", prop.name, prop.integer),
+                format!("`{}` from {lo} to {hi}", prop.name),
+            ))
+        }
+    }
+
+    fn fraction(&self, prop: &Prop) -> Result<f64, SceneError> {
+        self.check_components(prop, 0.0, 1.0, &format!("`{}` from 0 to 1", prop.name))?;
+        Ok(prop.numbers[0])
+    }
+
+    fn material(&self, item: &Item) -> Result<Material, SceneError> {
+        let refraction = item.get("refraction");
+        if refraction.numbers[0] <= 0.0 {
+            return Err(self.error(
+                refraction.at,
+                format!("refraction {}", refraction.numbers[0]),
+                "a refractive index greater than 0",
+            ));
+        }
+        Ok(Material {
+            shininess: self.bounded(item.get("shininess"), 0, MAX_SHININESS)?,
+            specular: self.bounded(item.get("specular"), 0, 100)?,
+            reflection: self.fraction(item.get("reflection"))?,
+            refraction: refraction.numbers[0],
+            transparency: self.fraction(item.get("transparency"))?,
+        })
+    }
+
+    fn screen(&self, item: &Item) -> Result<Screen, SceneError> {
+        let width = self.bounded(item.get("width"), 1, u64::from(MAX_SIDE))?;
+        let height_prop = item.get("height");
+        let height = self.bounded(height_prop, 1, u64::from(MAX_SIDE))?;
+        let depth = self.bounded(item.get("depth"), 0, u64::from(MAX_DEPTH))?;
+        let pixels = u64::from(width) * u64::from(height);
+        if pixels > MAX_PIXELS {
+            return Err(self.error(
+                height_prop.at,
+                format!("{width}x{height} = {pixels} pixels"),
+                format!("at most {MAX_PIXELS} pixels"),
+            ));
+        }
+        Ok(Screen {
+            width,
+            height,
+            depth,
+        })
+    }
+
+    fn camera(&self, item: &Item) -> Result<Camera, SceneError> {
+        let names = ["direction", "up direction", "right direction"];
+        for name in names {
+            let prop = item.get(name);
+            if !(prop.vector().length_squared() > 0.0) {
+                return Err(self.error(prop.at, "a zero vector", format!("a non-zero `{name}`")));
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            let a = item.get(names[i]);
+            let b = item.get(names[j]);
+            let cosine = a.vector().normalize().dot(b.vector().normalize());
+            if cosine.abs() > CAMERA_COSINE_TOLERANCE {
+                let degrees = cosine.clamp(-1.0, 1.0).acos().to_degrees();
+                return Err(self.error(
+                    b.at,
+                    format!("an angle of {degrees:.3} degrees to `{}`", names[i]),
+                    format!(
+                        "`{}` perpendicular to `{}` (|cos| at most {CAMERA_COSINE_TOLERANCE})",
+                        names[j], names[i]
+                    ),
+                ));
+            }
+        }
+        let zoom = item.get("zoom");
+        if zoom.numbers[0] <= 0.0 {
+            return Err(self.error(
+                zoom.at,
+                format!("zoom {}", zoom.numbers[0]),
+                "a zoom greater than 0",
+            ));
+        }
+        Ok(Camera {
+            position: item.get("position").vector(),
+            direction: item.get("direction").vector(),
+            up: item.get("up direction").vector(),
+            right: item.get("right direction").vector(),
+            zoom: zoom.numbers[0],
+        })
+    }
+
+    /// Resolves material numbers (now that every material is known) and builds the scene.
+    fn assemble(&self, contents: Contents) -> Result<Scene, SceneError> {
+        let Some(camera) = contents.camera else {
+            return Err(self.error(self.end, "end of file", "a <Camera> block"));
+        };
+        let count = contents.materials.len();
+        let resolve = |r: &MaterialRef| -> Result<usize, SceneError> {
+            if r.number >= 1 && r.number <= count as u64 {
+                Ok((r.number - 1) as usize)
+            } else if count == 0 {
+                Err(self.error(
+                    r.at,
+                    format!("material {}", r.number),
+                    "a <Material> block: the file defines no materials",
+                ))
+            } else {
+                Err(self.error(
+                    r.at,
+                    format!("material {}", r.number),
+                    format!("a material number from 1 to {count}"),
+                ))
+            }
+        };
+        let mut spheres = Vec::new();
+        for (mut sphere, r) in contents.spheres {
+            sphere.material = resolve(&r)?;
+            spheres.push(sphere);
+        }
+        let mut triangles = Vec::new();
+        for (mut triangle, r) in contents.triangles {
+            triangle.material = resolve(&r)?;
+            triangles.push(triangle);
+        }
+        Ok(Scene {
+            camera: camera.value,
+            screen: contents.screen.map(|s| s.value),
+            lights: contents.lights,
+            spheres,
+            triangles,
+            materials: contents.materials,
+        })
+    }
+}
+
+fn material_ref(item: &Item) -> MaterialRef {
+    let prop = item.get("material");
+    MaterialRef {
+        number: prop.integer,
+        at: prop.at,
+    }
+}
+
+/// The tag name of a `<name>` line (spaces allowed inside the brackets), if it is one.
+fn tag(line: &str) -> Option<&str> {
+    let inner = line.trim().strip_prefix('<')?.strip_suffix('>')?;
+    Some(inner.trim())
+}
+
+/// `text[from..to]` without surrounding spaces, and the byte offset where it starts.
+fn trimmed(text: &str, from: usize, to: usize) -> (&str, usize) {
+    let slice = &text[from..to];
+    let lead = slice.len() - slice.trim_start().len();
+    (slice.trim(), from + lead)
+}
+
+/// Splits `text[from..to]` at `sep` into byte ranges.
+fn split(text: &str, from: usize, to: usize, sep: char) -> Vec<(usize, usize)> {
+    let mut parts = Vec::new();
+    let mut start = from;
+    for (i, c) in text[from..to].char_indices() {
+        if c == sep {
+            parts.push((start, from + i));
+            start = from + i + c.len_utf8();
+        }
+    }
+    parts.push((start, to));
+    parts
+}
+
+fn found_token(token: &str) -> String {
+    if token.is_empty() {
+        "nothing".into()
+    } else {
+        quote(token)
+    }
+}
+
+fn found_rest(rest: &str) -> String {
+    found_token(rest.trim())
+}

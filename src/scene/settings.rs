@@ -1,0 +1,117 @@
+//! What one render is asked for (resolution, depth) and the camera view that follows from it.
+
+use glam::DVec3;
+
+use super::model::{Camera, Scene, Screen};
+use crate::{Error, Result};
+
+/// Largest accepted width or height.
+pub const MAX_SIDE: u32 = 16_384;
+/// Largest accepted pixel count (8192 x 8192): bounds every per-pixel allocation.
+pub const MAX_PIXELS: u64 = 1 << 26;
+/// Largest accepted ray-tracing depth.
+pub const MAX_DEPTH: u32 = 64;
+
+/// Resolution and depth of one render.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub depth: u32,
+}
+
+/// Values given on the command line that replace the Screen block's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Overrides {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub depth: Option<u32>,
+}
+
+impl RenderSettings {
+    /// Checks the limits above; the message says which one was broken.
+    pub fn check(&self) -> Result<()> {
+        let pixels = u64::from(self.width) * u64::from(self.height);
+        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE {
+            return Err(Error::Invalid(format!(
+                "resolution {}x{}: width and height must be from 1 to {MAX_SIDE}",
+                self.width, self.height
+            )));
+        }
+        if pixels > MAX_PIXELS {
+            return Err(Error::Invalid(format!(
+                "resolution {}x{} has {pixels} pixels; at most {MAX_PIXELS} are accepted",
+                self.width, self.height
+            )));
+        }
+        if self.depth > MAX_DEPTH {
+            return Err(Error::Invalid(format!(
+                "depth {}: at most {MAX_DEPTH} is accepted",
+                self.depth
+            )));
+        }
+        Ok(())
+    }
+
+    /// Pixels in the image.
+    pub fn pixel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+}
+
+impl Scene {
+    /// The file's settings with `overrides` applied, checked against the limits.
+    pub fn settings_with(&self, overrides: &Overrides) -> Result<RenderSettings> {
+        let file = self.settings();
+        let settings = RenderSettings {
+            width: overrides.width.unwrap_or(file.width),
+            height: overrides.height.unwrap_or(file.height),
+            depth: overrides.depth.unwrap_or(file.depth),
+        };
+        settings.check()?;
+        Ok(settings)
+    }
+
+    /// The camera as seen at `settings`' resolution.
+    pub fn view(&self, settings: &RenderSettings) -> View {
+        View::new(&self.camera, self.screen(), settings)
+    }
+}
+
+/// The camera resolved for one output resolution: unit basis vectors and the image-plane
+/// distance in output pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    pub origin: DVec3,
+    /// Unit view direction times the image-plane distance in output pixels.
+    pub forward: DVec3,
+    pub right: DVec3,
+    pub up: DVec3,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl View {
+    /// `zoom` is measured in pixels of the Screen block's resolution; an output of another
+    /// width scales it, so that the horizontal field of view stays what the file asks for
+    /// (docs/scene-format.md).
+    pub fn new(camera: &Camera, screen: Screen, settings: &RenderSettings) -> View {
+        let zoom = camera.zoom * f64::from(settings.width) / f64::from(screen.width);
+        View {
+            origin: camera.position,
+            forward: camera.direction.normalize() * zoom,
+            right: camera.right.normalize(),
+            up: camera.up.normalize(),
+            width: settings.width,
+            height: settings.height,
+        }
+    }
+
+    /// Unit direction of the primary ray through the centre of pixel `(x, y)`, row 0 at the
+    /// top: `forward + right (x - w/2 + 0.5) + up (h/2 - y - 0.5)`.
+    pub fn primary_direction(&self, x: u32, y: u32) -> DVec3 {
+        let dx = f64::from(x) - f64::from(self.width) / 2.0 + 0.5;
+        let dy = f64::from(self.height) / 2.0 - f64::from(y) - 0.5;
+        (self.forward + self.right * dx + self.up * dy).normalize()
+    }
+}

@@ -1,0 +1,229 @@
+//! The CPU reference tracer: the thesis's recursive algorithm (SPEC section 1) in f64,
+//! following docs/shading.md to the letter. It is the ground truth every GPU backend is
+//! tested against. Parallel over rows with rayon; each pixel depends only on the scene, so
+//! the output is the same bytes on every run and any thread count.
+
+mod intersect;
+pub mod optics;
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::image::Image;
+use crate::scene::{Material, RenderSettings, Scene};
+use intersect::{sphere_crossings, sphere_nearest, PlaneTriangle};
+use optics::{offset, reflect, refract, Ray};
+
+/// Share of an object's colour that it shows without any light (docs/shading.md).
+pub const AMBIENT: f64 = 0.1;
+/// Colour of a ray that hits nothing.
+pub const BACKGROUND: DVec3 = DVec3::ZERO;
+
+/// Renders `scene` at `settings` on the CPU.
+pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
+    let tracer = Tracer::new(scene, settings.depth);
+    let view = scene.view(settings);
+    let mut image = Image::new(settings.width, settings.height);
+    image
+        .pixels
+        .par_chunks_mut(settings.width as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, pixel) in row.iter_mut().enumerate() {
+                let ray = Ray {
+                    origin: view.origin,
+                    direction: view.primary_direction(x as u32, y as u32),
+                };
+                let c = tracer.trace(&ray, 0);
+                *pixel = [c.x as f32, c.y as f32, c.z as f32];
+            }
+        });
+    image
+}
+
+/// A surface point found by a ray.
+struct Hit {
+    point: DVec3,
+    /// Unit geometric normal: outward for spheres, by vertex winding for triangles.
+    normal: DVec3,
+    color: DVec3,
+    material: Material,
+}
+
+/// The scene prepared for tracing: triangle planes computed once, degenerate ones dropped.
+pub struct Tracer<'a> {
+    scene: &'a Scene,
+    triangles: Vec<(PlaneTriangle, usize)>,
+    depth: u32,
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a Scene, depth: u32) -> Self {
+        let triangles = scene
+            .triangles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| PlaneTriangle::new(t).map(|p| (p, i)))
+            .collect();
+        Tracer {
+            scene,
+            triangles,
+            depth,
+        }
+    }
+
+    /// The colour seen along `ray`, which is at tree level `level` (0 = primary).
+    pub fn trace(&self, ray: &Ray, level: u32) -> DVec3 {
+        let Some(hit) = self.nearest(ray) else {
+            return BACKGROUND;
+        };
+        let m = hit.material;
+        // The side of the surface the ray arrived on.
+        let facing = if ray.direction.dot(hit.normal) < 0.0 {
+            hit.normal
+        } else {
+            -hit.normal
+        };
+        let (diffuse, specular) = self.direct_light(&hit, facing, ray.direction);
+        let mut color = m.local_weight() * (AMBIENT * hit.color + diffuse) + specular;
+        if level < self.depth {
+            let step = offset(hit.point);
+            if m.reflected_weight() > 0.0 {
+                let reflected = Ray {
+                    origin: hit.point + step * facing,
+                    direction: reflect(ray.direction, facing),
+                };
+                color += m.reflected_weight() * self.trace(&reflected, level + 1);
+            }
+            if m.refracted_weight() > 0.0 {
+                let entering = ray.direction.dot(hit.normal) < 0.0;
+                let eta = if entering {
+                    1.0 / m.refraction
+                } else {
+                    m.refraction
+                };
+                // Total internal reflection sends the transmitted share along the mirror
+                // direction, from the side the ray came from.
+                let continued = match refract(ray.direction, facing, eta) {
+                    Some(direction) => Ray {
+                        origin: hit.point - step * facing,
+                        direction,
+                    },
+                    None => Ray {
+                        origin: hit.point + step * facing,
+                        direction: reflect(ray.direction, facing),
+                    },
+                };
+                color += m.refracted_weight() * self.trace(&continued, level + 1);
+            }
+        }
+        color
+    }
+
+    /// Diffuse (already times the object colour) and specular light from every light at
+    /// `hit`, each scaled by what reaches it through transparent occluders.
+    fn direct_light(&self, hit: &Hit, facing: DVec3, incoming: DVec3) -> (DVec3, DVec3) {
+        let m = hit.material;
+        let mirrored = reflect(incoming, facing);
+        let origin = hit.point + offset(hit.point) * facing;
+        let mut diffuse = DVec3::ZERO;
+        let mut specular = DVec3::ZERO;
+        for light in &self.scene.lights {
+            let to_light = light.position - hit.point;
+            let distance = to_light.length();
+            if !(distance > 0.0) {
+                continue;
+            }
+            let l = to_light / distance;
+            let cosine = facing.dot(l);
+            if cosine <= 0.0 {
+                continue;
+            }
+            let shadow = Ray {
+                origin,
+                direction: l,
+            };
+            let reach = (light.position - origin).length() - offset(light.position);
+            let kept = self.transmission(&shadow, reach);
+            if kept == 0.0 {
+                continue;
+            }
+            diffuse += kept * cosine * hit.color * light.color;
+            let highlight = mirrored.dot(l);
+            if m.specular > 0 && highlight > 0.0 {
+                specular +=
+                    kept * m.specular_weight() * highlight.powi(m.shininess as i32) * light.color;
+            }
+        }
+        (diffuse, specular)
+    }
+
+    /// Share of light that travels along `ray` for `reach` units: each surface crossed
+    /// keeps the refracted weight of its material, so opaque surfaces stop it.
+    fn transmission(&self, ray: &Ray, reach: f64) -> f64 {
+        let materials = &self.scene.materials;
+        let mut kept = 1.0;
+        for s in &self.scene.spheres {
+            let crossings = sphere_crossings(ray, s.center, s.radius, reach);
+            if crossings > 0 {
+                kept *= materials[s.material]
+                    .refracted_weight()
+                    .powi(crossings as i32);
+                if kept == 0.0 {
+                    return 0.0;
+                }
+            }
+        }
+        for (plane, index) in &self.triangles {
+            if plane.intersect(ray).is_some_and(|t| t < reach) {
+                let material = self.scene.triangles[*index].material;
+                kept *= materials[material].refracted_weight();
+                if kept == 0.0 {
+                    return 0.0;
+                }
+            }
+        }
+        kept
+    }
+
+    /// The nearest hit along `ray` at t > 0; on equal t the object listed first wins
+    /// (spheres before triangles, each in file order).
+    fn nearest(&self, ray: &Ray) -> Option<Hit> {
+        let scene = self.scene;
+        let mut best: Option<(f64, usize, bool)> = None;
+        for (i, s) in scene.spheres.iter().enumerate() {
+            if let Some(t) = sphere_nearest(ray, s.center, s.radius) {
+                if best.is_none_or(|(bt, _, _)| t < bt) {
+                    best = Some((t, i, true));
+                }
+            }
+        }
+        for (slot, (plane, _)) in self.triangles.iter().enumerate() {
+            if let Some(t) = plane.intersect(ray) {
+                if best.is_none_or(|(bt, _, _)| t < bt) {
+                    best = Some((t, slot, false));
+                }
+            }
+        }
+        let (t, index, is_sphere) = best?;
+        let point = ray.at(t);
+        Some(if is_sphere {
+            let s = &scene.spheres[index];
+            Hit {
+                point,
+                normal: (point - s.center) / s.radius,
+                color: s.color,
+                material: scene.materials[s.material],
+            }
+        } else {
+            let (plane, original) = &self.triangles[index];
+            let tri = &scene.triangles[*original];
+            Hit {
+                point,
+                normal: plane.normal,
+                color: tri.color,
+                material: scene.materials[tri.material],
+            }
+        })
+    }
+}

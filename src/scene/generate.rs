@@ -190,7 +190,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
     }
 
     // Look at the grid's middle from the front and above, framing it horizontally.
-    let position = DVec3::new(0.0, extent * 0.8, extent * 1.9);
+    let position = DVec3::new(0.0, extent * 0.7, extent * 1.4);
     let direction = (DVec3::new(0.0, 0.5, 0.0) - position).normalize();
     let up = (DVec3::Y - DVec3::Y.dot(direction) * direction).normalize();
     let right = direction.cross(up);
@@ -200,7 +200,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
         direction: round3(direction),
         up: round3(up),
         right: round3(right),
-        zoom: round(f64::from(options.settings.width) / 2.0 * distance / (extent * 1.15)),
+        zoom: round(f64::from(options.settings.width) / 2.0 * distance / (extent * 0.85)),
     };
     Ok(scene)
 }

@@ -1,0 +1,641 @@
+//! Every malformed input gets an error naming file, line and column, what was found and
+//! what was expected; none panics.
+
+use paprsek::scene::{parse_str, Diagnostic};
+
+/// A valid scene; the tests below break one thing in it at a time.
+const VALID: &str = "\
+scene file version 1.0
+Number of lights: 1
+Number of objects: 2
+Number of materials: 1
+
+<Camera>
+  position: 0, 0, 10
+  direction: 0, 0, -1
+  up direction: 0, 1, 0
+  right direction: 1, 0, 0
+  zoom: 100
+<end>
+
+<Sphere>
+  position: 0, 0, 0
+  radius: 1
+  color: 0.5, 0.5, 0.5
+  material: 1
+<end>
+
+<Triangle>
+  vertices: -5, -1, -5; -5, -1, 5; 5, -1, 5
+  color: 0.2, 0.3, 0.4
+  material: 1
+<end>
+
+<Light>
+  position: 5, 5, 5
+  color: 1, 1, 1
+<end>
+
+<Material>
+  shininess: 10
+  specular: 50
+  reflection: 0.5
+  refraction: 1.5
+  transparency: 0
+<end>
+";
+
+fn error_of(text: &str) -> Diagnostic {
+    match parse_str(text, "bad.txt") {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => {
+            let d = e.diagnostic().clone();
+            assert_eq!(d.file, "bad.txt");
+            assert_eq!(
+                e.to_string(),
+                format!(
+                    "bad.txt:{}:{}: expected {}, found {}",
+                    d.line, d.column, d.expected, d.found
+                )
+            );
+            d
+        }
+    }
+}
+
+/// Replaces the one occurrence of `from` in the valid scene.
+fn with(from: &str, to: &str) -> String {
+    assert_eq!(VALID.matches(from).count(), 1, "{from:?} must occur once");
+    VALID.replacen(from, to, 1)
+}
+
+#[track_caller]
+fn expect(text: &str, line: usize, column: usize, expected: &str, found: &str) {
+    let d = error_of(text);
+    assert_eq!((d.line, d.column), (line, column), "{d}");
+    assert!(
+        d.expected.contains(expected),
+        "expected part {expected:?} not in: {d}"
+    );
+    assert!(d.found.contains(found), "found part {found:?} not in: {d}");
+}
+
+#[test]
+fn the_valid_scene_parses() {
+    let parsed = parse_str(VALID, "ok.txt").unwrap();
+    assert!(parsed.warnings.is_empty());
+    assert_eq!(parsed.scene.object_count(), 2);
+}
+
+#[test]
+fn header_lines() {
+    expect("", 1, 1, "scene file version", "end of file");
+    expect(
+        &with("scene file version 1.0", "scene version 1.0"),
+        1,
+        1,
+        "scene file version",
+        "scene version",
+    );
+    expect(
+        &with("scene file version 1.0", "scene file version 2.0"),
+        1,
+        20,
+        "version 1.0",
+        "version 2.0",
+    );
+    expect(
+        &with("scene file version 1.0", "scene file version one"),
+        1,
+        20,
+        "version number",
+        "one",
+    );
+    expect(
+        &with("Number of lights: 1", "Number of light: 1"),
+        2,
+        1,
+        "Number of lights",
+        "Number of light",
+    );
+    expect(
+        &with("Number of lights: 1", "Number of lights 1"),
+        2,
+        18,
+        "`:`",
+        "1",
+    );
+    expect(
+        &with("Number of objects: 2", "Number of objects: two"),
+        3,
+        20,
+        "whole number of objects",
+        "two",
+    );
+    expect(
+        &with("Number of objects: 2", "Number of objects: -2"),
+        3,
+        20,
+        "not negative",
+        "-2",
+    );
+    expect(
+        &with(
+            "Number of objects: 2",
+            "Number of objects: 99999999999999999999999",
+        ),
+        3,
+        20,
+        "below 2^64",
+        "9999",
+    );
+    // The header is exactly four lines.
+    let missing = VALID.replacen("Number of materials: 1\n", "", 1);
+    expect(&missing, 5, 1, "Number of materials", "<Camera>");
+}
+
+#[test]
+fn spaces_are_free_but_structure_is_not() {
+    let spaced = VALID
+        .replace("Number of lights: 1", "  Number   of lights  :   1  ")
+        .replace("up direction: 0, 1, 0", "\tup   direction :0,1 ,  0")
+        .replace("<end>", " <  end >\r");
+    let parsed = parse_str(&spaced, "spaced.txt").unwrap();
+    assert_eq!(parsed.scene.lights.len(), 1);
+    let commented = VALID.replace("\n\n", "\n# a comment\n\n   # another\n");
+    assert!(parse_str(&commented, "c.txt").is_ok());
+}
+
+#[test]
+fn header_counts_must_agree_with_the_blocks() {
+    expect(
+        &with("Number of objects: 2", "Number of objects: 3"),
+        3,
+        20,
+        "3 objects, as the header says",
+        "2 objects",
+    );
+    expect(
+        &with("Number of lights: 1", "Number of lights: 0"),
+        2,
+        19,
+        "0 lights",
+        "1 lights",
+    );
+    expect(
+        &with("Number of materials: 1", "Number of materials: 2"),
+        4,
+        22,
+        "2 materials",
+        "1 materials",
+    );
+}
+
+#[test]
+fn a_huge_header_count_allocates_nothing_and_is_reported() {
+    expect(
+        &with("Number of objects: 2", "Number of objects: 4000000000"),
+        3,
+        20,
+        "4000000000 objects",
+        "2 objects",
+    );
+    expect(
+        &with(
+            "Number of lights: 1",
+            "Number of lights: 18446744073709551615",
+        ),
+        2,
+        19,
+        "18446744073709551615 lights",
+        "1 lights",
+    );
+}
+
+#[test]
+fn unknown_blocks_and_properties() {
+    expect(
+        &with("<Light>", "<Lamp>"),
+        27,
+        1,
+        "<Light>, <Sphere>",
+        "<Lamp>",
+    );
+    expect(
+        &with("  radius: 1", "  radus: 1"),
+        16,
+        3,
+        "one of `position`, `radius`",
+        "`radus`",
+    );
+    expect(
+        &with("  radius: 1", "  zoom: 1"),
+        16,
+        3,
+        "<Sphere> property",
+        "belongs in a <Camera> block",
+    );
+    expect(
+        &with("  radius: 1", "  radius 1"),
+        16,
+        3,
+        "`name: value`",
+        "radius 1",
+    );
+    expect(
+        &with("<Light>", "position: 1, 2, 3\n<Light>"),
+        27,
+        1,
+        "a block start",
+        "position",
+    );
+}
+
+#[test]
+fn duplicate_and_missing_properties() {
+    expect(
+        &with("  radius: 1\n", "  radius: 1\n  radius: 2\n"),
+        17,
+        3,
+        "each property once",
+        "first at line 16",
+    );
+    expect(
+        &with("  radius: 1\n", ""),
+        18,
+        1,
+        "property `radius` in the sphere that starts at line 14",
+        "<end>",
+    );
+    expect(
+        &with("  zoom: 100\n", ""),
+        11,
+        1,
+        "property `zoom`",
+        "<end>",
+    );
+}
+
+#[test]
+fn blocks_must_end() {
+    let unterminated = VALID.trim_end().strip_suffix("<end>").unwrap().to_owned();
+    let lines = unterminated.lines().count();
+    let d = error_of(&unterminated);
+    assert!(
+        d.expected
+            .contains("<end> closing the <Material> block opened at line 32"),
+        "{d}"
+    );
+    assert_eq!(d.found, "end of file");
+    assert_eq!(d.line, lines + 1);
+    expect(
+        &with(
+            "  material: 1\n<end>\n\n<Triangle>",
+            "  material: 1\n\n<Triangle>",
+        ),
+        20,
+        1,
+        "<next> or <end> closing the <Sphere> block",
+        "<Triangle>",
+    );
+    expect(
+        &with("  zoom: 100\n", "  zoom: 100\n<next>\n"),
+        12,
+        1,
+        "a scene has one camera",
+        "<next>",
+    );
+    expect(
+        &with("<Light>", "<end>\n<Light>"),
+        27,
+        1,
+        "a block start",
+        "<end>",
+    );
+}
+
+#[test]
+fn numbers_must_be_finite_numbers() {
+    expect(
+        &with("  radius: 1", "  radius: one"),
+        16,
+        11,
+        "a number",
+        "one",
+    );
+    expect(
+        &with("  radius: 1", "  radius: NaN"),
+        16,
+        11,
+        "finite",
+        "NaN",
+    );
+    expect(
+        &with("  radius: 1", "  radius: inf"),
+        16,
+        11,
+        "finite",
+        "inf",
+    );
+    expect(
+        &with("  radius: 1", "  radius: -infinity"),
+        16,
+        11,
+        "finite",
+        "-infinity",
+    );
+    expect(
+        &with("  radius: 1", "  radius: 1e999"),
+        16,
+        11,
+        "magnitude",
+        "1e999",
+    );
+    expect(
+        &with("  radius: 1", "  radius: 1e31"),
+        16,
+        11,
+        "magnitude",
+        "1e31",
+    );
+    expect(
+        &with("  radius: 1", "  radius: "),
+        16,
+        11,
+        "a value for `radius`",
+        "nothing",
+    );
+    expect(
+        &with("  color: 0.5, 0.5, 0.5", "  color: 0.5, 0.5x, 0.5"),
+        17,
+        15,
+        "a number",
+        "0.5x",
+    );
+    expect(
+        &with("  shininess: 10", "  shininess: 10.5"),
+        33,
+        14,
+        "whole number",
+        "10.5",
+    );
+}
+
+#[test]
+fn arity() {
+    expect(
+        &with("  color: 0.5, 0.5, 0.5", "  color: 0.5, 0.5"),
+        17,
+        10,
+        "3 numbers",
+        "2 item(s)",
+    );
+    expect(
+        &with("  color: 0.5, 0.5, 0.5", "  color: 0.5, 0.5, 0.5, 0.5"),
+        17,
+        10,
+        "3 numbers",
+        "4 item(s)",
+    );
+    expect(
+        &with(
+            "  vertices: -5, -1, -5; -5, -1, 5; 5, -1, 5",
+            "  vertices: -5, -1, -5; -5, -1, 5",
+        ),
+        22,
+        13,
+        "3 vertices",
+        "2 group(s)",
+    );
+    expect(
+        &with(
+            "  vertices: -5, -1, -5; -5, -1, 5; 5, -1, 5",
+            "  vertices: -5, -1, -5; -5, -1; 5, -1, 5",
+        ),
+        22,
+        25,
+        "3 numbers",
+        "2 item(s)",
+    );
+}
+
+#[test]
+fn material_numbers() {
+    expect(
+        &with(
+            "  color: 0.5, 0.5, 0.5\n  material: 1",
+            "  color: 0.5, 0.5, 0.5\n  material: 0",
+        ),
+        18,
+        13,
+        "from 1 to 1",
+        "material 0",
+    );
+    expect(
+        &with(
+            "  color: 0.2, 0.3, 0.4\n  material: 1",
+            "  color: 0.2, 0.3, 0.4\n  material: 2",
+        ),
+        24,
+        13,
+        "from 1 to 1",
+        "material 2",
+    );
+}
+
+#[test]
+fn value_ranges() {
+    expect(
+        &with("  radius: 1", "  radius: 0"),
+        16,
+        11,
+        "greater than 0",
+        "radius 0",
+    );
+    expect(
+        &with("  radius: 1", "  radius: -2"),
+        16,
+        11,
+        "greater than 0",
+        "radius -2",
+    );
+    expect(
+        &with("  color: 0.5, 0.5, 0.5", "  color: 0.5, 1.5, 0.5"),
+        17,
+        15,
+        "from 0 to 1",
+        "1.5",
+    );
+    expect(
+        &with("  color: 1, 1, 1", "  color: 1, -1, 1"),
+        29,
+        13,
+        "at least 0",
+        "-1",
+    );
+    expect(
+        &with("  reflection: 0.5", "  reflection: 1.5"),
+        35,
+        15,
+        "from 0 to 1",
+        "1.5",
+    );
+    expect(
+        &with("  transparency: 0", "  transparency: -0.1"),
+        37,
+        17,
+        "from 0 to 1",
+        "-0.1",
+    );
+    expect(
+        &with("  refraction: 1.5", "  refraction: 0"),
+        36,
+        15,
+        "greater than 0",
+        "0",
+    );
+    expect(
+        &with("  specular: 50", "  specular: 101"),
+        34,
+        13,
+        "from 0 to 100",
+        "101",
+    );
+    expect(
+        &with("  zoom: 100", "  zoom: -1"),
+        11,
+        9,
+        "greater than 0",
+        "zoom -1",
+    );
+}
+
+#[test]
+fn camera_vectors() {
+    expect(
+        &with("  direction: 0, 0, -1", "  direction: 0, 0, 0"),
+        8,
+        14,
+        "non-zero `direction`",
+        "zero vector",
+    );
+    expect(
+        &with("  up direction: 0, 1, 0", "  up direction: 0, 1, -0.1"),
+        9,
+        17,
+        "perpendicular to `direction`",
+        "degrees",
+    );
+    expect(
+        &with("  right direction: 1, 0, 0", "  right direction: 1, 1, 0"),
+        10,
+        20,
+        "`right direction` perpendicular to `up direction`",
+        "45.000 degrees",
+    );
+    // Off by a rounding error is fine.
+    assert!(parse_str(
+        &with("  up direction: 0, 1, 0", "  up direction: 0, 1, 0.0005"),
+        "x"
+    )
+    .is_ok());
+}
+
+#[test]
+fn the_camera_is_required_and_single() {
+    let start = VALID.find("<Camera>").unwrap();
+    let end = VALID.find("<Sphere>").unwrap();
+    let without = format!("{}{}", &VALID[..start], &VALID[end..]);
+    let d = error_of(&without);
+    assert!(d.expected.contains("a <Camera> block"), "{d}");
+    let camera = &VALID[start..end];
+    expect(
+        &format!("{VALID}{camera}"),
+        39,
+        1,
+        "one <Camera> block (the first starts at line 6)",
+        "a second <Camera>",
+    );
+}
+
+#[test]
+fn screen_block() {
+    let screen = "<Screen>\n  width: 64\n  height: 48\n  depth: 2\n<end>\n";
+    let parsed = parse_str(&format!("{VALID}{screen}"), "s").unwrap();
+    let s = parsed.scene.screen.unwrap();
+    assert_eq!((s.width, s.height, s.depth), (64, 48, 2));
+    expect(
+        &format!("{VALID}{}", screen.replace("width: 64", "width: 0")),
+        40,
+        10,
+        "`width` from 1 to 16384",
+        "width 0",
+    );
+    expect(
+        &format!("{VALID}{}", screen.replace("depth: 2", "depth: 65")),
+        42,
+        10,
+        "`depth` from 0 to 64",
+        "depth 65",
+    );
+    expect(
+        &format!(
+            "{VALID}{}",
+            screen.replace("width: 64\n  height: 48", "width: 16384\n  height: 16384")
+        ),
+        41,
+        11,
+        "pixels",
+        "268435456",
+    );
+    expect(
+        &format!("{VALID}{screen}{screen}"),
+        44,
+        1,
+        "one <Screen> block",
+        "second",
+    );
+}
+
+#[test]
+fn a_zero_area_triangle_is_a_warning() {
+    let text = with(
+        "-5, -1, -5; -5, -1, 5; 5, -1, 5",
+        "0, 0, 0; 1, 1, 1; 2, 2, 2",
+    );
+    let parsed = parse_str(&text, "w.txt").unwrap();
+    assert_eq!(parsed.warnings.len(), 1);
+    let w = &parsed.warnings[0];
+    assert_eq!((w.line, w.column), (22, 13));
+    assert!(w.found.contains("zero area"), "{w}");
+}
+
+#[test]
+fn columns_count_characters_not_bytes() {
+    expect(
+        &with("  radius: 1", "  radius: ž1"),
+        16,
+        11,
+        "a number",
+        "ž1",
+    );
+    expect(
+        &with("  radius: 1", "  ž: 1"),
+        16,
+        3,
+        "<Sphere> property",
+        "`ž`",
+    );
+}
+
+#[test]
+fn no_input_panics() {
+    // Every prefix of the valid file, and every single-byte deletion, is an error or a
+    // scene: never a panic.
+    for cut in 0..VALID.len() {
+        let _ = parse_str(&VALID[..cut], "p");
+        let mut s = VALID.to_owned();
+        s.remove(cut);
+        let _ = parse_str(&s, "p");
+    }
+}

@@ -1,0 +1,315 @@
+//! The command line: exit codes (0 ok, 2 bad input, 1 runtime failure), messages that
+//! point at the problem, and output files that are written whole or not at all.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn paprsek(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(args)
+        .output()
+        .expect("the paprsek binary runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A fresh folder for one test's files.
+fn scratch() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Nothing but `expected` is left in `dir` (no partial or temporary files).
+fn assert_only(dir: &Path, expected: &[&str]) {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, expected);
+}
+
+fn bad_scene(dir: &Path) -> PathBuf {
+    let path = dir.join("bad.txt");
+    let text = std::fs::read_to_string("scenes/thesis/example.txt")
+        .unwrap()
+        .replace("radius: 50", "radius: fifty");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn time_renders_on_the_cpu_at_700x700() {
+    let dir = scratch();
+    let out = dir.path().join("time.png");
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/time.txt",
+        "--backend",
+        "cpu",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(
+        stdout(&run).contains("700x700, depth 4"),
+        "{}",
+        stdout(&run)
+    );
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (700, 700));
+    assert_only(dir.path(), &["time.png"]);
+}
+
+#[test]
+fn overrides_change_the_resolution() {
+    let dir = scratch();
+    let out = dir.path().join("small.png");
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--depth",
+        "1",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (40, 30));
+}
+
+#[test]
+fn the_default_output_is_named_after_the_scene() {
+    let dir = scratch();
+    let scene = std::fs::canonicalize("scenes/thesis/example.txt").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["render", arg(&scene), "--width", "8", "--height", "6"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert_only(dir.path(), &["example.png"]);
+}
+
+#[test]
+fn a_bad_scene_exits_2_with_file_line_column_and_writes_nothing() {
+    let dir = scratch();
+    let scene = bad_scene(dir.path());
+    let out = dir.path().join("out.png");
+    let run = paprsek(&["render", arg(&scene), "-o", arg(&out)]);
+    assert_eq!(run.status.code(), Some(2));
+    let message = stderr(&run);
+    assert!(
+        message.contains(&format!(
+            "{}:31:11: expected a number, found `fifty`",
+            scene.display()
+        )),
+        "{message}"
+    );
+    assert_only(dir.path(), &["bad.txt"]);
+}
+
+#[test]
+fn a_failed_render_leaves_an_existing_output_untouched() {
+    let dir = scratch();
+    let scene = bad_scene(dir.path());
+    let out = dir.path().join("out.png");
+    std::fs::write(&out, b"previous result").unwrap();
+    let run = paprsek(&["render", arg(&scene), "-o", arg(&out)]);
+    assert_eq!(run.status.code(), Some(2));
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous result");
+    assert_only(dir.path(), &["bad.txt", "out.png"]);
+}
+
+#[test]
+fn a_missing_scene_file_is_bad_input() {
+    let run = paprsek(&["render", "no/such/scene.txt", "-o", "/tmp/never.png"]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        stderr(&run).contains("cannot read no/such/scene.txt"),
+        "{}",
+        stderr(&run)
+    );
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    for args in [
+        &["render", "scenes/thesis/example.txt", "--width", "0"][..],
+        &["render", "scenes/thesis/example.txt", "--width", "wide"],
+        &["render", "scenes/thesis/example.txt", "--depth", "65"],
+        &[
+            "render",
+            "scenes/thesis/example.txt",
+            "--width",
+            "16384",
+            "--height",
+            "16384",
+        ],
+        &["render", "scenes/thesis/example.txt", "--backend", "opengl"],
+        &["render"],
+        &["frobnicate"],
+    ] {
+        let run = paprsek(args);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
+        assert!(!stderr(&run).is_empty(), "{args:?}");
+    }
+}
+
+#[test]
+fn an_unknown_output_format_is_refused_before_rendering() {
+    let dir = scratch();
+    let out = dir.path().join("out.jpg");
+    let run = paprsek(&["render", "scenes/thesis/example.txt", "-o", arg(&out)]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr(&run).contains(".png"), "{}", stderr(&run));
+    assert_only(dir.path(), &[]);
+}
+
+#[test]
+fn the_vulkan_backend_says_plainly_that_it_is_not_there_yet() {
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--backend",
+        "vulkan",
+        "-o",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        stderr(&run).contains("Vulkan backend is not part of this build yet"),
+        "{}",
+        stderr(&run)
+    );
+}
+
+#[test]
+fn an_unwritable_output_is_a_runtime_failure() {
+    let dir = scratch();
+    let out = dir.path().join("missing-folder").join("out.png");
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--width",
+        "8",
+        "--height",
+        "6",
+        "-o",
+        arg(&out),
+    ]);
+    assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+    assert!(stderr(&run).contains("cannot write"), "{}", stderr(&run));
+    assert_only(dir.path(), &[]);
+}
+
+#[test]
+fn check_reports_counts_memory_and_effects() {
+    let run = paprsek(&["check", "scenes/thesis/example.txt"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = stdout(&run);
+    for part in [
+        "objects: 3 (1 spheres, 2 triangles); lights: 1; materials: 2",
+        "800x600, depth 3 (no Screen block: defaults)",
+        "bounds: (-90, -100, -150) to (100, 10, -50)",
+        "effects called for: reflection, refraction, shadows, specular",
+        // SPEC section 2: about 153 MB at 800x600, depth 3.
+        "336 B; 153.8 MiB in all",
+        "15 segments per pixel",
+    ] {
+        assert!(text.contains(part), "{part:?} not in:\n{text}");
+    }
+    // Each extra level adds about 40 MB (SPEC section 2).
+    let deeper = stdout(&paprsek(&[
+        "check",
+        "scenes/thesis/example.txt",
+        "--depth",
+        "4",
+    ]));
+    assert!(deeper.contains("424 B; 194.1 MiB in all"), "{deeper}");
+    let flat = stdout(&paprsek(&[
+        "check",
+        "scenes/thesis/example.txt",
+        "--depth",
+        "0",
+    ]));
+    assert!(
+        flat.contains("effects called for: shadows, specular"),
+        "{flat}"
+    );
+}
+
+#[test]
+fn check_prints_warnings_with_their_position() {
+    let dir = scratch();
+    let path = dir.path().join("flat.txt");
+    let text = std::fs::read_to_string("scenes/thesis/example.txt")
+        .unwrap()
+        .replace(
+            "30, -100, -150; 100, -100, -100; 30, 0, -150",
+            "0, 0, 0; 1, 1, 1; 2, 2, 2",
+        );
+    std::fs::write(&path, text).unwrap();
+    let run = paprsek(&["check", arg(&path)]);
+    assert!(run.status.success());
+    assert!(
+        stderr(&run).contains(&format!("warning: {}:20:13:", path.display())),
+        "{}",
+        stderr(&run)
+    );
+    assert!(stderr(&run).contains("zero area"));
+}
+
+#[test]
+fn check_of_a_bad_scene_exits_2() {
+    let dir = scratch();
+    let run = paprsek(&["check", arg(&bad_scene(dir.path()))]);
+    assert_eq!(run.status.code(), Some(2));
+}
+
+#[test]
+fn generate_writes_the_same_scene_to_a_file_and_to_stdout() {
+    let dir = scratch();
+    let file = dir.path().join("gen.txt");
+    let args = [
+        "scene",
+        "generate",
+        "--objects",
+        "40",
+        "--lights",
+        "2",
+        "--seed",
+        "9",
+    ];
+    let to_file = paprsek(&[&args[..], &["-o", arg(&file)]].concat());
+    assert!(to_file.status.success(), "{}", stderr(&to_file));
+    let to_stdout = paprsek(&args);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), stdout(&to_stdout));
+    let check = paprsek(&["check", arg(&file)]);
+    assert!(stdout(&check).contains("objects: 40"), "{}", stdout(&check));
+    assert!(stdout(&check).contains("lights: 2"));
+    let spheres = paprsek(&[
+        "scene",
+        "generate",
+        "--objects",
+        "30",
+        "--spheres-only",
+        "--lights",
+        "3",
+    ]);
+    assert!(stdout(&spheres).contains("Number of objects: 30"));
+    assert!(!stdout(&spheres).contains("<Triangle>"));
+}

@@ -27,6 +27,26 @@ pub enum Error {
     #[error("the image has {count} NaN or infinite channel values; nothing was written")]
     NonFinite { count: usize },
 
+    /// No Vulkan loader, driver or device, or the validation layer is missing: the message
+    /// names the fix.
+    #[error("{0}")]
+    NoVulkan(String),
+
+    /// A Vulkan call failed.
+    #[error("Vulkan error while {doing}: {result}")]
+    Vulkan {
+        doing: String,
+        result: ash::vk::Result,
+    },
+
+    /// The GPU work could not be done (memory, limits, an internal inconsistency).
+    #[error("GPU: {0}")]
+    Gpu(String),
+
+    /// The Vulkan validation layer reported errors (with PAPRSEK_VALIDATION=1).
+    #[error("the Vulkan validation layer reported {} error(s):\n{}", .0.len(), .0.join("\n"))]
+    Validation(Vec<String>),
+
     /// A request the caller made that cannot be honoured (a bad option value, an output
     /// format that does not exist, a backend that is not available).
     #[error("{0}")]

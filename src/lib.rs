@@ -5,10 +5,13 @@
 //! renderer takes the same `Scene` and gives the same `Image`, so each can be held against
 //! the CPU reference in [`trace`].
 
+pub mod compare;
 pub mod error;
+pub mod gpu;
 pub mod image;
 pub mod scene;
 pub mod trace;
+pub mod vk;
 
 pub use crate::error::{Error, Result};
 pub use crate::image::Image;

@@ -7,9 +7,11 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use paprsek::gpu::{FrameProfile, GpuRenderer};
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
-use paprsek::{Error, Result};
+use paprsek::vk::{ContextOptions, DeviceInfo};
+use paprsek::Result;
 
 #[derive(Parser)]
 #[command(
@@ -26,6 +28,8 @@ struct Cli {
 enum Command {
     /// Render a scene file to an image.
     Render(RenderArgs),
+    /// List the Vulkan devices with what paprsek needs to know of them.
+    Devices,
     /// Validate a scene file and report what rendering it involves.
     Check {
         /// The scene file.
@@ -62,8 +66,11 @@ struct RenderArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Which renderer to use.
-    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+    #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
     backend: Backend,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
     #[command(flatten)]
     overrides: OverrideArgs,
 }
@@ -121,6 +128,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(&args),
+        Command::Devices => devices(),
         Command::Check { scene, overrides } => check(&scene, &overrides.get()),
         Command::Scene {
             action: SceneCommand::Generate(args),
@@ -151,27 +159,99 @@ fn render(args: &RenderArgs) -> Result<()> {
     };
     // Refuse an unknown output format before spending time on the render.
     paprsek::image::ImageFormat::from_path(&output)?;
-    if args.backend == Backend::Vulkan {
-        return Err(Error::Invalid(
-            "the Vulkan backend is not part of this build yet; use --backend cpu".into(),
-        ));
-    }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let start = Instant::now();
-    let image = paprsek::trace::render(&scene, &settings);
-    let elapsed = start.elapsed();
+    let image = match args.backend {
+        Backend::Cpu => {
+            let image = paprsek::trace::render(&scene, &settings);
+            println!(
+                "backend: cpu (f64 reference, {} threads)",
+                rayon::current_num_threads()
+            );
+            println!("render time {:.3} s", start.elapsed().as_secs_f64());
+            image
+        }
+        Backend::Vulkan => {
+            let options = ContextOptions::from_env(args.device.clone());
+            let mut renderer = GpuRenderer::new(&options)?;
+            let (image, profile) = renderer.render(&scene, &settings)?;
+            print_gpu_frame(renderer.device(), &profile);
+            image
+        }
+    };
     image.save(&output)?;
     println!(
-        "{}: {}x{}, depth {}, backend cpu (f64 reference, {} threads)",
+        "{}: {}x{}, depth {}",
         args.scene.display(),
         settings.width,
         settings.height,
-        settings.depth,
-        rayon::current_num_threads()
+        settings.depth
     );
-    println!("render time {:.3} s", elapsed.as_secs_f64());
     println!("wrote {}", output.display());
+    Ok(())
+}
+
+fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
+    println!(
+        "backend: vulkan, thesis schedule; device {} ({}), driver {}",
+        device.name, device.kind, profile.driver
+    );
+    if profile.tiles.tiles > 1 {
+        println!(
+            "stacks: {} tiles of {} pixels ({:.1} MiB of stacks each)",
+            profile.tiles.tiles,
+            profile.tiles.tile_pixels,
+            profile.tiles.stack_bytes() as f64 / (1024.0 * 1024.0)
+        );
+    }
+    match profile.frame_ms {
+        Some(frame) => {
+            println!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)");
+            let shares: Vec<String> = profile
+                .kernel_totals()
+                .into_iter()
+                .map(|(name, total, launches)| {
+                    format!("{name} {:.1}% ({launches} launches)", 100.0 * total / frame)
+                })
+                .collect();
+            println!("kernels: {}", shares.join(", "));
+        }
+        None => println!("frame time unavailable: this device's queue has no timestamps"),
+    }
+}
+
+fn devices() -> Result<()> {
+    for d in paprsek::vk::list_devices()? {
+        println!("{}: {} ({})", d.index, d.name, d.kind);
+        println!(
+            "   driver {} {} (version {:#x}), Vulkan {}",
+            d.driver_name,
+            d.driver_info,
+            d.driver_version,
+            d.api_string()
+        );
+        if d.has_timestamps() {
+            println!(
+                "   timestamps: {} valid bits, period {} ns",
+                d.timestamp_valid_bits, d.timestamp_period
+            );
+        } else {
+            println!("   timestamps: not supported on the compute queue");
+        }
+        println!(
+            "   float64: {}; maxStorageBufferRange {} bytes",
+            if d.float64 { "yes" } else { "no" },
+            d.max_storage_buffer_range
+        );
+        for (i, (size, local)) in d.heaps.iter().enumerate() {
+            println!(
+                "   heap {i}: {:.1} MiB{}",
+                *size as f64 / (1024.0 * 1024.0),
+                if *local { ", device-local" } else { "" }
+            );
+        }
+    }
     Ok(())
 }
 

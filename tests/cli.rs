@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// Runs the binary with the validation layer on, as the whole suite does.
 fn paprsek(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_paprsek"))
         .args(args)
+        .env("PAPRSEK_VALIDATION", "1")
         .output()
         .expect("the paprsek binary runs")
 }
@@ -96,7 +98,16 @@ fn the_default_output_is_named_after_the_scene() {
     let dir = scratch();
     let scene = std::fs::canonicalize("scenes/thesis/example.txt").unwrap();
     let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(["render", arg(&scene), "--width", "8", "--height", "6"])
+        .args([
+            "render",
+            arg(&scene),
+            "--backend",
+            "cpu",
+            "--width",
+            "8",
+            "--height",
+            "6",
+        ])
         .current_dir(dir.path())
         .output()
         .unwrap();
@@ -180,21 +191,88 @@ fn an_unknown_output_format_is_refused_before_rendering() {
 }
 
 #[test]
-fn the_vulkan_backend_says_plainly_that_it_is_not_there_yet() {
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn vulkan_is_the_default_backend_and_reports_frame_time_and_device() {
+    let dir = scratch();
+    let out = dir.path().join("gpu.png");
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/time.txt",
+        "--width",
+        "70",
+        "--height",
+        "70",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = stdout(&run);
+    assert!(
+        text.contains("backend: vulkan, thesis schedule; device "),
+        "{text}"
+    );
+    assert!(
+        text.contains("frame time") && text.contains("find_intersection"),
+        "{text}"
+    );
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (70, 70));
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn devices_lists_what_the_renderer_needs_to_know() {
+    let run = paprsek(&["devices"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = stdout(&run);
+    for part in [
+        "0: ",
+        "driver ",
+        "Vulkan 1.",
+        "timestamps",
+        "float64",
+        "heap 0",
+    ] {
+        assert!(text.contains(part), "{part:?} not in:\n{text}");
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn an_unknown_device_is_bad_input() {
     let run = paprsek(&[
         "render",
         "scenes/thesis/example.txt",
-        "--backend",
-        "vulkan",
+        "--device",
+        "no-such-gpu",
         "-o",
         "/tmp/never.png",
     ]);
     assert_eq!(run.status.code(), Some(2));
     assert!(
-        stderr(&run).contains("Vulkan backend is not part of this build yet"),
+        stderr(&run).contains("no Vulkan device matches `no-such-gpu`"),
         "{}",
         stderr(&run)
     );
+}
+
+#[test]
+fn no_vulkan_driver_is_a_clear_runtime_failure() {
+    let dir = scratch();
+    let out = dir.path().join("out.png");
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["render", "scenes/thesis/example.txt", "-o", arg(&out)])
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("mesa-vulkan-drivers"),
+        "{}",
+        stderr(&run)
+    );
+    assert_only(dir.path(), &[]);
 }
 
 #[test]

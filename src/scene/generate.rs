@@ -104,7 +104,9 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
     if with_floor {
         let floor_color = DVec3::new(0.75, 0.75, 0.7);
         if options.spheres_only {
-            let radius = 1e4;
+            // Large enough to look flat, small enough for float32: with 1e4 the surface
+            // is only known to ~1e-3 on the GPU, and shadow rays start inside it (acne).
+            let radius = 1e3;
             scene.spheres.push(Sphere {
                 center: DVec3::new(0.0, -radius, 0.0),
                 radius,

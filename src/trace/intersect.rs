@@ -6,6 +6,14 @@ use glam::DVec3;
 use super::optics::Ray;
 use crate::scene::Triangle;
 
+/// Squared distance from the centre to the ray's line, the thesis's `D^2 = Vs - tc^2`,
+/// evaluated as `|V - tc Rd|^2`, which does not cancel when the sphere is large against
+/// its distance (it matters in float32 on the GPU; the CPU uses the same form so that both
+/// compute the same thing).
+fn line_distance2(v: DVec3, direction: DVec3, tc: f64) -> f64 {
+    (v - tc * direction).length_squared()
+}
+
 /// The thesis's sphere test: nearest `t > 0`, the far root when the origin is inside.
 pub fn sphere_nearest(ray: &Ray, center: DVec3, radius: f64) -> Option<f64> {
     let v = center - ray.origin;
@@ -16,7 +24,7 @@ pub fn sphere_nearest(ray: &Ray, center: DVec3, radius: f64) -> Option<f64> {
     if !inside && tc < 0.0 {
         return None;
     }
-    let ts2 = r2 - vs + tc * tc;
+    let ts2 = r2 - line_distance2(v, ray.direction, tc);
     if ts2 < 0.0 {
         return None;
     }
@@ -29,7 +37,7 @@ pub fn sphere_nearest(ray: &Ray, center: DVec3, radius: f64) -> Option<f64> {
 pub fn sphere_crossings(ray: &Ray, center: DVec3, radius: f64, reach: f64) -> u32 {
     let v = center - ray.origin;
     let tc = v.dot(ray.direction);
-    let ts2 = radius * radius - v.dot(v) + tc * tc;
+    let ts2 = radius * radius - line_distance2(v, ray.direction, tc);
     if ts2 < 0.0 {
         return 0;
     }

@@ -91,7 +91,7 @@ impl<'a> Tracer<'a> {
             if m.reflected_weight() > 0.0 {
                 let reflected = Ray {
                     origin: hit.point + step * facing,
-                    direction: reflect(ray.direction, facing),
+                    direction: reflect(ray.direction, facing).normalize(),
                 };
                 color += m.reflected_weight() * self.trace(&reflected, level + 1);
             }
@@ -107,11 +107,11 @@ impl<'a> Tracer<'a> {
                 let continued = match refract(ray.direction, facing, eta) {
                     Some(direction) => Ray {
                         origin: hit.point - step * facing,
-                        direction,
+                        direction: direction.normalize(),
                     },
                     None => Ray {
                         origin: hit.point + step * facing,
-                        direction: reflect(ray.direction, facing),
+                        direction: reflect(ray.direction, facing).normalize(),
                     },
                 };
                 color += m.refracted_weight() * self.trace(&continued, level + 1);
@@ -211,7 +211,7 @@ impl<'a> Tracer<'a> {
             let s = &scene.spheres[index];
             Hit {
                 point,
-                normal: (point - s.center) / s.radius,
+                normal: (point - s.center).normalize(),
                 color: s.color,
                 material: scene.materials[s.material],
             }

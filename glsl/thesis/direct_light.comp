@@ -1,0 +1,31 @@
+// Thesis step 3, kernel directLight: the colour the lights give the hit in the given slot
+// (ambient, diffuse and specular with hard shadows; no reflection or refraction), pushed
+// on the colour stack with the node's weight. A leaf (at the depth limit) pushes its
+// final, weighted colour at once.
+// Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`.
+#version 450
+#extension GL_GOOGLE_include_directive : require
+layout(local_size_x = 64) in;
+#include "../common/layout.glsl"
+#include "../common/shading.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= step.tile_pixels) return;
+    Node n = nodes[node_index(step.slot, i)];
+    float weight = n.origin_weight.w;
+    int object = n.object;
+    vec3 local = frame.constants.yzw;  // background
+    if (object >= 0) {
+        vec3 direction = n.direction_t.xyz;
+        vec3 p = n.origin_weight.xyz + n.direction_t.w * direction;
+        vec3 normal = n.normal;
+        vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
+        local = local_color(p, facing, direction, surface_of(object));
+    } else if (weight == 0.0) {
+        local = vec3(0.0);
+    }
+    colors[color_index(step.color_pos, i)] = step.leaf != 0u
+        ? vec4(weight * local, weight)
+        : vec4(local, weight);
+}

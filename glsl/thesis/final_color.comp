@@ -1,0 +1,13 @@
+// Thesis kernel finalColor: the primary rays' final colours, from the bottom of the colour
+// stack to the tile's frame buffer (linear RGBA float).
+// Reads: colour-stack entry 0. Writes: frame buffer.
+#version 450
+#extension GL_GOOGLE_include_directive : require
+layout(local_size_x = 64) in;
+#include "../common/layout.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= step.tile_pixels) return;
+    pixels[i] = vec4(colors[color_index(0u, i)].rgb, 1.0);
+}

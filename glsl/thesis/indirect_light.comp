@@ -1,0 +1,17 @@
+// Thesis step 6 (one node), kernel indirectLight: once both children of a node have
+// final colours, the node's final colour is its weight times (direct light + reflected
+// + refracted). The three entries at color_pos, +1, +2 become one at color_pos.
+// Reads and writes: colour-stack entries `step.color_pos` .. `step.color_pos + 2`.
+#version 450
+#extension GL_GOOGLE_include_directive : require
+layout(local_size_x = 64) in;
+#include "../common/layout.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= step.tile_pixels) return;
+    vec4 own = colors[color_index(step.color_pos, i)];
+    vec3 reflected = colors[color_index(step.color_pos + 1u, i)].rgb;
+    vec3 refracted = colors[color_index(step.color_pos + 2u, i)].rgb;
+    colors[color_index(step.color_pos, i)] = vec4(own.w * (own.rgb + reflected + refracted), own.w);
+}

@@ -1,0 +1,203 @@
+//! The thesis's preorder walk of the full ray tree (SPEC section 2, Table 5.1), as the list
+//! of kernel launches the host records: the thesis's `startRender`.
+//!
+//! Every pixel's tree is the same full binary tree of depth `d`, so the stack positions of
+//! each step are known on the host and travel as push constants: no per-pixel stack
+//! pointers. A node whose ray sits in hit-stack slot `s` sends its reflected child to slot
+//! `s + 1` and its refracted child to slot `s` (replacing it), so slots never exceed the
+//! level and `d + 1` slots suffice. Each node pushes one colour entry; when both subtrees
+//! have left their final colour on top, `indirect_light` folds the three into one. The
+//! colour stack then never holds more than `2 d + 1` entries.
+
+/// The six kernels, named as in the thesis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ThesisKernel {
+    PrimRays,
+    FindIntersection,
+    DirectLight,
+    ContinueRay,
+    IndirectLight,
+    FinalColor,
+}
+
+impl ThesisKernel {
+    pub const ALL: [ThesisKernel; 6] = [
+        ThesisKernel::PrimRays,
+        ThesisKernel::FindIntersection,
+        ThesisKernel::DirectLight,
+        ThesisKernel::ContinueRay,
+        ThesisKernel::IndirectLight,
+        ThesisKernel::FinalColor,
+    ];
+
+    /// The name of the kernel file under `glsl/thesis/`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ThesisKernel::PrimRays => "prim_rays",
+            ThesisKernel::FindIntersection => "find_intersection",
+            ThesisKernel::DirectLight => "direct_light",
+            ThesisKernel::ContinueRay => "continue_ray",
+            ThesisKernel::IndirectLight => "indirect_light",
+            ThesisKernel::FinalColor => "final_color",
+        }
+    }
+}
+
+/// One kernel launch of the walk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Launch {
+    pub kernel: ThesisKernel,
+    /// Tree level of the node (0 = primary ray).
+    pub level: u32,
+    /// Hit-stack slot of the node's ray.
+    pub slot: u32,
+    /// Colour-stack position the launch writes (or, for indirect_light, folds into).
+    pub color_pos: u32,
+    /// The node is at the depth limit.
+    pub leaf: bool,
+}
+
+/// Every launch for one tile at `depth`, in order.
+pub fn thesis_walk(depth: u32) -> Vec<Launch> {
+    let mut launches = Vec::new();
+    let launch = |kernel, level, slot, color_pos, leaf| Launch {
+        kernel,
+        level,
+        slot,
+        color_pos,
+        leaf,
+    };
+    launches.push(launch(ThesisKernel::PrimRays, 0, 0, 0, false));
+    let mut top = 0;
+    visit(depth, 0, 0, &mut top, &mut launches);
+    launches.push(launch(ThesisKernel::FinalColor, 0, 0, 0, false));
+    launches
+}
+
+fn visit(depth: u32, level: u32, slot: u32, top: &mut u32, out: &mut Vec<Launch>) {
+    let leaf = level == depth;
+    let pos = *top;
+    let at = |kernel| Launch {
+        kernel,
+        level,
+        slot,
+        color_pos: pos,
+        leaf,
+    };
+    out.push(at(ThesisKernel::FindIntersection));
+    out.push(at(ThesisKernel::DirectLight));
+    *top += 1;
+    if leaf {
+        return;
+    }
+    out.push(at(ThesisKernel::ContinueRay));
+    visit(depth, level + 1, slot + 1, top, out); // reflected subtree first
+    visit(depth, level + 1, slot, top, out); // then the refracted one
+    out.push(at(ThesisKernel::IndirectLight));
+    *top = pos + 1;
+}
+
+/// How many times the walk launches `kernel` per tile at `depth`.
+pub fn launches_per_tile(kernel: ThesisKernel, depth: u32) -> u64 {
+    let nodes = (2u64 << depth) - 1;
+    let inner = (1u64 << depth) - 1;
+    match kernel {
+        ThesisKernel::PrimRays | ThesisKernel::FinalColor => 1,
+        ThesisKernel::FindIntersection | ThesisKernel::DirectLight => nodes,
+        ThesisKernel::ContinueRay | ThesisKernel::IndirectLight => inner,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn launch_counts_are_those_of_the_full_tree() {
+        for depth in 0..=8 {
+            let walk = thesis_walk(depth);
+            for kernel in ThesisKernel::ALL {
+                let n = walk.iter().filter(|l| l.kernel == kernel).count() as u64;
+                assert_eq!(
+                    n,
+                    launches_per_tile(kernel, depth),
+                    "{kernel:?} at depth {depth}"
+                );
+            }
+            // find_intersection runs 2^(d+1) - 1 times.
+            assert_eq!(
+                launches_per_tile(ThesisKernel::FindIntersection, depth),
+                (1 << (depth + 1)) - 1
+            );
+        }
+    }
+
+    #[test]
+    fn stacks_stay_within_the_thesis_sizes() {
+        for depth in 0..=10 {
+            let walk = thesis_walk(depth);
+            let max_slot = walk
+                .iter()
+                .map(|l| l.slot + u32::from(l.kernel == ThesisKernel::ContinueRay))
+                .max()
+                .unwrap();
+            assert!(max_slot <= depth, "hit stack: depth + 1 slots");
+            let max_color = walk
+                .iter()
+                .map(|l| {
+                    l.color_pos
+                        + if l.kernel == ThesisKernel::IndirectLight {
+                            2
+                        } else {
+                            0
+                        }
+                })
+                .max()
+                .unwrap();
+            assert!(max_color <= 2 * depth, "colour stack: 2 depth + 1 entries");
+            if depth > 0 {
+                assert_eq!(max_color, 2 * depth, "the bound is reached");
+            }
+        }
+    }
+
+    /// Runs the walk on a symbolic stack: each entry records which tree node's final colour
+    /// it holds, so the test sees that every node folds exactly its own two children.
+    #[test]
+    fn the_walk_folds_each_node_with_its_own_children() {
+        let depth = 4;
+        // A node is named by its path: 'l' reflected, 'r' refracted.
+        let mut slots: Vec<String> = vec![String::new(); depth as usize + 1];
+        let mut colors: Vec<String> = vec![String::new(); 2 * depth as usize + 1];
+        let mut finals = Vec::new();
+        for l in thesis_walk(depth) {
+            let (s, p) = (l.slot as usize, l.color_pos as usize);
+            match l.kernel {
+                ThesisKernel::PrimRays => slots[0] = "root".into(),
+                ThesisKernel::FindIntersection => {}
+                ThesisKernel::DirectLight => colors[p] = format!("direct({})", slots[s]),
+                ThesisKernel::ContinueRay => {
+                    let parent = slots[s].clone();
+                    slots[s + 1] = format!("{parent}l");
+                    slots[s] = format!("{parent}r");
+                }
+                ThesisKernel::IndirectLight => {
+                    let own = colors[p].clone();
+                    let node = own
+                        .trim_start_matches("direct(")
+                        .trim_end_matches(')')
+                        .to_owned();
+                    assert_eq!(colors[p + 1], format!("final({node}l)"));
+                    assert_eq!(colors[p + 2], format!("final({node}r)"));
+                    colors[p] = format!("final({node})");
+                    finals.push(node);
+                }
+                ThesisKernel::FinalColor => assert_eq!(colors[0], "final(root)"),
+            }
+            if l.kernel == ThesisKernel::DirectLight && l.leaf {
+                colors[p] = format!("final({})", slots[s]);
+            }
+        }
+        assert_eq!(finals.len(), (1 << depth) - 1);
+    }
+}

@@ -1,0 +1,125 @@
+//! Buffers whose memory comes from gpu-allocator, each allocation named.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::check;
+use super::context::{Context, Shared};
+use crate::{Error, Result};
+
+/// What buffer to make.
+#[derive(Debug, Clone, Copy)]
+pub struct BufferDesc<'a> {
+    /// Names the allocation in leak reports and errors.
+    pub name: &'a str,
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    /// `GpuOnly` for device-local data, `CpuToGpu` for staging, `GpuToCpu` for readback.
+    pub location: MemoryLocation,
+}
+
+/// A buffer and its memory; both are freed on drop.
+pub struct Buffer {
+    shared: Arc<Shared>,
+    pub raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    /// Bytes requested (Vulkan forbids empty buffers, so at least 16).
+    pub size: u64,
+    name: String,
+}
+
+impl Buffer {
+    pub fn new(ctx: &Context, desc: &BufferDesc<'_>) -> Result<Buffer> {
+        let device = ctx.device();
+        let size = desc.size.max(16);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: a valid create info on a live device.
+        let raw = check(unsafe { device.create_buffer(&info, None) }, desc.name)?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
+        let allocated = ctx
+            .shared
+            .allocator
+            .lock()
+            .map_err(|_| Error::Gpu("the allocator lock is poisoned".into()))?
+            .allocate(&AllocationCreateDesc {
+                name: desc.name,
+                requirements,
+                location: desc.location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
+        let allocation = match allocated {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the buffer has no memory bound and is not in use.
+                unsafe { device.destroy_buffer(raw, None) };
+                return Err(Error::Gpu(format!(
+                    "allocating {} bytes for `{}`: {e}",
+                    size, desc.name
+                )));
+            }
+        };
+        let buffer = Buffer {
+            shared: ctx.shared.clone(),
+            raw,
+            allocation: Some(allocation),
+            size,
+            name: desc.name.to_owned(),
+        };
+        let memory = buffer.allocation.as_ref().expect("just set");
+        // SAFETY: the allocation meets the buffer's requirements and is unbound.
+        check(
+            unsafe { device.bind_buffer_memory(raw, memory.memory(), memory.offset()) },
+            desc.name,
+        )?;
+        Ok(buffer)
+    }
+
+    /// Copies `data` to the start of a host-visible buffer.
+    pub fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<()> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let name = self.name.clone();
+        let mapped = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| Error::Gpu(format!("`{name}` is not host-visible")))?;
+        if bytes.len() > mapped.len() {
+            return Err(Error::Gpu(format!(
+                "{} bytes do not fit `{name}` ({} bytes)",
+                bytes.len(),
+                mapped.len()
+            )));
+        }
+        mapped[..bytes.len()].copy_from_slice(bytes);
+        Ok(())
+    }
+
+    /// The contents of a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..self.size as usize])
+            .ok_or_else(|| Error::Gpu(format!("`{}` is not host-visible", self.name)))
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        if let Some(allocation) = self.allocation.take() {
+            if let Ok(mut allocator) = self.shared.allocator.lock() {
+                let _ = allocator.free(allocation);
+            }
+        }
+        // SAFETY: the owner waited for the GPU work that used this buffer to finish.
+        unsafe { self.shared.device.destroy_buffer(self.raw, None) };
+    }
+}

@@ -1,0 +1,468 @@
+//! Instance, device choice, the compute queue, the allocator, and the validation layer.
+
+use std::ffi::{c_void, CStr};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::check;
+use crate::{Error, Result};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+const INSTALL_HINT: &str = "install the Vulkan loader and a driver, for example \
+     `sudo apt-get install libvulkan1 mesa-vulkan-drivers` (lavapipe runs on any CPU)";
+
+/// How to open the device.
+#[derive(Debug, Clone, Default)]
+pub struct ContextOptions {
+    /// A device index (as `paprsek devices` lists them) or a case-insensitive part of its
+    /// name. `None`: prefer discrete, then integrated, then virtual, then CPU devices.
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer; its errors fail the work that caused them.
+    pub validation: bool,
+}
+
+impl ContextOptions {
+    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on).
+    pub fn from_env(device: Option<String>) -> Self {
+        ContextOptions {
+            device,
+            validation: std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1"),
+        }
+    }
+}
+
+/// What a device is and can do, as far as paprsek cares.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    /// "discrete GPU", "integrated GPU", "virtual GPU", "CPU" or "other".
+    pub kind: &'static str,
+    pub driver_name: String,
+    pub driver_info: String,
+    pub driver_version: u32,
+    pub api_version: u32,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period: f32,
+    /// Valid bits of the compute queue's timestamps; 0 means no timestamps.
+    pub timestamp_valid_bits: u32,
+    pub float64: bool,
+    /// (size in bytes, device-local) of every memory heap.
+    pub heaps: Vec<(u64, bool)>,
+    pub max_storage_buffer_range: u32,
+    pub max_workgroup_count_x: u32,
+    /// Index of a queue family with compute.
+    queue_family: Option<u32>,
+    kind_rank: u32,
+}
+
+impl DeviceInfo {
+    /// `major.minor.patch` of the Vulkan version the device supports.
+    pub fn api_string(&self) -> String {
+        let v = self.api_version;
+        format!(
+            "{}.{}.{}",
+            vk::api_version_major(v),
+            vk::api_version_minor(v),
+            vk::api_version_patch(v)
+        )
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamp_valid_bits > 0
+    }
+
+    /// Largest device-local heap.
+    pub fn device_local_bytes(&self) -> u64 {
+        self.heaps
+            .iter()
+            .filter(|h| h.1)
+            .map(|h| h.0)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Collects validation-layer messages; errors are handed to whoever asks next.
+#[derive(Default)]
+struct ValidationLog {
+    errors: Mutex<Vec<String>>,
+}
+
+/// What every Vulkan object needs to destroy itself: shared by the context and the
+/// objects made from it, destroyed when the last of them is gone.
+pub(crate) struct Shared {
+    _entry: ash::Entry,
+    instance: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    pub(crate) device: ash::Device,
+    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    validation: Option<Box<ValidationLog>>,
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        // SAFETY: every object made from this device holds an Arc to `Shared`, so none is
+        // left; the device is idle once the wait returns.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            if let Ok(allocator) = self.allocator.lock() {
+                let report = allocator.generate_report();
+                for leak in &report.allocations {
+                    eprintln!(
+                        "paprsek: GPU memory leak: `{}` ({} bytes)",
+                        leak.name, leak.size
+                    );
+                }
+            }
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some((utils, messenger)) = self.debug.take() {
+                utils.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// An open device with one compute queue.
+pub struct Context {
+    pub(crate) shared: Arc<Shared>,
+    pub info: DeviceInfo,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+}
+
+unsafe extern "system" fn on_validation_message(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the layer passes valid callback data; `user` is the ValidationLog that the
+    // messenger was created with, which outlives the messenger.
+    let message = unsafe {
+        data.as_ref()
+            .and_then(|d| d.message_as_c_str())
+            .map(|m| m.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        // SAFETY: see above.
+        if let Some(log) = unsafe { (user as *const ValidationLog).as_ref() } {
+            if let Ok(mut errors) = log.errors.lock() {
+                errors.push(message);
+            }
+        }
+    } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
+        eprintln!("vulkan validation warning: {message}");
+    }
+    vk::FALSE
+}
+
+fn load_entry() -> Result<ash::Entry> {
+    // SAFETY: loading the system's Vulkan loader library; nothing else is run.
+    unsafe { ash::Entry::load() }.map_err(|e| {
+        Error::NoVulkan(format!(
+            "cannot load the Vulkan loader ({e}); {INSTALL_HINT}"
+        ))
+    })
+}
+
+fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance> {
+    let app = vk::ApplicationInfo::default()
+        .application_name(c"paprsek")
+        .api_version(vk::API_VERSION_1_2);
+    let mut layers = Vec::new();
+    let mut extensions = Vec::new();
+    if validation {
+        // SAFETY: a plain query of the loader.
+        let available = check(
+            unsafe { entry.enumerate_instance_layer_properties() },
+            "listing Vulkan layers",
+        )?;
+        let present = available
+            .iter()
+            .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+        if !present {
+            return Err(Error::NoVulkan(
+                "PAPRSEK_VALIDATION=1 asks for VK_LAYER_KHRONOS_validation, which is not \
+                 installed (`sudo apt-get install vulkan-validationlayers`)"
+                    .into(),
+            ));
+        }
+        layers.push(VALIDATION_LAYER.as_ptr());
+        extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    let info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&extensions);
+    // SAFETY: `info` and everything it points to live until the call returns.
+    unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
+        vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+            Error::NoVulkan(format!("no Vulkan driver was found; {INSTALL_HINT}"))
+        }
+        result => Error::Vulkan {
+            doing: "creating the Vulkan instance".into(),
+            result,
+        },
+    })
+}
+
+fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
+    // SAFETY: plain queries of a physical device enumerated from this instance.
+    unsafe {
+        let props = instance.get_physical_device_properties(pd);
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        if props.api_version >= vk::API_VERSION_1_2 {
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+            instance.get_physical_device_properties2(pd, &mut props2);
+        }
+        let driver_name = driver
+            .driver_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let driver_info = driver
+            .driver_info_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let features = instance.get_physical_device_features(pd);
+        let memory = instance.get_physical_device_memory_properties(pd);
+        let heaps = memory
+            .memory_heaps_as_slice()
+            .iter()
+            .map(|h| (h.size, h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL)))
+            .collect();
+        let families = instance.get_physical_device_queue_family_properties(pd);
+        let compute = families
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE));
+        let (kind, kind_rank) = match props.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete GPU", 0),
+            vk::PhysicalDeviceType::INTEGRATED_GPU => ("integrated GPU", 1),
+            vk::PhysicalDeviceType::VIRTUAL_GPU => ("virtual GPU", 2),
+            vk::PhysicalDeviceType::CPU => ("CPU", 3),
+            _ => ("other", 4),
+        };
+        DeviceInfo {
+            index,
+            name: props
+                .device_name_as_c_str()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            kind,
+            driver_name,
+            driver_info,
+            driver_version: props.driver_version,
+            api_version: props.api_version,
+            timestamp_period: props.limits.timestamp_period,
+            timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
+            float64: features.shader_float64 == vk::TRUE,
+            heaps,
+            max_storage_buffer_range: props.limits.max_storage_buffer_range,
+            max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
+            queue_family: compute.map(|i| i as u32),
+            kind_rank,
+        }
+    }
+}
+
+fn enumerate(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>> {
+    // SAFETY: a plain query of the instance.
+    let devices = check(
+        unsafe { instance.enumerate_physical_devices() },
+        "listing Vulkan devices",
+    )?;
+    Ok(devices
+        .into_iter()
+        .enumerate()
+        .map(|(i, pd)| (pd, describe(instance, i, pd)))
+        .collect())
+}
+
+/// Every Vulkan device on this machine.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    let entry = load_entry()?;
+    let instance = create_instance(&entry, false)?;
+    let devices = enumerate(&instance);
+    // SAFETY: nothing was created from the instance.
+    unsafe { instance.destroy_instance(None) };
+    Ok(devices?.into_iter().map(|(_, info)| info).collect())
+}
+
+fn choose(
+    devices: Vec<(vk::PhysicalDevice, DeviceInfo)>,
+    wanted: Option<&str>,
+) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
+    let names = devices
+        .iter()
+        .map(|(_, d)| format!("{}: {}", d.index, d.name))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let usable: Vec<_> = devices
+        .into_iter()
+        .filter(|(_, d)| d.queue_family.is_some())
+        .collect();
+    if usable.is_empty() {
+        return Err(Error::NoVulkan(format!(
+            "no Vulkan device with a compute queue was found; {INSTALL_HINT}"
+        )));
+    }
+    let found = match wanted {
+        None => usable
+            .into_iter()
+            .min_by_key(|(_, d)| (d.kind_rank, d.index)),
+        Some(w) => match w.parse::<usize>() {
+            Ok(index) => usable.into_iter().find(|(_, d)| d.index == index),
+            Err(_) => {
+                let w = w.to_lowercase();
+                usable
+                    .into_iter()
+                    .find(|(_, d)| d.name.to_lowercase().contains(&w))
+            }
+        },
+    };
+    found.ok_or_else(|| {
+        Error::Invalid(format!(
+            "no Vulkan device matches `{}`; the devices are {names}",
+            wanted.unwrap_or_default()
+        ))
+    })
+}
+
+impl Context {
+    pub fn new(options: &ContextOptions) -> Result<Context> {
+        let entry = load_entry()?;
+        let instance = create_instance(&entry, options.validation)?;
+        // From here on, `Shared` is built step by step; on an error the partly made
+        // objects are destroyed by hand.
+        let fail = |instance: &ash::Instance, e: Error| {
+            // SAFETY: nothing else was created from the instance yet.
+            unsafe { instance.destroy_instance(None) };
+            e
+        };
+        let (physical, info) = enumerate(&instance)
+            .and_then(|d| choose(d, options.device.as_deref()))
+            .map_err(|e| fail(&instance, e))?;
+        let queue_family = info.queue_family.expect("chosen devices have compute");
+
+        let validation = options.validation.then(Box::<ValidationLog>::default);
+        let debug = match &validation {
+            Some(log) => {
+                let utils = ash::ext::debug_utils::Instance::new(&entry, &instance);
+                let create = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                    .message_severity(
+                        vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                            | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+                    )
+                    .message_type(
+                        vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                            | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                            | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                    )
+                    .pfn_user_callback(Some(on_validation_message))
+                    .user_data(&**log as *const ValidationLog as *mut c_void);
+                // SAFETY: the log is boxed and kept in `Shared`, after the messenger dies.
+                let messenger = unsafe { utils.create_debug_utils_messenger(&create, None) }
+                    .map_err(|result| {
+                        fail(
+                            &instance,
+                            Error::Vulkan {
+                                doing: "creating the validation messenger".into(),
+                                result,
+                            },
+                        )
+                    })?;
+                Some((utils, messenger))
+            }
+            None => None,
+        };
+
+        let priorities = [1.0];
+        let queue_info = vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities);
+        let device_info =
+            vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
+        // SAFETY: `physical` comes from this instance; the infos live through the call.
+        let device = unsafe { instance.create_device(physical, &device_info, None) };
+        let device = match device {
+            Ok(d) => d,
+            Err(result) => {
+                // SAFETY: only the messenger was made from the instance.
+                unsafe {
+                    if let Some((utils, messenger)) = &debug {
+                        utils.destroy_debug_utils_messenger(*messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+                return Err(Error::Vulkan {
+                    doing: "creating the Vulkan device".into(),
+                    result,
+                });
+            }
+        };
+        // SAFETY: the queue family was requested with one queue.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: nothing was made from the device; tear down in reverse order.
+                unsafe {
+                    device.destroy_device(None);
+                    if let Some((utils, messenger)) = &debug {
+                        utils.destroy_debug_utils_messenger(*messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+                return Err(Error::Gpu(format!("creating the memory allocator: {e}")));
+            }
+        };
+        let shared = Shared {
+            _entry: entry,
+            instance,
+            debug,
+            device,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            validation,
+        };
+        Ok(Context {
+            shared: Arc::new(shared),
+            info,
+            queue,
+            queue_family,
+        })
+    }
+
+    pub(crate) fn device(&self) -> &ash::Device {
+        &self.shared.device
+    }
+
+    /// Validation errors reported since the last call (empty when validation is off).
+    pub fn take_validation_errors(&self) -> Vec<String> {
+        match &self.shared.validation {
+            Some(log) => log
+                .errors
+                .lock()
+                .map(|mut e| std::mem::take(&mut *e))
+                .unwrap_or_default(),
+            None => Vec::new(),
+        }
+    }
+
+    pub fn validation_enabled(&self) -> bool {
+        self.shared.validation.is_some()
+    }
+}

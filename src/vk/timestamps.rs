@@ -1,0 +1,116 @@
+//! Timestamp queries: the Vulkan counterpart of the thesis's CUDA events.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::check;
+use super::context::{Context, Shared};
+use crate::{Error, Result};
+
+/// A pool of timestamp queries filled in order during one recording.
+pub struct TimestampPool {
+    shared: Arc<Shared>,
+    pub raw: vk::QueryPool,
+    capacity: u32,
+    used: u32,
+    /// Keeps the low `timestampValidBits` bits: the rest are undefined.
+    mask: u64,
+    /// Nanoseconds per tick (`timestampPeriod`).
+    period_ns: f64,
+}
+
+impl TimestampPool {
+    /// `None` when the compute queue has no timestamps (`timestampValidBits` is 0).
+    pub fn new(ctx: &Context, capacity: u32) -> Result<Option<Self>> {
+        let bits = ctx.info.timestamp_valid_bits;
+        if bits == 0 {
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(capacity.max(1));
+        // SAFETY: valid create info on a live device.
+        let raw = check(
+            unsafe { ctx.device().create_query_pool(&info, None) },
+            "creating the timestamp pool",
+        )?;
+        Ok(Some(TimestampPool {
+            shared: ctx.shared.clone(),
+            raw,
+            capacity: capacity.max(1),
+            used: 0,
+            mask: if bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << bits) - 1
+            },
+            period_ns: f64::from(ctx.info.timestamp_period),
+        }))
+    }
+
+    /// Records the reset of every query; must come before the first `write`.
+    pub fn reset(&mut self, cmd: vk::CommandBuffer) {
+        self.used = 0;
+        // SAFETY: `cmd` is recording, and the pool is not in use by pending work.
+        unsafe {
+            self.shared
+                .device
+                .cmd_reset_query_pool(cmd, self.raw, 0, self.capacity)
+        };
+    }
+
+    /// Records a timestamp taken once all earlier commands reached `stage`; returns its
+    /// index for [`TimestampPool::elapsed_ms`].
+    pub fn write(&mut self, cmd: vk::CommandBuffer, stage: vk::PipelineStageFlags) -> Result<u32> {
+        if self.used >= self.capacity {
+            return Err(Error::Gpu(format!(
+                "more than {} timestamps in one frame",
+                self.capacity
+            )));
+        }
+        let index = self.used;
+        self.used += 1;
+        // SAFETY: `cmd` is recording; the query was reset in it.
+        unsafe {
+            self.shared
+                .device
+                .cmd_write_timestamp(cmd, stage, self.raw, index)
+        };
+        Ok(index)
+    }
+
+    /// The raw values of the queries written, once the work has completed.
+    pub fn read(&self) -> Result<Vec<u64>> {
+        let mut values = vec![0u64; self.used as usize];
+        if self.used > 0 {
+            // SAFETY: all `used` queries were written by work that has finished.
+            check(
+                unsafe {
+                    self.shared.device.get_query_pool_results(
+                        self.raw,
+                        0,
+                        &mut values,
+                        vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                    )
+                },
+                "reading timestamps",
+            )?;
+        }
+        Ok(values)
+    }
+
+    /// Milliseconds from query `from` to query `to`: the difference taken modulo the
+    /// valid bits (so a counter that wrapped still gives the right answer), times the period.
+    pub fn elapsed_ms(&self, values: &[u64], from: u32, to: u32) -> f64 {
+        let ticks = values[to as usize].wrapping_sub(values[from as usize]) & self.mask;
+        ticks as f64 * self.period_ns / 1e6
+    }
+}
+
+impl Drop for TimestampPool {
+    fn drop(&mut self) {
+        // SAFETY: the GPU is done with the pool when its owner drops it.
+        unsafe { self.shared.device.destroy_query_pool(self.raw, None) };
+    }
+}

@@ -1,0 +1,222 @@
+//! The Vulkan backend against the CPU reference on every scene, on the test device
+//! (lavapipe in CI), with the validation layer on.
+
+mod common;
+
+use common::{assert_matches_reference, renderer};
+use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
+use paprsek::scene::generate::{generate, GenerateOptions};
+use paprsek::scene::{parse_file, RenderSettings, Scene};
+use paprsek::trace;
+
+fn load(path: &str) -> Scene {
+    parse_file(path.as_ref()).unwrap().scene
+}
+
+fn reduced(scene: &Scene) -> RenderSettings {
+    let file = scene.settings();
+    RenderSettings {
+        width: 160,
+        height: 160 * file.height / file.width,
+        depth: file.depth,
+    }
+}
+
+fn scene_files() -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir("scenes/thesis")
+        .unwrap()
+        .map(|e| e.unwrap().path().to_str().unwrap().to_owned())
+        .filter(|p| p.ends_with(".txt"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn every_scene_matches_the_cpu_reference() {
+    let mut gpu = renderer();
+    let files = scene_files();
+    assert!(files.len() >= 7);
+    for file in files {
+        let scene = load(&file);
+        let settings = reduced(&scene);
+        let (image, profile) = gpu.render(&scene, &settings).unwrap();
+        let name = std::path::Path::new(&file)
+            .file_stem()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_owned();
+        assert_matches_reference(&name, &trace::render(&scene, &settings), &image);
+        assert_eq!(profile.tiles.tiles, 1);
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn generated_scenes_match_the_cpu_reference() {
+    let mut gpu = renderer();
+    for (objects, lights, spheres_only) in [(111, 3, false), (50, 3, true), (20, 1, false)] {
+        let scene = generate(&GenerateOptions {
+            objects,
+            lights,
+            spheres_only,
+            settings: RenderSettings {
+                width: 128,
+                height: 128,
+                depth: 4,
+            },
+            seed: 5,
+        })
+        .unwrap();
+        let settings = scene.settings();
+        let (image, _) = gpu.render(&scene, &settings).unwrap();
+        let name = format!("generated-{objects}-{lights}-{spheres_only}");
+        assert_matches_reference(&name, &trace::render(&scene, &settings), &image);
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn depth_zero_and_deep_trees_match_too() {
+    let mut gpu = renderer();
+    let scene = load("scenes/thesis/test.txt");
+    for depth in [0, 1, 8] {
+        let settings = RenderSettings {
+            width: 96,
+            height: 84,
+            depth,
+        };
+        let (image, _) = gpu.render(&scene, &settings).unwrap();
+        assert_matches_reference(
+            &format!("test-depth{depth}"),
+            &trace::render(&scene, &settings),
+            &image,
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_small_memory_budget_splits_the_frame_into_tiles_with_the_same_result() {
+    let scene = load("scenes/thesis/time.txt");
+    let settings = RenderSettings {
+        width: 150,
+        height: 150,
+        depth: 4,
+    };
+    let (whole, one) = renderer().render(&scene, &settings).unwrap();
+    // At depth 4 a pixel needs 5 x 48 + 9 x 16 + 16 = 400 bytes: 1 MiB holds 2621 pixels,
+    // so tiles of 2560 (a multiple of 64), 9 of them for 22 500 pixels.
+    let (tiled, many) = renderer()
+        .with_stack_budget(1 << 20)
+        .render(&scene, &settings)
+        .unwrap();
+    assert_eq!(one.tiles.tiles, 1);
+    assert_eq!((many.tiles.tiles, many.tiles.tile_pixels), (9, 2560));
+    assert_eq!(many.tiles.tile_pixels % 64, 0);
+    let bits = |i: &paprsek::Image| {
+        i.pixels
+            .iter()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        bits(&whole),
+        bits(&tiled),
+        "tiling must not change a single bit"
+    );
+    // Every tile walks the whole tree.
+    let launches = many
+        .dispatches
+        .iter()
+        .filter(|d| d.kernel == "find_intersection")
+        .count() as u64;
+    if !many.dispatches.is_empty() {
+        assert_eq!(
+            launches,
+            many.tiles.tiles * launches_per_tile(ThesisKernel::FindIntersection, 4)
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn full_hd_at_depth_six_renders_by_tiling_on_this_device() {
+    let scene = load("scenes/thesis/example.txt");
+    let settings = RenderSettings {
+        width: 1920,
+        height: 1080,
+        depth: 6,
+    };
+    let mut gpu = renderer();
+    let (image, profile) = gpu.render(&scene, &settings).unwrap();
+    eprintln!("1920x1080 depth 6: {:?}", profile.tiles);
+    let range = u64::from(gpu.device().max_storage_buffer_range);
+    assert!(profile.tiles.hit_stack_bytes <= range && profile.tiles.color_stack_bytes <= range);
+    assert_matches_reference(
+        "example-1080p-depth6",
+        &trace::render(&scene, &settings),
+        &image,
+    );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn timestamps_cover_every_launch_and_add_up() {
+    let mut gpu = renderer();
+    let scene = load("scenes/thesis/house0.txt");
+    let depth = 3;
+    let (_, profile) = gpu
+        .render(
+            &scene,
+            &RenderSettings {
+                width: 64,
+                height: 48,
+                depth,
+            },
+        )
+        .unwrap();
+    if !gpu.device().has_timestamps() {
+        assert!(profile.frame_ms.is_none() && profile.dispatches.is_empty());
+        return;
+    }
+    let frame = profile.frame_ms.unwrap();
+    for (name, total, launches) in profile.kernel_totals() {
+        let kernel = ThesisKernel::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .unwrap();
+        assert_eq!(launches as u64, launches_per_tile(kernel, depth), "{name}");
+        assert!(total >= 0.0);
+    }
+    assert!(profile.dispatches.iter().all(|d| d.ms >= 0.0));
+    let sum: f64 = profile.dispatches.iter().map(|d| d.ms).sum();
+    assert!(
+        sum <= frame * (1.0 + 1e-9) && frame > 0.0,
+        "kernels {sum} ms, frame {frame} ms"
+    );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn depths_beyond_the_full_tree_limit_are_refused() {
+    let mut gpu = renderer();
+    let scene = load("scenes/thesis/example.txt");
+    let err = gpu
+        .render(
+            &scene,
+            &RenderSettings {
+                width: 8,
+                height: 8,
+                depth: 13,
+            },
+        )
+        .unwrap_err();
+    assert!(
+        err.is_bad_input() && err.to_string().contains("depths up to 12"),
+        "{err}"
+    );
+}

@@ -220,3 +220,25 @@ fn depths_beyond_the_full_tree_limit_are_refused() {
         "{err}"
     );
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_vulkan_backend_is_deterministic() {
+    let mut gpu = renderer();
+    let scene = load("scenes/thesis/house2.txt");
+    let settings = RenderSettings {
+        width: 120,
+        height: 90,
+        depth: 3,
+    };
+    let (first, _) = gpu.render(&scene, &settings).unwrap();
+    let (second, _) = gpu.render(&scene, &settings).unwrap();
+    let bits = |i: &paprsek::Image| {
+        i.pixels
+            .iter()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&first), bits(&second));
+}

@@ -48,8 +48,24 @@ fn every_scene_matches_the_cpu_reference() {
             .to_str()
             .unwrap()
             .to_owned();
-        assert_matches_reference(&name, &trace::render(&scene, &settings), &image);
+        let (reference, counts) = trace::render_counted(&scene, &settings);
+        assert_matches_reference(&name, &reference, &image);
         assert_eq!(profile.tiles.tiles, 1);
+        // The kernels count the rays they trace; float32 may turn a few hits at edges.
+        let g = profile.rays;
+        assert_eq!(g.primary, settings.pixel_count() as u64);
+        for (kind, gpu, cpu) in [
+            ("shadow", g.shadow, counts.shadow),
+            ("reflected", g.reflected, counts.reflected),
+            ("refracted", g.refracted, counts.refracted),
+        ] {
+            let allowed = (0.005 * cpu as f64).max(2.0);
+            assert!(
+                gpu.abs_diff(cpu) as f64 <= allowed,
+                "{name}: {kind} rays: GPU {gpu}, CPU {cpu}"
+            );
+            eprintln!("{name}: {kind} rays GPU {gpu}, CPU {cpu}");
+        }
     }
 }
 

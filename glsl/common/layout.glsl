@@ -61,6 +61,20 @@ layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { vec4 colors[]; };
 layout(std430, set = 0, binding = 7) buffer FrameBuffer { vec4 pixels[]; };
+// Rays traced, by kind (RAY_*), each a 64-bit count as (low, high) words.
+layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[8]; };
+
+const uint RAY_PRIMARY = 0u;
+const uint RAY_SHADOW = 1u;
+const uint RAY_REFLECTED = 2u;
+const uint RAY_REFRACTED = 3u;
+
+// Adds n rays of a kind, carrying into the high word when the low one wraps.
+void count_rays(uint kind, uint n) {
+    if (n == 0u) return;
+    uint before = atomicAdd(ray_counts[2u * kind], n);
+    if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[2u * kind + 1u], 1u);
+}
 
 // Which step of the ray-tree walk a dispatch is: set by the host for each dispatch.
 layout(push_constant) uniform Step {
@@ -69,6 +83,7 @@ layout(push_constant) uniform Step {
     uint tile_start;   // first pixel of the tile, in row-major order
     uint tile_pixels;  // pixels in the tile: one invocation each
     uint leaf;         // 1 when the node is at the depth limit
+    uint ray_kind;     // RAY_* of the node's ray, for the counters
 } step;
 
 const int NO_OBJECT = -1;

@@ -49,7 +49,8 @@ float transmission(vec3 origin, vec3 direction, float reach) {
 }
 
 // wl (ambient + diffuse) + specular at point p, facing normal f, for a ray along `incoming`.
-vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface) {
+// Counts the shadow rays it traces in `shadow_rays`.
+vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface, inout uint shadow_rays) {
     Material m = materials[surface.material];
     vec3 mirrored = reflect(incoming, f);
     vec3 origin = p + ray_offset(p) * f;
@@ -62,6 +63,7 @@ vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface) {
         vec3 l = to_light / distance;
         float cosine = dot(f, l);
         if (cosine <= 0.0) continue;
+        shadow_rays += 1u;
         float reach = length(lights[j].position.xyz - origin) - ray_offset(lights[j].position.xyz);
         float kept = transmission(origin, l, reach);
         if (kept == 0.0) continue;

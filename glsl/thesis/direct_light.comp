@@ -2,7 +2,8 @@
 // (ambient, diffuse and specular with hard shadows; no reflection or refraction), pushed
 // on the colour stack with the node's weight. A leaf (at the depth limit) pushes its
 // final, weighted colour at once.
-// Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`.
+// Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`,
+// the shadow-ray counter.
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -21,7 +22,9 @@ void main() {
         vec3 p = n.origin_weight.xyz + n.direction_t.w * direction;
         vec3 normal = n.normal;
         vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
-        local = local_color(p, facing, direction, surface_of(object));
+        uint shadow_rays = 0u;
+        local = local_color(p, facing, direction, surface_of(object), shadow_rays);
+        count_rays(RAY_SHADOW, shadow_rays);
     } else if (weight == 0.0) {
         local = vec3(0.0);
     }

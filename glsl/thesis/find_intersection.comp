@@ -2,7 +2,7 @@
 // hit-stack slot, and the normal there. Runs for every pixel; a ray of weight 0 (one that
 // its parent did not spawn) is marked as hitting nothing without being traced.
 // Reads: hit-stack slot `step.slot` (ray), spheres, triangles. Writes: the same node (t,
-// normal, object).
+// normal, object), the counter of the ray's kind.
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -18,6 +18,7 @@ void main() {
     float best = FAR;
     vec3 normal = vec3(0.0);
     if (n.origin_weight.w > 0.0) {
+        count_rays(step.ray_kind, 1u);
         vec3 origin = n.origin_weight.xyz;
         vec3 direction = n.direction_t.xyz;
         // On equal t the first object wins: spheres, then triangles, in file order.

@@ -67,6 +67,8 @@ pub struct StepParams {
     pub tile_start: u32,
     pub tile_pixels: u32,
     pub leaf: u32,
+    /// `RayKind` of the node's ray, for the counters.
+    pub ray_kind: u32,
 }
 
 /// Bytes of one hit-stack node (`Node`: three vec4).
@@ -81,7 +83,9 @@ const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 80);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 32);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
 const _: () = assert!(std::mem::size_of::<FrameParams>() == 112);
-const _: () = assert!(std::mem::size_of::<StepParams>() == 20);
+const _: () = assert!(std::mem::size_of::<StepParams>() == 24);
+/// Bytes of the ray counters: four kinds, each a (low, high) pair of u32.
+pub const RAY_COUNTER_BYTES: u64 = 32;
 
 fn v4(v: glam::DVec3, w: f64) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w as f32]

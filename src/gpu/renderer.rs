@@ -4,11 +4,12 @@
 use std::time::Instant;
 
 use super::kernels::kernel;
-use super::layout::{GpuScene, StepParams, PIXEL_BYTES};
+use super::layout::{GpuScene, StepParams, PIXEL_BYTES, RAY_COUNTER_BYTES};
 use super::tiles::{plan_tiles, TilePlan, MAX_THESIS_DEPTH};
-use super::walk::{thesis_walk, ThesisKernel};
+use super::walk::{thesis_walk, RayKind, ThesisKernel};
 use crate::image::Image;
 use crate::scene::{RenderSettings, Scene};
+pub use crate::trace::RayCounts;
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorSet,
     DeviceInfo, MemoryLocation, PipelineLayout, Recorder, TimestampPool,
@@ -22,6 +23,8 @@ pub struct DispatchTiming {
     /// Tree level of the node the launch worked on.
     pub level: u32,
     pub tile: u32,
+    /// Milliseconds from the start of the frame to the start of the launch.
+    pub start_ms: f64,
     pub ms: f64,
 }
 
@@ -40,6 +43,7 @@ pub struct FrameProfile {
     pub download_ms: f64,
     /// Host wall time from recording to the image being ready.
     pub host_ms: f64,
+    pub rays: RayCounts,
 }
 
 impl FrameProfile {
@@ -61,8 +65,9 @@ impl FrameProfile {
 }
 
 // Descriptor bindings, in the order of glsl/common/layout.glsl.
-const BINDINGS: [vk::DescriptorType; 8] = [
+const BINDINGS: [vk::DescriptorType; 9] = [
     vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
@@ -255,6 +260,18 @@ impl GpuRenderer {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
+        let counters = stack(
+            "ray counters",
+            RAY_COUNTER_BYTES,
+            storage | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let counters_readback = stack(
+            "ray counters readback",
+            RAY_COUNTER_BYTES,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
         let set = DescriptorSet::new(
             &self.ctx,
             &self.layout,
@@ -267,6 +284,7 @@ impl GpuRenderer {
                 &hit_stack,
                 &color_stack,
                 &frame_buffer,
+                &counters,
             ],
         )?;
 
@@ -277,13 +295,20 @@ impl GpuRenderer {
 
         self.recorder.begin()?;
         let cmd = self.recorder.raw;
+        let stamp = |timestamps: &mut Option<TimestampPool>| {
+            timestamps
+                .as_mut()
+                .map(|t| t.write(cmd, bottom))
+                .transpose()
+        };
         if let Some(t) = timestamps.as_mut() {
             t.reset(cmd);
         }
-        let frame_start = timestamps
-            .as_mut()
-            .map(|t| t.write(cmd, bottom))
-            .transpose()?;
+        self.recorder.fill(&counters, 0);
+        // The kernels count into zeroed counters.
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE);
+        let frame_start = stamp(&mut timestamps)?;
         let mut marks = Vec::with_capacity(walk.len() * plan.tiles as usize);
         for tile in 0..plan.tiles {
             let tile_start = tile * plan.tile_pixels;
@@ -296,11 +321,9 @@ impl GpuRenderer {
                     tile_start: tile_start as u32,
                     tile_pixels: tile_pixels as u32,
                     leaf: u32::from(launch.leaf),
+                    ray_kind: launch.ray as u32,
                 };
-                let before = timestamps
-                    .as_mut()
-                    .map(|t| t.write(cmd, bottom))
-                    .transpose()?;
+                let before = stamp(&mut timestamps)?;
                 self.recorder.dispatch(
                     self.pipeline(launch.kernel),
                     &self.layout,
@@ -308,11 +331,13 @@ impl GpuRenderer {
                     bytemuck::bytes_of(&push),
                     groups,
                 );
-                let after = timestamps
-                    .as_mut()
-                    .map(|t| t.write(cmd, bottom))
-                    .transpose()?;
-                marks.push((launch.kernel, launch.level, tile as u32, before.zip(after)));
+                let after = stamp(&mut timestamps)?;
+                marks.push(Mark {
+                    kernel: launch.kernel,
+                    level: launch.level,
+                    tile: tile as u32,
+                    span: before.zip(after),
+                });
                 // Every launch reads what the one before it wrote (stacks, frame buffer).
                 self.recorder
                     .barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE);
@@ -334,48 +359,25 @@ impl GpuRenderer {
         // The host reads the frame once the copies are done.
         self.recorder
             .barrier(Access::TRANSFER_WRITE, Access::HOST_READ);
-        let frame_end = timestamps
-            .as_mut()
-            .map(|t| t.write(cmd, bottom))
-            .transpose()?;
+        let frame_end = stamp(&mut timestamps)?;
+        // Outside the timed span: the ray counters, once the last kernel has counted.
+        self.recorder
+            .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ);
+        self.recorder
+            .copy(&counters, 0, &counters_readback, 0, RAY_COUNTER_BYTES);
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::HOST_READ);
         self.recorder.submit_and_wait()?;
         self.check_validation()?;
 
         let (frame_ms, dispatches) = match &timestamps {
-            Some(t) => {
-                let values = t.read()?;
-                let frame = frame_start
-                    .zip(frame_end)
-                    .map(|(a, b)| t.elapsed_ms(&values, a, b));
-                let dispatches = marks
-                    .iter()
-                    .filter_map(|&(k, level, tile, span)| {
-                        span.map(|(a, b)| DispatchTiming {
-                            kernel: k.name(),
-                            level,
-                            tile,
-                            ms: t.elapsed_ms(&values, a, b),
-                        })
-                    })
-                    .collect();
-                (frame, dispatches)
-            }
+            Some(t) => read_timings(t, frame_start.zip(frame_end), &marks)?,
             None => (None, Vec::new()),
         };
-
         let download_start = Instant::now();
-        let floats: &[f32] = bytemuck::try_cast_slice(readback.read()?)
-            .map_err(|e| Error::Gpu(format!("reading the frame back: {e}")))?;
-        let image = Image {
-            width: settings.width,
-            height: settings.height,
-            pixels: floats
-                .chunks_exact(4)
-                .take(pixels as usize)
-                .map(|p| [p[0], p[1], p[2]])
-                .collect(),
-        };
+        let image = read_image(&readback, settings)?;
         let download_ms = ms(download_start);
+        let rays = read_rays(&counters_readback)?;
         let info = &self.ctx.info;
         Ok((
             image,
@@ -390,9 +392,69 @@ impl GpuRenderer {
                 upload_ms,
                 download_ms,
                 host_ms: ms(host_start),
+                rays,
             },
         ))
     }
+}
+
+/// A recorded launch and the indices of its two timestamps.
+struct Mark {
+    kernel: ThesisKernel,
+    level: u32,
+    tile: u32,
+    span: Option<(u32, u32)>,
+}
+
+fn read_timings(
+    t: &TimestampPool,
+    frame: Option<(u32, u32)>,
+    marks: &[Mark],
+) -> Result<(Option<f64>, Vec<DispatchTiming>)> {
+    let values = t.read()?;
+    let frame_ms = frame.map(|(a, b)| t.elapsed_ms(&values, a, b));
+    let dispatches = marks
+        .iter()
+        .filter_map(|m| {
+            m.span.map(|(a, b)| DispatchTiming {
+                kernel: m.kernel.name(),
+                level: m.level,
+                tile: m.tile,
+                start_ms: frame.map_or(0.0, |(f, _)| t.elapsed_ms(&values, f, a)),
+                ms: t.elapsed_ms(&values, a, b),
+            })
+        })
+        .collect();
+    Ok((frame_ms, dispatches))
+}
+
+fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result<Image> {
+    let floats: &[f32] = bytemuck::try_cast_slice(readback.read()?)
+        .map_err(|e| Error::Gpu(format!("reading the frame back: {e}")))?;
+    Ok(Image {
+        width: settings.width,
+        height: settings.height,
+        pixels: floats
+            .chunks_exact(4)
+            .take(settings.pixel_count())
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
+    })
+}
+
+fn read_rays(readback: &Buffer) -> Result<RayCounts> {
+    let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
+        .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
+    let count = |k: RayKind| {
+        let i = 2 * k as usize;
+        u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
+    };
+    Ok(RayCounts {
+        primary: count(RayKind::Primary),
+        shadow: count(RayKind::Shadow),
+        reflected: count(RayKind::Reflected),
+        refracted: count(RayKind::Refracted),
+    })
 }
 
 fn ms(since: Instant) -> f64 {

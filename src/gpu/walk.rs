@@ -43,6 +43,15 @@ impl ThesisKernel {
     }
 }
 
+/// What kind of ray a tree node holds; the order is that of the GPU's counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RayKind {
+    Primary = 0,
+    Shadow = 1,
+    Reflected = 2,
+    Refracted = 3,
+}
+
 /// One kernel launch of the walk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Launch {
@@ -55,26 +64,29 @@ pub struct Launch {
     pub color_pos: u32,
     /// The node is at the depth limit.
     pub leaf: bool,
+    /// The kind of the node's ray.
+    pub ray: RayKind,
 }
 
 /// Every launch for one tile at `depth`, in order.
 pub fn thesis_walk(depth: u32) -> Vec<Launch> {
     let mut launches = Vec::new();
-    let launch = |kernel, level, slot, color_pos, leaf| Launch {
+    let root = |kernel| Launch {
         kernel,
-        level,
-        slot,
-        color_pos,
-        leaf,
+        level: 0,
+        slot: 0,
+        color_pos: 0,
+        leaf: false,
+        ray: RayKind::Primary,
     };
-    launches.push(launch(ThesisKernel::PrimRays, 0, 0, 0, false));
+    launches.push(root(ThesisKernel::PrimRays));
     let mut top = 0;
-    visit(depth, 0, 0, &mut top, &mut launches);
-    launches.push(launch(ThesisKernel::FinalColor, 0, 0, 0, false));
+    visit(depth, 0, 0, RayKind::Primary, &mut top, &mut launches);
+    launches.push(root(ThesisKernel::FinalColor));
     launches
 }
 
-fn visit(depth: u32, level: u32, slot: u32, top: &mut u32, out: &mut Vec<Launch>) {
+fn visit(depth: u32, level: u32, slot: u32, ray: RayKind, top: &mut u32, out: &mut Vec<Launch>) {
     let leaf = level == depth;
     let pos = *top;
     let at = |kernel| Launch {
@@ -83,6 +95,7 @@ fn visit(depth: u32, level: u32, slot: u32, top: &mut u32, out: &mut Vec<Launch>
         slot,
         color_pos: pos,
         leaf,
+        ray,
     };
     out.push(at(ThesisKernel::FindIntersection));
     out.push(at(ThesisKernel::DirectLight));
@@ -91,8 +104,8 @@ fn visit(depth: u32, level: u32, slot: u32, top: &mut u32, out: &mut Vec<Launch>
         return;
     }
     out.push(at(ThesisKernel::ContinueRay));
-    visit(depth, level + 1, slot + 1, top, out); // reflected subtree first
-    visit(depth, level + 1, slot, top, out); // then the refracted one
+    visit(depth, level + 1, slot + 1, RayKind::Reflected, top, out); // reflected subtree first
+    visit(depth, level + 1, slot, RayKind::Refracted, top, out); // then the refracted one
     out.push(at(ThesisKernel::IndirectLight));
     *top = pos + 1;
 }

@@ -19,26 +19,60 @@ pub const AMBIENT: f64 = 0.1;
 /// Colour of a ray that hits nothing.
 pub const BACKGROUND: DVec3 = DVec3::ZERO;
 
+/// Rays traced, by kind. Only rays that are traced count: a ray whose weight would be 0
+/// is never made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    pub primary: u64,
+    pub shadow: u64,
+    pub reflected: u64,
+    pub refracted: u64,
+}
+
+impl RayCounts {
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.reflected + self.refracted
+    }
+
+    fn add(self, o: RayCounts) -> RayCounts {
+        RayCounts {
+            primary: self.primary + o.primary,
+            shadow: self.shadow + o.shadow,
+            reflected: self.reflected + o.reflected,
+            refracted: self.refracted + o.refracted,
+        }
+    }
+}
+
 /// Renders `scene` at `settings` on the CPU.
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
+    render_counted(scene, settings).0
+}
+
+/// Renders `scene` and counts the rays traced.
+pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayCounts) {
     let tracer = Tracer::new(scene, settings.depth);
     let view = scene.view(settings);
     let mut image = Image::new(settings.width, settings.height);
-    image
+    let counts = image
         .pixels
         .par_chunks_mut(settings.width as usize)
         .enumerate()
-        .for_each(|(y, row)| {
+        .map(|(y, row)| {
+            let mut counts = RayCounts::default();
             for (x, pixel) in row.iter_mut().enumerate() {
                 let ray = Ray {
                     origin: view.origin,
                     direction: view.primary_direction(x as u32, y as u32),
                 };
-                let c = tracer.trace(&ray, 0);
+                counts.primary += 1;
+                let c = tracer.trace(&ray, 0, &mut counts);
                 *pixel = [c.x as f32, c.y as f32, c.z as f32];
             }
-        });
-    image
+            counts
+        })
+        .reduce(RayCounts::default, RayCounts::add);
+    (image, counts)
 }
 
 /// A surface point found by a ray.
@@ -72,8 +106,9 @@ impl<'a> Tracer<'a> {
         }
     }
 
-    /// The colour seen along `ray`, which is at tree level `level` (0 = primary).
-    pub fn trace(&self, ray: &Ray, level: u32) -> DVec3 {
+    /// The colour seen along `ray`, which is at tree level `level` (0 = primary); the
+    /// shadow, reflected and refracted rays it spawns are added to `counts`.
+    pub fn trace(&self, ray: &Ray, level: u32, counts: &mut RayCounts) -> DVec3 {
         let Some(hit) = self.nearest(ray) else {
             return BACKGROUND;
         };
@@ -84,7 +119,7 @@ impl<'a> Tracer<'a> {
         } else {
             -hit.normal
         };
-        let (diffuse, specular) = self.direct_light(&hit, facing, ray.direction);
+        let (diffuse, specular) = self.direct_light(&hit, facing, ray.direction, counts);
         let mut color = m.local_weight() * (AMBIENT * hit.color + diffuse) + specular;
         if level < self.depth {
             let step = offset(hit.point);
@@ -93,7 +128,8 @@ impl<'a> Tracer<'a> {
                     origin: hit.point + step * facing,
                     direction: reflect(ray.direction, facing).normalize(),
                 };
-                color += m.reflected_weight() * self.trace(&reflected, level + 1);
+                counts.reflected += 1;
+                color += m.reflected_weight() * self.trace(&reflected, level + 1, counts);
             }
             if m.refracted_weight() > 0.0 {
                 let entering = ray.direction.dot(hit.normal) < 0.0;
@@ -114,7 +150,8 @@ impl<'a> Tracer<'a> {
                         direction: reflect(ray.direction, facing).normalize(),
                     },
                 };
-                color += m.refracted_weight() * self.trace(&continued, level + 1);
+                counts.refracted += 1;
+                color += m.refracted_weight() * self.trace(&continued, level + 1, counts);
             }
         }
         color
@@ -122,7 +159,13 @@ impl<'a> Tracer<'a> {
 
     /// Diffuse (already times the object colour) and specular light from every light at
     /// `hit`, each scaled by what reaches it through transparent occluders.
-    fn direct_light(&self, hit: &Hit, facing: DVec3, incoming: DVec3) -> (DVec3, DVec3) {
+    fn direct_light(
+        &self,
+        hit: &Hit,
+        facing: DVec3,
+        incoming: DVec3,
+        counts: &mut RayCounts,
+    ) -> (DVec3, DVec3) {
         let m = hit.material;
         let mirrored = reflect(incoming, facing);
         let origin = hit.point + offset(hit.point) * facing;
@@ -143,6 +186,7 @@ impl<'a> Tracer<'a> {
                 origin,
                 direction: l,
             };
+            counts.shadow += 1;
             let reach = (light.position - origin).length() - offset(light.position);
             let kept = self.transmission(&shadow, reach);
             if kept == 0.0 {

@@ -170,6 +170,15 @@ impl Recorder {
         };
     }
 
+    /// Fills the whole of `buffer` with the 32-bit `value`.
+    pub fn fill(&self, buffer: &Buffer, value: u32) {
+        // SAFETY: the command buffer is recording; the buffer is live and TRANSFER_DST.
+        unsafe {
+            self.device()
+                .cmd_fill_buffer(self.raw, buffer.raw, 0, vk::WHOLE_SIZE, value)
+        };
+    }
+
     /// Ends the recording, submits it, and waits until the GPU has finished it.
     pub fn submit_and_wait(&mut self) -> Result<()> {
         let buffers = [self.raw];

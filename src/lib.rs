@@ -9,6 +9,7 @@ pub mod compare;
 pub mod error;
 pub mod gpu;
 pub mod image;
+pub mod profile;
 pub mod scene;
 pub mod trace;
 pub mod vk;

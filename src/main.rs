@@ -28,6 +28,8 @@ struct Cli {
 enum Command {
     /// Render a scene file to an image.
     Render(RenderArgs),
+    /// Time every GPU kernel of a scene's frame, over repeated frames.
+    Profile(ProfileArgs),
     /// List the Vulkan devices with what paprsek needs to know of them.
     Devices,
     /// Validate a scene file and report what rendering it involves.
@@ -71,6 +73,29 @@ struct RenderArgs {
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
     device: Option<String>,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+}
+
+#[derive(Args)]
+struct ProfileArgs {
+    /// The scene file.
+    scene: PathBuf,
+    /// Measured frames; the table shows medians over them.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    repeat: u32,
+    /// Frames rendered first and not measured (pipeline and cache warm-up).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    warmup: u32,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    /// Also write the numbers as JSON (docs/profile.md).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Also write the last frame as a Chrome trace (Perfetto, chrome://tracing).
+    #[arg(long)]
+    trace: Option<PathBuf>,
     #[command(flatten)]
     overrides: OverrideArgs,
 }
@@ -129,6 +154,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render(&args),
         Command::Devices => devices(),
+        Command::Profile(args) => profile(&args),
         Command::Check { scene, overrides } => check(&scene, &overrides.get()),
         Command::Scene {
             action: SceneCommand::Generate(args),
@@ -219,6 +245,39 @@ fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
         }
         None => println!("frame time unavailable: this device's queue has no timestamps"),
     }
+}
+
+fn profile(args: &ProfileArgs) -> Result<()> {
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    for _ in 0..args.warmup {
+        renderer.render(&scene, &settings)?;
+    }
+    let mut frames = Vec::new();
+    for _ in 0..args.repeat {
+        frames.push(renderer.render(&scene, &settings)?.1);
+    }
+    let label = args.scene.display().to_string();
+    let report = paprsek::profile::aggregate(&label, &settings, &frames, args.warmup as usize);
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        write_text(path, &report.to_json())?;
+    }
+    if let Some(path) = &args.trace {
+        let last = frames.last().expect("--repeat is at least 1");
+        write_text(path, &paprsek::profile::chrome_trace(last))?;
+    }
+    Ok(())
+}
+
+/// Writes `text` to `path` whole or not at all, and says so.
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    paprsek::image::write_atomically(path, |out| {
+        out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+    })?;
+    println!("wrote {}", path.display());
+    Ok(())
 }
 
 fn devices() -> Result<()> {
@@ -341,12 +400,7 @@ fn generate_scene(args: &GenerateArgs) -> Result<()> {
     };
     let text = scene::write_scene(&generate(&options)?);
     match &args.output {
-        Some(path) => {
-            paprsek::image::write_atomically(path, |out| {
-                out.write_all(text.as_bytes()).map_err(|e| e.to_string())
-            })?;
-            println!("wrote {}", path.display());
-        }
+        Some(path) => write_text(path, &text)?,
         None => print!("{text}"),
     }
     Ok(())

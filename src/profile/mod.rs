@@ -1,0 +1,281 @@
+//! Per-kernel profiles: frames measured on the GPU, aggregated over repeats into medians,
+//! printed as a table, written as JSON (docs/profile.md) or as a Chrome trace.
+
+mod trace;
+
+use serde::Serialize;
+
+use crate::gpu::walk::ThesisKernel;
+use crate::gpu::FrameProfile;
+use crate::scene::RenderSettings;
+use crate::trace::RayCounts;
+
+pub use trace::chrome_trace;
+
+/// Version of the JSON layout; raised whenever a field changes meaning or goes away.
+pub const PROFILE_VERSION: u32 = 1;
+
+/// One kernel over the repeats: medians of per-frame values.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct KernelStats {
+    pub name: &'static str,
+    /// Launches per frame (all tiles).
+    pub launches: usize,
+    /// Median over repeats of the kernel's total GPU time in the frame.
+    pub total_ms: f64,
+    /// `total_ms` over the median frame time.
+    pub share: f64,
+    /// Medians over repeats of the mean, shortest and longest launch.
+    pub mean_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct RaysJson {
+    pub primary: u64,
+    pub shadow: u64,
+    pub reflected: u64,
+    pub refracted: u64,
+    pub total: u64,
+}
+
+impl From<RayCounts> for RaysJson {
+    fn from(r: RayCounts) -> Self {
+        RaysJson {
+            primary: r.primary,
+            shadow: r.shadow,
+            reflected: r.reflected,
+            refracted: r.refracted,
+            total: r.total(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct StacksJson {
+    pub tiles: u64,
+    pub tile_pixels: u64,
+    pub hit_stack_bytes: u64,
+    pub color_stack_bytes: u64,
+}
+
+/// Everything `paprsek profile` reports; serialised as the JSON of docs/profile.md.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Profile {
+    pub version: u32,
+    pub scene: String,
+    pub schedule: &'static str,
+    pub width: u32,
+    pub height: u32,
+    pub depth: u32,
+    pub device: String,
+    pub driver: String,
+    pub repeats: usize,
+    pub warmup: usize,
+    /// False when the device has no timestamps: every GPU time is then null.
+    pub timestamps: bool,
+    pub kernels: Vec<KernelStats>,
+    /// Median frame time: before the first kernel to the frame buffer on the host.
+    pub frame_ms: Option<f64>,
+    /// Sum of the kernels' median totals (at most the frame time; the rest is barriers
+    /// and copies).
+    pub kernels_ms: Option<f64>,
+    pub upload_ms: f64,
+    pub download_ms: f64,
+    pub host_ms: f64,
+    pub rays: RaysJson,
+    pub rays_per_second: Option<f64>,
+    pub stacks: StacksJson,
+}
+
+/// Median of `values` (the mean of the middle two for an even count); 0 for none.
+pub fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    }
+}
+
+/// Aggregates the measured `frames` (warm-up frames already left out).
+pub fn aggregate(
+    scene: &str,
+    settings: &RenderSettings,
+    frames: &[FrameProfile],
+    warmup: usize,
+) -> Profile {
+    let last = frames.last().expect("at least one measured frame");
+    let timestamps = frames.iter().all(|f| f.frame_ms.is_some());
+    let frame_ms = timestamps.then(|| median(frames.iter().filter_map(|f| f.frame_ms).collect()));
+    let kernels: Vec<KernelStats> = ThesisKernel::ALL
+        .iter()
+        .map(|k| {
+            let name = k.name();
+            let per_frame: Vec<Vec<f64>> = frames
+                .iter()
+                .map(|f| {
+                    f.dispatches
+                        .iter()
+                        .filter(|d| d.kernel == name)
+                        .map(|d| d.ms)
+                        .collect()
+                })
+                .collect();
+            let of = |pick: fn(&[f64]) -> f64| {
+                median(
+                    per_frame
+                        .iter()
+                        .filter(|v| !v.is_empty())
+                        .map(|v| pick(v))
+                        .collect(),
+                )
+            };
+            let total_ms = of(|v| v.iter().sum());
+            KernelStats {
+                name,
+                launches: launches(last, name, settings.depth),
+                total_ms,
+                share: frame_ms.map_or(0.0, |f| if f > 0.0 { total_ms / f } else { 0.0 }),
+                mean_ms: of(|v| v.iter().sum::<f64>() / v.len() as f64),
+                min_ms: of(|v| v.iter().copied().fold(f64::INFINITY, f64::min)),
+                max_ms: of(|v| v.iter().copied().fold(0.0, f64::max)),
+            }
+        })
+        .collect();
+    let kernels_ms = timestamps.then(|| kernels.iter().map(|k| k.total_ms).sum());
+    Profile {
+        version: PROFILE_VERSION,
+        scene: scene.to_owned(),
+        schedule: "thesis",
+        width: settings.width,
+        height: settings.height,
+        depth: settings.depth,
+        device: last.device.clone(),
+        driver: last.driver.clone(),
+        repeats: frames.len(),
+        warmup,
+        timestamps,
+        kernels,
+        frame_ms,
+        kernels_ms,
+        upload_ms: median(frames.iter().map(|f| f.upload_ms).collect()),
+        download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
+        host_ms: median(frames.iter().map(|f| f.host_ms).collect()),
+        rays: last.rays.into(),
+        rays_per_second: frame_ms
+            .filter(|&f| f > 0.0)
+            .map(|f| last.rays.total() as f64 / (f / 1e3)),
+        stacks: StacksJson {
+            tiles: last.tiles.tiles,
+            tile_pixels: last.tiles.tile_pixels,
+            hit_stack_bytes: last.tiles.hit_stack_bytes,
+            color_stack_bytes: last.tiles.color_stack_bytes,
+        },
+    }
+}
+
+/// Launches of `name` in a frame: counted from the timings when there are some, else
+/// what the schedule dispatches.
+fn launches(frame: &FrameProfile, name: &str, depth: u32) -> usize {
+    if !frame.dispatches.is_empty() {
+        return frame.dispatches.iter().filter(|d| d.kernel == name).count();
+    }
+    let kernel = ThesisKernel::ALL.into_iter().find(|k| k.name() == name);
+    kernel.map_or(0, |k| {
+        (crate::gpu::walk::launches_per_tile(k, depth) * frame.tiles.tiles) as usize
+    })
+}
+
+impl Profile {
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a profile always serialises")
+    }
+
+    /// The human-readable report of `paprsek profile`.
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let w = &mut out;
+        let _ = writeln!(w, "device: {} / driver: {}", self.device, self.driver);
+        let _ = writeln!(
+            w,
+            "{}: {}x{}, depth {}, {} schedule; medians of {} frames after {} warm-up",
+            self.scene,
+            self.width,
+            self.height,
+            self.depth,
+            self.schedule,
+            self.repeats,
+            self.warmup
+        );
+        let _ = writeln!(w);
+        let _ = writeln!(
+            w,
+            "{:<18} {:>9} {:>11} {:>7} {:>10} {:>10} {:>10}",
+            "kernel", "launches", "total ms", "share", "mean ms", "min ms", "max ms"
+        );
+        for k in &self.kernels {
+            if self.timestamps {
+                let _ = writeln!(
+                    w,
+                    "{:<18} {:>9} {:>11.3} {:>6.1}% {:>10.4} {:>10.4} {:>10.4}",
+                    k.name,
+                    k.launches,
+                    k.total_ms,
+                    100.0 * k.share,
+                    k.mean_ms,
+                    k.min_ms,
+                    k.max_ms
+                );
+            } else {
+                let _ = writeln!(w, "{:<18} {:>9} {:>11}", k.name, k.launches, "n/a");
+            }
+        }
+        let _ = writeln!(w);
+        match (self.frame_ms, self.kernels_ms) {
+            (Some(frame), Some(kernels)) => {
+                let _ = writeln!(
+                    w,
+                    "frame time {frame:.3} ms (first kernel to frame buffer on the host); kernels {kernels:.3} ms"
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    w,
+                    "frame time unavailable: the device's queue has no timestamps"
+                );
+            }
+        }
+        let _ = writeln!(
+            w,
+            "upload {:.3} ms, download {:.3} ms, host wall {:.3} ms per frame",
+            self.upload_ms, self.download_ms, self.host_ms
+        );
+        let r = &self.rays;
+        let _ = writeln!(
+            w,
+            "rays: {} primary, {} shadow, {} reflected, {} refracted; {} in all",
+            r.primary, r.shadow, r.reflected, r.refracted, r.total
+        );
+        if let Some(rps) = self.rays_per_second {
+            let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
+        }
+        let s = &self.stacks;
+        let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+        let _ = writeln!(
+            w,
+            "stacks: {} tile(s) of {} pixels; hit stack {:.1} MiB + colour stack {:.1} MiB",
+            s.tiles,
+            s.tile_pixels,
+            mib(s.hit_stack_bytes),
+            mib(s.color_stack_bytes)
+        );
+        out
+    }
+}

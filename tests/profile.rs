@@ -1,0 +1,251 @@
+//! `paprsek profile`: structure, not speed. Launch counts equal what the thesis schedule
+//! must dispatch, totals add up to at most the frame, nothing is negative, the JSON has its
+//! documented fields, and the trace parses.
+
+mod common;
+
+use std::process::Command;
+
+use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
+use paprsek::profile::{aggregate, chrome_trace, median, PROFILE_VERSION};
+use paprsek::scene::{parse_file, RenderSettings};
+
+#[test]
+fn median_of_odd_and_even_counts() {
+    assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+    assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+    assert_eq!(median(vec![]), 0.0);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn profiles_count_every_launch_and_add_up() {
+    let scene = parse_file("scenes/thesis/test.txt".as_ref()).unwrap().scene;
+    let depth = 3;
+    let settings = RenderSettings {
+        width: 64,
+        height: 56,
+        depth,
+    };
+    let mut gpu = common::renderer();
+    // A small budget forces several tiles: counts are per tile times tiles.
+    let mut tiled = common::renderer().with_stack_budget(64 * 1024);
+    for renderer in [&mut gpu, &mut tiled] {
+        let frames: Vec<_> = (0..3)
+            .map(|_| renderer.render(&scene, &settings).unwrap().1)
+            .collect();
+        let p = aggregate("test.txt", &settings, &frames, 0);
+        let tiles = p.stacks.tiles as usize;
+        for k in &p.kernels {
+            let kernel = ThesisKernel::ALL
+                .into_iter()
+                .find(|t| t.name() == k.name)
+                .unwrap();
+            assert_eq!(
+                k.launches,
+                launches_per_tile(kernel, depth) as usize * tiles,
+                "{}",
+                k.name
+            );
+            if p.timestamps {
+                assert!(
+                    k.total_ms >= 0.0
+                        && k.min_ms >= 0.0
+                        && k.min_ms <= k.mean_ms
+                        && k.mean_ms <= k.max_ms,
+                    "{k:?}"
+                );
+            }
+        }
+        if p.timestamps {
+            let frame = p.frame_ms.unwrap();
+            assert!(p.kernels_ms.unwrap() <= frame * (1.0 + 1e-9), "{p:?}");
+            assert!(p.kernels.iter().map(|k| k.share).sum::<f64>() <= 1.0 + 1e-9);
+        }
+        assert_eq!(p.rays.primary, 64 * 56);
+        assert_eq!(
+            p.rays.total,
+            p.rays.primary + p.rays.shadow + p.rays.reflected + p.rays.refracted
+        );
+        assert!(p.upload_ms >= 0.0 && p.download_ms >= 0.0 && p.host_ms >= 0.0);
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_trace_has_one_slice_per_launch() {
+    let scene = parse_file("scenes/thesis/house0.txt".as_ref())
+        .unwrap()
+        .scene;
+    let (_, frame) = common::renderer()
+        .render(
+            &scene,
+            &RenderSettings {
+                width: 40,
+                height: 30,
+                depth: 2,
+            },
+        )
+        .unwrap();
+    let trace: serde_json::Value = serde_json::from_str(&chrome_trace(&frame)).unwrap();
+    let events = trace["traceEvents"].as_array().unwrap();
+    let slices: Vec<_> = events
+        .iter()
+        .filter(|e| e["ph"] == "X" && e["cat"] == "kernel")
+        .collect();
+    assert_eq!(slices.len(), frame.dispatches.len());
+    if frame.frame_ms.is_some() {
+        assert_eq!(slices.len(), 1 + 7 + 7 + 3 + 3 + 1);
+    }
+    for s in &slices {
+        assert!(s["ts"].as_f64().unwrap() >= 0.0 && s["dur"].as_f64().unwrap() >= 0.0);
+        assert!(s["name"].as_str().unwrap().contains("(depth "));
+    }
+    // Slices are in launch order and do not overlap: the schedule is serial.
+    for pair in slices.windows(2) {
+        let end = pair[0]["ts"].as_f64().unwrap() + pair[0]["dur"].as_f64().unwrap();
+        assert!(pair[1]["ts"].as_f64().unwrap() >= end - 1e-6);
+    }
+}
+
+/// The documented JSON fields (docs/profile.md), with their JSON types.
+const FIELDS: [(&str, &str); 20] = [
+    ("version", "integer"),
+    ("scene", "string"),
+    ("schedule", "string"),
+    ("width", "integer"),
+    ("height", "integer"),
+    ("depth", "integer"),
+    ("device", "string"),
+    ("driver", "string"),
+    ("repeats", "integer"),
+    ("warmup", "integer"),
+    ("timestamps", "boolean"),
+    ("kernels", "array"),
+    ("frame_ms", "number"),
+    ("kernels_ms", "number"),
+    ("upload_ms", "number"),
+    ("download_ms", "number"),
+    ("host_ms", "number"),
+    ("rays", "object"),
+    ("rays_per_second", "number"),
+    ("stacks", "object"),
+];
+
+fn has_type(v: &serde_json::Value, kind: &str) -> bool {
+    match kind {
+        "integer" => v.is_u64(),
+        "string" => v.is_string(),
+        "boolean" => v.is_boolean(),
+        "array" => v.is_array(),
+        "object" => v.is_object(),
+        "number" => v.is_number() || v.is_null(),
+        _ => false,
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_cli_prints_the_table_and_writes_json_and_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("p.json");
+    let trace = dir.path().join("t.json");
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args([
+            "profile",
+            "scenes/thesis/time.txt",
+            "--width",
+            "48",
+            "--height",
+            "48",
+            "--repeat",
+            "3",
+            "--warmup",
+            "1",
+        ])
+        .arg("--json")
+        .arg(&json)
+        .arg("--trace")
+        .arg(&trace)
+        .env("PAPRSEK_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let table = String::from_utf8_lossy(&run.stdout);
+    for part in [
+        "device: ",
+        "kernel ",
+        "launches",
+        "find_intersection",
+        "final_color",
+        "frame time",
+        "upload",
+        "rays: ",
+        "stacks: ",
+    ] {
+        assert!(table.contains(part), "{part:?} not in:\n{table}");
+    }
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let object = p.as_object().unwrap();
+    assert_eq!(
+        object.len(),
+        FIELDS.len(),
+        "no undocumented fields: {:?}",
+        object.keys()
+    );
+    for (field, kind) in FIELDS {
+        assert!(
+            has_type(&p[field], kind),
+            "{field} should be {kind}: {}",
+            p[field]
+        );
+    }
+    assert_eq!(p["version"], PROFILE_VERSION);
+    assert_eq!(p["repeats"], 3);
+    let kernels = p["kernels"].as_array().unwrap();
+    let names: Vec<_> = kernels
+        .iter()
+        .map(|k| k["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ThesisKernel::ALL.map(|k| k.name()));
+    for k in kernels {
+        for field in ["launches"] {
+            assert!(k[field].is_u64());
+        }
+        for field in ["total_ms", "share", "mean_ms", "min_ms", "max_ms"] {
+            assert!(k[field].as_f64().unwrap() >= 0.0, "{field}");
+        }
+    }
+    assert_eq!(k_launches(kernels, "find_intersection"), 31);
+    for field in ["primary", "shadow", "reflected", "refracted", "total"] {
+        assert!(p["rays"][field].is_u64());
+    }
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    assert!(t["traceEvents"].as_array().unwrap().len() > 31);
+}
+
+fn k_launches(kernels: &[serde_json::Value], name: &str) -> u64 {
+    kernels.iter().find(|k| k["name"] == name).unwrap()["launches"]
+        .as_u64()
+        .unwrap()
+}
+
+#[test]
+fn bad_profile_arguments_exit_2() {
+    for args in [
+        &["profile", "scenes/thesis/time.txt", "--repeat", "0"][..],
+        &["profile", "missing.txt"],
+    ] {
+        let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+    }
+}

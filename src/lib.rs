@@ -5,6 +5,7 @@
 //! renderer takes the same `Scene` and gives the same `Image`, so each can be held against
 //! the CPU reference in [`trace`].
 
+pub mod bench;
 pub mod compare;
 pub mod error;
 pub mod gpu;

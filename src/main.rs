@@ -30,6 +30,11 @@ enum Command {
     Render(RenderArgs),
     /// Time every GPU kernel of a scene's frame, over repeated frames.
     Profile(ProfileArgs),
+    /// Redo the thesis's measurements on a device.
+    Bench {
+        #[command(subcommand)]
+        suite: BenchCommand,
+    },
     /// List the Vulkan devices with what paprsek needs to know of them.
     Devices,
     /// Validate a scene file and report what rendering it involves.
@@ -44,6 +49,32 @@ enum Command {
         #[command(subcommand)]
         action: SceneCommand,
     },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Tables 6.2 and 6.3, Figures 6.1 and 6.3 to 6.5 and the appendix renders, with the
+    /// thesis's numbers beside ours: markdown, CSV and plots (SVG and PNG).
+    Thesis(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// A reduced series (a quarter of the resolution, fewer points) for a quick look.
+    #[arg(long)]
+    quick: bool,
+    /// Frames per point after one warm-up; the median counts. Default 3 (1 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: Option<u32>,
+    /// Folder for results.md, measurements.csv and the figures.
+    #[arg(long, default_value = "bench-thesis")]
+    out: PathBuf,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    /// Folder holding the appendix scenes (house0..3, test, time).
+    #[arg(long, default_value = "scenes/thesis")]
+    scenes: PathBuf,
 }
 
 #[derive(Subcommand)]
@@ -154,6 +185,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render(&args),
         Command::Devices => devices(),
+        Command::Bench {
+            suite: BenchCommand::Thesis(args),
+        } => bench_thesis(&args),
         Command::Profile(args) => profile(&args),
         Command::Check { scene, overrides } => check(&scene, &overrides.get()),
         Command::Scene {
@@ -277,6 +311,52 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
         out.write_all(text.as_bytes()).map_err(|e| e.to_string())
     })?;
     println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn bench_thesis(args: &BenchArgs) -> Result<()> {
+    use paprsek::bench::{self, BenchConfig};
+    let config = BenchConfig {
+        quick: args.quick,
+        repeat: args
+            .repeat
+            .map_or(if args.quick { 1 } else { 3 }, |r| r as usize),
+    };
+    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    let device = gpu.device().clone();
+    let bar = indicatif::ProgressBar::new(bench::point_count(&config) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+            .expect("a valid template"),
+    );
+    let measurements = bench::run(&mut gpu, &config, &args.scenes, |m| {
+        bar.set_message(format!(
+            "{} {}: {:.1} ms",
+            m.series.name(),
+            m.backend.name(),
+            m.ms
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let driver = format!("{} {}", device.driver_name, device.driver_info);
+    let date = bench::today();
+    let context = bench::Context {
+        device: &device.name,
+        driver: driver.trim(),
+        date: &date,
+        command: &command,
+        quick: args.quick,
+    };
+    let (written, warnings) = bench::write_report(&args.out, &measurements, &context)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    println!("{} points measured on {}", measurements.len(), device.name);
+    for path in written {
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 

@@ -214,9 +214,7 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
         .collect();
     assert_eq!(names, ThesisKernel::ALL.map(|k| k.name()));
     for k in kernels {
-        for field in ["launches"] {
-            assert!(k[field].is_u64());
-        }
+        assert!(k["launches"].is_u64());
         for field in ["total_ms", "share", "mean_ms", "min_ms", "max_ms"] {
             assert!(k[field].as_f64().unwrap() >= 0.0, "{field}");
         }

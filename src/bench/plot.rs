@@ -1,0 +1,173 @@
+//! Line charts in the style of the thesis's figures (time against a parameter, one line per
+//! depth or backend), written as SVG and PNG with plotters.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::image::write_atomically;
+use crate::{Error, Result};
+
+/// One line of a chart.
+pub struct Line {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    /// Dashed lines are the thesis's numbers.
+    pub dashed: bool,
+    /// Palette index: ours and the thesis's line of one depth share a colour.
+    pub color: usize,
+}
+
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub lines: Vec<Line>,
+}
+
+const SIZE: (u32, u32) = (900, 600);
+
+/// Where Debian and Ubuntu put DejaVu Sans (package fonts-dejavu-core).
+const FONTS: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+];
+
+/// plotters draws text with a font it is given; registers DejaVu Sans once.
+fn register_font() -> Result<()> {
+    static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            let bytes = FONTS
+                .iter()
+                .find_map(|p| std::fs::read(p).ok())
+                .ok_or_else(|| {
+                    "plots need the DejaVu Sans font: `sudo apt-get install fonts-dejavu-core`"
+                        .to_owned()
+                })?;
+            // The font lives as long as the program: plotters keeps a reference.
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                .map_err(|_| "DejaVu Sans could not be read as a font".to_owned())
+        })
+        .clone()
+        .map_err(Error::Invalid)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    chart: &Chart,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let xs = chart
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.0));
+    let ys = chart
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.1));
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let (y0, y1) = ys
+        .filter(|&y| y > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err("nothing to plot".into());
+    }
+    let pad = ((x1 - x0) * 0.03).max(0.5);
+    let mut c = ChartBuilder::on(&root)
+        .caption(&chart.title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), ((y0 / 1.5)..(y1 * 1.5)).log_scale())
+        .map_err(e)?;
+    c.configure_mesh()
+        .x_desc(chart.x_label.as_str())
+        .y_desc(chart.y_label.as_str())
+        // Whole numbers only: the x axes count objects, lights and depths.
+        .x_label_formatter(&|x| {
+            if (x - x.round()).abs() < 1e-6 {
+                format!("{x:.0}")
+            } else {
+                String::new()
+            }
+        })
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    for line in &chart.lines {
+        let style = ShapeStyle {
+            color: Palette99::pick(line.color).to_rgba(),
+            filled: false,
+            stroke_width: 2,
+        };
+        let points: Vec<(f64, f64)> = line.points.iter().copied().filter(|p| p.1 > 0.0).collect();
+        let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 24, y)], style);
+        if line.dashed {
+            c.draw_series(DashedLineSeries::new(points.clone(), 8, 5, style))
+                .map_err(e)?
+                .label(line.name.as_str())
+                .legend(legend);
+        } else {
+            c.draw_series(LineSeries::new(points.clone(), style))
+                .map_err(e)?
+                .label(line.name.as_str())
+                .legend(legend);
+        }
+        c.draw_series(points.iter().map(|&p| Circle::new(p, 3, style.filled())))
+            .map_err(e)?;
+    }
+    c.configure_series_labels()
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// Writes `stem.svg` and `stem.png` in `dir`; returns their paths.
+pub fn write_chart(dir: &Path, stem: &str, chart: &Chart) -> Result<Vec<PathBuf>> {
+    register_font()?;
+    let fail = |path: &Path, reason: String| Error::Write {
+        path: path.to_owned(),
+        reason,
+    };
+    let svg_path = dir.join(format!("{stem}.svg"));
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
+        chart,
+    )
+    .map_err(|r| fail(&svg_path, r))?;
+    write_atomically(&svg_path, |out| {
+        out.write_all(svg.as_bytes()).map_err(|e| e.to_string())
+    })?;
+
+    let png_path = dir.join(format!("{stem}.png"));
+    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    draw(
+        BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area(),
+        chart,
+    )
+    .map_err(|r| fail(&png_path, r))?;
+    write_atomically(&png_path, |out| {
+        use image::ImageEncoder;
+        image::codecs::png::PngEncoder::new(out)
+            .write_image(&pixels, SIZE.0, SIZE.1, image::ExtendedColorType::Rgb8)
+            .map_err(|e| e.to_string())
+    })?;
+    Ok(vec![svg_path, png_path])
+}

@@ -1,0 +1,66 @@
+//! `paprsek bench thesis --quick`: the smoke test of the benchmark (it must finish in
+//! under two minutes on lavapipe; here it takes seconds). Checks what is written, not speed.
+
+use std::process::Command;
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_quick_thesis_bench_writes_tables_csv_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["bench", "thesis", "--quick", "--out"])
+        .arg(&out)
+        .env("PAPRSEK_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        run.stderr.is_empty() || !String::from_utf8_lossy(&run.stderr).contains("warning"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    for part in [
+        "device: ",
+        "Table 6.2 and Figure 6.1",
+        "| 0 | 20 | 0.566 |",
+        "Figure 6.3",
+        "Table 6.3 and Figure 6.5",
+        "| 0 | 20 | 6.00 | 0.95 |",
+        "Figure 6.4",
+        "Appendix A",
+        "| time | 175x175 | 4 | 111 | 5 | 18.512 |",
+        "quick series",
+    ] {
+        assert!(md.contains(part), "{part:?} not in results.md:\n{md}");
+    }
+
+    let csv = std::fs::read_to_string(out.join("measurements.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "series,scene,objects,lights,width,height,depth,backend,ms,thesis_s"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 26);
+    for row in &rows {
+        let ms: f64 = row.split(',').nth(8).unwrap().parse().unwrap();
+        assert!(ms > 0.0 && ms.is_finite(), "{row}");
+    }
+
+    for figure in ["fig6_1", "fig6_3", "fig6_4", "fig6_5"] {
+        let png = image::open(out.join(format!("{figure}.png"))).unwrap();
+        assert_eq!((png.width(), png.height()), (900, 600));
+        let svg = std::fs::read_to_string(out.join(format!("{figure}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("Figure 6."),
+            "{figure}"
+        );
+    }
+}

@@ -1,6 +1,9 @@
-//! The image every renderer produces, and how it is written out whole or not at all.
+//! The image every renderer produces, how it is written out whole or not at all, and how
+//! images are read back for comparison.
 
-use std::io::{BufWriter, Write};
+mod pfm;
+
+use std::io::{BufWriter, Cursor, Write};
 use std::path::Path;
 
 use crate::{Error, Result};
@@ -14,10 +17,15 @@ pub struct Image {
     pub pixels: Vec<[f32; 3]>,
 }
 
-/// File formats an image can be written in, chosen by the file extension.
+/// File formats an image can be written in or read from, chosen by the file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ImageFormat {
+    /// 8-bit RGB, clamped to [0, 1], no gamma curve.
     Png,
+    /// OpenEXR, 32-bit float RGB: the linear values exactly.
+    Exr,
+    /// Portable float map, 32-bit float RGB: the linear values exactly.
+    Pfm,
 }
 
 impl ImageFormat {
@@ -29,10 +37,20 @@ impl ImageFormat {
             .map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("png") => Ok(ImageFormat::Png),
+            Some("exr") => Ok(ImageFormat::Exr),
+            Some("pfm") => Ok(ImageFormat::Pfm),
             _ => Err(Error::Invalid(format!(
-                "{}: unknown image format; the output name must end in .png",
+                "{}: unknown image format; the name must end in .png, .exr or .pfm",
                 path.display()
             ))),
+        }
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            ImageFormat::Png => "8-bit PNG",
+            ImageFormat::Exr => "float EXR",
+            ImageFormat::Pfm => "float PFM",
         }
     }
 }
@@ -87,6 +105,53 @@ impl Image {
                     )
                     .map_err(|e| e.to_string())
             }
+            ImageFormat::Exr => {
+                // The EXR encoder seeks, so the file is built in memory first.
+                let float = self.to_rgb32f();
+                let mut bytes = Cursor::new(Vec::new());
+                float
+                    .write_to(&mut bytes, image::ImageFormat::OpenExr)
+                    .map_err(|e| e.to_string())?;
+                out.write_all(bytes.get_ref()).map_err(|e| e.to_string())
+            }
+            ImageFormat::Pfm => pfm::write(self, out).map_err(|e| e.to_string()),
+        })
+    }
+
+    fn to_rgb32f(&self) -> image::Rgb32FImage {
+        let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
+        image::Rgb32FImage::from_raw(self.width, self.height, data)
+            .expect("the pixel count matches the size")
+    }
+
+    /// Reads a PNG (8-bit, to values k/255), EXR or PFM (float) image.
+    pub fn load(path: &Path) -> Result<Image> {
+        let format = ImageFormat::from_path(path)?;
+        let unreadable = |reason: String| {
+            Error::Invalid(format!(
+                "{}: not a readable {}: {reason}",
+                path.display(),
+                format.describe()
+            ))
+        };
+        let bytes = std::fs::read(path).map_err(|source| Error::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        if format == ImageFormat::Pfm {
+            return pfm::read(&bytes).map_err(unreadable);
+        }
+        let kind = match format {
+            ImageFormat::Png => image::ImageFormat::Png,
+            _ => image::ImageFormat::OpenExr,
+        };
+        let decoded = image::load_from_memory_with_format(&bytes, kind)
+            .map_err(|e| unreadable(e.to_string()))?
+            .to_rgb32f();
+        Ok(Image {
+            width: decoded.width(),
+            height: decoded.height(),
+            pixels: decoded.pixels().map(|p| p.0).collect(),
         })
     }
 }
@@ -110,11 +175,16 @@ pub fn write_atomically(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let temp = tempfile::Builder::new()
-        .prefix(".paprsek-")
-        .suffix(".partial")
-        .tempfile_in(dir)
-        .map_err(|e| fail(e.to_string()))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".paprsek-").suffix(".partial");
+    // Temporary files are private (0600) by default; the output should get the ordinary
+    // permissions a new file gets (0666 less the umask).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let temp = builder.tempfile_in(dir).map_err(|e| fail(e.to_string()))?;
     let mut out = BufWriter::new(temp);
     fill(&mut out).map_err(fail)?;
     let temp = out.into_inner().map_err(|e| fail(e.error().to_string()))?;

@@ -30,6 +30,9 @@ enum Command {
     Render(RenderArgs),
     /// Time every GPU kernel of a scene's frame, over repeated frames.
     Profile(ProfileArgs),
+    /// Compare two images (PNG, EXR or PFM); the exit code says whether they are within
+    /// the threshold (0) or not (1).
+    Compare(CompareArgs),
     /// Redo the thesis's measurements on a device.
     Bench {
         #[command(subcommand)]
@@ -49,6 +52,37 @@ enum Command {
         #[command(subcommand)]
         action: SceneCommand,
     },
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The reference image.
+    reference: PathBuf,
+    /// The image to test against it.
+    test: PathBuf,
+    /// The metric the threshold applies to: flip-mean, flip-p99, rmse, psnr (passes when
+    /// at least the threshold), max-diff, over-tolerance (share of pixels).
+    #[arg(long, default_value = "flip-mean")]
+    metric: String,
+    /// The largest value of the metric that passes (the smallest, for psnr).
+    #[arg(long, default_value_t = 0.01)]
+    threshold: f64,
+    /// Per-channel tolerance in 8-bit steps for counting differing pixels.
+    #[arg(long, default_value_t = 2)]
+    tolerance: u8,
+    /// Write a difference image for a person to look at.
+    #[arg(long)]
+    diff: Option<PathBuf>,
+    /// What the difference image shows: the FLIP error map in magma, or the absolute
+    /// difference amplified 8 times.
+    #[arg(long, value_enum, default_value_t = DiffKind::Flip)]
+    diff_kind: DiffKind,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DiffKind {
+    Flip,
+    Abs,
 }
 
 #[derive(Subcommand)]
@@ -185,6 +219,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render(&args),
         Command::Devices => devices(),
+        Command::Compare(args) => return compare(&args),
         Command::Bench {
             suite: BenchCommand::Thesis(args),
         } => bench_thesis(&args),
@@ -312,6 +347,91 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
     })?;
     println!("wrote {}", path.display());
     Ok(())
+}
+
+/// `paprsek compare`: 0 within the threshold, 1 over it, 2 bad input.
+fn compare(args: &CompareArgs) -> ExitCode {
+    match compare_images(args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
+        }
+    }
+}
+
+fn compare_images(args: &CompareArgs) -> Result<bool> {
+    use paprsek::compare::{compare, difference_image, flip_image, Metric};
+    use paprsek::image::{Image, ImageFormat};
+    let metric = Metric::from_name(&args.metric).ok_or_else(|| {
+        let names: Vec<_> = Metric::ALL.iter().map(|m| m.name()).collect();
+        paprsek::Error::Invalid(format!(
+            "unknown metric `{}`; the metrics are {}",
+            args.metric,
+            names.join(", ")
+        ))
+    })?;
+    if let Some(diff) = &args.diff {
+        ImageFormat::from_path(diff)?;
+    }
+    let reference = Image::load(&args.reference)?;
+    let test = Image::load(&args.test)?;
+    let c = compare(&reference, &test, args.tolerance)?;
+    let describe = |path: &Path, image: &Image| {
+        let format = ImageFormat::from_path(path).map_or("", |f| f.describe());
+        format!(
+            "{} ({}x{}, {format})",
+            path.display(),
+            image.width,
+            image.height
+        )
+    };
+    println!("reference: {}", describe(&args.reference, &reference));
+    println!("test:      {}", describe(&args.test, &test));
+    println!(
+        "FLIP mean {:.5}; percentiles 50th {:.5}, 90th {:.5}, 99th {:.5}",
+        c.flip_mean, c.flip_p50, c.flip_p90, c.flip_p99
+    );
+    println!(
+        "RMSE {:.6}; PSNR {:.2} dB; largest difference {:.5} ({}/255)",
+        c.rmse, c.psnr, c.max_difference, c.max_difference_8bit
+    );
+    println!(
+        "pixels over {}/255 in some channel: {} of {} ({:.4}%)",
+        c.tolerance,
+        c.over_tolerance(),
+        c.pixels,
+        100.0 * c.over_tolerance() as f64 / c.pixels.max(1) as f64
+    );
+    if c.non_finite != (0, 0) {
+        println!(
+            "NaN or Inf values: {} in the reference, {} in the test image (always a failure)",
+            c.non_finite.0, c.non_finite.1
+        );
+    }
+    if let Some(path) = &args.diff {
+        let image = match args.diff_kind {
+            DiffKind::Flip => flip_image(&c, reference.width, reference.height),
+            DiffKind::Abs => difference_image(&reference, &test, 8.0),
+        };
+        image.save(path)?;
+        println!("wrote {}", path.display());
+    }
+    let pass = c.passes(metric, args.threshold);
+    let relation = if metric.higher_is_better() {
+        ">="
+    } else {
+        "<="
+    };
+    println!(
+        "{}: {} {:.6} (threshold {relation} {})",
+        if pass { "pass" } else { "FAIL" },
+        metric.name(),
+        c.value(metric),
+        args.threshold
+    );
+    Ok(pass)
 }
 
 fn bench_thesis(args: &BenchArgs) -> Result<()> {

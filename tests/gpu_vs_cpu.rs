@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_matches_reference, renderer};
+use common::{assert_matches_reference, bits, renderer};
 use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{parse_file, RenderSettings, Scene};
@@ -132,13 +132,6 @@ fn a_small_memory_budget_splits_the_frame_into_tiles_with_the_same_result() {
     assert_eq!(one.tiles.tiles, 1);
     assert_eq!((many.tiles.tiles, many.tiles.tile_pixels), (9, 2560));
     assert_eq!(many.tiles.tile_pixels % 64, 0);
-    let bits = |i: &paprsek::Image| {
-        i.pixels
-            .iter()
-            .flatten()
-            .map(|v| v.to_bits())
-            .collect::<Vec<_>>()
-    };
     assert_eq!(
         bits(&whole),
         bits(&tiled),
@@ -201,10 +194,7 @@ fn timestamps_cover_every_launch_and_add_up() {
     }
     let frame = profile.frame_ms.unwrap();
     for (name, total, launches) in profile.kernel_totals() {
-        let kernel = ThesisKernel::ALL
-            .into_iter()
-            .find(|k| k.name() == name)
-            .unwrap();
+        let kernel = ThesisKernel::from_name(name).unwrap();
         assert_eq!(launches as u64, launches_per_tile(kernel, depth), "{name}");
         assert!(total >= 0.0);
     }
@@ -249,12 +239,5 @@ fn the_vulkan_backend_is_deterministic() {
     };
     let (first, _) = gpu.render(&scene, &settings).unwrap();
     let (second, _) = gpu.render(&scene, &settings).unwrap();
-    let bits = |i: &paprsek::Image| {
-        i.pixels
-            .iter()
-            .flatten()
-            .map(|v| v.to_bits())
-            .collect::<Vec<_>>()
-    };
     assert_eq!(bits(&first), bits(&second));
 }

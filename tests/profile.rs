@@ -37,10 +37,7 @@ fn profiles_count_every_launch_and_add_up() {
         let p = aggregate("test.txt", &settings, &frames, 0);
         let tiles = p.stacks.tiles as usize;
         for k in &p.kernels {
-            let kernel = ThesisKernel::ALL
-                .into_iter()
-                .find(|t| t.name() == k.name)
-                .unwrap();
+            let kernel = ThesisKernel::from_name(k.name).unwrap();
             assert_eq!(
                 k.launches,
                 launches_per_tile(kernel, depth) as usize * tiles,

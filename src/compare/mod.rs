@@ -1,5 +1,8 @@
-//! Image metrics: FLIP (NVIDIA's perceptual difference, through `nv-flip`) and per-channel
-//! tolerances on the 8-bit images a user sees.
+//! Image metrics: FLIP (NVIDIA's perceptual difference, through `nv-flip`), RMSE, PSNR,
+//! the largest difference and per-channel tolerances, and difference images for people.
+//!
+//! FLIP is computed on the 8-bit images a person sees (clamped, no gamma: as written to
+//! PNG); RMSE, PSNR and the largest difference on the values clamped to [0, 1].
 
 use crate::image::{quantize, Image};
 use crate::{Error, Result};
@@ -9,13 +12,23 @@ use crate::{Error, Result};
 pub struct Comparison {
     /// Mean of the FLIP error map (0 identical, 1 as different as can be).
     pub flip_mean: f32,
+    /// FLIP error of the pixel at the 50th, 90th and 99th percentile.
+    pub flip_p50: f32,
+    pub flip_p90: f32,
+    pub flip_p99: f32,
+    pub rmse: f64,
+    /// Peak signal-to-noise ratio in dB against a peak of 1; infinite for equal images.
+    pub psnr: f64,
+    /// Largest absolute difference of any channel.
+    pub max_difference: f32,
+    /// Largest difference in 8-bit steps.
+    pub max_difference_8bit: u8,
     /// Pixels whose every 8-bit channel is within the tolerance.
     pub within_tolerance: usize,
+    pub tolerance: u8,
     pub pixels: usize,
-    /// Largest difference of any 8-bit channel.
-    pub max_difference: u8,
-    /// NaN or Inf channel values in the test image.
-    pub non_finite: usize,
+    /// NaN or Inf channel values in the reference and in the test image.
+    pub non_finite: (usize, usize),
     /// The FLIP error map, one value per pixel.
     pub flip_map: Vec<f32>,
 }
@@ -24,10 +37,88 @@ impl Comparison {
     pub fn fraction_within(&self) -> f64 {
         self.within_tolerance as f64 / self.pixels.max(1) as f64
     }
+
+    pub fn over_tolerance(&self) -> usize {
+        self.pixels - self.within_tolerance
+    }
+
+    /// The value of `metric` for this comparison.
+    pub fn value(&self, metric: Metric) -> f64 {
+        match metric {
+            Metric::FlipMean => f64::from(self.flip_mean),
+            Metric::FlipP99 => f64::from(self.flip_p99),
+            Metric::Rmse => self.rmse,
+            Metric::Psnr => self.psnr,
+            Metric::MaxDifference => f64::from(self.max_difference),
+            Metric::OverTolerance => self.over_tolerance() as f64 / self.pixels.max(1) as f64,
+        }
+    }
+
+    /// Whether `metric` is within `threshold` and no value is NaN or Inf.
+    pub fn passes(&self, metric: Metric, threshold: f64) -> bool {
+        let v = self.value(metric);
+        let within = if metric.higher_is_better() {
+            v >= threshold
+        } else {
+            v <= threshold
+        };
+        within && self.non_finite == (0, 0)
+    }
+}
+
+/// What `--threshold` is applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    FlipMean,
+    FlipP99,
+    Rmse,
+    /// Passes when at least the threshold (dB).
+    Psnr,
+    MaxDifference,
+    /// Share of pixels over the tolerance, 0..1.
+    OverTolerance,
+}
+
+impl Metric {
+    pub const ALL: [Metric; 6] = [
+        Metric::FlipMean,
+        Metric::FlipP99,
+        Metric::Rmse,
+        Metric::Psnr,
+        Metric::MaxDifference,
+        Metric::OverTolerance,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::FlipMean => "flip-mean",
+            Metric::FlipP99 => "flip-p99",
+            Metric::Rmse => "rmse",
+            Metric::Psnr => "psnr",
+            Metric::MaxDifference => "max-diff",
+            Metric::OverTolerance => "over-tolerance",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Metric> {
+        Metric::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    pub fn higher_is_better(self) -> bool {
+        self == Metric::Psnr
+    }
 }
 
 fn flip_input(image: &Image) -> nv_flip::FlipImageRgb8 {
     nv_flip::FlipImageRgb8::with_data(image.width, image.height, &image.to_rgb8())
+}
+
+fn clamp(v: f32) -> f32 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(0.0, 1.0)
+    }
 }
 
 /// Compares `test` against `reference`; `tolerance` is in 8-bit steps per channel.
@@ -39,35 +130,65 @@ pub fn compare(reference: &Image, test: &Image, tolerance: u8) -> Result<Compari
         )));
     }
     let mut within = 0;
-    let mut max_difference = 0;
+    let mut max_8bit = 0;
+    let mut max_difference = 0f32;
+    let mut squares = 0f64;
     for (a, b) in reference.pixels.iter().zip(&test.pixels) {
-        let worst = a
-            .iter()
-            .zip(b)
-            .map(|(&x, &y)| quantize(x).abs_diff(quantize(y)))
-            .max()
-            .unwrap_or(0);
-        max_difference = max_difference.max(worst);
+        let mut worst = 0;
+        for (&x, &y) in a.iter().zip(b) {
+            worst = worst.max(quantize(x).abs_diff(quantize(y)));
+            let d = (clamp(x) - clamp(y)).abs();
+            max_difference = max_difference.max(d);
+            squares += f64::from(d) * f64::from(d);
+        }
+        max_8bit = max_8bit.max(worst);
         within += usize::from(worst <= tolerance);
     }
+    let channels = (reference.pixels.len() * 3).max(1) as f64;
+    let rmse = (squares / channels).sqrt();
     let map = nv_flip::flip(
         flip_input(reference),
         flip_input(test),
         nv_flip::DEFAULT_PIXELS_PER_DEGREE,
     );
-    let flip_mean = nv_flip::FlipPool::from_image(&map).mean();
+    let mut pool = nv_flip::FlipPool::from_image(&map);
     Ok(Comparison {
-        flip_mean,
-        within_tolerance: within,
-        pixels: reference.pixels.len(),
+        flip_mean: pool.mean(),
+        flip_p50: pool.get_percentile(0.50, false),
+        flip_p90: pool.get_percentile(0.90, false),
+        flip_p99: pool.get_percentile(0.99, false),
+        rmse,
+        psnr: if rmse > 0.0 {
+            -20.0 * rmse.log10()
+        } else {
+            f64::INFINITY
+        },
         max_difference,
-        non_finite: test.non_finite_count(),
+        max_difference_8bit: max_8bit,
+        within_tolerance: within,
+        tolerance,
+        pixels: reference.pixels.len(),
+        non_finite: (reference.non_finite_count(), test.non_finite_count()),
         flip_map: map.to_vec(),
     })
 }
 
-/// The absolute 8-bit difference of two same-sized images, amplified `gain` times, for a
-/// person to look at.
+/// The FLIP error map in the magma colour map (black: no error; yellow-white: the most).
+pub fn flip_image(comparison: &Comparison, width: u32, height: u32) -> Image {
+    let map = nv_flip::FlipImageFloat::with_data(width, height, &comparison.flip_map);
+    let colored = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    Image {
+        width,
+        height,
+        pixels: colored
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]].map(|v| f32::from(v) / 255.0))
+            .collect(),
+    }
+}
+
+/// The absolute difference of two same-sized images (clamped to [0, 1]) amplified `gain`
+/// times, for a person to look at.
 pub fn difference_image(a: &Image, b: &Image, gain: f32) -> Image {
     Image {
         width: a.width,
@@ -76,10 +197,7 @@ pub fn difference_image(a: &Image, b: &Image, gain: f32) -> Image {
             .pixels
             .iter()
             .zip(&b.pixels)
-            .map(|(p, q)| {
-                let d = |i: usize| (p[i].clamp(0.0, 1.0) - q[i].clamp(0.0, 1.0)).abs() * gain;
-                [d(0), d(1), d(2)]
-            })
+            .map(|(p, q)| [0, 1, 2].map(|i| (clamp(p[i]) - clamp(q[i])).abs() * gain))
             .collect(),
     }
 }

@@ -30,6 +30,11 @@ impl ThesisKernel {
         ThesisKernel::FinalColor,
     ];
 
+    /// The kernel called `name` (as [`ThesisKernel::name`] gives it).
+    pub fn from_name(name: &str) -> Option<ThesisKernel> {
+        ThesisKernel::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     /// The name of the kernel file under `glsl/thesis/`.
     pub fn name(self) -> &'static str {
         match self {

@@ -186,8 +186,7 @@ fn launches(frame: &FrameProfile, name: &str, depth: u32) -> usize {
     if !frame.dispatches.is_empty() {
         return frame.dispatches.iter().filter(|d| d.kernel == name).count();
     }
-    let kernel = ThesisKernel::ALL.into_iter().find(|k| k.name() == name);
-    kernel.map_or(0, |k| {
+    ThesisKernel::from_name(name).map_or(0, |k| {
         (crate::gpu::walk::launches_per_tile(k, depth) * frame.tiles.tiles) as usize
     })
 }

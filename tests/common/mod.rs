@@ -32,6 +32,11 @@ pub fn renderer() -> GpuRenderer {
     }
 }
 
+/// The image's channel values as bit patterns, for exact comparisons.
+pub fn bits(image: &Image) -> Vec<u32> {
+    image.pixels.iter().flatten().map(|v| v.to_bits()).collect()
+}
+
 /// Where failing tests leave their images.
 pub fn failure_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -64,7 +69,7 @@ pub fn assert_matches_reference(name: &str, cpu: &Image, gpu: &Image) {
              pixels within 2/255 (at least 99.5%), largest difference {}/255.\n  look at: {}\n  {}\n  {}",
             c.flip_mean,
             100.0 * c.fraction_within(),
-            c.max_difference,
+            c.max_difference_8bit,
             paths[0].display(),
             paths[1].display(),
             paths[2].display()
@@ -74,6 +79,6 @@ pub fn assert_matches_reference(name: &str, cpu: &Image, gpu: &Image) {
         "{name}: FLIP mean {:.5}, {:.3}% within 2/255, largest difference {}/255",
         c.flip_mean,
         100.0 * c.fraction_within(),
-        c.max_difference
+        c.max_difference_8bit
     );
 }

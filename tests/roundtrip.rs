@@ -121,3 +121,75 @@ fn walk(dir: &str) -> Vec<String> {
     out.sort();
     out
 }
+
+/// Pieces of the format, shuffled into near-miss files: the parser must answer every one
+/// with a scene or an error, never a panic.
+fn fragment() -> impl Strategy<Value = &'static str> {
+    prop::sample::select(vec![
+        "scene file version 1.0\n",
+        "Number of lights: 1\n",
+        "Number of objects: 1\n",
+        "Number of materials: 1\n",
+        "Number of objects: 99999999999999999999\n",
+        "<Camera>\n",
+        "<Sphere>\n",
+        "<Triangle>\n",
+        "<Light>\n",
+        "<Material>\n",
+        "<Screen>\n",
+        "<next>\n",
+        "<end>\n",
+        "<",
+        ">",
+        "position: 0, 0, 10\n",
+        "direction: 0, 0, -1\n",
+        "up direction: 0, 1, 0\n",
+        "right direction: 1, 0, 0\n",
+        "zoom: 100\n",
+        "radius: 1\n",
+        "radius: -1\n",
+        "color: 0.5, 0.5, 0.5\n",
+        "material: 1\n",
+        "material: 0\n",
+        "vertices: 0, 0, 0; 1, 0, 0; 0, 1, 0\n",
+        "vertices: 1; 2\n",
+        "shininess: 10\n",
+        "specular: 50\n",
+        "reflection: 0.5\n",
+        "refraction: 1.5\n",
+        "transparency: 0\n",
+        "width: 8\n",
+        "height: 8\n",
+        "depth: 2\n",
+        "nan",
+        "1e999",
+        ",",
+        ";",
+        ":",
+        " ",
+        "\n",
+        "# comment\n",
+        "\r\n",
+        "ž",
+        "\t",
+    ])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn no_sequence_of_fragments_panics(
+        with_header in any::<bool>(),
+        parts in prop::collection::vec(fragment(), 0..60),
+    ) {
+        // Half the files start with a valid header, so the blocks get parsed too.
+        let header = "scene file version 1.0\nNumber of lights: 1\nNumber of objects: 1\nNumber of materials: 1\n";
+        let text = format!("{}{}", if with_header { header } else { "" }, parts.concat());
+        if let Err(e) = parse_str(&text, "fuzz.txt") {
+            let d = e.diagnostic();
+            prop_assert!(d.line >= 1 && d.column >= 1);
+            prop_assert!(!d.expected.is_empty() && !d.found.is_empty());
+        }
+    }
+}

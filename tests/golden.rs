@@ -7,25 +7,16 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use paprsek::compare::{compare, flip_image, Comparison};
-use paprsek::scene::{parse_file, RenderSettings, Scene};
+use paprsek::scene::parse_file;
 use paprsek::Image;
 
 /// The thresholds a render must meet against its golden image. The goldens are blessed on
 /// lavapipe, which reproduces them bit for bit (FLIP 0). Other drivers round float32
 /// differently: the bound is what the CPU reference (f64) against lavapipe gives on the
-/// hardest scene (test.txt, depth 6: FLIP mean 0.001, 99th percentile under 0.05), with
+/// hardest scene (test.txt, depth 6: FLIP mean 0.001, 99th percentile 0.019), with
 /// room to spare. docs/testing.md lists the drivers.
 const FLIP_MEAN: f32 = 0.01;
 const FLIP_P99: f32 = 0.1;
-
-fn settings_for(scene: &Scene) -> RenderSettings {
-    let file = scene.settings();
-    RenderSettings {
-        width: 160,
-        height: 160 * file.height / file.width,
-        depth: file.depth,
-    }
-}
 
 fn golden_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -90,7 +81,7 @@ fn every_scene_matches_its_golden_image() {
     {
         let name = file.file_stem().unwrap().to_str().unwrap();
         let scene = parse_file(file).unwrap().scene;
-        let (image, _) = gpu.render(&scene, &settings_for(&scene)).unwrap();
+        let (image, _) = gpu.render(&scene, &common::reduced(&scene)).unwrap();
         let golden = golden_path(name);
         if blessing() {
             image.save(&golden).unwrap();
@@ -144,7 +135,7 @@ fn a_moved_light_fails_the_golden_comparison() {
     // The sun moves a little to the right: shadows and highlights shift.
     scene.lights[0].position.x += 6.0;
     let (image, _) = common::renderer()
-        .render(&scene, &settings_for(&scene))
+        .render(&scene, &common::reduced(&scene))
         .unwrap();
     let expected = Image::load(&golden_path("house0")).unwrap();
     let c = compare(&expected, &as_stored(&image), 2).unwrap();

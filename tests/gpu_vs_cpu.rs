@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_matches_reference, bits, renderer};
+use common::{assert_matches_reference, bits, reduced, renderer};
 use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{parse_file, RenderSettings, Scene};
@@ -11,15 +11,6 @@ use paprsek::trace;
 
 fn load(path: &str) -> Scene {
     parse_file(path.as_ref()).unwrap().scene
-}
-
-fn reduced(scene: &Scene) -> RenderSettings {
-    let file = scene.settings();
-    RenderSettings {
-        width: 160,
-        height: 160 * file.height / file.width,
-        depth: file.depth,
-    }
 }
 
 fn scene_files() -> Vec<String> {

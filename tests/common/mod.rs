@@ -32,6 +32,16 @@ pub fn renderer() -> GpuRenderer {
     }
 }
 
+/// The scene's own depth at 160 pixels wide: the size GPU tests and goldens use.
+pub fn reduced(scene: &paprsek::Scene) -> paprsek::RenderSettings {
+    let file = scene.settings();
+    paprsek::RenderSettings {
+        width: 160,
+        height: 160 * file.height / file.width,
+        depth: file.depth,
+    }
+}
+
 /// The image's channel values as bit patterns, for exact comparisons.
 pub fn bits(image: &Image) -> Vec<u32> {
     image.pixels.iter().flatten().map(|v| v.to_bits()).collect()

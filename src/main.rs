@@ -584,6 +584,13 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
         (2u128 << settings.depth) - 1,
         settings.depth
     );
+    if settings.depth > paprsek::gpu::MAX_THESIS_DEPTH {
+        println!(
+            "note: the Vulkan backend's thesis schedule accepts depths up to {}; render this \
+             depth with --backend cpu",
+            paprsek::gpu::MAX_THESIS_DEPTH
+        );
+    }
 }
 
 fn generate_scene(args: &GenerateArgs) -> Result<()> {

@@ -318,6 +318,13 @@ fn check_reports_counts_memory_and_effects() {
         "4",
     ]));
     assert!(deeper.contains("424 B; 194.1 MiB in all"), "{deeper}");
+    let deep = stdout(&paprsek(&[
+        "check",
+        "scenes/thesis/example.txt",
+        "--depth",
+        "13",
+    ]));
+    assert!(deep.contains("accepts depths up to 12"), "{deep}");
     let flat = stdout(&paprsek(&[
         "check",
         "scenes/thesis/example.txt",

@@ -231,11 +231,14 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(error) => {
-            eprintln!("error: {error}");
-            ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
-        }
+        Err(error) => failure(&error),
     }
+}
+
+/// Prints the error; exit code 2 for bad input, 1 for a failure while running.
+fn failure(error: &paprsek::Error) -> ExitCode {
+    eprintln!("error: {error}");
+    ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
 }
 
 /// Reads a scene and prints its warnings.
@@ -354,10 +357,7 @@ fn compare(args: &CompareArgs) -> ExitCode {
     match compare_images(args) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
-        Err(error) => {
-            eprintln!("error: {error}");
-            ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
-        }
+        Err(error) => failure(&error),
     }
 }
 

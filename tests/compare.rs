@@ -1,9 +1,12 @@
 //! `paprsek compare` and the float outputs it reads: exit codes (0 within, 1 over, 2 bad
 //! input), the metrics it prints, difference images, and exact float round trips.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
+use common::bits;
 use paprsek::compare::{compare, Metric};
 use paprsek::scene::{parse_file, RenderSettings};
 use paprsek::{trace, Image};
@@ -39,10 +42,6 @@ fn render_small(name: &str) -> Image {
             depth: 3,
         },
     )
-}
-
-fn bits(image: &Image) -> Vec<u32> {
-    image.pixels.iter().flatten().map(|v| v.to_bits()).collect()
 }
 
 #[test]

@@ -1,6 +1,9 @@
 //! The committed scenes and the generator: valid, with the thesis's numbers, and rendered
 //! by the CPU reference into finite, deterministic images.
 
+mod common;
+
+use common::bits;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{parse_file, parse_str, write_scene, RenderSettings, Scene};
 use paprsek::trace;
@@ -91,9 +94,6 @@ fn the_cpu_reference_is_deterministic_across_runs_and_thread_counts() {
         .build()
         .unwrap()
         .install(|| trace::render(&scene, &settings));
-    let bits = |img: &paprsek::Image| -> Vec<u32> {
-        img.pixels.iter().flatten().map(|v| v.to_bits()).collect()
-    };
     assert_eq!(bits(&first), bits(&second));
     assert_eq!(bits(&first), bits(&single));
 }

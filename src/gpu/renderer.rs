@@ -313,8 +313,10 @@ impl GpuRenderer {
         for tile in 0..plan.tiles {
             let tile_start = tile * plan.tile_pixels;
             let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
-            let groups = tile_pixels.div_ceil(64) as u32;
             for launch in &walk {
+                let pipeline = self.pipeline(launch.kernel);
+                // One invocation per pixel, in the workgroup size the shader declares.
+                let groups = tile_pixels.div_ceil(u64::from(pipeline.workgroup_size[0])) as u32;
                 let push = StepParams {
                     slot: launch.slot,
                     color_pos: launch.color_pos,
@@ -325,7 +327,7 @@ impl GpuRenderer {
                 };
                 let before = stamp(&mut timestamps)?;
                 self.recorder.dispatch(
-                    self.pipeline(launch.kernel),
+                    pipeline,
                     &self.layout,
                     &set,
                     bytemuck::bytes_of(&push),

@@ -204,7 +204,12 @@ fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance
     // SAFETY: `info` and everything it points to live until the call returns.
     unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
         vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-            Error::NoVulkan(format!("no Vulkan driver was found; {INSTALL_HINT}"))
+            // Drivers that are installed but fail to load land here too; the loader's own
+            // log is the only place that says why.
+            Error::NoVulkan(format!(
+                "no Vulkan driver was found; {INSTALL_HINT}. If a driver is installed, \
+                 `VK_LOADER_DEBUG=driver paprsek devices` shows why the loader skipped it"
+            ))
         }
         result => Error::Vulkan {
             doing: "creating the Vulkan instance".into(),

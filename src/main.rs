@@ -11,7 +11,7 @@ use paprsek::gpu::{FrameProfile, GpuRenderer};
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
 use paprsek::vk::{ContextOptions, DeviceInfo};
-use paprsek::Result;
+use paprsek::{Error, Result};
 
 #[derive(Parser)]
 #[command(
@@ -90,6 +90,18 @@ enum BenchCommand {
     /// Tables 6.2 and 6.3, Figures 6.1 and 6.3 to 6.5 and the appendix renders, with the
     /// thesis's numbers beside ours: markdown, CSV and plots (SVG and PNG).
     Thesis(BenchArgs),
+    /// Redraw the figures of a `bench thesis` run from its measurements.csv (for a run made
+    /// on a machine that could not draw them, or to restyle old runs).
+    Plot(PlotArgs),
+}
+
+#[derive(Args)]
+struct PlotArgs {
+    /// The measurements.csv a `bench thesis` run wrote.
+    csv: PathBuf,
+    /// Folder for the figures; default: the folder of the CSV.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -223,6 +235,9 @@ fn main() -> ExitCode {
         Command::Bench {
             suite: BenchCommand::Thesis(args),
         } => bench_thesis(&args),
+        Command::Bench {
+            suite: BenchCommand::Plot(args),
+        } => bench_plot(&args),
         Command::Profile(args) => profile(&args),
         Command::Check { scene, overrides } => check(&scene, &overrides.get()),
         Command::Scene {
@@ -236,7 +251,7 @@ fn main() -> ExitCode {
 }
 
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.
-fn failure(error: &paprsek::Error) -> ExitCode {
+fn failure(error: &Error) -> ExitCode {
     eprintln!("error: {error}");
     ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
 }
@@ -366,7 +381,7 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
     use paprsek::image::{Image, ImageFormat};
     let metric = Metric::from_name(&args.metric).ok_or_else(|| {
         let names: Vec<_> = Metric::ALL.iter().map(|m| m.name()).collect();
-        paprsek::Error::Invalid(format!(
+        Error::Invalid(format!(
             "unknown metric `{}`; the metrics are {}",
             args.metric,
             names.join(", ")
@@ -476,6 +491,36 @@ fn bench_thesis(args: &BenchArgs) -> Result<()> {
     println!("{} points measured on {}", measurements.len(), device.name);
     for path in written {
         println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn bench_plot(args: &PlotArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&args.csv).map_err(|source| Error::Read {
+        path: args.csv.clone(),
+        source,
+    })?;
+    let measurements = paprsek::bench::csv::read(&text, &args.csv)?;
+    let dir = args.out.clone().unwrap_or_else(|| {
+        args.csv
+            .parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+    });
+    std::fs::create_dir_all(&dir).map_err(|e| Error::Write {
+        path: dir.clone(),
+        reason: e.to_string(),
+    })?;
+    let (written, warnings) = paprsek::bench::write_figures(&dir, &measurements);
+    for path in &written {
+        println!("wrote {}", path.display());
+    }
+    if !warnings.is_empty() {
+        // Drawing the figures is this command's whole job: a figure missing is a failure
+        // of the run (a missing font, a full disk), not of the input.
+        return Err(Error::Write {
+            path: dir,
+            reason: warnings.join("; "),
+        });
     }
     Ok(())
 }

@@ -64,3 +64,56 @@ fn the_quick_thesis_bench_writes_tables_csv_and_plots() {
         );
     }
 }
+
+/// `bench plot` redraws a run's figures from its CSV alone: no device is needed.
+#[test]
+fn the_figures_are_redrawn_from_a_runs_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from(paprsek::bench::csv::HEADER);
+    csv.push('\n');
+    for depth in 0..=1 {
+        for (objects, ms) in [(20, 0.28), (111, 0.44)] {
+            csv.push_str(&format!(
+                "objects,\"generated\",{objects},1,700,700,{depth},gpu,{ms},\n\
+                 lights,\"generated\",111,{objects},700,700,{depth},gpu,{ms},\n\
+                 cpu-gpu-objects,\"generated\",{objects},3,700,700,{depth},cpu,{},\n\
+                 cpu-gpu-objects,\"generated\",{objects},3,700,700,{depth},gpu,{ms},\n\
+                 cpu-gpu-lights,\"generated\",50,{objects},700,700,3,gpu,{ms},\n",
+                ms * 50.0
+            ));
+        }
+    }
+    let path = dir.path().join("measurements.csv");
+    std::fs::write(&path, &csv).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["bench", "plot"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for figure in ["fig6_1", "fig6_3", "fig6_4", "fig6_5"] {
+        let png = image::open(dir.path().join(format!("{figure}.png"))).unwrap();
+        assert_eq!((png.width(), png.height()), (900, 600));
+    }
+
+    // A damaged file is bad input: where and what, exit code 2, and no figures for it.
+    let out = dir.path().join("from-bad");
+    std::fs::write(&path, csv.replace("cpu-gpu-lights", "cpu-gpu-light")).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["bench", "plot", "--out"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("measurements.csv:6:1: expected a series name, found `cpu-gpu-light`"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}

@@ -1,6 +1,7 @@
 //! `paprsek bench thesis`: the measurements of the thesis's chapter 6 redone on today's
 //! hardware, from generated scenes, with the thesis's numbers beside ours.
 
+pub mod csv;
 mod plot;
 mod report;
 pub mod thesis_numbers;
@@ -13,7 +14,7 @@ use crate::scene::generate::{generate, GenerateOptions};
 use crate::scene::{parse_file, RenderSettings, Scene};
 use crate::{profile::median, trace, Error, Result};
 
-pub use report::{write_report, Context};
+pub use report::{write_figures, write_report, Context};
 
 /// Which measurement a number belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -209,43 +209,6 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
     md
 }
 
-/// Every point, one line each.
-pub fn csv(all: &[Measurement]) -> String {
-    let mut out =
-        String::from("series,scene,objects,lights,width,height,depth,backend,ms,thesis_s\n");
-    for m in all {
-        let thesis = match (m.series, m.backend) {
-            (Series::Objects, _) => table_6_2(m.objects, m.settings.depth),
-            (Series::CpuGpuObjects, Backend::Cpu) => {
-                table_6_3(m.objects, m.settings.depth).map(|t| t.0)
-            }
-            (Series::CpuGpuObjects, Backend::Gpu) => {
-                table_6_3(m.objects, m.settings.depth).map(|t| t.1)
-            }
-            (Series::Appendix, _) => APPENDIX
-                .iter()
-                .find(|(n, _)| *n == m.scene)
-                .map(|(_, t)| *t),
-            _ => None,
-        };
-        let _ = writeln!(
-            out,
-            "{},\"{}\",{},{},{},{},{},{},{:.6},{}",
-            m.series.name(),
-            m.scene,
-            m.objects,
-            m.lights,
-            m.settings.width,
-            m.settings.height,
-            m.settings.depth,
-            m.backend.name(),
-            m.ms,
-            thesis.map_or(String::new(), |t| t.to_string())
-        );
-    }
-    out
-}
-
 fn charts(all: &[Measurement]) -> Vec<(&'static str, Chart)> {
     let seconds = |ms: f64| ms / 1e3;
     let mut fig61 = Vec::new();
@@ -400,10 +363,9 @@ pub fn write_report(
         reason: e.to_string(),
     })?;
     let mut written = Vec::new();
-    let mut warnings = Vec::new();
     for (name, text) in [
         ("results.md", markdown(all, ctx)),
-        ("measurements.csv", csv(all)),
+        ("measurements.csv", super::csv::write(all)),
     ] {
         let path = dir.join(name);
         write_atomically(&path, |out| {
@@ -411,11 +373,21 @@ pub fn write_report(
         })?;
         written.push(path);
     }
+    let (figures, warnings) = write_figures(dir, all);
+    written.extend(figures);
+    Ok((written, warnings))
+}
+
+/// Draws Figures 6.1 and 6.3 to 6.5 (SVG and PNG) into `dir`, which must exist; returns
+/// the files written and a warning per figure that could not be drawn.
+pub fn write_figures(dir: &Path, all: &[Measurement]) -> (Vec<PathBuf>, Vec<String>) {
+    let mut written = Vec::new();
+    let mut warnings = Vec::new();
     for (stem, chart) in charts(all) {
         match write_chart(dir, stem, &chart) {
             Ok(paths) => written.extend(paths),
             Err(e) => warnings.push(format!("{stem}: {e}")),
         }
     }
-    Ok((written, warnings))
+    (written, warnings)
 }

@@ -28,6 +28,8 @@ pub struct Chart {
 }
 
 const SIZE: (u32, u32) = (900, 600);
+/// The column right of the plot that holds the legend.
+const LEGEND_WIDTH: u32 = 190;
 
 /// Where Debian and Ubuntu put DejaVu Sans (package fonts-dejavu-core).
 const FONTS: [&str; 2] = [
@@ -85,8 +87,10 @@ where
         return Err("nothing to plot".into());
     }
     let pad = ((x1 - x0) * 0.03).max(0.5);
-    let mut c = ChartBuilder::on(&root)
-        .caption(&chart.title, ("sans-serif", 24))
+    // The legend gets its own column right of the plot: inside, it covered lines.
+    let body = root.titled(&chart.title, ("sans-serif", 24)).map_err(e)?;
+    let (plot, legend) = body.split_horizontally(SIZE.0 - LEGEND_WIDTH);
+    let mut c = ChartBuilder::on(&plot)
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(72)
@@ -106,35 +110,42 @@ where
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(e)?;
-    for line in &chart.lines {
+    for (i, line) in chart.lines.iter().enumerate() {
         let style = ShapeStyle {
             color: Palette99::pick(line.color).to_rgba(),
             filled: false,
             stroke_width: 2,
         };
         let points: Vec<(f64, f64)> = line.points.iter().copied().filter(|p| p.1 > 0.0).collect();
-        let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 24, y)], style);
         if line.dashed {
             c.draw_series(DashedLineSeries::new(points.clone(), 8, 5, style))
-                .map_err(e)?
-                .label(line.name.as_str())
-                .legend(legend);
+                .map_err(e)?;
         } else {
             c.draw_series(LineSeries::new(points.clone(), style))
-                .map_err(e)?
-                .label(line.name.as_str())
-                .legend(legend);
+                .map_err(e)?;
         }
         c.draw_series(points.iter().map(|&p| Circle::new(p, 3, style.filled())))
             .map_err(e)?;
+        // The legend's sample is dashed where the line is, so ours and the thesis's differ.
+        let y = 24 + 22 * i as i32;
+        let segments: &[(i32, i32)] = if line.dashed {
+            &[(0, 8), (13, 21), (26, 28)]
+        } else {
+            &[(0, 28)]
+        };
+        for &(a, b) in segments {
+            legend
+                .draw(&PathElement::new(vec![(8 + a, y), (8 + b, y)], style))
+                .map_err(e)?;
+        }
+        legend
+            .draw(&Text::new(
+                line.name.as_str(),
+                (44, y - 8),
+                ("sans-serif", 14).into_font(),
+            ))
+            .map_err(e)?;
     }
-    c.configure_series_labels()
-        .label_font(("sans-serif", 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(e)?;
     root.present().map_err(e)
 }
 

@@ -501,16 +501,14 @@ fn bench_plot(args: &PlotArgs) -> Result<()> {
         source,
     })?;
     let measurements = paprsek::bench::csv::read(&text, &args.csv)?;
+    // A bare file name has the empty path as its parent; "." says the same in messages.
     let dir = args.out.clone().unwrap_or_else(|| {
         args.csv
             .parent()
+            .filter(|p| !p.as_os_str().is_empty())
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     });
-    std::fs::create_dir_all(&dir).map_err(|e| Error::Write {
-        path: dir.clone(),
-        reason: e.to_string(),
-    })?;
-    let (written, warnings) = paprsek::bench::write_figures(&dir, &measurements);
+    let (written, warnings) = paprsek::bench::write_figures(&dir, &measurements)?;
     for path in &written {
         println!("wrote {}", path.display());
     }

@@ -1,29 +1,18 @@
 //! `paprsek bench thesis --quick`: the smoke test of the benchmark (it must finish in
 //! under two minutes on lavapipe; here it takes seconds). Checks what is written, not speed.
 
-use std::process::Command;
+mod common;
+
+use common::{arg, paprsek, stderr};
 
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn the_quick_thesis_bench_writes_tables_csv_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench");
-    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(["bench", "thesis", "--quick", "--out"])
-        .arg(&out)
-        .env("PAPRSEK_VALIDATION", "1")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    assert!(
-        run.stderr.is_empty() || !String::from_utf8_lossy(&run.stderr).contains("warning"),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = paprsek(&["bench", "thesis", "--quick", "--out", arg(&out)]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(!stderr(&run).contains("warning"), "{}", stderr(&run));
 
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
     for part in [
@@ -85,16 +74,8 @@ fn the_figures_are_redrawn_from_a_runs_csv() {
     }
     let path = dir.path().join("measurements.csv");
     std::fs::write(&path, &csv).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(["bench", "plot"])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = paprsek(&["bench", "plot", arg(&path)]);
+    assert!(run.status.success(), "{}", stderr(&run));
     for figure in ["fig6_1", "fig6_3", "fig6_4", "fig6_5"] {
         let png = image::open(dir.path().join(format!("{figure}.png"))).unwrap();
         assert_eq!((png.width(), png.height()), (900, 600));
@@ -103,17 +84,12 @@ fn the_figures_are_redrawn_from_a_runs_csv() {
     // A damaged file is bad input: where and what, exit code 2, and no figures for it.
     let out = dir.path().join("from-bad");
     std::fs::write(&path, csv.replace("cpu-gpu-lights", "cpu-gpu-light")).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(["bench", "plot", "--out"])
-        .arg(&out)
-        .arg(&path)
-        .output()
-        .unwrap();
+    let run = paprsek(&["bench", "plot", "--out", arg(&out), arg(&path)]);
     assert_eq!(run.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&run.stderr);
+    let message = stderr(&run);
     assert!(
-        stderr.contains("measurements.csv:6:1: expected a series name, found `cpu-gpu-light`"),
-        "{stderr}"
+        message.contains("measurements.csv:6:1: expected a series name, found `cpu-gpu-light`"),
+        "{message}"
     );
     assert!(!out.exists());
 }

@@ -1,33 +1,16 @@
 //! The command line: exit codes (0 ok, 2 bad input, 1 runtime failure), messages that
 //! point at the problem, and output files that are written whole or not at all.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-/// Runs the binary with the validation layer on, as the whole suite does.
-fn paprsek(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(args)
-        .env("PAPRSEK_VALIDATION", "1")
-        .output()
-        .expect("the paprsek binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use common::{arg, paprsek, stderr, stdout};
 
 /// A fresh folder for one test's files.
 fn scratch() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
-}
-
-fn arg(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// Nothing but `expected` is left in `dir` (no partial or temporary files).

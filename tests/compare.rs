@@ -3,20 +3,12 @@
 
 mod common;
 
-use std::path::Path;
 use std::process::{Command, Output};
 
-use common::bits;
+use common::{arg, bits, paprsek};
 use paprsek::compare::{compare, Metric};
 use paprsek::scene::{parse_file, RenderSettings};
 use paprsek::{trace, Image};
-
-fn paprsek(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn text(out: &Output) -> String {
     format!(
@@ -24,10 +16,6 @@ fn text(out: &Output) -> String {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     )
-}
-
-fn arg(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 fn render_small(name: &str) -> Image {
@@ -157,28 +145,20 @@ fn a_changed_image_fails_its_threshold_with_exit_1() {
     assert!(text(&run).contains("FAIL: flip-mean"), "{}", text(&run));
     let d = image::open(&diff).unwrap();
     assert_eq!((d.width(), d.height()), (64, 48));
-    // A generous threshold on another metric passes the same pair.
-    let run = paprsek(&[
-        "compare",
-        arg(&a),
-        arg(&b),
-        "--metric",
-        "over-tolerance",
-        "--threshold",
-        "0.5",
-    ]);
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
-    // PSNR passes when at least the threshold.
-    let run = paprsek(&[
-        "compare",
-        arg(&a),
-        arg(&b),
-        "--metric",
-        "psnr",
-        "--threshold",
-        "60",
-    ]);
-    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    // A generous threshold on another metric passes the same pair; PSNR passes when at
+    // least the threshold.
+    for (metric, threshold, code) in [("over-tolerance", "0.5", 0), ("psnr", "60", 1)] {
+        let run = paprsek(&[
+            "compare",
+            arg(&a),
+            arg(&b),
+            "--metric",
+            metric,
+            "--threshold",
+            threshold,
+        ]);
+        assert_eq!(run.status.code(), Some(code), "{metric}: {}", text(&run));
+    }
     let run = paprsek(&[
         "compare",
         arg(&a),

@@ -4,8 +4,7 @@
 
 mod common;
 
-use std::process::Command;
-
+use common::{arg, paprsek, stderr, stdout};
 use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
 use paprsek::profile::{aggregate, chrome_trace, median, PROFILE_VERSION};
 use paprsek::scene::{parse_file, RenderSettings};
@@ -147,32 +146,24 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("p.json");
     let trace = dir.path().join("t.json");
-    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args([
-            "profile",
-            "scenes/thesis/time.txt",
-            "--width",
-            "48",
-            "--height",
-            "48",
-            "--repeat",
-            "3",
-            "--warmup",
-            "1",
-        ])
-        .arg("--json")
-        .arg(&json)
-        .arg("--trace")
-        .arg(&trace)
-        .env("PAPRSEK_VALIDATION", "1")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let table = String::from_utf8_lossy(&run.stdout);
+    let run = paprsek(&[
+        "profile",
+        "scenes/thesis/time.txt",
+        "--width",
+        "48",
+        "--height",
+        "48",
+        "--repeat",
+        "3",
+        "--warmup",
+        "1",
+        "--json",
+        arg(&json),
+        "--trace",
+        arg(&trace),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let table = stdout(&run);
     for part in [
         "device: ",
         "kernel ",
@@ -237,10 +228,7 @@ fn bad_profile_arguments_exit_2() {
         &["profile", "scenes/thesis/time.txt", "--repeat", "0"][..],
         &["profile", "missing.txt"],
     ] {
-        let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-            .args(args)
-            .output()
-            .unwrap();
+        let run = paprsek(args);
         assert_eq!(run.status.code(), Some(2), "{args:?}");
     }
 }

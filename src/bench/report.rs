@@ -358,10 +358,7 @@ pub fn write_report(
     all: &[Measurement],
     ctx: &Context<'_>,
 ) -> Result<(Vec<PathBuf>, Vec<String>)> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Write {
-        path: dir.to_owned(),
-        reason: e.to_string(),
-    })?;
+    create_dir(dir)?;
     let mut written = Vec::new();
     for (name, text) in [
         ("results.md", markdown(all, ctx)),
@@ -373,14 +370,22 @@ pub fn write_report(
         })?;
         written.push(path);
     }
-    let (figures, warnings) = write_figures(dir, all);
+    let (figures, warnings) = write_figures(dir, all)?;
     written.extend(figures);
     Ok((written, warnings))
 }
 
-/// Draws Figures 6.1 and 6.3 to 6.5 (SVG and PNG) into `dir`, which must exist; returns
-/// the files written and a warning per figure that could not be drawn.
-pub fn write_figures(dir: &Path, all: &[Measurement]) -> (Vec<PathBuf>, Vec<String>) {
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Write {
+        path: dir.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+/// Draws Figures 6.1 and 6.3 to 6.5 (SVG and PNG) into `dir`, creating it; returns the
+/// files written and a warning per figure that could not be drawn.
+pub fn write_figures(dir: &Path, all: &[Measurement]) -> Result<(Vec<PathBuf>, Vec<String>)> {
+    create_dir(dir)?;
     let mut written = Vec::new();
     let mut warnings = Vec::new();
     for (stem, chart) in charts(all) {
@@ -389,5 +394,5 @@ pub fn write_figures(dir: &Path, all: &[Measurement]) -> (Vec<PathBuf>, Vec<Stri
             Err(e) => warnings.push(format!("{stem}: {e}")),
         }
     }
-    (written, warnings)
+    Ok((written, warnings))
 }

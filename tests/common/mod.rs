@@ -1,7 +1,8 @@
-//! Helpers shared by the GPU tests.
+//! Helpers shared by the tests: the GPU renderer they use, and the binary they run.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use paprsek::compare::{compare, difference_image};
 use paprsek::gpu::GpuRenderer;
@@ -91,4 +92,26 @@ pub fn assert_matches_reference(name: &str, cpu: &Image, gpu: &Image) {
         100.0 * c.fraction_within(),
         c.max_difference_8bit
     );
+}
+
+/// Runs the binary with the validation layer on, as the whole suite does.
+pub fn paprsek(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(args)
+        .env("PAPRSEK_VALIDATION", "1")
+        .output()
+        .expect("the paprsek binary runs")
+}
+
+/// A path as a command-line argument (the tests' paths are UTF-8).
+pub fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }

@@ -1,17 +1,23 @@
 //! Build script: compiles every `glsl/**/*.comp` to SPIR-V with shaderc and writes
-//! `OUT_DIR/kernels.rs`, a table of every kernel (name, SPIR-V words, workgroup size read
-//! back from the SPIR-V), sorted by name so the output is deterministic. `#include "x"`
-//! resolves beside the including file, `#include <x>` under `glsl/`; every file read is
-//! tracked for rebuilds. A GLSL error fails the build with the compiler's file:line message.
+//! `OUT_DIR/kernels.rs`, a table of every kernel variant (name, variant, macro definitions,
+//! SPIR-V words, workgroup size reflected from the SPIR-V), sorted by name and variant so
+//! the output is deterministic. `#include "x"` resolves beside the including file,
+//! `#include <x>` under `glsl/`; every file read is tracked for rebuilds. A GLSL error
+//! fails the build with the compiler's file:line message.
+//!
+//! Variants: a kernel is always compiled as itself (variant ""), and once more for every
+//! line `// variant NAME: DEFINE[=VALUE] ...` in its file, with those macros defined.
 
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// SPIR-V opcode of OpExecutionMode, and the LocalSize execution mode.
-const OP_EXECUTION_MODE: u32 = 16;
-const MODE_LOCAL_SIZE: u32 = 17;
+// The reflection the library uses, so that the table's workgroup sizes are read exactly as
+// the host reads them (a size given by `local_size_x_id` included).
+#[allow(dead_code)]
+#[path = "src/vk/spirv.rs"]
+mod spirv;
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
@@ -43,57 +49,66 @@ fn main() {
             .unwrap_or_else(|e| fail(&format!("{}: {e}", source.display())));
         read.borrow_mut().insert(source.clone());
 
-        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-        options.set_target_env(
-            shaderc::TargetEnv::Vulkan,
-            shaderc::EnvVersion::Vulkan1_1 as u32,
-        );
-        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-        options.set_warnings_as_errors();
-        options.set_include_callback(|requested, kind, requester, _depth| {
-            let base = match kind {
-                shaderc::IncludeType::Relative => Path::new(requester)
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_else(|| glsl.clone()),
-                shaderc::IncludeType::Standard => glsl.clone(),
-            };
-            let path = base.join(requested);
-            let content = std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot include {}: {e}", path.display()))?;
-            read.borrow_mut().insert(path.clone());
-            Ok(shaderc::ResolvedInclude {
-                resolved_name: path.to_string_lossy().into_owned(),
-                content,
-            })
-        });
-        let artifact = compiler
-            .compile_into_spirv(
-                &text,
-                shaderc::ShaderKind::Compute,
-                &source.to_string_lossy(),
-                "main",
-                Some(&options),
-            )
-            .unwrap_or_else(|e| fail(&e.to_string()));
-        let words = artifact.as_binary();
-        let size = workgroup_size(words).unwrap_or_else(|| {
-            fail(&format!(
-                "{}: no local_size in the SPIR-V",
-                source.display()
-            ))
-        });
-        let _ = writeln!(
-            table,
-            "    Kernel {{ name: {name:?}, spirv: &{words:?}, workgroup_size: {size:?} }},"
-        );
+        for (variant, defines) in variants(&text, source) {
+            let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+            options.set_target_env(
+                shaderc::TargetEnv::Vulkan,
+                shaderc::EnvVersion::Vulkan1_1 as u32,
+            );
+            options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+            // Keeps the debug names (OpName, OpMemberName) through optimization: the host
+            // checks its structs and bindings against them (src/gpu/layout.rs). They carry
+            // no semantics; drivers ignore them.
+            options.set_generate_debug_info();
+            options.set_warnings_as_errors();
+            for (macro_name, value) in &defines {
+                options.add_macro_definition(macro_name, Some(value));
+            }
+            options.set_include_callback(|requested, kind, requester, _depth| {
+                let base = match kind {
+                    shaderc::IncludeType::Relative => Path::new(requester)
+                        .parent()
+                        .map(Path::to_path_buf)
+                        .unwrap_or_else(|| glsl.clone()),
+                    shaderc::IncludeType::Standard => glsl.clone(),
+                };
+                let path = base.join(requested);
+                let content = std::fs::read_to_string(&path)
+                    .map_err(|e| format!("cannot include {}: {e}", path.display()))?;
+                read.borrow_mut().insert(path.clone());
+                Ok(shaderc::ResolvedInclude {
+                    resolved_name: path.to_string_lossy().into_owned(),
+                    content,
+                })
+            });
+            let artifact = compiler
+                .compile_into_spirv(
+                    &text,
+                    shaderc::ShaderKind::Compute,
+                    &source.to_string_lossy(),
+                    "main",
+                    Some(&options),
+                )
+                .unwrap_or_else(|e| fail(&format!("{e} (variant `{variant}`)")));
+            let words = artifact.as_binary();
+            let reflected = spirv::reflect(words)
+                .unwrap_or_else(|e| fail(&format!("{}: {e}", source.display())));
+            let size = reflected.workgroup_size.default;
+            let defines: Vec<String> = defines.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            let _ = writeln!(
+                table,
+                "    Kernel {{ name: {name:?}, variant: {variant:?}, defines: &{defines:?}, \
+                 spirv: &{words:?}, workgroup_size: {size:?} }},"
+            );
+        }
     }
     for path in read.borrow().iter() {
         println!("cargo:rerun-if-changed={}", path.display());
     }
 
     let module = format!(
-        "/// Every compute kernel under glsl/, compiled at build time, sorted by name.\n\
+        "/// Every compute kernel variant under glsl/, compiled at build time, sorted by name\n\
+         /// and variant.\n\
          pub static KERNELS: &[Kernel] = &[\n{table}];\n"
     );
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it")).join("kernels.rs");
@@ -114,21 +129,43 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The LocalSize execution mode's x, y, z, read from the SPIR-V instruction stream.
-fn workgroup_size(words: &[u32]) -> Option<[u32; 3]> {
-    let mut at = 5; // past the header
-    while at < words.len() {
-        let count = (words[at] >> 16) as usize;
-        let opcode = words[at] & 0xffff;
-        if count == 0 {
-            return None;
+/// The variants a kernel file declares: ("", none) first, then one per
+/// `// variant NAME: DEFINE[=VALUE] ...` line, sorted by name. A malformed line fails the
+/// build with its file and line.
+fn variants(text: &str, source: &Path) -> Vec<(String, Vec<(String, String)>)> {
+    let mut out = vec![(String::new(), Vec::new())];
+    for (number, line) in text.lines().enumerate() {
+        let Some(rest) = line.trim().strip_prefix("// variant ") else {
+            continue;
+        };
+        let at = format!("{}:{}", source.display(), number + 1);
+        let (name, defines) = rest
+            .split_once(':')
+            .unwrap_or_else(|| fail(&format!("{at}: expected `// variant NAME: DEFINE ...`")));
+        let name = name.trim();
+        let valid =
+            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !valid(name) || out.iter().any(|(n, _)| n == name) {
+            fail(&format!(
+                "{at}: variant name `{name}` is empty, not an identifier, or repeated"
+            ));
         }
-        if opcode == OP_EXECUTION_MODE && count >= 6 && words[at + 2] == MODE_LOCAL_SIZE {
-            return Some([words[at + 3], words[at + 4], words[at + 5]]);
+        let defines: Vec<(String, String)> = defines
+            .split_whitespace()
+            .map(|d| match d.split_once('=') {
+                Some((k, v)) => (k.to_owned(), v.to_owned()),
+                None => (d.to_owned(), "1".to_owned()),
+            })
+            .collect();
+        if defines.is_empty() || defines.iter().any(|(k, _)| !valid(k)) {
+            fail(&format!(
+                "{at}: variant `{name}` needs macro names to define"
+            ));
         }
-        at += count;
+        out.push((name.to_owned(), defines));
     }
-    None
+    out[1..].sort();
+    out
 }
 
 fn fail(message: &str) -> ! {

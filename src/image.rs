@@ -69,12 +69,14 @@ impl Image {
         self.pixels[y as usize * self.width as usize + x as usize]
     }
 
-    /// How many channel values are NaN or infinite. Always 0 for a correct render.
+    /// How many channel values are NaN or infinite, read from the bit pattern (all
+    /// exponent bits set), so no float comparison can hide one. Always 0 for a correct
+    /// render.
     pub fn non_finite_count(&self) -> usize {
         self.pixels
             .iter()
             .flatten()
-            .filter(|v| !v.is_finite())
+            .filter(|v| is_non_finite_bits(**v))
             .count()
     }
 
@@ -157,6 +159,12 @@ impl Image {
 }
 
 /// One channel to 8 bits.
+/// True for NaN and both infinities: an f32 whose 8 exponent bits are all set.
+pub fn is_non_finite_bits(v: f32) -> bool {
+    const EXPONENT: u32 = 0x7f80_0000;
+    v.to_bits() & EXPONENT == EXPONENT
+}
+
 pub fn quantize(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }

@@ -2,8 +2,9 @@
 //!
 //! The data takes one road: a scene file is parsed into a [`Scene`], a renderer turns the
 //! scene and a [`RenderSettings`] into an [`Image`], and the image is written out. Every
-//! renderer takes the same `Scene` and gives the same `Image`, so each can be held against
-//! the CPU reference in [`trace`].
+//! renderer answers the one [`Renderer`] interface (the CPU reference
+//! [`trace::CpuReference`], the GPU's [`gpu::GpuRenderer`]), so each can be held against
+//! the CPU reference.
 
 pub mod bench;
 pub mod compare;
@@ -11,10 +12,12 @@ pub mod error;
 pub mod gpu;
 pub mod image;
 pub mod profile;
+pub mod render;
 pub mod scene;
 pub mod trace;
 pub mod vk;
 
 pub use crate::error::{Error, Result};
 pub use crate::image::Image;
+pub use crate::render::{Rendered, Renderer};
 pub use crate::scene::{RenderSettings, Scene};

@@ -118,6 +118,8 @@ struct BenchArgs {
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
     device: Option<String>,
+    #[command(flatten)]
+    schedule: ScheduleArg,
     /// Folder holding the appendix scenes (house0..3, test, time).
     #[arg(long, default_value = "scenes/thesis")]
     scenes: PathBuf,
@@ -151,7 +153,24 @@ struct RenderArgs {
     #[arg(long)]
     device: Option<String>,
     #[command(flatten)]
+    schedule: ScheduleArg,
+    #[command(flatten)]
     overrides: OverrideArgs,
+}
+
+/// The GPU schedule: how a frame's rays are organised into kernel launches.
+#[derive(Args)]
+struct ScheduleArg {
+    /// GPU schedule (the Vulkan backend): thesis.
+    #[arg(long = "schedule", default_value = "thesis")]
+    name: String,
+}
+
+impl ScheduleArg {
+    /// Refuses an unknown name before any device is opened or work is done.
+    fn check(&self) -> Result<()> {
+        paprsek::gpu::schedule(&self.name).map(|_| ())
+    }
 }
 
 #[derive(Args)]
@@ -173,6 +192,11 @@ struct ProfileArgs {
     /// Also write the last frame as a Chrome trace (Perfetto, chrome://tracing).
     #[arg(long)]
     trace: Option<PathBuf>,
+    #[command(flatten)]
+    schedule: ScheduleArg,
+    /// Run the kernels specialized without the ray counters (pure timing).
+    #[arg(long)]
+    no_ray_counts: bool,
     #[command(flatten)]
     overrides: OverrideArgs,
 }
@@ -270,8 +294,9 @@ fn render(args: &RenderArgs) -> Result<()> {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
     };
-    // Refuse an unknown output format before spending time on the render.
+    // Refuse an unknown output format or schedule before spending time on the render.
     paprsek::image::ImageFormat::from_path(&output)?;
+    args.schedule.check()?;
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let start = Instant::now();
@@ -287,8 +312,8 @@ fn render(args: &RenderArgs) -> Result<()> {
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
-            let mut renderer = GpuRenderer::new(&options)?;
-            let (image, profile) = renderer.render(&scene, &settings)?;
+            let mut renderer = GpuRenderer::new(&options)?.with_schedule(&args.schedule.name)?;
+            let (image, profile) = renderer.render_profiled(&scene, &settings)?;
             print_gpu_frame(renderer.device(), &profile);
             image
         }
@@ -307,15 +332,15 @@ fn render(args: &RenderArgs) -> Result<()> {
 
 fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
     println!(
-        "backend: vulkan, thesis schedule; device {} ({}), driver {}",
-        device.name, device.kind, profile.driver
+        "backend: vulkan, {} schedule; device {} ({}), driver {}",
+        profile.schedule, device.name, device.kind, profile.driver
     );
-    if profile.tiles.tiles > 1 {
+    if profile.plan.tiles > 1 {
         println!(
-            "stacks: {} tiles of {} pixels ({:.1} MiB of stacks each)",
-            profile.tiles.tiles,
-            profile.tiles.tile_pixels,
-            profile.tiles.stack_bytes() as f64 / (1024.0 * 1024.0)
+            "tiles: {} of {} pixels ({:.1} MiB of buffers each)",
+            profile.plan.tiles,
+            profile.plan.tile_pixels,
+            profile.plan.tile_bytes() as f64 / (1024.0 * 1024.0)
         );
     }
     match profile.frame_ms {
@@ -335,18 +360,30 @@ fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
 }
 
 fn profile(args: &ProfileArgs) -> Result<()> {
+    args.schedule.check()?;
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
-    let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+        .with_schedule(&args.schedule.name)?
+        .with_ray_counting(!args.no_ray_counts);
+    settings.check()?;
+    // One upload; every frame, warm-up included, renders the same prepared scene.
+    let prepared = renderer.prepare(&scene)?;
     for _ in 0..args.warmup {
-        renderer.render(&scene, &settings)?;
+        renderer.render_prepared(&prepared, &settings)?;
     }
     let mut frames = Vec::new();
     for _ in 0..args.repeat {
-        frames.push(renderer.render(&scene, &settings)?.1);
+        frames.push(renderer.render_prepared(&prepared, &settings)?.1);
     }
     let label = args.scene.display().to_string();
-    let report = paprsek::profile::aggregate(&label, &settings, &frames, args.warmup as usize);
+    let report = paprsek::profile::aggregate(
+        &label,
+        &settings,
+        &frames,
+        args.warmup as usize,
+        prepared.upload_ms,
+    );
     print!("{}", report.table());
     if let Some(path) = &args.json {
         write_text(path, &report.to_json())?;
@@ -451,13 +488,17 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
 
 fn bench_thesis(args: &BenchArgs) -> Result<()> {
     use paprsek::bench::{self, BenchConfig};
+    args.schedule.check()?;
     let config = BenchConfig {
         quick: args.quick,
         repeat: args
             .repeat
             .map_or(if args.quick { 1 } else { 3 }, |r| r as usize),
     };
-    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    // Timing runs: the kernels are specialized without the ray counters.
+    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+        .with_schedule(&args.schedule.name)?
+        .with_ray_counting(false);
     let device = gpu.device().clone();
     let bar = indicatif::ProgressBar::new(bench::point_count(&config) as u64);
     bar.set_style(
@@ -543,7 +584,7 @@ fn devices() -> Result<()> {
         }
         println!(
             "   float64: {}; maxStorageBufferRange {} bytes",
-            if d.float64 { "yes" } else { "no" },
+            if d.features.float64 { "yes" } else { "no" },
             d.max_storage_buffer_range
         );
         for (i, (size, local)) in d.heaps.iter().enumerate() {
@@ -627,11 +668,11 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
         (2u128 << settings.depth) - 1,
         settings.depth
     );
-    if settings.depth > paprsek::gpu::MAX_THESIS_DEPTH {
+    if settings.depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
         println!(
             "note: the Vulkan backend's thesis schedule accepts depths up to {}; render this \
              depth with --backend cpu",
-            paprsek::gpu::MAX_THESIS_DEPTH
+            paprsek::gpu::thesis::MAX_THESIS_DEPTH
         );
     }
 }

@@ -4,7 +4,8 @@
 mod common;
 
 use common::{assert_matches_reference, bits, reduced, renderer};
-use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
+use paprsek::gpu::layout::Binding;
+use paprsek::gpu::thesis::walk::{launches_per_tile, ThesisKernel};
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{parse_file, RenderSettings, Scene};
 use paprsek::trace;
@@ -32,7 +33,7 @@ fn every_scene_matches_the_cpu_reference() {
     for file in files {
         let scene = load(&file);
         let settings = reduced(&scene);
-        let (image, profile) = gpu.render(&scene, &settings).unwrap();
+        let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
         let name = std::path::Path::new(&file)
             .file_stem()
             .unwrap()
@@ -41,7 +42,7 @@ fn every_scene_matches_the_cpu_reference() {
             .to_owned();
         let (reference, counts) = trace::render_counted(&scene, &settings);
         assert_matches_reference(&name, &reference, &image);
-        assert_eq!(profile.tiles.tiles, 1);
+        assert_eq!(profile.plan.tiles, 1);
         // The kernels count the rays they trace; float32 may turn a few hits at edges.
         let g = profile.rays;
         assert_eq!(g.primary, settings.pixel_count() as u64);
@@ -78,7 +79,7 @@ fn generated_scenes_match_the_cpu_reference() {
         })
         .unwrap();
         let settings = scene.settings();
-        let (image, _) = gpu.render(&scene, &settings).unwrap();
+        let (image, _) = gpu.render_profiled(&scene, &settings).unwrap();
         let name = format!("generated-{objects}-{lights}-{spheres_only}");
         assert_matches_reference(&name, &trace::render(&scene, &settings), &image);
     }
@@ -95,7 +96,7 @@ fn depth_zero_and_deep_trees_match_too() {
             height: 84,
             depth,
         };
-        let (image, _) = gpu.render(&scene, &settings).unwrap();
+        let (image, _) = gpu.render_profiled(&scene, &settings).unwrap();
         assert_matches_reference(
             &format!("test-depth{depth}"),
             &trace::render(&scene, &settings),
@@ -113,32 +114,35 @@ fn a_small_memory_budget_splits_the_frame_into_tiles_with_the_same_result() {
         height: 150,
         depth: 4,
     };
-    let (whole, one) = renderer().render(&scene, &settings).unwrap();
+    let (whole, one) = renderer().render_profiled(&scene, &settings).unwrap();
     // At depth 4 a pixel needs 5 x 48 + 9 x 16 + 16 = 400 bytes: 1 MiB holds 2621 pixels,
     // so tiles of 2560 (a multiple of 64), 9 of them for 22 500 pixels.
     let (tiled, many) = renderer()
         .with_stack_budget(1 << 20)
-        .render(&scene, &settings)
+        .render_profiled(&scene, &settings)
         .unwrap();
-    assert_eq!(one.tiles.tiles, 1);
-    assert_eq!((many.tiles.tiles, many.tiles.tile_pixels), (9, 2560));
-    assert_eq!(many.tiles.tile_pixels % 64, 0);
+    assert_eq!(one.plan.tiles, 1);
+    assert_eq!((many.plan.tiles, many.plan.tile_pixels), (9, 2560));
     assert_eq!(
         bits(&whole),
         bits(&tiled),
         "tiling must not change a single bit"
     );
-    // Every tile walks the whole tree.
-    let launches = many
-        .dispatches
-        .iter()
-        .filter(|d| d.kernel == "find_intersection")
-        .count() as u64;
+    // Every tile walks the whole tree: the recording says what it launched.
+    let launches = |p: &paprsek::gpu::FrameProfile| {
+        p.launches
+            .iter()
+            .find(|(k, _)| *k == "find_intersection")
+            .unwrap()
+            .1 as u64
+    };
+    let per_tile = launches_per_tile(ThesisKernel::FindIntersection, 4);
+    assert_eq!(launches(&one), per_tile);
+    assert_eq!(launches(&many), 9 * per_tile);
     if !many.dispatches.is_empty() {
-        assert_eq!(
-            launches,
-            many.tiles.tiles * launches_per_tile(ThesisKernel::FindIntersection, 4)
-        );
+        let tiles_timed: std::collections::BTreeSet<u32> =
+            many.dispatches.iter().map(|d| d.tile).collect();
+        assert_eq!(tiles_timed.len(), 9, "every tile's launches are timed");
     }
 }
 
@@ -152,10 +156,13 @@ fn full_hd_at_depth_six_renders_by_tiling_on_this_device() {
         depth: 6,
     };
     let mut gpu = renderer();
-    let (image, profile) = gpu.render(&scene, &settings).unwrap();
-    eprintln!("1920x1080 depth 6: {:?}", profile.tiles);
+    let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
+    eprintln!("1920x1080 depth 6: {:?}", profile.plan);
     let range = u64::from(gpu.device().max_storage_buffer_range);
-    assert!(profile.tiles.hit_stack_bytes <= range && profile.tiles.color_stack_bytes <= range);
+    assert!(
+        profile.plan.bytes(Binding::HitStack) <= range
+            && profile.plan.bytes(Binding::ColorStack) <= range
+    );
     assert_matches_reference(
         "example-1080p-depth6",
         &trace::render(&scene, &settings),
@@ -170,7 +177,7 @@ fn timestamps_cover_every_launch_and_add_up() {
     let scene = load("scenes/thesis/house0.txt");
     let depth = 3;
     let (_, profile) = gpu
-        .render(
+        .render_profiled(
             &scene,
             &RenderSettings {
                 width: 64,
@@ -184,17 +191,29 @@ fn timestamps_cover_every_launch_and_add_up() {
         return;
     }
     let frame = profile.frame_ms.unwrap();
-    for (name, total, launches) in profile.kernel_totals() {
+    let totals = profile.kernel_totals();
+    assert_eq!(
+        totals.iter().map(|t| t.0).collect::<Vec<_>>(),
+        ThesisKernel::ALL.map(|k| k.name()),
+        "the schedule's kernels, in its order"
+    );
+    for (name, _, launches) in totals {
         let kernel = ThesisKernel::from_name(name).unwrap();
         assert_eq!(launches as u64, launches_per_tile(kernel, depth), "{name}");
-        assert!(total >= 0.0);
     }
-    assert!(profile.dispatches.iter().all(|d| d.ms >= 0.0));
+    // One timing per launch, and the launches (serial, barriers between) fit in the frame.
+    assert_eq!(profile.dispatches.len(), thesis_launches(depth));
     let sum: f64 = profile.dispatches.iter().map(|d| d.ms).sum();
     assert!(
         sum <= frame * (1.0 + 1e-9) && frame > 0.0,
         "kernels {sum} ms, frame {frame} ms"
     );
+    for pair in profile.dispatches.windows(2) {
+        assert!(
+            pair[1].start_ms >= pair[0].start_ms + pair[0].ms - 1e-6,
+            "launches overlap: {pair:?}"
+        );
+    }
 }
 
 #[test]
@@ -203,7 +222,7 @@ fn depths_beyond_the_full_tree_limit_are_refused() {
     let mut gpu = renderer();
     let scene = load("scenes/thesis/example.txt");
     let err = gpu
-        .render(
+        .render_profiled(
             &scene,
             &RenderSettings {
                 width: 8,
@@ -228,7 +247,120 @@ fn the_vulkan_backend_is_deterministic() {
         height: 90,
         depth: 3,
     };
-    let (first, _) = gpu.render(&scene, &settings).unwrap();
-    let (second, _) = gpu.render(&scene, &settings).unwrap();
+    let (first, _) = gpu.render_profiled(&scene, &settings).unwrap();
+    let (second, _) = gpu.render_profiled(&scene, &settings).unwrap();
     assert_eq!(bits(&first), bits(&second));
+}
+
+/// Launches per tile of the thesis walk at `depth`, all kernels together.
+fn thesis_launches(depth: u32) -> usize {
+    ThesisKernel::ALL
+        .iter()
+        .map(|&k| launches_per_tile(k, depth) as usize)
+        .sum()
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_prepared_scene_renders_many_frames_at_any_settings_as_fresh_renders_do() {
+    let mut gpu = renderer();
+    let scene = load("scenes/thesis/house1.txt");
+    let prepared = gpu.prepare(&scene).unwrap();
+    let sizes = [(64, 48, 3), (40, 30, 1), (64, 48, 3), (33, 17, 0)];
+    for (width, height, depth) in sizes {
+        let settings = RenderSettings {
+            width,
+            height,
+            depth,
+        };
+        let (reused, _) = gpu.render_prepared(&prepared, &settings).unwrap();
+        let (fresh, _) = renderer().render_profiled(&scene, &settings).unwrap();
+        assert_eq!(bits(&reused), bits(&fresh), "{settings:?}");
+    }
+    // Another scene through the same engine, then the first again: nothing stale is bound.
+    let other = gpu.prepare(&load("scenes/thesis/house2.txt")).unwrap();
+    let settings = RenderSettings {
+        width: 64,
+        height: 48,
+        depth: 3,
+    };
+    let (a, _) = gpu.render_prepared(&other, &settings).unwrap();
+    let (b, _) = gpu.render_prepared(&prepared, &settings).unwrap();
+    assert_ne!(bits(&a), bits(&b));
+    assert_eq!(
+        bits(&b),
+        bits(&renderer().render_profiled(&scene, &settings).unwrap().0)
+    );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_scene_prepared_on_one_renderer_is_refused_by_another() {
+    let scene = load("scenes/thesis/house0.txt");
+    let prepared = renderer().prepare(&scene).unwrap();
+    let err = renderer()
+        .render_prepared(&prepared, &reduced(&scene))
+        .unwrap_err();
+    assert!(err.to_string().contains("prepared on another"), "{err}");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_cpu_reference_and_the_gpu_answer_one_interface() {
+    use paprsek::{trace::CpuReference, Renderer};
+    let scene = load("scenes/thesis/time.txt");
+    let settings = RenderSettings {
+        width: 80,
+        height: 80,
+        depth: 3,
+    };
+    let mut renderers: Vec<Box<dyn Renderer>> = vec![Box::new(CpuReference), Box::new(renderer())];
+    let results: Vec<_> = renderers
+        .iter_mut()
+        .map(|r| (r.describe(), r.render(&scene, &settings).unwrap()))
+        .collect();
+    assert!(results[0].0.starts_with("cpu") && results[1].0.contains("thesis schedule"));
+    assert_matches_reference("time-interface", &results[0].1.image, &results[1].1.image);
+    assert_eq!(results[0].1.rays.primary, 80 * 80);
+    assert_eq!(results[1].1.rays.primary, 80 * 80);
+    // Bad settings are refused by both, the same way.
+    let zero = RenderSettings {
+        width: 0,
+        ..settings
+    };
+    for r in &mut renderers {
+        assert!(r.render(&scene, &zero).unwrap_err().is_bad_input());
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn ray_counting_off_changes_no_pixel_and_counts_nothing() {
+    let scene = load("scenes/thesis/test.txt");
+    let settings = RenderSettings {
+        width: 64,
+        height: 56,
+        depth: 3,
+    };
+    let (counted, on) = renderer().render_profiled(&scene, &settings).unwrap();
+    let (plain, off) = renderer()
+        .with_ray_counting(false)
+        .render_profiled(&scene, &settings)
+        .unwrap();
+    assert_eq!(bits(&counted), bits(&plain));
+    assert!(on.ray_counting && on.rays.primary == 64 * 56 && on.rays.shadow > 0);
+    assert!(!off.ray_counting && off.rays.total() == 0);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn an_unknown_schedule_is_refused_with_the_list() {
+    let Err(err) = renderer().with_schedule("wavefront") else {
+        panic!("an unknown schedule was accepted");
+    };
+    assert!(err.is_bad_input(), "{err}");
+    assert!(
+        err.to_string().contains("the schedules are thesis"),
+        "{err}"
+    );
 }

@@ -1,11 +1,100 @@
-//! Known answers for the CPU reference, worked out by hand from docs/shading.md:
-//! colour = local_weight (ambient + diffuse) + specular + reflected + refracted, with
-//! ambient 0.1, black background, no gamma.
+//! Known answers worked out by hand from docs/shading.md: colour = local_weight (ambient +
+//! diffuse) + specular + reflected + refracted, with ambient 0.1, black background, no
+//! gamma. Every answer is checked on the CPU reference (`cpu_*`) and on the GPU
+//! (`gpu_*`, on the test device with validation on), through the one `Renderer` interface.
+
+mod common;
+
+use std::cell::RefCell;
 
 use glam::DVec3;
 
 use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen, Sphere, Triangle};
-use paprsek::trace;
+use paprsek::trace::CpuReference;
+use paprsek::{Image, Renderer};
+
+/// A renderer and how close its answers must come: the CPU reference computes in f64 and
+/// stores f32 (so 1e-6); the GPU computes in f32, where a few roundings of values near 1
+/// add up to some 1e-6 (so 1e-5).
+struct Checker {
+    renderer: RefCell<Box<dyn Renderer>>,
+    tolerance: f64,
+}
+
+impl Checker {
+    fn cpu() -> Checker {
+        Checker {
+            renderer: RefCell::new(Box::new(CpuReference)),
+            tolerance: 1e-6,
+        }
+    }
+
+    fn gpu() -> Checker {
+        Checker {
+            renderer: RefCell::new(Box::new(common::renderer())),
+            tolerance: 1e-5,
+        }
+    }
+
+    fn render(&self, scene: &Scene, settings: &RenderSettings) -> Image {
+        self.renderer
+            .borrow_mut()
+            .render(scene, settings)
+            .unwrap()
+            .image
+    }
+
+    /// The 1x1 image's pixel: the ray straight along the camera direction.
+    fn centre_pixel(&self, scene: &Scene, depth: u32) -> DVec3 {
+        let image = self.render(
+            scene,
+            &RenderSettings {
+                width: 1,
+                height: 1,
+                depth,
+            },
+        );
+        let [r, g, b] = image.pixel(0, 0);
+        DVec3::new(r.into(), g.into(), b.into())
+    }
+
+    #[track_caller]
+    fn assert_close(&self, got: DVec3, want: DVec3) {
+        assert!(
+            (got - want).abs().max_element() < self.tolerance,
+            "{}: got {got}, want {want}",
+            self.renderer.borrow().describe()
+        );
+    }
+}
+
+/// Each known answer as a CPU test and a GPU test.
+macro_rules! on_both {
+    ($($name:ident),* $(,)?) => {
+        mod cpu {
+            $(#[test]
+            fn $name() {
+                super::$name(&super::Checker::cpu());
+            })*
+        }
+        mod gpu {
+            $(#[test]
+            #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+            fn $name() {
+                super::$name(&super::Checker::gpu());
+            })*
+        }
+    };
+}
+
+on_both!(
+    sphere_lit_head_on,
+    a_point_in_shadow_gets_ambient_only,
+    a_mirror_shows_what_is_behind_the_camera,
+    a_ray_through_a_glass_slab_lands_where_snell_says,
+    the_depth_limit_cuts_a_chain_of_mirrors,
+    total_internal_reflection_inside_a_glass_sphere_stays_finite,
+);
 
 const MATTE: Material = Material {
     shininess: 1,
@@ -61,31 +150,7 @@ fn light(position: DVec3, color: DVec3) -> Light {
     Light { position, color }
 }
 
-/// The 1x1 image's pixel: the ray straight along the camera direction.
-fn centre_pixel(scene: &Scene, depth: u32) -> DVec3 {
-    let image = trace::render(
-        scene,
-        &RenderSettings {
-            width: 1,
-            height: 1,
-            depth,
-        },
-    );
-    let [r, g, b] = image.pixel(0, 0);
-    DVec3::new(r.into(), g.into(), b.into())
-}
-
-#[track_caller]
-fn assert_close(got: DVec3, want: DVec3) {
-    // The image stores f32.
-    assert!(
-        (got - want).abs().max_element() < 1e-6,
-        "got {got}, want {want}"
-    );
-}
-
-#[test]
-fn sphere_lit_head_on() {
+fn sphere_lit_head_on(k: &Checker) {
     let color = DVec3::new(0.8, 0.4, 0.2);
     let shiny = Material {
         shininess: 10,
@@ -99,19 +164,19 @@ fn sphere_lit_head_on() {
     s.spheres.push(sphere(DVec3::ZERO, 1.0, color, 0));
     s.lights.push(light(DVec3::new(0.0, 0.0, 10.0), DVec3::ONE));
     // N.L = 1: ambient 0.1 C + diffuse C.
-    assert_close(centre_pixel(&s, 0), 1.1 * color);
+    k.assert_close(k.centre_pixel(&s, 0), 1.1 * color);
 
     // A coloured light tints the diffuse term only; ambient stays the object's colour.
     s.lights[0].color = DVec3::new(0.5, 1.0, 0.25);
-    assert_close(
-        centre_pixel(&s, 0),
+    k.assert_close(
+        k.centre_pixel(&s, 0),
         0.1 * color + color * DVec3::new(0.5, 1.0, 0.25),
     );
 
     // The highlight: R = L, (R.L)^10 = 1, weight 50/100, light colour.
     s.lights[0].color = DVec3::ONE;
     s.spheres[0].material = 1;
-    assert_close(centre_pixel(&s, 0), 1.1 * color + DVec3::splat(0.5));
+    k.assert_close(k.centre_pixel(&s, 0), 1.1 * color + DVec3::splat(0.5));
 }
 
 /// A floor point seen from above, lit from (4, 4, 0) across an occluder at (2, 2, 0).
@@ -136,25 +201,26 @@ fn shadow_scene(occluder: Option<Material>) -> Scene {
     s
 }
 
-#[test]
-fn a_point_in_shadow_gets_ambient_only() {
+fn a_point_in_shadow_gets_ambient_only(k: &Checker) {
     let floor = DVec3::new(0.6, 0.7, 0.8);
     let cosine = 4.0 / 32f64.sqrt();
-    assert_close(centre_pixel(&shadow_scene(None), 0), floor * (0.1 + cosine));
-    assert_close(centre_pixel(&shadow_scene(Some(MATTE)), 0), floor * 0.1);
+    k.assert_close(
+        k.centre_pixel(&shadow_scene(None), 0),
+        floor * (0.1 + cosine),
+    );
+    k.assert_close(k.centre_pixel(&shadow_scene(Some(MATTE)), 0), floor * 0.1);
     // A half-transparent occluder is crossed twice and keeps 0.5 * 0.5 of the light.
     let veil = Material {
         transparency: 0.5,
         ..MATTE
     };
-    assert_close(
-        centre_pixel(&shadow_scene(Some(veil)), 0),
+    k.assert_close(
+        k.centre_pixel(&shadow_scene(Some(veil)), 0),
         floor * (0.1 + 0.25 * cosine),
     );
 }
 
-#[test]
-fn a_mirror_shows_what_is_behind_the_camera() {
+fn a_mirror_shows_what_is_behind_the_camera(k: &Checker) {
     let mirror = Material {
         reflection: 1.0,
         ..MATTE
@@ -175,14 +241,13 @@ fn a_mirror_shows_what_is_behind_the_camera() {
         .push(sphere(DVec3::new(0.0, 0.0, 20.0), 5.0, behind, 0));
     s.lights.push(light(DVec3::new(0.0, 0.0, 5.0), DVec3::ONE));
     // Depth 0: a perfect mirror has no colour of its own.
-    assert_close(centre_pixel(&s, 0), DVec3::ZERO);
+    k.assert_close(k.centre_pixel(&s, 0), DVec3::ZERO);
     // Depth 1: the reflected ray meets the sphere head-on, lit head-on (ambient + diffuse).
-    assert_close(centre_pixel(&s, 1), 1.1 * behind);
-    assert_close(centre_pixel(&s, 5), 1.1 * behind);
+    k.assert_close(k.centre_pixel(&s, 1), 1.1 * behind);
+    k.assert_close(k.centre_pixel(&s, 5), 1.1 * behind);
 }
 
-#[test]
-fn a_ray_through_a_glass_slab_lands_where_snell_says() {
+fn a_ray_through_a_glass_slab_lands_where_snell_says(k: &Checker) {
     let glass = Material {
         transparency: 1.0,
         refraction: 1.5,
@@ -230,16 +295,15 @@ fn a_ray_through_a_glass_slab_lands_where_snell_says() {
     s.spheres
         .push(sphere(DVec3::new(landing, 0.0, -3.0), 0.02, red, 0));
     // No lights: what arrives is the target's ambient colour through two clear surfaces.
-    assert_close(centre_pixel(&s, 2), 0.1 * red);
+    k.assert_close(k.centre_pixel(&s, 2), 0.1 * red);
     // Depth 1 stops inside the slab, and a clear surface has no colour of its own.
-    assert_close(centre_pixel(&s, 1), DVec3::ZERO);
+    k.assert_close(k.centre_pixel(&s, 1), DVec3::ZERO);
     // Without refraction (index 1) the ray goes straight on, to the blue floor.
     s.materials[1].refraction = 1.0;
-    assert_close(centre_pixel(&s, 2), DVec3::new(0.0, 0.0, 0.1));
+    k.assert_close(k.centre_pixel(&s, 2), DVec3::new(0.0, 0.0, 0.1));
 }
 
-#[test]
-fn the_depth_limit_cuts_a_chain_of_mirrors() {
+fn the_depth_limit_cuts_a_chain_of_mirrors(k: &Checker) {
     let half_mirror = Material {
         reflection: 0.5,
         ..MATTE
@@ -264,12 +328,11 @@ fn the_depth_limit_cuts_a_chain_of_mirrors() {
     for depth in 0..=8 {
         // Every hit shows local_weight 0.5 times ambient 0.1 times its colour.
         let want = 0.05 * color * (2.0 - 0.5f64.powi(depth as i32));
-        assert_close(centre_pixel(&s, depth), want);
+        k.assert_close(k.centre_pixel(&s, depth), want);
     }
 }
 
-#[test]
-fn total_internal_reflection_inside_a_glass_sphere_stays_finite() {
+fn total_internal_reflection_inside_a_glass_sphere_stays_finite(k: &Checker) {
     let glass = Material {
         transparency: 1.0,
         refraction: 1.5,
@@ -288,6 +351,6 @@ fn total_internal_reflection_inside_a_glass_sphere_stays_finite() {
     s.camera.zoom = 10.0;
     s.spheres.push(sphere(DVec3::ZERO, 1.0, DVec3::ONE, 0));
     s.lights.push(light(DVec3::new(3.0, 3.0, 3.0), DVec3::ONE));
-    let image = trace::render(&s, &s.settings());
+    let image = k.render(&s, &s.settings());
     assert_eq!(image.non_finite_count(), 0);
 }

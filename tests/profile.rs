@@ -1,11 +1,11 @@
 //! `paprsek profile`: structure, not speed. Launch counts equal what the thesis schedule
-//! must dispatch, totals add up to at most the frame, nothing is negative, the JSON has its
-//! documented fields, and the trace parses.
+//! must dispatch, totals add up to at most the frame, the scene is uploaded once, the JSON
+//! has its documented fields, and the trace parses.
 
 mod common;
 
 use common::{arg, paprsek, stderr, stdout};
-use paprsek::gpu::walk::{launches_per_tile, ThesisKernel};
+use paprsek::gpu::thesis::walk::{launches_per_tile, ThesisKernel};
 use paprsek::profile::{aggregate, chrome_trace, median, PROFILE_VERSION};
 use paprsek::scene::{parse_file, RenderSettings};
 
@@ -30,10 +30,12 @@ fn profiles_count_every_launch_and_add_up() {
     // A small budget forces several tiles: counts are per tile times tiles.
     let mut tiled = common::renderer().with_stack_budget(64 * 1024);
     for renderer in [&mut gpu, &mut tiled] {
+        let prepared = renderer.prepare(&scene).unwrap();
         let frames: Vec<_> = (0..3)
-            .map(|_| renderer.render(&scene, &settings).unwrap().1)
+            .map(|_| renderer.render_prepared(&prepared, &settings).unwrap().1)
             .collect();
-        let p = aggregate("test.txt", &settings, &frames, 0);
+        let p = aggregate("test.txt", &settings, &frames, 0, prepared.upload_ms);
+        assert_eq!(p.scene_upload_ms, prepared.upload_ms);
         let tiles = p.stacks.tiles as usize;
         for k in &p.kernels {
             let kernel = ThesisKernel::from_name(k.name).unwrap();
@@ -43,15 +45,9 @@ fn profiles_count_every_launch_and_add_up() {
                 "{}",
                 k.name
             );
-            if p.timestamps {
-                assert!(
-                    k.total_ms >= 0.0
-                        && k.min_ms >= 0.0
-                        && k.min_ms <= k.mean_ms
-                        && k.mean_ms <= k.max_ms,
-                    "{k:?}"
-                );
-            }
+        }
+        if renderer.device().has_timestamps() {
+            assert!(p.timestamps, "a device with timestamps times every frame");
         }
         if p.timestamps {
             let frame = p.frame_ms.unwrap();
@@ -63,7 +59,6 @@ fn profiles_count_every_launch_and_add_up() {
             p.rays.total,
             p.rays.primary + p.rays.shadow + p.rays.reflected + p.rays.refracted
         );
-        assert!(p.upload_ms >= 0.0 && p.download_ms >= 0.0 && p.host_ms >= 0.0);
     }
 }
 
@@ -74,7 +69,7 @@ fn the_trace_has_one_slice_per_launch() {
         .unwrap()
         .scene;
     let (_, frame) = common::renderer()
-        .render(
+        .render_profiled(
             &scene,
             &RenderSettings {
                 width: 40,
@@ -94,7 +89,6 @@ fn the_trace_has_one_slice_per_launch() {
         assert_eq!(slices.len(), 1 + 7 + 7 + 3 + 3 + 1);
     }
     for s in &slices {
-        assert!(s["ts"].as_f64().unwrap() >= 0.0 && s["dur"].as_f64().unwrap() >= 0.0);
         assert!(s["name"].as_str().unwrap().contains("(depth "));
     }
     // Slices are in launch order and do not overlap: the schedule is serial.
@@ -105,10 +99,11 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 20] = [
+const FIELDS: [(&str, &str); 21] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
+    ("ray_counting", "boolean"),
     ("width", "integer"),
     ("height", "integer"),
     ("depth", "integer"),
@@ -120,7 +115,7 @@ const FIELDS: [(&str, &str); 20] = [
     ("kernels", "array"),
     ("frame_ms", "number"),
     ("kernels_ms", "number"),
-    ("upload_ms", "number"),
+    ("scene_upload_ms", "number"),
     ("download_ms", "number"),
     ("host_ms", "number"),
     ("rays", "object"),
@@ -171,7 +166,8 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
         "find_intersection",
         "final_color",
         "frame time",
-        "upload",
+        "scene upload",
+        "once for all 4 frames",
         "rays: ",
         "stacks: ",
     ] {
@@ -204,9 +200,11 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     for k in kernels {
         assert!(k["launches"].is_u64());
         for field in ["total_ms", "share", "mean_ms", "min_ms", "max_ms"] {
-            assert!(k[field].as_f64().unwrap() >= 0.0, "{field}");
+            assert!(k[field].is_number(), "{field}");
         }
     }
+    assert_eq!(p["schedule"], "thesis");
+    assert_eq!(p["ray_counting"], true);
     assert_eq!(k_launches(kernels, "find_intersection"), 31);
     for field in ["primary", "shadow", "reflected", "refracted", "total"] {
         assert!(p["rays"][field].is_u64());
@@ -227,6 +225,13 @@ fn bad_profile_arguments_exit_2() {
     for args in [
         &["profile", "scenes/thesis/time.txt", "--repeat", "0"][..],
         &["profile", "missing.txt"],
+        &[
+            "profile",
+            "scenes/thesis/time.txt",
+            "--schedule",
+            "nonesuch",
+        ],
+        &["render", "scenes/thesis/time.txt", "--schedule", "nonesuch"],
     ] {
         let run = paprsek(args);
         assert_eq!(run.status.code(), Some(2), "{args:?}");

@@ -1,5 +1,7 @@
-// Data layouts shared by every kernel. Mirrored on the host by `src/gpu/layout.rs`, whose
-// compile-time size checks keep the two in step. One descriptor set serves all kernels.
+// Data layouts shared by every kernel. Declared once on the host in `src/gpu/layout.rs`;
+// its test holds every compiled kernel against that declaration (binding numbers and
+// kinds, block and member names, offsets, sizes, strides), so the two cannot drift.
+// One descriptor set serves all kernels.
 
 #ifndef PAPRSEK_LAYOUT_GLSL
 #define PAPRSEK_LAYOUT_GLSL
@@ -69,9 +71,13 @@ const uint RAY_SHADOW = 1u;
 const uint RAY_REFLECTED = 2u;
 const uint RAY_REFRACTED = 3u;
 
+// Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the
+// counters' atomics would only add cost.
+layout(constant_id = 0) const bool COUNT_RAYS = true;
+
 // Adds n rays of a kind, carrying into the high word when the low one wraps.
 void count_rays(uint kind, uint n) {
-    if (n == 0u) return;
+    if (!COUNT_RAYS || n == 0u) return;
     uint before = atomicAdd(ray_counts[2u * kind], n);
     if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[2u * kind + 1u], 1u);
 }

@@ -173,12 +173,13 @@ fn time_gpu(
     settings: &RenderSettings,
     repeat: usize,
 ) -> Result<f64> {
-    // One unmeasured frame first: pipelines and caches warm up.
-    gpu.render(scene, settings)?;
+    // One upload, then one unmeasured frame: pipelines and caches warm up.
+    let prepared = gpu.prepare(scene)?;
+    gpu.render_prepared(&prepared, settings)?;
     let mut times = Vec::new();
     for _ in 0..repeat {
         let start = Instant::now();
-        let (image, profile) = gpu.render(scene, settings)?;
+        let (image, profile) = gpu.render_prepared(&prepared, settings)?;
         if image.non_finite_count() > 0 {
             return Err(Error::NonFinite {
                 count: image.non_finite_count(),

@@ -4,7 +4,7 @@
 //! FLIP is computed on the 8-bit images a person sees (clamped, no gamma: as written to
 //! PNG); RMSE, PSNR and the largest difference on the values clamped to [0, 1].
 
-use crate::image::{quantize, Image};
+use crate::image::{is_non_finite_bits, quantize, Image};
 use crate::{Error, Result};
 
 /// How two images differ.
@@ -119,6 +119,90 @@ fn clamp(v: f32) -> f32 {
     } else {
         v.clamp(0.0, 1.0)
     }
+}
+
+/// A per-channel tolerance on linear float values, unclamped: a channel agrees when
+/// `|test - reference| <= max(floor, relative * |reference|)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloatTolerance {
+    pub relative: f32,
+    pub floor: f32,
+}
+
+/// How a linear float image differs from a reference against a [`FloatTolerance`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloatComparison {
+    pub pixels: usize,
+    /// Pixels with a channel outside the tolerance (NaN and Inf always are).
+    pub outliers: usize,
+    /// The pixel with the largest error relative to its tolerance: (x, y, reference, test).
+    pub worst: Option<(u32, u32, [f32; 3], [f32; 3])>,
+    /// Largest absolute difference of any channel, and of any channel within tolerance.
+    pub max_difference: f32,
+    pub max_difference_within: f32,
+    /// NaN or Inf channel values (by bit pattern) in the reference and in the test image.
+    pub non_finite: (usize, usize),
+}
+
+impl FloatComparison {
+    pub fn outlier_fraction(&self) -> f64 {
+        self.outliers as f64 / self.pixels.max(1) as f64
+    }
+}
+
+/// Compares the linear float values of `test` against `reference`, unclamped.
+pub fn compare_floats(
+    reference: &Image,
+    test: &Image,
+    tolerance: FloatTolerance,
+) -> Result<FloatComparison> {
+    if (reference.width, reference.height) != (test.width, test.height) {
+        return Err(Error::Invalid(format!(
+            "the images differ in size: {}x{} and {}x{}",
+            reference.width, reference.height, test.width, test.height
+        )));
+    }
+    let mut outliers = 0;
+    let mut worst: Option<(f32, usize)> = None;
+    let mut max_difference = 0f32;
+    let mut max_difference_within = 0f32;
+    for (i, (a, b)) in reference.pixels.iter().zip(&test.pixels).enumerate() {
+        let mut ratio = 0f32;
+        let mut outside = false;
+        for (&x, &y) in a.iter().zip(b) {
+            let d = (x - y).abs();
+            let allowed = tolerance.floor.max(tolerance.relative * x.abs());
+            // Written so that NaN anywhere lands outside.
+            if !(d <= allowed) || is_non_finite_bits(x) || is_non_finite_bits(y) {
+                outside = true;
+                ratio = f32::INFINITY;
+            } else {
+                max_difference_within = max_difference_within.max(d);
+                ratio = ratio.max(d / allowed);
+            }
+            max_difference = max_difference.max(if d.is_nan() { f32::INFINITY } else { d });
+        }
+        outliers += usize::from(outside);
+        if worst.is_none_or(|(r, _)| ratio > r) {
+            worst = Some((ratio, i));
+        }
+    }
+    let width = reference.width.max(1) as usize;
+    Ok(FloatComparison {
+        pixels: reference.pixels.len(),
+        outliers,
+        worst: worst.map(|(_, i)| {
+            (
+                (i % width) as u32,
+                (i / width) as u32,
+                reference.pixels[i],
+                test.pixels[i],
+            )
+        }),
+        max_difference,
+        max_difference_within,
+        non_finite: (reference.non_finite_count(), test.non_finite_count()),
+    })
 }
 
 /// Compares `test` against `reference`; `tolerance` is in 8-bit steps per channel.

@@ -1,185 +1,481 @@
-//! Host mirrors of the GLSL data layouts in `glsl/common/layout.glsl`. Sizes are checked at
-//! compile time against the std430/std140 sizes the shaders expect.
+//! The host/shader interface of every kernel, declared once on the host: the descriptor
+//! bindings (number, kind, GLSL block, what the block holds), every struct the kernels
+//! share with the host, the push constants and the specialization constants.
+//! `glsl/common/layout.glsl` is the GLSL side; the test at the bottom holds each kernel's
+//! compiled SPIR-V against these declarations (binding numbers, descriptor kinds, block
+//! and struct names, member names, offsets, sizes and array strides), so a field added on
+//! one side only fails `cargo test`.
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::scene::{Material, Scene, View};
-use crate::trace::{AMBIENT, BACKGROUND};
+use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
+use crate::vk::DescriptorKind;
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct GpuSphere {
-    pub center_radius: [f32; 4],
-    pub color: [f32; 3],
-    pub material: u32,
+/// Declares a `#[repr(C)]` Pod struct shared with the kernels, with its GLSL name and the
+/// member table that the interface test checks.
+macro_rules! shader_struct {
+    ($(#[$meta:meta])* pub struct $name:ident as $glsl:literal {
+        $($(#[$field_meta:meta])* pub $field:ident : $ty:ty,)*
+    }) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+        pub struct $name {
+            $($(#[$field_meta])* pub $field: $ty,)*
+        }
+
+        impl ShaderStruct for $name {
+            const LAYOUT: HostStruct = HostStruct {
+                glsl_name: $glsl,
+                members: &[$(HostMember {
+                    name: stringify!($field),
+                    offset: std::mem::offset_of!($name, $field) as u32,
+                    size: std::mem::size_of::<$ty>() as u32,
+                },)*],
+                size: std::mem::size_of::<$name>() as u32,
+            };
+        }
+    };
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct GpuTriangle {
-    pub a: [f32; 4],
-    pub b: [f32; 4],
-    pub c: [f32; 4],
-    /// Unit normal and `d` of `P.N + d = 0`.
-    pub plane: [f32; 4],
-    pub color: [f32; 3],
-    pub material: u32,
+shader_struct! {
+    pub struct GpuSphere as "Sphere" {
+        pub center_radius: [f32; 4],
+        pub color: [f32; 3],
+        pub material: u32,
+    }
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct GpuMaterial {
-    /// wl, wr, wt, ks (docs/shading.md).
-    pub weights: [f32; 4],
-    /// shininess, refractive index, 0, 0.
-    pub optics: [f32; 4],
+shader_struct! {
+    pub struct GpuTriangle as "Triangle" {
+        pub a: [f32; 4],
+        pub b: [f32; 4],
+        pub c: [f32; 4],
+        /// Unit normal and `d` of `P.N + d = 0`.
+        pub plane: [f32; 4],
+        pub color: [f32; 3],
+        pub material: u32,
+    }
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct GpuLight {
-    pub position: [f32; 4],
-    pub color: [f32; 4],
+shader_struct! {
+    pub struct GpuMaterial as "Material" {
+        /// wl, wr, wt, ks (docs/shading.md).
+        pub weights: [f32; 4],
+        /// shininess, refractive index, 0, 0.
+        pub optics: [f32; 4],
+    }
 }
 
-/// The uniform block `FrameParams` (std140).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct FrameParams {
-    pub origin: [f32; 4],
-    pub forward: [f32; 4],
-    pub right: [f32; 4],
-    pub up: [f32; 4],
-    /// width, height, spheres, triangles
-    pub size: [u32; 4],
-    /// lights, depth, 0, 0
-    pub counts: [u32; 4],
-    /// ambient, background r, g, b
-    pub constants: [f32; 4],
+shader_struct! {
+    pub struct GpuLight as "Light" {
+        pub position: [f32; 4],
+        pub color: [f32; 4],
+    }
 }
 
-/// The push constants `Step`: which step of the walk a dispatch is.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Eq)]
-pub struct StepParams {
-    pub slot: u32,
-    pub color_pos: u32,
-    pub tile_start: u32,
-    pub tile_pixels: u32,
-    pub leaf: u32,
-    /// `RayKind` of the node's ray, for the counters.
-    pub ray_kind: u32,
+shader_struct! {
+    /// One node of the per-pixel hit stack (`Node`): the ray that reached a tree node and
+    /// what it hit.
+    pub struct GpuNode as "Node" {
+        /// Ray origin, weight relative to the parent (0: the ray does not exist).
+        pub origin_weight: [f32; 4],
+        /// Unit direction, distance to the hit.
+        pub direction_t: [f32; 4],
+        pub normal: [f32; 3],
+        /// Index of the object hit (spheres, then triangles), -1 for none.
+        pub object: i32,
+    }
 }
 
-/// Bytes of one hit-stack node (`Node`: three vec4).
-pub const NODE_BYTES: u64 = 48;
+shader_struct! {
+    /// The uniform block `FrameParams` (std140): camera, counts and constants of a frame.
+    pub struct FrameParams as "FrameParams" {
+        pub origin: [f32; 4],
+        pub forward: [f32; 4],
+        pub right: [f32; 4],
+        pub up: [f32; 4],
+        /// width, height, spheres, triangles
+        pub size: [u32; 4],
+        /// lights, depth, 0, 0
+        pub counts: [u32; 4],
+        /// ambient, background r, g, b
+        pub constants: [f32; 4],
+    }
+}
+
+shader_struct! {
+    /// The push constants `Step`: which step of a schedule a dispatch is.
+    pub struct StepParams as "Step" {
+        pub slot: u32,
+        pub color_pos: u32,
+        pub tile_start: u32,
+        pub tile_pixels: u32,
+        pub leaf: u32,
+        /// `RayKind` of the node's ray, for the counters.
+        pub ray_kind: u32,
+    }
+}
+
+/// Bytes of one hit-stack node.
+pub const NODE_BYTES: u64 = std::mem::size_of::<GpuNode>() as u64;
 /// Bytes of one colour-stack entry (`vec4`: colour and weight).
 pub const COLOR_BYTES: u64 = 16;
 /// Bytes of one frame-buffer pixel (`vec4`).
 pub const PIXEL_BYTES: u64 = 16;
+/// The ray counters: one (low, high) pair of u32 per ray kind.
+pub const RAY_COUNTER_WORDS: u32 = 8;
+pub const RAY_COUNTER_BYTES: u64 = 4 * RAY_COUNTER_WORDS as u64;
 
-const _: () = assert!(std::mem::size_of::<GpuSphere>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 80);
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
-const _: () = assert!(std::mem::size_of::<FrameParams>() == 112);
-const _: () = assert!(std::mem::size_of::<StepParams>() == 24);
-/// Bytes of the ray counters: four kinds, each a (low, high) pair of u32.
-pub const RAY_COUNTER_BYTES: u64 = 32;
-
-fn v4(v: glam::DVec3, w: f64) -> [f32; 4] {
-    [v.x as f32, v.y as f32, v.z as f32, w as f32]
+/// The kinds of ray the kernels count; the value is the counter's index (`RAY_*` in
+/// layout.glsl).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RayKind {
+    Primary = 0,
+    Shadow = 1,
+    Reflected = 2,
+    Refracted = 3,
 }
 
-fn v3(v: glam::DVec3) -> [f32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32]
+/// Specialization constant `COUNT_RAYS` (bool): false turns the ray counters off, for
+/// timing runs.
+pub const SPEC_COUNT_RAYS: u32 = 0;
+
+/// What a binding's block holds, as the host sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BlockContents {
+    /// The block is this struct (a uniform block of members).
+    Struct(HostStruct),
+    /// One array member `member` of `T` (a struct) or of `bytes`-sized plain values;
+    /// `length: None` for a runtime-sized array.
+    Array {
+        member: &'static str,
+        element: Element,
+        length: Option<u32>,
+    },
 }
 
-/// The scene as the kernels read it. Planes and weights are computed in f64, as the CPU
-/// reference computes them, then rounded; degenerate triangles are left out (never hit).
-pub struct GpuScene {
-    pub spheres: Vec<GpuSphere>,
-    pub triangles: Vec<GpuTriangle>,
-    pub materials: Vec<GpuMaterial>,
-    pub lights: Vec<GpuLight>,
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Element {
+    Struct(HostStruct),
+    Plain { bytes: u32 },
 }
 
-impl GpuScene {
-    pub fn new(scene: &Scene) -> GpuScene {
-        let spheres = scene
-            .spheres
-            .iter()
-            .map(|s| GpuSphere {
-                center_radius: v4(s.center, s.radius),
-                color: v3(s.color),
-                material: s.material as u32,
-            })
-            .collect();
-        let triangles = scene
-            .triangles
-            .iter()
-            .filter(|t| !t.is_degenerate())
-            .map(|t| {
-                let normal = t.cross().normalize();
-                let [a, b, c] = t.vertices;
-                GpuTriangle {
-                    a: v4(a, 0.0),
-                    b: v4(b, 0.0),
-                    c: v4(c, 0.0),
-                    plane: v4(normal, -normal.dot(a)),
-                    color: v3(t.color),
-                    material: t.material as u32,
+/// The descriptor bindings of set 0, shared by every kernel; the value is the binding
+/// number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Binding {
+    Frame = 0,
+    Spheres = 1,
+    Triangles = 2,
+    Materials = 3,
+    Lights = 4,
+    HitStack = 5,
+    ColorStack = 6,
+    FrameBuffer = 7,
+    RayCounters = 8,
+}
+
+impl Binding {
+    /// Every binding, in binding order.
+    pub const ALL: [Binding; 9] = [
+        Binding::Frame,
+        Binding::Spheres,
+        Binding::Triangles,
+        Binding::Materials,
+        Binding::Lights,
+        Binding::HitStack,
+        Binding::ColorStack,
+        Binding::FrameBuffer,
+        Binding::RayCounters,
+    ];
+
+    pub fn number(self) -> u32 {
+        self as u32
+    }
+
+    pub fn kind(self) -> DescriptorKind {
+        match self {
+            Binding::Frame => DescriptorKind::UniformBuffer,
+            _ => DescriptorKind::StorageBuffer,
+        }
+    }
+
+    /// The GLSL block type name.
+    pub fn block(self) -> &'static str {
+        match self {
+            Binding::Frame => "FrameParams",
+            Binding::Spheres => "Spheres",
+            Binding::Triangles => "Triangles",
+            Binding::Materials => "Materials",
+            Binding::Lights => "Lights",
+            Binding::HitStack => "HitStack",
+            Binding::ColorStack => "ColorStack",
+            Binding::FrameBuffer => "FrameBuffer",
+            Binding::RayCounters => "RayCounters",
+        }
+    }
+
+    pub fn contents(self) -> BlockContents {
+        let array = |member, element| BlockContents::Array {
+            member,
+            element,
+            length: None,
+        };
+        match self {
+            Binding::Frame => BlockContents::Struct(FrameParams::LAYOUT),
+            Binding::Spheres => array("spheres", Element::Struct(GpuSphere::LAYOUT)),
+            Binding::Triangles => array("triangles", Element::Struct(GpuTriangle::LAYOUT)),
+            Binding::Materials => array("materials", Element::Struct(GpuMaterial::LAYOUT)),
+            Binding::Lights => array("lights", Element::Struct(GpuLight::LAYOUT)),
+            Binding::HitStack => array("nodes", Element::Struct(GpuNode::LAYOUT)),
+            Binding::ColorStack => array(
+                "colors",
+                Element::Plain {
+                    bytes: COLOR_BYTES as u32,
+                },
+            ),
+            Binding::FrameBuffer => array(
+                "pixels",
+                Element::Plain {
+                    bytes: PIXEL_BYTES as u32,
+                },
+            ),
+            Binding::RayCounters => BlockContents::Array {
+                member: "ray_counts",
+                element: Element::Plain { bytes: 4 },
+                length: Some(RAY_COUNTER_WORDS),
+            },
+        }
+    }
+
+    /// The descriptor kinds in binding order: the pipeline layout.
+    pub fn layout() -> Vec<DescriptorKind> {
+        Binding::ALL.iter().map(|b| b.kind()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::kernels::KERNELS;
+    use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
+
+    /// The kernels that use the common layout (all but the vk layer's own test kernels).
+    fn render_kernels() -> impl Iterator<Item = &'static crate::gpu::kernels::Kernel> {
+        KERNELS.iter().filter(|k| !k.name.starts_with("test/"))
+    }
+
+    fn struct_differences(host: &HostStruct, reflected: &StructLayout) -> Vec<String> {
+        let mut out = host.differences(reflected);
+        if reflected.name != host.glsl_name {
+            out.push(format!(
+                "struct `{}` on the host, `{}` in the kernel",
+                host.glsl_name, reflected.name
+            ));
+        }
+        out
+    }
+
+    fn binding_differences(b: Binding, r: &BindingLayout) -> Vec<String> {
+        let mut out = Vec::new();
+        if r.kind != b.kind() {
+            out.push(format!(
+                "{b:?}: {:?} on the host, {:?} in the kernel",
+                b.kind(),
+                r.kind
+            ));
+        }
+        if r.block.name != b.block() {
+            out.push(format!(
+                "{b:?}: block `{}` on the host, `{}` in the kernel",
+                b.block(),
+                r.block.name
+            ));
+        }
+        match b.contents() {
+            BlockContents::Struct(host) => out.extend(struct_differences(&host, &r.block)),
+            BlockContents::Array {
+                member,
+                element,
+                length,
+            } => {
+                let [m] = r.block.members.as_slice() else {
+                    out.push(format!(
+                        "{b:?}: the kernel's block has {} members, the host one array",
+                        r.block.members.len()
+                    ));
+                    return out;
+                };
+                if m.name != member {
+                    out.push(format!(
+                        "{b:?}: member `{member}` on the host, `{}` in the kernel",
+                        m.name
+                    ));
                 }
-            })
-            .collect();
-        let materials = scene.materials.iter().map(gpu_material).collect();
-        let lights = scene
-            .lights
-            .iter()
-            .map(|l| GpuLight {
-                position: v4(l.position, 1.0),
-                color: v4(l.color, 0.0),
-            })
-            .collect();
-        GpuScene {
-            spheres,
-            triangles,
-            materials,
-            lights,
+                let TypeLayout::Array {
+                    element: kernel_element,
+                    length: kernel_length,
+                    stride,
+                } = &m.layout
+                else {
+                    out.push(format!("{b:?}: `{}` is not an array in the kernel", m.name));
+                    return out;
+                };
+                if *kernel_length != length {
+                    out.push(format!(
+                        "{b:?}: length {length:?} on the host, {kernel_length:?} in the kernel"
+                    ));
+                }
+                let host_stride = match element {
+                    Element::Struct(s) => {
+                        match kernel_element.as_ref() {
+                            TypeLayout::Struct(k) => out.extend(struct_differences(&s, k)),
+                            other => out.push(format!(
+                                "{b:?}: a struct on the host, {other:?} in the kernel"
+                            )),
+                        }
+                        s.size
+                    }
+                    Element::Plain { bytes } => bytes,
+                };
+                if *stride != Some(host_stride) {
+                    out.push(format!(
+                        "{b:?}: stride {host_stride} on the host, {stride:?} in the kernel"
+                    ));
+                }
+            }
         }
+        out
     }
 
-    pub fn params(&self, view: &View, depth: u32) -> FrameParams {
-        FrameParams {
-            origin: v4(view.origin, 0.0),
-            forward: v4(view.forward, 0.0),
-            right: v4(view.right, 0.0),
-            up: v4(view.up, 0.0),
-            size: [
-                view.width,
-                view.height,
-                self.spheres.len() as u32,
-                self.triangles.len() as u32,
-            ],
-            counts: [self.lights.len() as u32, depth, 0, 0],
-            constants: [
-                AMBIENT as f32,
-                BACKGROUND.x as f32,
-                BACKGROUND.y as f32,
-                BACKGROUND.z as f32,
-            ],
+    #[test]
+    fn every_kernel_agrees_with_the_host_interface() {
+        let mut problems = Vec::new();
+        let mut bound = std::collections::BTreeSet::new();
+        let mut checked = 0;
+        for k in render_kernels() {
+            let r = reflect(k.spirv).unwrap();
+            for b in &r.bindings {
+                let Some(&host) = Binding::ALL.get(b.binding as usize).filter(|_| b.set == 0)
+                else {
+                    problems.push(format!(
+                        "{}: set {} binding {} has no host binding",
+                        k.name, b.set, b.binding
+                    ));
+                    continue;
+                };
+                bound.insert(host);
+                problems.extend(
+                    binding_differences(host, b)
+                        .into_iter()
+                        .map(|p| format!("{}: {p}", k.name)),
+                );
+            }
+            if let Some(push) = &r.push_constants {
+                problems.extend(
+                    struct_differences(&StepParams::LAYOUT, push)
+                        .into_iter()
+                        .map(|p| format!("{}: {p}", k.name)),
+                );
+            }
+            for s in &r.spec_constants {
+                if s.name == "COUNT_RAYS" && s.id != SPEC_COUNT_RAYS {
+                    problems.push(format!(
+                        "{}: COUNT_RAYS has id {}, the host says {SPEC_COUNT_RAYS}",
+                        k.name, s.id
+                    ));
+                }
+            }
+            checked += 1;
         }
+        assert!(checked >= 6, "only {checked} kernels checked");
+        // A binding the host declares that no kernel uses is a host-only addition.
+        for b in Binding::ALL {
+            if !bound.contains(&b) {
+                problems.push(format!(
+                    "{b:?} is declared on the host and bound by no kernel"
+                ));
+            }
+        }
+        assert!(
+            problems.is_empty(),
+            "host and kernels disagree:\n{}",
+            problems.join("\n")
+        );
     }
-}
 
-fn gpu_material(m: &Material) -> GpuMaterial {
-    GpuMaterial {
-        weights: [
-            m.local_weight() as f32,
-            m.reflected_weight() as f32,
-            m.refracted_weight() as f32,
-            m.specular_weight() as f32,
-        ],
-        optics: [m.shininess as f32, m.refraction as f32, 0.0, 0.0],
+    /// The check itself must be able to fail: a field the kernels lack, a reordered member,
+    /// and a struct of the wrong size are each reported.
+    #[test]
+    fn the_interface_check_sees_a_one_sided_change() {
+        let sphere = render_kernels()
+            .find_map(|k| reflect(k.spirv).unwrap().struct_named("Sphere").cloned())
+            .expect("some kernel reads spheres");
+        assert!(struct_differences(&GpuSphere::LAYOUT, &sphere).is_empty());
+
+        const EXTRA: [HostMember; 4] = [
+            GpuSphere::LAYOUT.members[0],
+            GpuSphere::LAYOUT.members[1],
+            GpuSphere::LAYOUT.members[2],
+            HostMember {
+                name: "emission",
+                offset: 32,
+                size: 4,
+            },
+        ];
+        let added = HostStruct {
+            members: &EXTRA,
+            size: 48,
+            ..GpuSphere::LAYOUT
+        };
+        let problems = struct_differences(&added, &sphere);
+        assert!(
+            problems
+                .iter()
+                .any(|p| p.contains("emission") && p.contains("host only")),
+            "{problems:?}"
+        );
+
+        let mut kernel_added = sphere.clone();
+        kernel_added.members.push(kernel_added.members[2].clone());
+        kernel_added.members[3].name = "emission".into();
+        let problems = struct_differences(&GpuSphere::LAYOUT, &kernel_added);
+        assert!(
+            problems
+                .iter()
+                .any(|p| p.contains("emission") && p.contains("kernel only")),
+            "{problems:?}"
+        );
+
+        const SWAPPED: [HostMember; 3] = [
+            GpuSphere::LAYOUT.members[0],
+            HostMember {
+                name: "material",
+                offset: 16,
+                size: 4,
+            },
+            HostMember {
+                name: "color",
+                offset: 20,
+                size: 12,
+            },
+        ];
+        let swapped = HostStruct {
+            members: &SWAPPED,
+            ..GpuSphere::LAYOUT
+        };
+        assert!(!struct_differences(&swapped, &sphere).is_empty());
+
+        let binding = render_kernels()
+            .find_map(|k| {
+                reflect(k.spirv)
+                    .unwrap()
+                    .binding(0, Binding::Spheres.number())
+                    .cloned()
+            })
+            .unwrap();
+        assert!(binding_differences(Binding::Spheres, &binding).is_empty());
+        assert!(!binding_differences(Binding::Triangles, &binding).is_empty());
     }
 }

@@ -5,7 +5,7 @@ mod trace;
 
 use serde::Serialize;
 
-use crate::gpu::walk::ThesisKernel;
+use crate::gpu::layout::Binding;
 use crate::gpu::FrameProfile;
 use crate::scene::RenderSettings;
 use crate::trace::RayCounts;
@@ -13,7 +13,7 @@ use crate::trace::RayCounts;
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 1;
+pub const PROFILE_VERSION: u32 = 2;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -66,6 +66,8 @@ pub struct Profile {
     pub version: u32,
     pub scene: String,
     pub schedule: &'static str,
+    /// False when the kernels ran with the ray counters specialized away.
+    pub ray_counting: bool,
     pub width: u32,
     pub height: u32,
     pub depth: u32,
@@ -81,7 +83,10 @@ pub struct Profile {
     /// Sum of the kernels' median totals (at most the frame time; the rest is barriers
     /// and copies).
     pub kernels_ms: Option<f64>,
-    pub upload_ms: f64,
+    /// Host wall time of uploading the scene, once for all the frames.
+    pub scene_upload_ms: f64,
+    /// Medians per frame: reading the frame back, and the host's wall time of the whole
+    /// frame (recording, submission, wait, readback).
     pub download_ms: f64,
     pub host_ms: f64,
     pub rays: RaysJson,
@@ -103,20 +108,22 @@ pub fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-/// Aggregates the measured `frames` (warm-up frames already left out).
+/// Aggregates the measured `frames` (warm-up frames already left out) of one prepared
+/// scene, whose upload took `scene_upload_ms`.
 pub fn aggregate(
     scene: &str,
     settings: &RenderSettings,
     frames: &[FrameProfile],
     warmup: usize,
+    scene_upload_ms: f64,
 ) -> Profile {
     let last = frames.last().expect("at least one measured frame");
     let timestamps = frames.iter().all(|f| f.frame_ms.is_some());
     let frame_ms = timestamps.then(|| median(frames.iter().filter_map(|f| f.frame_ms).collect()));
-    let kernels: Vec<KernelStats> = ThesisKernel::ALL
+    let kernels: Vec<KernelStats> = last
+        .launches
         .iter()
-        .map(|k| {
-            let name = k.name();
+        .map(|&(name, launches)| {
             let per_frame: Vec<Vec<f64>> = frames
                 .iter()
                 .map(|f| {
@@ -139,7 +146,7 @@ pub fn aggregate(
             let total_ms = of(|v| v.iter().sum());
             KernelStats {
                 name,
-                launches: launches(last, name, settings.depth),
+                launches,
                 total_ms,
                 share: frame_ms.map_or(0.0, |f| if f > 0.0 { total_ms / f } else { 0.0 }),
                 mean_ms: of(|v| v.iter().sum::<f64>() / v.len() as f64),
@@ -152,7 +159,8 @@ pub fn aggregate(
     Profile {
         version: PROFILE_VERSION,
         scene: scene.to_owned(),
-        schedule: "thesis",
+        schedule: last.schedule,
+        ray_counting: last.ray_counting,
         width: settings.width,
         height: settings.height,
         depth: settings.depth,
@@ -164,31 +172,20 @@ pub fn aggregate(
         kernels,
         frame_ms,
         kernels_ms,
-        upload_ms: median(frames.iter().map(|f| f.upload_ms).collect()),
+        scene_upload_ms,
         download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
         host_ms: median(frames.iter().map(|f| f.host_ms).collect()),
         rays: last.rays.into(),
         rays_per_second: frame_ms
-            .filter(|&f| f > 0.0)
+            .filter(|&f| f > 0.0 && last.ray_counting)
             .map(|f| last.rays.total() as f64 / (f / 1e3)),
         stacks: StacksJson {
-            tiles: last.tiles.tiles,
-            tile_pixels: last.tiles.tile_pixels,
-            hit_stack_bytes: last.tiles.hit_stack_bytes,
-            color_stack_bytes: last.tiles.color_stack_bytes,
+            tiles: last.plan.tiles,
+            tile_pixels: last.plan.tile_pixels,
+            hit_stack_bytes: last.plan.bytes(Binding::HitStack),
+            color_stack_bytes: last.plan.bytes(Binding::ColorStack),
         },
     }
-}
-
-/// Launches of `name` in a frame: counted from the timings when there are some, else
-/// what the schedule dispatches.
-fn launches(frame: &FrameProfile, name: &str, depth: u32) -> usize {
-    if !frame.dispatches.is_empty() {
-        return frame.dispatches.iter().filter(|d| d.kernel == name).count();
-    }
-    ThesisKernel::from_name(name).map_or(0, |k| {
-        (crate::gpu::walk::launches_per_tile(k, depth) * frame.tiles.tiles) as usize
-    })
 }
 
 impl Profile {
@@ -253,17 +250,27 @@ impl Profile {
         }
         let _ = writeln!(
             w,
-            "upload {:.3} ms, download {:.3} ms, host wall {:.3} ms per frame",
-            self.upload_ms, self.download_ms, self.host_ms
+            "scene upload {:.3} ms, once for all {} frames",
+            self.scene_upload_ms,
+            self.repeats + self.warmup
         );
-        let r = &self.rays;
         let _ = writeln!(
             w,
-            "rays: {} primary, {} shadow, {} reflected, {} refracted; {} in all",
-            r.primary, r.shadow, r.reflected, r.refracted, r.total
+            "per frame: download {:.3} ms, host wall {:.3} ms",
+            self.download_ms, self.host_ms
         );
-        if let Some(rps) = self.rays_per_second {
-            let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
+        let r = &self.rays;
+        if !self.ray_counting {
+            let _ = writeln!(w, "rays: not counted (--no-ray-counts)");
+        } else {
+            let _ = writeln!(
+                w,
+                "rays: {} primary, {} shadow, {} reflected, {} refracted; {} in all",
+                r.primary, r.shadow, r.reflected, r.refracted, r.total
+            );
+            if let Some(rps) = self.rays_per_second {
+                let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
+            }
         }
         let s = &self.stacks;
         let mib = |b: u64| b as f64 / (1024.0 * 1024.0);

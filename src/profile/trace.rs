@@ -18,7 +18,7 @@ pub fn chrome_trace(frame: &FrameProfile) -> String {
         events.push(
             json!({"name": "frame", "cat": "frame", "ph": "X", "pid": 1, "tid": 0,
                            "ts": 0.0, "dur": us(total),
-                           "args": {"tiles": frame.tiles.tiles}}),
+                           "args": {"tiles": frame.plan.tiles, "schedule": frame.schedule}}),
         );
     }
     for d in &frame.dispatches {

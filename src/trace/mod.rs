@@ -10,6 +10,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::image::Image;
+use crate::render::{Rendered, Renderer};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{sphere_crossings, sphere_nearest, PlaneTriangle};
 use optics::{offset, reflect, refract, Ray};
@@ -41,6 +42,25 @@ impl RayCounts {
             reflected: self.reflected + o.reflected,
             refracted: self.refracted + o.refracted,
         }
+    }
+}
+
+/// The CPU reference as a [`Renderer`]: f64, on every core (rayon).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CpuReference;
+
+impl Renderer for CpuReference {
+    fn describe(&self) -> String {
+        format!(
+            "cpu (f64 reference, {} threads)",
+            rayon::current_num_threads()
+        )
+    }
+
+    fn render(&mut self, scene: &Scene, settings: &RenderSettings) -> crate::Result<Rendered> {
+        settings.check()?;
+        let (image, rays) = render_counted(scene, settings);
+        Ok(Rendered { image, rays })
     }
 }
 

@@ -24,7 +24,7 @@ pub struct BufferDesc<'a> {
 /// A buffer and its memory; both are freed on drop.
 pub struct Buffer {
     shared: Arc<Shared>,
-    pub raw: vk::Buffer,
+    pub(super) raw: vk::Buffer,
     allocation: Option<Allocation>,
     /// Bytes requested (Vulkan forbids empty buffers, so at least 16).
     pub size: u64,
@@ -82,7 +82,24 @@ impl Buffer {
         Ok(buffer)
     }
 
-    /// Copies `data` to the start of a host-visible buffer.
+    /// An error unless `offset .. offset + size` lies inside the buffer.
+    pub fn check_range(&self, offset: u64, size: u64) -> Result<()> {
+        match offset.checked_add(size) {
+            Some(end) if end <= self.size => Ok(()),
+            _ => Err(Error::Gpu(format!(
+                "bytes {offset} + {size} are outside `{}` ({} bytes)",
+                self.name, self.size
+            ))),
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Copies `data` to the start of a host-visible buffer. Takes `&mut`: a buffer shared
+    /// with a recording or a descriptor set (behind an `Arc`) cannot be written while the
+    /// GPU may read it.
     pub fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<()> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let name = self.name.clone();

@@ -1,5 +1,7 @@
 //! Recording and submitting one command buffer, with barriers written as
-//! "from (stage, access) to (stage, access)".
+//! "from (stage, access) to (stage, access)". A recording holds a reference to every
+//! buffer, pipeline, descriptor set and query pool it names until its submission has
+//! completed, so safe code cannot free what the GPU is about to use.
 
 use std::sync::Arc;
 
@@ -7,8 +9,8 @@ use ash::vk;
 
 use super::check;
 use super::context::{Context, Shared};
-use super::{Buffer, ComputePipeline, DescriptorSet, PipelineLayout};
-use crate::Result;
+use super::{Buffer, ComputePipeline, DescriptorSet, TimestampPool};
+use crate::{Error, Result};
 
 /// One side of a memory dependency: which stage, doing which access.
 #[derive(Debug, Clone, Copy)]
@@ -18,11 +20,19 @@ pub struct Access {
 }
 
 impl Access {
+    /// Storage and uniform reads and storage writes of compute kernels.
     pub const COMPUTE_READ_WRITE: Access = Access {
         stage: vk::PipelineStageFlags::COMPUTE_SHADER,
         access: vk::AccessFlags::from_raw(
-            vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw(),
+            vk::AccessFlags::SHADER_READ.as_raw()
+                | vk::AccessFlags::SHADER_WRITE.as_raw()
+                | vk::AccessFlags::UNIFORM_READ.as_raw(),
         ),
+    };
+    /// Dispatch arguments read by an indirect dispatch.
+    pub const INDIRECT_READ: Access = Access {
+        stage: vk::PipelineStageFlags::DRAW_INDIRECT,
+        access: vk::AccessFlags::INDIRECT_COMMAND_READ,
     };
     pub const TRANSFER_READ: Access = Access {
         stage: vk::PipelineStageFlags::TRANSFER,
@@ -38,13 +48,32 @@ impl Access {
     };
 }
 
+/// Something a recording references and must keep alive until its submission completes.
+pub(super) trait Resource {}
+impl Resource for Buffer {}
+impl Resource for ComputePipeline {}
+impl Resource for DescriptorSet {}
+impl Resource for TimestampPool {}
+
+/// Where the recorder is in its cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    /// Nothing recorded, or the last submission has completed.
+    Idle,
+    Recording,
+    /// Submitted, and not known to have completed (a wait failed).
+    Pending,
+}
+
 /// A command pool with one primary command buffer and a fence to wait on it.
 pub struct Recorder {
     shared: Arc<Shared>,
     pool: vk::CommandPool,
-    pub raw: vk::CommandBuffer,
+    cmd: vk::CommandBuffer,
     fence: vk::Fence,
     queue: vk::Queue,
+    state: State,
+    held: Vec<Arc<dyn Resource>>,
 }
 
 impl Recorder {
@@ -63,7 +92,7 @@ impl Recorder {
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
-            let raw = match device.allocate_command_buffers(&alloc) {
+            let cmd = match device.allocate_command_buffers(&alloc) {
                 Ok(buffers) => buffers[0],
                 Err(result) => {
                     device.destroy_command_pool(pool, None);
@@ -80,9 +109,11 @@ impl Recorder {
             Ok(Recorder {
                 shared: ctx.shared.clone(),
                 pool,
-                raw,
+                cmd,
                 fence,
                 queue: ctx.queue,
+                state: State::Idle,
+                held: Vec::new(),
             })
         }
     }
@@ -91,34 +122,66 @@ impl Recorder {
         &self.shared.device
     }
 
-    /// Starts a new recording (the previous one must have completed).
-    pub fn begin(&mut self) -> Result<()> {
-        let info = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: the buffer is not pending (submit_and_wait waits for it).
-        unsafe {
-            check(
-                self.device()
-                    .reset_command_buffer(self.raw, vk::CommandBufferResetFlags::empty()),
-                "resetting a command buffer",
-            )?;
-            check(
-                self.device().begin_command_buffer(self.raw, &info),
-                "beginning a command buffer",
-            )
+    fn hold(&mut self, resource: Arc<dyn Resource>) {
+        // Frames reference the same few objects thousands of times: keep one of each.
+        if !self.held.iter().any(|h| Arc::ptr_eq(h, &resource)) {
+            self.held.push(resource);
         }
     }
 
-    /// Work after the barrier that does `to` waits for, and sees the writes of, the work
-    /// before it that did `from`.
-    pub fn barrier(&self, from: Access, to: Access) {
+    fn ensure_recording(&self, what: &str) -> Result<()> {
+        if self.state == State::Recording {
+            Ok(())
+        } else {
+            Err(Error::Gpu(format!(
+                "{what} outside a recording (call begin first)"
+            )))
+        }
+    }
+
+    /// Starts a new recording; the previous submission must have completed.
+    pub fn begin(&mut self) -> Result<()> {
+        match self.state {
+            State::Pending => {
+                return Err(Error::Gpu(
+                    "the previous submission has not completed; it cannot be re-recorded".into(),
+                ))
+            }
+            State::Recording => {
+                return Err(Error::Gpu("a recording is already open".into()));
+            }
+            State::Idle => {}
+        }
+        self.held.clear();
+        let info = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the buffer is not pending (state Idle).
+        unsafe {
+            check(
+                self.device()
+                    .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty()),
+                "resetting a command buffer",
+            )?;
+            check(
+                self.device().begin_command_buffer(self.cmd, &info),
+                "beginning a command buffer",
+            )?;
+        }
+        self.state = State::Recording;
+        Ok(())
+    }
+
+    /// Work after the barrier that does `to` waits for, and sees the writes of, all the
+    /// work before it that did `from`.
+    pub fn barrier(&mut self, from: Access, to: Access) -> Result<()> {
+        self.ensure_recording("a barrier")?;
         let memory = vk::MemoryBarrier::default()
             .src_access_mask(from.access)
             .dst_access_mask(to.access);
         // SAFETY: the command buffer is recording.
         unsafe {
             self.device().cmd_pipeline_barrier(
-                self.raw,
+                self.cmd,
                 from.stage,
                 to.stage,
                 vk::DependencyFlags::empty(),
@@ -127,84 +190,254 @@ impl Recorder {
                 &[],
             )
         };
+        Ok(())
     }
 
-    /// `groups` workgroups of `pipeline`, with `push` as its push constants.
-    pub fn dispatch(
-        &self,
-        pipeline: &ComputePipeline,
-        layout: &PipelineLayout,
-        set: &DescriptorSet,
+    /// As [`Recorder::barrier`], for the bytes `offset .. offset + size` of `buffer` only.
+    pub fn buffer_barrier(
+        &mut self,
+        buffer: &Arc<Buffer>,
+        offset: u64,
+        size: u64,
+        from: Access,
+        to: Access,
+    ) -> Result<()> {
+        self.ensure_recording("a barrier")?;
+        buffer.check_range(offset, size)?;
+        let range = vk::BufferMemoryBarrier::default()
+            .src_access_mask(from.access)
+            .dst_access_mask(to.access)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(buffer.raw)
+            .offset(offset)
+            .size(size);
+        // SAFETY: the command buffer is recording; the buffer is live (held below) and the
+        // range lies inside it.
+        unsafe {
+            self.device().cmd_pipeline_barrier(
+                self.cmd,
+                from.stage,
+                to.stage,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[range],
+                &[],
+            )
+        };
+        self.hold(buffer.clone());
+        Ok(())
+    }
+
+    fn bind(
+        &mut self,
+        pipeline: &Arc<ComputePipeline>,
+        set: &Arc<DescriptorSet>,
         push: &[u8],
-        groups: u32,
-    ) {
-        // SAFETY: the command buffer is recording; pipeline, layout and set are live and
-        // made for each other.
+    ) -> Result<()> {
+        self.ensure_recording("a dispatch")?;
+        let layout = pipeline.layout();
+        if !Arc::ptr_eq(layout, set.layout()) {
+            return Err(Error::Gpu(format!(
+                "kernel {}: the descriptor set was made for another layout",
+                pipeline.name
+            )));
+        }
+        if push.len() as u32 != layout.push_bytes {
+            return Err(Error::Gpu(format!(
+                "kernel {}: {} bytes of push constants, the layout takes {}",
+                pipeline.name,
+                push.len(),
+                layout.push_bytes
+            )));
+        }
+        // SAFETY: the command buffer is recording; pipeline, layout and set are live (held
+        // below) and made for each other (checked above).
         unsafe {
             let d = self.device();
-            d.cmd_bind_pipeline(self.raw, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+            d.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
             d.cmd_bind_descriptor_sets(
-                self.raw,
+                self.cmd,
                 vk::PipelineBindPoint::COMPUTE,
                 layout.raw,
                 0,
                 &[set.raw],
                 &[],
             );
-            d.cmd_push_constants(self.raw, layout.raw, vk::ShaderStageFlags::COMPUTE, 0, push);
-            d.cmd_dispatch(self.raw, groups, 1, 1);
+            if !push.is_empty() {
+                d.cmd_push_constants(self.cmd, layout.raw, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
         }
+        self.hold(pipeline.clone());
+        self.hold(set.clone());
+        Ok(())
+    }
+
+    /// `groups` (x, y, z) workgroups of `pipeline` reading `set`, with `push` as its push
+    /// constants.
+    pub fn dispatch(
+        &mut self,
+        pipeline: &Arc<ComputePipeline>,
+        set: &Arc<DescriptorSet>,
+        push: &[u8],
+        groups: [u32; 3],
+    ) -> Result<()> {
+        self.bind(pipeline, set, push)?;
+        // SAFETY: recording, with a compute pipeline bound just now.
+        unsafe {
+            self.device()
+                .cmd_dispatch(self.cmd, groups[0], groups[1], groups[2])
+        };
+        Ok(())
+    }
+
+    /// As [`Recorder::dispatch`], with the group counts read by the GPU from three u32 in
+    /// `arguments` at `offset` (written by earlier work: put an `INDIRECT_READ` barrier
+    /// between).
+    pub fn dispatch_indirect(
+        &mut self,
+        pipeline: &Arc<ComputePipeline>,
+        set: &Arc<DescriptorSet>,
+        push: &[u8],
+        arguments: &Arc<Buffer>,
+        offset: u64,
+    ) -> Result<()> {
+        arguments.check_range(offset, 12)?;
+        if offset % 4 != 0 {
+            return Err(Error::Gpu(format!(
+                "indirect dispatch arguments at offset {offset}: not a multiple of 4"
+            )));
+        }
+        self.bind(pipeline, set, push)?;
+        // SAFETY: recording, pipeline bound; the arguments lie inside a live buffer.
+        unsafe {
+            self.device()
+                .cmd_dispatch_indirect(self.cmd, arguments.raw, offset)
+        };
+        self.hold(arguments.clone());
+        Ok(())
     }
 
     /// Copies `size` bytes from `src` at `src_offset` to `dst` at `dst_offset`.
-    pub fn copy(&self, src: &Buffer, src_offset: u64, dst: &Buffer, dst_offset: u64, size: u64) {
+    pub fn copy(
+        &mut self,
+        src: &Arc<Buffer>,
+        src_offset: u64,
+        dst: &Arc<Buffer>,
+        dst_offset: u64,
+        size: u64,
+    ) -> Result<()> {
+        self.ensure_recording("a copy")?;
+        src.check_range(src_offset, size)?;
+        dst.check_range(dst_offset, size)?;
         let region = vk::BufferCopy {
             src_offset,
             dst_offset,
             size,
         };
-        // SAFETY: the command buffer is recording; both buffers are live and large enough.
+        // SAFETY: the command buffer is recording; both buffers are live (held below) and
+        // large enough (checked above).
         unsafe {
             self.device()
-                .cmd_copy_buffer(self.raw, src.raw, dst.raw, &[region])
+                .cmd_copy_buffer(self.cmd, src.raw, dst.raw, &[region])
         };
+        self.hold(src.clone());
+        self.hold(dst.clone());
+        Ok(())
+    }
+
+    /// Writes `data` into `buffer` at `offset` from the command stream itself
+    /// (`vkCmdUpdateBuffer`): the small per-frame constants, in order with the work around
+    /// them and with no host-visible memory to race on. At most 65536 bytes, a multiple of 4.
+    pub fn update(&mut self, buffer: &Arc<Buffer>, offset: u64, data: &[u8]) -> Result<()> {
+        self.ensure_recording("a buffer update")?;
+        buffer.check_range(offset, data.len() as u64)?;
+        if data.len() > 65536 || data.len() % 4 != 0 || offset % 4 != 0 {
+            return Err(Error::Gpu(format!(
+                "updating `{}` with {} bytes at {offset}: at most 65536, both multiples of 4",
+                buffer.name(),
+                data.len()
+            )));
+        }
+        // SAFETY: recording; the range lies in a live buffer (held below).
+        unsafe {
+            self.device()
+                .cmd_update_buffer(self.cmd, buffer.raw, offset, data)
+        };
+        self.hold(buffer.clone());
+        Ok(())
     }
 
     /// Fills the whole of `buffer` with the 32-bit `value`.
-    pub fn fill(&self, buffer: &Buffer, value: u32) {
-        // SAFETY: the command buffer is recording; the buffer is live and TRANSFER_DST.
+    pub fn fill(&mut self, buffer: &Arc<Buffer>, value: u32) -> Result<()> {
+        self.ensure_recording("a fill")?;
+        // SAFETY: the command buffer is recording; the buffer is live (held below).
         unsafe {
             self.device()
-                .cmd_fill_buffer(self.raw, buffer.raw, 0, vk::WHOLE_SIZE, value)
+                .cmd_fill_buffer(self.cmd, buffer.raw, 0, vk::WHOLE_SIZE, value)
         };
+        self.hold(buffer.clone());
+        Ok(())
     }
 
-    /// Ends the recording, submits it, and waits until the GPU has finished it.
+    /// Resets every query of `pool`; must come before the first timestamp in it.
+    pub fn reset_timestamps(&mut self, pool: &Arc<TimestampPool>) -> Result<()> {
+        self.ensure_recording("a timestamp reset")?;
+        pool.record_reset(self.cmd);
+        self.hold(pool.clone());
+        Ok(())
+    }
+
+    /// A timestamp taken once all earlier commands have reached `stage`; returns its index
+    /// for [`TimestampPool::elapsed_ms`].
+    pub fn timestamp(
+        &mut self,
+        pool: &Arc<TimestampPool>,
+        stage: vk::PipelineStageFlags,
+    ) -> Result<u32> {
+        self.ensure_recording("a timestamp")?;
+        let index = pool.record_write(self.cmd, stage)?;
+        self.hold(pool.clone());
+        Ok(index)
+    }
+
+    /// Ends the recording, submits it, and waits until the GPU has finished it; then lets
+    /// go of what it held.
     pub fn submit_and_wait(&mut self) -> Result<()> {
-        let buffers = [self.raw];
+        self.ensure_recording("a submission")?;
+        let buffers = [self.cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&buffers);
         // SAFETY: the buffer was recorded by `begin` and the calls above; the fence is
         // unsignalled (it is reset after every wait).
         unsafe {
-            let d = self.device();
-            check(d.end_command_buffer(self.raw), "ending a command buffer")?;
+            let d = &self.shared.device;
+            self.state = State::Idle;
+            check(d.end_command_buffer(self.cmd), "ending a command buffer")?;
             check(
                 d.queue_submit(self.queue, &[submit], self.fence),
                 "submitting GPU work",
             )?;
+            self.state = State::Pending;
             check(
                 d.wait_for_fences(&[self.fence], true, u64::MAX),
                 "waiting for the GPU",
             )?;
-            check(d.reset_fences(&[self.fence]), "resetting a fence")
+            check(d.reset_fences(&[self.fence]), "resetting a fence")?;
         }
+        self.state = State::Idle;
+        self.held.clear();
+        Ok(())
     }
 }
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        // SAFETY: submit_and_wait leaves nothing pending.
+        // SAFETY: a submission whose wait failed may still run: wait for the device before
+        // freeing the pool; the resources it uses are freed after (`held` drops later).
         unsafe {
+            if self.state == State::Pending {
+                let _ = self.shared.device.device_wait_idle();
+            }
             self.shared.device.destroy_fence(self.fence, None);
             self.shared.device.destroy_command_pool(self.pool, None);
         }

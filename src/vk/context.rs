@@ -14,6 +14,37 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 const INSTALL_HINT: &str = "install the Vulkan loader and a driver, for example \
      `sudo apt-get install libvulkan1 mesa-vulkan-drivers` (lavapipe runs on any CPU)";
 
+/// Optional device features: kernels that use them need them enabled, and they are enabled
+/// only when asked for (a device without one refuses to open, saying which).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DeviceFeatures {
+    /// `shaderFloat64`: double-precision arithmetic in kernels.
+    pub float64: bool,
+    /// `shaderInt64`: 64-bit integers in kernels.
+    pub int64: bool,
+    /// `shaderBufferInt64Atomics` (Vulkan 1.2): 64-bit atomics on storage buffers.
+    pub int64_atomics: bool,
+}
+
+impl DeviceFeatures {
+    /// The names of the features in `self` that `available` lacks.
+    pub fn missing_from(&self, available: &DeviceFeatures) -> Vec<&'static str> {
+        [
+            (self.float64, available.float64, "shaderFloat64"),
+            (self.int64, available.int64, "shaderInt64"),
+            (
+                self.int64_atomics,
+                available.int64_atomics,
+                "shaderBufferInt64Atomics",
+            ),
+        ]
+        .into_iter()
+        .filter(|&(wanted, present, _)| wanted && !present)
+        .map(|(_, _, name)| name)
+        .collect()
+    }
+}
+
 /// How to open the device.
 #[derive(Debug, Clone, Default)]
 pub struct ContextOptions {
@@ -22,6 +53,8 @@ pub struct ContextOptions {
     pub device: Option<String>,
     /// Enable the Khronos validation layer; its errors fail the work that caused them.
     pub validation: bool,
+    /// Optional features to enable; opening fails if the device lacks one.
+    pub features: DeviceFeatures,
 }
 
 impl ContextOptions {
@@ -30,6 +63,7 @@ impl ContextOptions {
         ContextOptions {
             device,
             validation: std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1"),
+            features: DeviceFeatures::default(),
         }
     }
 }
@@ -49,7 +83,8 @@ pub struct DeviceInfo {
     pub timestamp_period: f32,
     /// Valid bits of the compute queue's timestamps; 0 means no timestamps.
     pub timestamp_valid_bits: u32,
-    pub float64: bool,
+    /// The optional features the device has.
+    pub features: DeviceFeatures,
     /// (size in bytes, device-local) of every memory heap.
     pub heaps: Vec<(u64, bool)>,
     pub max_storage_buffer_range: u32,
@@ -134,6 +169,8 @@ pub struct Context {
     pub info: DeviceInfo,
     pub(crate) queue: vk::Queue,
     pub(crate) queue_family: u32,
+    /// The optional features enabled on the device: exactly those asked for.
+    pub enabled: DeviceFeatures,
 }
 
 unsafe extern "system" fn on_validation_message(
@@ -236,6 +273,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let features = instance.get_physical_device_features(pd);
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+        if props.api_version >= vk::API_VERSION_1_2 {
+            let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
+            instance.get_physical_device_features2(pd, &mut features2);
+        }
         let memory = instance.get_physical_device_memory_properties(pd);
         let heaps = memory
             .memory_heaps_as_slice()
@@ -266,7 +308,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             api_version: props.api_version,
             timestamp_period: props.limits.timestamp_period,
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
-            float64: features.shader_float64 == vk::TRUE,
+            features: DeviceFeatures {
+                float64: features.shader_float64 == vk::TRUE,
+                int64: features.shader_int64 == vk::TRUE,
+                int64_atomics: v12.shader_buffer_int64_atomics == vk::TRUE,
+            },
             heaps,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
             max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
@@ -354,6 +400,17 @@ impl Context {
             .and_then(|d| choose(d, options.device.as_deref()))
             .map_err(|e| fail(&instance, e))?;
         let queue_family = info.queue_family.expect("chosen devices have compute");
+        let missing = options.features.missing_from(&info.features);
+        if !missing.is_empty() {
+            return Err(fail(
+                &instance,
+                Error::Invalid(format!(
+                    "{} lacks {}, which this work needs",
+                    info.name,
+                    missing.join(" and ")
+                )),
+            ));
+        }
 
         let validation = options.validation.then(Box::<ValidationLog>::default);
         let debug = match &validation {
@@ -391,8 +448,19 @@ impl Context {
         let queue_info = vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities);
-        let device_info =
-            vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
+        let wanted = options.features;
+        let core = vk::PhysicalDeviceFeatures::default()
+            .shader_float64(wanted.float64)
+            .shader_int64(wanted.int64);
+        let mut v12 =
+            vk::PhysicalDeviceVulkan12Features::default().shader_buffer_int64_atomics(true);
+        let mut device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(std::slice::from_ref(&queue_info))
+            .enabled_features(&core);
+        // Only chained when asked for: a Vulkan 1.1 device does not know the struct.
+        if wanted.int64_atomics {
+            device_info = device_info.push_next(&mut v12);
+        }
         // SAFETY: `physical` comes from this instance; the infos live through the call.
         let device = unsafe { instance.create_device(physical, &device_info, None) };
         let device = match device {
@@ -448,6 +516,7 @@ impl Context {
             info,
             queue,
             queue_family,
+            enabled: wanted,
         })
     }
 

@@ -1,17 +1,23 @@
-//! A thin layer over ash and gpu-allocator: instance and device choice, buffers, compute
-//! pipelines, command recording with explicit barriers, and timestamp queries. It knows
-//! nothing of ray tracing.
+//! A thin layer over ash and gpu-allocator: instance and device choice with optional
+//! features, buffers, compute pipelines (specialized, cached, checked against their
+//! reflected SPIR-V), command recording with explicit barriers that keeps alive what it
+//! references, timestamp queries, and SPIR-V reflection. It knows nothing of ray tracing,
+//! and no raw Vulkan handle leaves it.
 
 mod buffer;
 mod commands;
 mod context;
 mod pipeline;
+pub mod spirv;
 mod timestamps;
 
 pub use buffer::{Buffer, BufferDesc};
 pub use commands::{Access, Recorder};
-pub use context::{list_devices, Context, ContextOptions, DeviceInfo};
-pub use pipeline::{ComputePipeline, DescriptorSet, PipelineLayout};
+pub use context::{list_devices, Context, ContextOptions, DeviceFeatures, DeviceInfo};
+pub use pipeline::{
+    ComputePipeline, DescriptorSet, KernelCode, PipelineCache, PipelineLayout, Specialization,
+};
+pub use spirv::DescriptorKind;
 pub use timestamps::TimestampPool;
 
 pub use ash::vk;

@@ -1,4 +1,7 @@
-//! Compute pipelines, their shared layout, and the one descriptor set they read.
+//! Compute pipelines, the layout they share, the pipeline cache, and descriptor sets.
+//! Every pipeline is checked against its kernel's reflected SPIR-V when it is made: each
+//! binding the kernel declares must exist in the layout with the same descriptor kind, its
+//! push constants must fit, and every specialization constant given must exist.
 
 use std::sync::Arc;
 
@@ -6,19 +9,29 @@ use ash::vk;
 
 use super::check;
 use super::context::{Context, Shared};
+use super::spirv::{self, DescriptorKind, Reflection};
 use super::Buffer;
-use crate::Result;
+use crate::{Error, Result};
 
-/// Descriptor set layout (bindings 0..n, all visible to compute) plus push constants.
+fn descriptor_type(kind: DescriptorKind) -> vk::DescriptorType {
+    match kind {
+        DescriptorKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+        DescriptorKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
+    }
+}
+
+/// Descriptor set layout (set 0, bindings 0..n, all visible to compute) plus one push
+/// constant range starting at byte 0.
 pub struct PipelineLayout {
     shared: Arc<Shared>,
-    pub set_layout: vk::DescriptorSetLayout,
-    pub raw: vk::PipelineLayout,
-    bindings: Vec<vk::DescriptorType>,
+    set_layout: vk::DescriptorSetLayout,
+    pub(super) raw: vk::PipelineLayout,
+    bindings: Vec<DescriptorKind>,
+    pub push_bytes: u32,
 }
 
 impl PipelineLayout {
-    pub fn new(ctx: &Context, bindings: &[vk::DescriptorType], push_bytes: u32) -> Result<Self> {
+    pub fn new(ctx: &Context, bindings: &[DescriptorKind], push_bytes: u32) -> Result<Arc<Self>> {
         let device = ctx.device();
         let layout_bindings: Vec<_> = bindings
             .iter()
@@ -26,7 +39,7 @@ impl PipelineLayout {
             .map(|(i, &kind)| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(i as u32)
-                    .descriptor_type(kind)
+                    .descriptor_type(descriptor_type(kind))
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -42,9 +55,14 @@ impl PipelineLayout {
             .offset(0)
             .size(push_bytes);
         let layouts = [set_layout];
+        let ranges: &[vk::PushConstantRange] = if push_bytes > 0 {
+            std::slice::from_ref(&push)
+        } else {
+            &[]
+        };
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&layouts)
-            .push_constant_ranges(std::slice::from_ref(&push));
+            .push_constant_ranges(ranges);
         // SAFETY: as above.
         let raw = unsafe { device.create_pipeline_layout(&info, None) };
         let raw = match raw {
@@ -55,19 +73,24 @@ impl PipelineLayout {
                 return check(Err(result), "creating the pipeline layout");
             }
         };
-        Ok(PipelineLayout {
+        Ok(Arc::new(PipelineLayout {
             shared: ctx.shared.clone(),
             set_layout,
             raw,
             bindings: bindings.to_vec(),
-        })
+            push_bytes,
+        }))
+    }
+
+    pub fn bindings(&self) -> &[DescriptorKind] {
+        &self.bindings
     }
 }
 
 impl Drop for PipelineLayout {
     fn drop(&mut self) {
-        // SAFETY: pipelines and sets made with this layout hold no reference to it after
-        // creation, and the GPU is idle when owners drop it.
+        // SAFETY: pipelines and sets made with this layout hold an Arc to it, so none is
+        // left, and recordings hold those until their submission completed.
         unsafe {
             self.shared.device.destroy_pipeline_layout(self.raw, None);
             self.shared
@@ -77,40 +100,161 @@ impl Drop for PipelineLayout {
     }
 }
 
-/// One compiled kernel.
+/// A Vulkan pipeline cache: pipelines made through it reuse the driver's compiled code
+/// for identical kernels and constants.
+pub struct PipelineCache {
+    shared: Arc<Shared>,
+    raw: vk::PipelineCache,
+}
+
+impl PipelineCache {
+    pub fn new(ctx: &Context) -> Result<Self> {
+        // SAFETY: an empty cache on a live device.
+        let raw = check(
+            unsafe {
+                ctx.device()
+                    .create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None)
+            },
+            "creating the pipeline cache",
+        )?;
+        Ok(PipelineCache {
+            shared: ctx.shared.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for PipelineCache {
+    fn drop(&mut self) {
+        // SAFETY: the cache is only used during pipeline creation, which has returned.
+        unsafe { self.shared.device.destroy_pipeline_cache(self.raw, None) };
+    }
+}
+
+/// A kernel to build a pipeline from.
+#[derive(Debug, Clone, Copy)]
+pub struct KernelCode<'a> {
+    /// Names the kernel in errors.
+    pub name: &'static str,
+    pub spirv: &'a [u32],
+}
+
+/// One specialization constant's value (`constant_id` in GLSL); bools are 0 or 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Specialization {
+    pub id: u32,
+    pub value: u32,
+}
+
+/// One compiled kernel, specialized.
 pub struct ComputePipeline {
     shared: Arc<Shared>,
-    pub raw: vk::Pipeline,
+    pub(super) raw: vk::Pipeline,
     module: vk::ShaderModule,
+    layout: Arc<PipelineLayout>,
     pub name: &'static str,
+    /// The workgroup size after specialization.
     pub workgroup_size: [u32; 3],
+}
+
+/// Errors unless what `reflection` binds and pushes fits `layout`.
+fn check_interface(name: &str, reflection: &Reflection, layout: &PipelineLayout) -> Result<()> {
+    for b in &reflection.bindings {
+        let declared = layout.bindings.get(b.binding as usize);
+        if b.set != 0 || declared != Some(&b.kind) {
+            return Err(Error::Gpu(format!(
+                "kernel {name} binds `{}` as {:?} at set {}, binding {}; the layout has {}",
+                b.block.name,
+                b.kind,
+                b.set,
+                b.binding,
+                match declared {
+                    Some(kind) if b.set == 0 => format!("{kind:?} there"),
+                    _ => "no such binding".to_owned(),
+                }
+            )));
+        }
+    }
+    if let Some(push) = &reflection.push_constants {
+        let bytes = push.size().unwrap_or(u32::MAX);
+        if bytes > layout.push_bytes {
+            return Err(Error::Gpu(format!(
+                "kernel {name} takes {bytes} bytes of push constants (`{}`); the layout has {}",
+                push.name, layout.push_bytes
+            )));
+        }
+    }
+    Ok(())
 }
 
 impl ComputePipeline {
     pub fn new(
         ctx: &Context,
-        layout: &PipelineLayout,
-        name: &'static str,
-        spirv: &[u32],
-        workgroup_size: [u32; 3],
-    ) -> Result<Self> {
+        layout: &Arc<PipelineLayout>,
+        cache: &PipelineCache,
+        kernel: KernelCode<'_>,
+        specialization: &[Specialization],
+    ) -> Result<Arc<Self>> {
+        let name = kernel.name;
+        let reflection =
+            spirv::reflect(kernel.spirv).map_err(|e| Error::Gpu(format!("kernel {name}: {e}")))?;
+        check_interface(name, &reflection, layout)?;
+        for s in specialization {
+            if !reflection.spec_constants.iter().any(|c| c.id == s.id) {
+                return Err(Error::Gpu(format!(
+                    "kernel {name} has no specialization constant {}",
+                    s.id
+                )));
+            }
+        }
+        let size = reflection.workgroup_size;
+        let mut workgroup_size = size.default;
+        for (dim, id) in size.spec_ids.iter().enumerate() {
+            if let Some(s) = id.and_then(|id| specialization.iter().find(|s| s.id == id)) {
+                workgroup_size[dim] = s.value;
+            }
+        }
+        if workgroup_size.contains(&0) {
+            return Err(Error::Gpu(format!(
+                "kernel {name}: workgroup size {workgroup_size:?} has a zero"
+            )));
+        }
+
         let device = ctx.device();
-        let info = vk::ShaderModuleCreateInfo::default().code(spirv);
-        // SAFETY: SPIR-V produced by shaderc at build time.
+        let info = vk::ShaderModuleCreateInfo::default().code(kernel.spirv);
+        // SAFETY: SPIR-V produced by shaderc at build time (and reflected above).
         let module = check(
             unsafe { device.create_shader_module(&info, None) },
             &format!("loading kernel {name}"),
         )?;
-        let stage = vk::PipelineShaderStageCreateInfo::default()
+        let entries: Vec<vk::SpecializationMapEntry> = specialization
+            .iter()
+            .enumerate()
+            .map(|(i, s)| vk::SpecializationMapEntry {
+                constant_id: s.id,
+                offset: 4 * i as u32,
+                size: 4,
+            })
+            .collect();
+        let data: Vec<u8> = specialization
+            .iter()
+            .flat_map(|s| s.value.to_ne_bytes())
+            .collect();
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
+        if !specialization.is_empty() {
+            stage = stage.specialization_info(&spec_info);
+        }
         let info = vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout.raw);
-        // SAFETY: the module and layout are live.
-        let created =
-            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) };
+        // SAFETY: the module, layout and cache are live; the infos outlive the call.
+        let created = unsafe { device.create_compute_pipelines(cache.raw, &[info], None) };
         let raw = match created {
             Ok(pipelines) => pipelines[0],
             Err((_, result)) => {
@@ -119,19 +263,24 @@ impl ComputePipeline {
                 return check(Err(result), &format!("creating the pipeline of {name}"));
             }
         };
-        Ok(ComputePipeline {
+        Ok(Arc::new(ComputePipeline {
             shared: ctx.shared.clone(),
             raw,
             module,
+            layout: layout.clone(),
             name,
             workgroup_size,
-        })
+        }))
+    }
+
+    pub fn layout(&self) -> &Arc<PipelineLayout> {
+        &self.layout
     }
 }
 
 impl Drop for ComputePipeline {
     fn drop(&mut self) {
-        // SAFETY: owners drop pipelines only once the GPU is done with them.
+        // SAFETY: recordings hold pipelines until their submission has completed.
         unsafe {
             self.shared.device.destroy_pipeline(self.raw, None);
             self.shared.device.destroy_shader_module(self.module, None);
@@ -139,28 +288,54 @@ impl Drop for ComputePipeline {
     }
 }
 
-/// A descriptor set (from its own pool) binding one buffer to each binding of a layout.
+/// A descriptor set (from its own pool) binding one whole buffer to each binding of a
+/// layout; it keeps those buffers alive.
 pub struct DescriptorSet {
     shared: Arc<Shared>,
     pool: vk::DescriptorPool,
-    pub raw: vk::DescriptorSet,
+    pub(super) raw: vk::DescriptorSet,
+    layout: Arc<PipelineLayout>,
+    _buffers: Vec<Arc<Buffer>>,
 }
 
 impl DescriptorSet {
-    /// `buffers[i]` goes to binding `i`, whole.
-    pub fn new(ctx: &Context, layout: &PipelineLayout, buffers: &[&Buffer]) -> Result<Self> {
-        assert_eq!(
-            buffers.len(),
-            layout.bindings.len(),
-            "one buffer per binding"
-        );
+    /// `buffers` gives each binding of `layout` its buffer, as (binding, buffer) pairs in
+    /// any order; every binding exactly once.
+    pub fn new(
+        ctx: &Context,
+        layout: &Arc<PipelineLayout>,
+        buffers: &[(u32, &Arc<Buffer>)],
+    ) -> Result<Arc<Self>> {
+        let n = layout.bindings.len();
+        let mut by_binding: Vec<Option<&Arc<Buffer>>> = vec![None; n];
+        for &(binding, buffer) in buffers {
+            match by_binding.get_mut(binding as usize) {
+                Some(slot @ None) => *slot = Some(buffer),
+                Some(Some(_)) => {
+                    return Err(Error::Gpu(format!("binding {binding} is given twice")))
+                }
+                None => {
+                    return Err(Error::Gpu(format!(
+                        "binding {binding} (`{}`) is not in the layout of {n} bindings",
+                        buffer.name()
+                    )))
+                }
+            }
+        }
+        let ordered: Vec<&Arc<Buffer>> = by_binding
+            .iter()
+            .enumerate()
+            .map(|(i, b)| b.ok_or_else(|| Error::Gpu(format!("binding {i} has no buffer"))))
+            .collect::<Result<_>>()?;
+
         let device = ctx.device();
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
         for &kind in &layout.bindings {
-            match sizes.iter_mut().find(|s| s.ty == kind) {
+            let ty = descriptor_type(kind);
+            match sizes.iter_mut().find(|s| s.ty == ty) {
                 Some(s) => s.descriptor_count += 1,
                 None => sizes.push(vk::DescriptorPoolSize {
-                    ty: kind,
+                    ty,
                     descriptor_count: 1,
                 }),
             }
@@ -186,7 +361,7 @@ impl DescriptorSet {
                 return check(Err(result), "allocating the descriptor set");
             }
         };
-        let infos: Vec<vk::DescriptorBufferInfo> = buffers
+        let infos: Vec<vk::DescriptorBufferInfo> = ordered
             .iter()
             .map(|b| vk::DescriptorBufferInfo {
                 buffer: b.raw,
@@ -202,23 +377,30 @@ impl DescriptorSet {
                 vk::WriteDescriptorSet::default()
                     .dst_set(raw)
                     .dst_binding(i as u32)
-                    .descriptor_type(kind)
+                    .descriptor_type(descriptor_type(kind))
                     .buffer_info(std::slice::from_ref(&infos[i]))
             })
             .collect();
         // SAFETY: every write names a live buffer and a binding of the set's layout.
         unsafe { device.update_descriptor_sets(&writes, &[]) };
-        Ok(DescriptorSet {
+        Ok(Arc::new(DescriptorSet {
             shared: ctx.shared.clone(),
             pool,
             raw,
-        })
+            layout: layout.clone(),
+            _buffers: ordered.into_iter().cloned().collect(),
+        }))
+    }
+
+    pub fn layout(&self) -> &Arc<PipelineLayout> {
+        &self.layout
     }
 }
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
-        // SAFETY: destroying the pool frees the set; the GPU is done with it.
+        // SAFETY: destroying the pool frees the set; recordings hold the set until their
+        // submission has completed.
         unsafe { self.shared.device.destroy_descriptor_pool(self.pool, None) };
     }
 }

@@ -1,5 +1,6 @@
 //! Timestamp queries: the Vulkan counterpart of the thesis's CUDA events.
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -8,12 +9,13 @@ use super::check;
 use super::context::{Context, Shared};
 use crate::{Error, Result};
 
-/// A pool of timestamp queries filled in order during one recording.
+/// A pool of timestamp queries filled in order during one recording, through
+/// [`Recorder::timestamp`](super::Recorder::timestamp).
 pub struct TimestampPool {
     shared: Arc<Shared>,
-    pub raw: vk::QueryPool,
+    raw: vk::QueryPool,
     capacity: u32,
-    used: u32,
+    used: AtomicU32,
     /// Keeps the low `timestampValidBits` bits: the rest are undefined.
     mask: u64,
     /// Nanoseconds per tick (`timestampPeriod`).
@@ -22,7 +24,7 @@ pub struct TimestampPool {
 
 impl TimestampPool {
     /// `None` when the compute queue has no timestamps (`timestampValidBits` is 0).
-    pub fn new(ctx: &Context, capacity: u32) -> Result<Option<Self>> {
+    pub fn new(ctx: &Context, capacity: u32) -> Result<Option<Arc<Self>>> {
         let bits = ctx.info.timestamp_valid_bits;
         if bits == 0 {
             return Ok(None);
@@ -35,23 +37,27 @@ impl TimestampPool {
             unsafe { ctx.device().create_query_pool(&info, None) },
             "creating the timestamp pool",
         )?;
-        Ok(Some(TimestampPool {
+        Ok(Some(Arc::new(TimestampPool {
             shared: ctx.shared.clone(),
             raw,
             capacity: capacity.max(1),
-            used: 0,
+            used: AtomicU32::new(0),
             mask: if bits >= 64 {
                 u64::MAX
             } else {
                 (1u64 << bits) - 1
             },
             period_ns: f64::from(ctx.info.timestamp_period),
-        }))
+        })))
     }
 
-    /// Records the reset of every query; must come before the first `write`.
-    pub fn reset(&mut self, cmd: vk::CommandBuffer) {
-        self.used = 0;
+    pub fn capacity(&self) -> u32 {
+        self.capacity
+    }
+
+    /// Records the reset of every query into `cmd`.
+    pub(super) fn record_reset(&self, cmd: vk::CommandBuffer) {
+        self.used.store(0, Ordering::Relaxed);
         // SAFETY: `cmd` is recording, and the pool is not in use by pending work.
         unsafe {
             self.shared
@@ -62,15 +68,19 @@ impl TimestampPool {
 
     /// Records a timestamp taken once all earlier commands reached `stage`; returns its
     /// index for [`TimestampPool::elapsed_ms`].
-    pub fn write(&mut self, cmd: vk::CommandBuffer, stage: vk::PipelineStageFlags) -> Result<u32> {
-        if self.used >= self.capacity {
+    pub(super) fn record_write(
+        &self,
+        cmd: vk::CommandBuffer,
+        stage: vk::PipelineStageFlags,
+    ) -> Result<u32> {
+        let index = self.used.load(Ordering::Relaxed);
+        if index >= self.capacity {
             return Err(Error::Gpu(format!(
                 "more than {} timestamps in one frame",
                 self.capacity
             )));
         }
-        let index = self.used;
-        self.used += 1;
+        self.used.store(index + 1, Ordering::Relaxed);
         // SAFETY: `cmd` is recording; the query was reset in it.
         unsafe {
             self.shared
@@ -82,8 +92,9 @@ impl TimestampPool {
 
     /// The raw values of the queries written, once the work has completed.
     pub fn read(&self) -> Result<Vec<u64>> {
-        let mut values = vec![0u64; self.used as usize];
-        if self.used > 0 {
+        let used = self.used.load(Ordering::Relaxed);
+        let mut values = vec![0u64; used as usize];
+        if used > 0 {
             // SAFETY: all `used` queries were written by work that has finished.
             check(
                 unsafe {

@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use paprsek::compare::{compare, difference_image};
+use paprsek::compare::{compare_floats, difference_image, FloatTolerance};
 use paprsek::gpu::GpuRenderer;
+use paprsek::image::is_non_finite_bits;
 use paprsek::vk::ContextOptions;
 use paprsek::Image;
 
@@ -16,6 +17,7 @@ pub fn renderer() -> GpuRenderer {
     let options = ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
+        ..ContextOptions::default()
     };
     match GpuRenderer::new(&options) {
         Ok(r) => {
@@ -57,40 +59,94 @@ pub fn failure_dir() -> PathBuf {
     dir
 }
 
-/// Asserts the GPU image matches the CPU reference: FLIP mean at most 0.01, at least 99.5%
-/// of pixels within 2/255 in every channel, no NaN or Inf. On failure writes both images
-/// and their difference under target/test-failures/ and names them.
+/// The GPU (float32) against the CPU reference (float64), per channel of the linear float
+/// image, unclamped: within 0.1% of the reference value or 1e-4, whichever is larger. At
+/// this bound every scene of the suite has at most 0.037% of its pixels outside it on
+/// lavapipe (docs/testing.md has the measurements); the few outliers are single pixels
+/// where one path of the ray tree meets another object.
+pub const GPU_TOLERANCE: FloatTolerance = FloatTolerance {
+    relative: 1e-3,
+    floor: 1e-4,
+};
+
+/// Pixels allowed outside [`GPU_TOLERANCE`]: 0.05%.
+pub const MAX_OUTLIERS: f64 = 0.0005;
+
+/// Cases known to exceed [`MAX_OUTLIERS`], with the fraction measured on lavapipe and the
+/// reason (wgpu keeps its per-driver expectations the same way): the bound still catches
+/// any change beyond what was measured. Issue 11 (robust numerics) is to empty this list.
+pub const KNOWN_OUTLIERS: [(&str, f64, &str); 2] = [
+    (
+        "test",
+        0.0045,
+        "measured 0.42% (test.txt, 160x140, depth 6): glass and mirror spheres on a mirror \
+         ground, where float32 paths deep in the tree take other turns than float64",
+    ),
+    (
+        "test-depth8",
+        0.0035,
+        "measured 0.32% (test.txt, 96x84, depth 8): as `test`, deeper",
+    ),
+];
+
+/// The outlier fraction `name` may have.
+pub fn allowed_outliers(name: &str) -> f64 {
+    KNOWN_OUTLIERS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map_or(MAX_OUTLIERS, |&(_, allowed, _)| allowed)
+}
+
+/// Asserts the GPU image matches the CPU reference on the linear float values: at most
+/// [`allowed_outliers`] of the pixels outside [`GPU_TOLERANCE`], no NaN or Inf (by bit
+/// pattern). On failure writes both images (PFM, lossless) and their difference under
+/// target/test-failures/ and names them.
 #[track_caller]
 pub fn assert_matches_reference(name: &str, cpu: &Image, gpu: &Image) {
-    assert_eq!(
-        gpu.non_finite_count(),
-        0,
-        "{name}: the GPU image has NaN or Inf values"
-    );
-    let c = compare(cpu, gpu, 2).unwrap();
-    let ok = c.flip_mean <= 0.01 && c.fraction_within() >= 0.995;
+    let c = compare_floats(cpu, gpu, GPU_TOLERANCE).unwrap();
+    let allowed = allowed_outliers(name);
+    let ok = c.non_finite == (0, 0) && c.outlier_fraction() <= allowed;
     if !ok {
         let dir = failure_dir();
-        let paths = ["cpu", "gpu", "difference"].map(|kind| dir.join(format!("{name}-{kind}.png")));
+        let paths = [("cpu", "pfm"), ("gpu", "pfm"), ("difference", "png")]
+            .map(|(kind, ext)| dir.join(format!("{name}-{kind}.{ext}")));
+        // The GPU image may hold NaN, which no format writes: zero them for viewing.
+        let viewable = Image {
+            pixels: gpu
+                .pixels
+                .iter()
+                .map(|p| p.map(|v| if is_non_finite_bits(v) { 0.0 } else { v }))
+                .collect(),
+            ..gpu.clone()
+        };
         cpu.save(&paths[0]).unwrap();
-        gpu.save(&paths[1]).unwrap();
-        difference_image(cpu, gpu, 8.0).save(&paths[2]).unwrap();
+        viewable.save(&paths[1]).unwrap();
+        difference_image(cpu, &viewable, 8.0)
+            .save(&paths[2])
+            .unwrap();
         panic!(
-            "{name}: GPU differs from the CPU reference: FLIP mean {:.5} (at most 0.01), {:.3}% of \
-             pixels within 2/255 (at least 99.5%), largest difference {}/255.\n  look at: {}\n  {}\n  {}",
-            c.flip_mean,
-            100.0 * c.fraction_within(),
-            c.max_difference_8bit,
+            "{name}: GPU differs from the CPU reference: {} of {} pixels ({:.4}%, at most \
+             {:.4}%) outside {GPU_TOLERANCE:?}; NaN/Inf values (CPU, GPU) {:?}; the worst \
+             pixel {:?}; largest difference {}.\n  look at: {}\n  {}\n  {}",
+            c.outliers,
+            c.pixels,
+            100.0 * c.outlier_fraction(),
+            100.0 * allowed,
+            c.non_finite,
+            c.worst,
+            c.max_difference,
             paths[0].display(),
             paths[1].display(),
             paths[2].display()
         );
     }
     eprintln!(
-        "{name}: FLIP mean {:.5}, {:.3}% within 2/255, largest difference {}/255",
-        c.flip_mean,
-        100.0 * c.fraction_within(),
-        c.max_difference_8bit
+        "{name}: {} of {} pixels ({:.4}%) outside the tolerance; largest difference within \
+         it {:.2e}",
+        c.outliers,
+        c.pixels,
+        100.0 * c.outlier_fraction(),
+        c.max_difference_within
     );
 }
 

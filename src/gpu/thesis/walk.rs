@@ -9,6 +9,8 @@
 //! have left their final colour on top, `indirect_light` folds the three into one. The
 //! colour stack then never holds more than `2 d + 1` entries.
 
+use crate::gpu::layout::RayKind;
+
 /// The six kernels, named as in the thesis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ThesisKernel {
@@ -36,7 +38,7 @@ impl ThesisKernel {
     }
 
     /// The name of the kernel file under `glsl/thesis/`.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             ThesisKernel::PrimRays => "prim_rays",
             ThesisKernel::FindIntersection => "find_intersection",
@@ -46,15 +48,6 @@ impl ThesisKernel {
             ThesisKernel::FinalColor => "final_color",
         }
     }
-}
-
-/// What kind of ray a tree node holds; the order is that of the GPU's counters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum RayKind {
-    Primary = 0,
-    Shadow = 1,
-    Reflected = 2,
-    Refracted = 3,
 }
 
 /// One kernel launch of the walk.

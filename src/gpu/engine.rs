@@ -1,0 +1,618 @@
+//! The GPU engine every schedule runs on: it opens the device, prepares scenes, keeps one
+//! pipeline per kernel variant (through a pipeline cache) and the frame resources of
+//! recent plans, and turns a schedule's recording into an image and a profile.
+//!
+//! ```text
+//! Scene --prepare--> PreparedScene --+
+//!                                    +--> Schedule::plan --> FramePlan
+//! RenderSettings --------------------+         |
+//!                               frame resources (reused per plan)
+//!                                              |
+//!                      Schedule::record --> Recording --> submit --> Image + FrameProfile
+//! ```
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::kernels::kernel;
+use super::layout::{Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS};
+use super::prepared::PreparedScene;
+use super::schedule::{FramePlan, Schedule};
+use crate::image::Image;
+use crate::scene::{RenderSettings, Scene};
+use crate::trace::RayCounts;
+use crate::vk::{
+    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorSet,
+    DeviceInfo, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,
+    Specialization, TimestampPool,
+};
+use crate::{Error, Result};
+
+/// Where in a schedule's work a launch sits, for profiles and traces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaunchLabel {
+    /// Depth level of the rays the launch works on (0 = primary rays).
+    pub level: u32,
+    pub tile: u32,
+}
+
+/// The GPU time of one kernel launch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DispatchTiming {
+    pub kernel: &'static str,
+    pub level: u32,
+    pub tile: u32,
+    /// Milliseconds from the start of the frame to the start of the launch.
+    pub start_ms: f64,
+    pub ms: f64,
+}
+
+/// What one frame cost, measured with timestamp queries as the thesis measured with CUDA
+/// events. `None` timings: the device's queue has no timestamps.
+#[derive(Debug, Clone)]
+pub struct FrameProfile {
+    pub device: String,
+    pub driver: String,
+    pub schedule: &'static str,
+    /// From before the first kernel to after the frame buffer is in host-visible memory.
+    pub frame_ms: Option<f64>,
+    pub dispatches: Vec<DispatchTiming>,
+    /// Launches of each of the schedule's kernels, in the schedule's order, as recorded.
+    pub launches: Vec<(&'static str, usize)>,
+    pub plan: FramePlan,
+    /// Host wall time of reading the frame back into an Image.
+    pub download_ms: f64,
+    /// Host wall time from the start of recording to the image being ready.
+    pub host_ms: f64,
+    /// False when the frame ran with the counters specialized away (all counts 0).
+    pub ray_counting: bool,
+    pub rays: RayCounts,
+}
+
+impl FrameProfile {
+    /// Total GPU milliseconds and launches of each kernel, in the schedule's order.
+    pub fn kernel_totals(&self) -> Vec<(&'static str, f64, usize)> {
+        self.launches
+            .iter()
+            .map(|&(name, launches)| {
+                let total = self
+                    .dispatches
+                    .iter()
+                    .filter(|d| d.kernel == name)
+                    .map(|d| d.ms)
+                    .sum();
+                (name, total, launches)
+            })
+            .collect()
+    }
+}
+
+/// Per-frame choices that are not render settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameOptions {
+    /// Count rays by kind (a little slower); off, the kernels are specialized without the
+    /// counters.
+    pub count_rays: bool,
+    /// Caps the bytes of one tile's buffers, which makes frames split into more tiles.
+    pub tile_budget: Option<u64>,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        FrameOptions {
+            count_rays: true,
+            tile_budget: None,
+        }
+    }
+}
+
+/// A recorded launch and the indices of its two timestamps.
+struct Mark {
+    kernel: &'static str,
+    label: LaunchLabel,
+    span: Option<(u32, u32)>,
+}
+
+/// A frame being recorded: what a schedule's `record` works through.
+pub struct FrameRecording<'a> {
+    recorder: &'a mut Recorder,
+    set: &'a Arc<DescriptorSet>,
+    /// The schedule's kernels, in its order, with their pipelines for this frame.
+    pipelines: Vec<(&'static str, Arc<ComputePipeline>)>,
+    launches: Vec<usize>,
+    timestamps: Option<&'a Arc<TimestampPool>>,
+    marks: Vec<Mark>,
+    buffers: &'a HashMap<Binding, Arc<Buffer>>,
+    readback: &'a Arc<Buffer>,
+}
+
+impl FrameRecording<'_> {
+    fn stamp(&mut self) -> Result<Option<u32>> {
+        match self.timestamps {
+            Some(t) => self
+                .recorder
+                .timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)
+                .map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// One invocation per item of `invocations` of the schedule's `kernel`, in the
+    /// workgroup size the kernel declares, timed.
+    pub fn dispatch<P: bytemuck::Pod>(
+        &mut self,
+        kernel: &'static str,
+        push: &P,
+        invocations: u64,
+        label: LaunchLabel,
+    ) -> Result<()> {
+        let index = self
+            .pipelines
+            .iter()
+            .position(|(name, _)| *name == kernel)
+            .ok_or_else(|| Error::Gpu(format!("kernel {kernel} is not in the schedule")))?;
+        let pipeline = self.pipelines[index].1.clone();
+        let groups = u32::try_from(invocations.div_ceil(u64::from(pipeline.workgroup_size[0])))
+            .map_err(|_| Error::Gpu(format!("{invocations} invocations of {kernel}")))?;
+        let before = self.stamp()?;
+        self.recorder.dispatch(
+            &pipeline,
+            self.set,
+            bytemuck::bytes_of(push),
+            [groups, 1, 1],
+        )?;
+        let after = self.stamp()?;
+        self.launches[index] += 1;
+        self.marks.push(Mark {
+            kernel: self.pipelines[index].0,
+            label,
+            span: before.zip(after),
+        });
+        Ok(())
+    }
+
+    /// A global memory barrier.
+    pub fn barrier(&mut self, from: Access, to: Access) -> Result<()> {
+        self.recorder.barrier(from, to)
+    }
+
+    /// Copies `bytes` from the frame buffer bound at `binding`, at `src_offset`, into the
+    /// frame's readback buffer at `dst_offset`.
+    pub fn copy_to_readback(
+        &mut self,
+        binding: Binding,
+        src_offset: u64,
+        dst_offset: u64,
+        bytes: u64,
+    ) -> Result<()> {
+        let src = self
+            .buffers
+            .get(&binding)
+            .ok_or_else(|| Error::Gpu(format!("the plan has no {binding:?} buffer")))?;
+        self.recorder
+            .copy(src, src_offset, self.readback, dst_offset, bytes)
+    }
+}
+
+/// The buffers of frames with one plan, and the set binding them with a prepared scene.
+struct FrameResources {
+    key: (&'static str, FramePlan, u64),
+    buffers: HashMap<Binding, Arc<Buffer>>,
+    readback: Arc<Buffer>,
+    counters_readback: Arc<Buffer>,
+    timestamps: Option<Arc<TimestampPool>>,
+    /// The descriptor set for the last scene rendered with these resources.
+    set: Option<(u64, Arc<DescriptorSet>)>,
+}
+
+/// How many plans' resources are kept: enough to alternate between two sizes without
+/// reallocating, few enough not to hoard device memory.
+const KEPT_FRAMES: usize = 2;
+
+static NEXT_CONTEXT: AtomicU64 = AtomicU64::new(1);
+
+type PipelineKey = (&'static str, &'static str, Vec<Specialization>);
+
+/// An open device with everything frames reuse.
+pub struct GpuEngine {
+    // Declared in drop order: the recorder waits for any pending work first.
+    recorder: Recorder,
+    frames: Vec<FrameResources>,
+    pipelines: HashMap<PipelineKey, Arc<ComputePipeline>>,
+    layout: Arc<PipelineLayout>,
+    cache: PipelineCache,
+    ctx: Context,
+    id: u64,
+}
+
+impl GpuEngine {
+    pub fn new(options: &ContextOptions) -> Result<Self> {
+        let ctx = Context::new(options)?;
+        let push_bytes = std::mem::size_of::<super::layout::StepParams>() as u32;
+        let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
+        let engine = GpuEngine {
+            recorder: Recorder::new(&ctx)?,
+            frames: Vec::new(),
+            pipelines: HashMap::new(),
+            layout,
+            cache: PipelineCache::new(&ctx)?,
+            ctx,
+            id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
+        };
+        engine.check_validation()?;
+        Ok(engine)
+    }
+
+    pub fn device(&self) -> &DeviceInfo {
+        &self.ctx.info
+    }
+
+    pub fn validation_enabled(&self) -> bool {
+        self.ctx.validation_enabled()
+    }
+
+    fn check_validation(&self) -> Result<()> {
+        let errors = self.ctx.take_validation_errors();
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::Validation(errors))
+        }
+    }
+
+    /// Uploads `scene` once, for any number of frames.
+    pub fn prepare(&mut self, scene: &Scene) -> Result<PreparedScene> {
+        let prepared = PreparedScene::upload(&self.ctx, self.id, &mut self.recorder, scene)?;
+        self.check_validation()?;
+        Ok(prepared)
+    }
+
+    /// The pipeline of `name` (a kernel table name) specialized by `spec`, made on first use.
+    fn pipeline(
+        &mut self,
+        name: &'static str,
+        spec: &[Specialization],
+    ) -> Result<Arc<ComputePipeline>> {
+        let compiled =
+            kernel(name, "").ok_or_else(|| Error::Gpu(format!("kernel {name} was not built")))?;
+        // A frame's switches apply to every kernel; one that does not use a switch (the
+        // compiler removed it) is the same pipeline either way.
+        let declared = crate::vk::spirv::reflect(compiled.spirv)
+            .map_err(|e| Error::Gpu(format!("kernel {name}: {e}")))?
+            .spec_constants;
+        let spec: Vec<Specialization> = spec
+            .iter()
+            .copied()
+            .filter(|s| declared.iter().any(|d| d.id == s.id))
+            .collect();
+        let key = (compiled.name, compiled.variant, spec.clone());
+        if let Some(p) = self.pipelines.get(&key) {
+            return Ok(p.clone());
+        }
+        let pipeline = ComputePipeline::new(
+            &self.ctx,
+            &self.layout,
+            &self.cache,
+            KernelCode {
+                name: compiled.name,
+                spirv: compiled.spirv,
+            },
+            &spec,
+        )?;
+        self.check_validation()?;
+        self.pipelines.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    fn buffer(
+        &self,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Arc<Buffer>> {
+        Ok(Arc::new(Buffer::new(
+            &self.ctx,
+            &BufferDesc {
+                name,
+                size,
+                usage,
+                location,
+            },
+        )?))
+    }
+
+    /// The index in `frames` of the resources for `key`, made (and the oldest dropped)
+    /// when there are none.
+    fn frame_resources(&mut self, key: (&'static str, FramePlan, u64)) -> Result<usize> {
+        if let Some(i) = self.frames.iter().position(|f| f.key == key) {
+            // Most recently used last.
+            let f = self.frames.remove(i);
+            self.frames.push(f);
+            return Ok(self.frames.len() - 1);
+        }
+        while self.frames.len() >= KEPT_FRAMES {
+            self.frames.remove(0);
+        }
+        let (_, plan, pixels) = &key;
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut buffers = HashMap::new();
+        buffers.insert(
+            Binding::Frame,
+            self.buffer(
+                "frame params",
+                std::mem::size_of::<super::layout::FrameParams>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+            )?,
+        );
+        buffers.insert(
+            Binding::RayCounters,
+            self.buffer(
+                "ray counters",
+                RAY_COUNTER_BYTES,
+                storage | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?,
+        );
+        for planned in &plan.buffers {
+            let name = format!("{:?}", planned.binding);
+            buffers.insert(
+                planned.binding,
+                self.buffer(
+                    &name,
+                    planned.bytes,
+                    storage | vk::BufferUsageFlags::TRANSFER_SRC,
+                    MemoryLocation::GpuOnly,
+                )?,
+            );
+        }
+        // Bindings the schedule does not use still need a buffer in the set.
+        for b in Binding::ALL {
+            if !buffers.contains_key(&b) && !is_scene_binding(b) {
+                buffers.insert(
+                    b,
+                    self.buffer(
+                        &format!("{b:?} (unused)"),
+                        16,
+                        storage,
+                        MemoryLocation::GpuOnly,
+                    )?,
+                );
+            }
+        }
+        let readback = self.buffer(
+            "frame readback",
+            pixels * PIXEL_BYTES,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let counters_readback = self.buffer(
+            "ray counters readback",
+            RAY_COUNTER_BYTES,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let queries = u32::try_from(2 * plan.launches + 2)
+            .map_err(|_| Error::Gpu(format!("{} launches in one frame", plan.launches)))?;
+        let timestamps = TimestampPool::new(&self.ctx, queries)?;
+        self.frames.push(FrameResources {
+            key,
+            buffers,
+            readback,
+            counters_readback,
+            timestamps,
+            set: None,
+        });
+        Ok(self.frames.len() - 1)
+    }
+
+    /// Renders `prepared` at `settings` with `schedule`.
+    pub fn render(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+    ) -> Result<(Image, FrameProfile)> {
+        settings.check()?;
+        if prepared.context_id != self.id {
+            return Err(Error::Gpu(
+                "the scene was prepared on another engine; prepare it on this one".into(),
+            ));
+        }
+        let host_start = Instant::now();
+        let plan = schedule.plan(&self.ctx.info, settings, options.tile_budget)?;
+        let spec = [Specialization {
+            id: SPEC_COUNT_RAYS,
+            value: u32::from(options.count_rays),
+        }];
+        let folder = schedule.kernel_folder();
+        let mut pipelines = Vec::new();
+        for &k in schedule.kernels() {
+            let full = super::kernels::KERNELS
+                .iter()
+                .find(|c| {
+                    c.variant.is_empty()
+                        && c.name
+                            .strip_prefix(folder)
+                            .and_then(|r| r.strip_prefix('/'))
+                            == Some(k)
+                })
+                .ok_or_else(|| Error::Gpu(format!("kernel {folder}/{k} was not built")))?;
+            pipelines.push((k, self.pipeline(full.name, &spec)?));
+        }
+        let pixels = settings.pixel_count() as u64;
+        let index = self.frame_resources((schedule.name(), plan.clone(), pixels))?;
+
+        let frame = &mut self.frames[index];
+        let set = match &frame.set {
+            Some((id, set)) if *id == prepared.id => set.clone(),
+            _ => {
+                let scene_buffers = [
+                    (Binding::Spheres, &prepared.spheres),
+                    (Binding::Triangles, &prepared.triangles),
+                    (Binding::Materials, &prepared.materials),
+                    (Binding::Lights, &prepared.lights),
+                ];
+                let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers
+                    .iter()
+                    .map(|(b, buf)| (b.number(), *buf))
+                    .collect();
+                all.extend(frame.buffers.iter().map(|(b, buf)| (b.number(), buf)));
+                let set = DescriptorSet::new(&self.ctx, &self.layout, &all)?;
+                frame.set = Some((prepared.id, set.clone()));
+                set
+            }
+        };
+        let params = prepared.frame_params(settings);
+
+        let recorder = &mut self.recorder;
+        recorder.begin()?;
+        if let Some(t) = &frame.timestamps {
+            recorder.reset_timestamps(t)?;
+        }
+        recorder.update(
+            &frame.buffers[&Binding::Frame],
+            0,
+            bytemuck::bytes_of(&params),
+        )?;
+        recorder.fill(&frame.buffers[&Binding::RayCounters], 0)?;
+        // The kernels read the frame's constants and count into zeroed counters.
+        recorder.barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE)?;
+        let mut recording = FrameRecording {
+            recorder,
+            set: &set,
+            launches: vec![0; pipelines.len()],
+            pipelines,
+            timestamps: frame.timestamps.as_ref(),
+            marks: Vec::new(),
+            buffers: &frame.buffers,
+            readback: &frame.readback,
+        };
+        let frame_start = recording.stamp()?;
+        schedule.record(&mut recording, settings, &plan)?;
+        // The host reads the frame once the copies are done.
+        recording.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        let frame_end = recording.stamp()?;
+        let FrameRecording {
+            recorder,
+            marks,
+            launches,
+            pipelines,
+            ..
+        } = recording;
+        // Outside the timed span: the ray counters, once the last kernel has counted.
+        recorder.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        recorder.copy(
+            &frame.buffers[&Binding::RayCounters],
+            0,
+            &frame.counters_readback,
+            0,
+            RAY_COUNTER_BYTES,
+        )?;
+        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        recorder.submit_and_wait()?;
+        let errors = self.ctx.take_validation_errors();
+        if !errors.is_empty() {
+            return Err(Error::Validation(errors));
+        }
+
+        let (frame_ms, dispatches) = match &frame.timestamps {
+            Some(t) => read_timings(t, frame_start.zip(frame_end), &marks)?,
+            None => (None, Vec::new()),
+        };
+        let download_start = Instant::now();
+        let image = read_image(&frame.readback, settings)?;
+        let download_ms = ms(download_start);
+        let rays = read_rays(&frame.counters_readback)?;
+        let info = &self.ctx.info;
+        Ok((
+            image,
+            FrameProfile {
+                device: info.name.clone(),
+                driver: format!("{} {}", info.driver_name, info.driver_info)
+                    .trim()
+                    .to_owned(),
+                schedule: schedule.name(),
+                frame_ms,
+                dispatches,
+                launches: pipelines
+                    .iter()
+                    .map(|(name, _)| *name)
+                    .zip(launches)
+                    .collect(),
+                plan,
+                download_ms,
+                host_ms: ms(host_start),
+                ray_counting: options.count_rays,
+                rays,
+            },
+        ))
+    }
+}
+
+/// The bindings a prepared scene provides.
+fn is_scene_binding(b: Binding) -> bool {
+    matches!(
+        b,
+        Binding::Spheres | Binding::Triangles | Binding::Materials | Binding::Lights
+    )
+}
+
+fn read_timings(
+    t: &TimestampPool,
+    frame: Option<(u32, u32)>,
+    marks: &[Mark],
+) -> Result<(Option<f64>, Vec<DispatchTiming>)> {
+    let values = t.read()?;
+    let frame_ms = frame.map(|(a, b)| t.elapsed_ms(&values, a, b));
+    let dispatches = marks
+        .iter()
+        .filter_map(|m| {
+            m.span.map(|(a, b)| DispatchTiming {
+                kernel: m.kernel,
+                level: m.label.level,
+                tile: m.label.tile,
+                start_ms: frame.map_or(0.0, |(f, _)| t.elapsed_ms(&values, f, a)),
+                ms: t.elapsed_ms(&values, a, b),
+            })
+        })
+        .collect();
+    Ok((frame_ms, dispatches))
+}
+
+fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result<Image> {
+    let floats: &[f32] = bytemuck::try_cast_slice(readback.read()?)
+        .map_err(|e| Error::Gpu(format!("reading the frame back: {e}")))?;
+    Ok(Image {
+        width: settings.width,
+        height: settings.height,
+        pixels: floats
+            .chunks_exact(4)
+            .take(settings.pixel_count())
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
+    })
+}
+
+fn read_rays(readback: &Buffer) -> Result<RayCounts> {
+    let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
+        .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
+    let count = |k: RayKind| {
+        let i = 2 * k as usize;
+        u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
+    };
+    Ok(RayCounts {
+        primary: count(RayKind::Primary),
+        shadow: count(RayKind::Shadow),
+        reflected: count(RayKind::Reflected),
+        refracted: count(RayKind::Refracted),
+    })
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}

@@ -1,0 +1,81 @@
+//! Splitting a frame into tiles whose per-pixel stacks fit the device.
+
+use super::walk::{thesis_walk, ThesisKernel};
+use crate::gpu::layout::{Binding, COLOR_BYTES, NODE_BYTES, PIXEL_BYTES};
+use crate::gpu::schedule::{FramePlan, PlannedBuffer};
+use crate::vk::DeviceInfo;
+use crate::{Error, Result};
+
+/// Deepest tree the thesis schedule records: it launches `2^(d+2)` kernels per tile, so
+/// depth 12 already means about 16 000 launches.
+pub const MAX_THESIS_DEPTH: u32 = 12;
+
+/// Pixels handled by one invocation group; tiles are multiples of it.
+const GROUP: u64 = 64;
+
+/// Bytes of the hit stack, colour stack and tile frame buffer for one pixel at `depth`.
+pub fn bytes_per_pixel(depth: u32) -> [(Binding, u64); 3] {
+    let depth = u64::from(depth);
+    [
+        (Binding::HitStack, (depth + 1) * NODE_BYTES),
+        (Binding::ColorStack, (2 * depth + 1) * COLOR_BYTES),
+        (Binding::FrameBuffer, PIXEL_BYTES),
+    ]
+}
+
+/// The largest tiles whose stacks fit `maxStorageBufferRange`, the workgroup-count limit,
+/// and `budget` bytes for all three per-tile buffers together (by default half the
+/// largest device-local heap).
+pub fn plan_tiles(
+    device: &DeviceInfo,
+    pixels: u64,
+    depth: u32,
+    budget: Option<u64>,
+) -> Result<FramePlan> {
+    let per_pixel = bytes_per_pixel(depth);
+    let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
+    let range = u64::from(device.max_storage_buffer_range);
+    let budget = budget.unwrap_or(device.device_local_bytes() / 2);
+    let limit = per_pixel
+        .iter()
+        .map(|(_, b)| range / b)
+        .chain([
+            budget / all,
+            u64::from(device.max_workgroup_count_x) * GROUP,
+        ])
+        .min()
+        .unwrap_or(0);
+    let tile_pixels = if pixels <= limit {
+        pixels
+    } else {
+        limit / GROUP * GROUP
+    };
+    if tile_pixels == 0 {
+        return Err(Error::Gpu(format!(
+            "the stacks of even {GROUP} pixels ({} bytes) exceed this device's limits or the \
+             memory budget of {budget} bytes",
+            GROUP * all
+        )));
+    }
+    let tiles = pixels.div_ceil(tile_pixels);
+    let per_tile = thesis_walk(depth).len() as u64;
+    debug_assert_eq!(
+        per_tile,
+        ThesisKernel::ALL
+            .iter()
+            .map(|&k| super::walk::launches_per_tile(k, depth))
+            .sum::<u64>()
+    );
+    Ok(FramePlan {
+        tile_pixels,
+        tiles,
+        buffers: per_pixel
+            .iter()
+            .map(|&(binding, bytes)| PlannedBuffer {
+                binding,
+                bytes: tile_pixels * bytes,
+            })
+            .collect(),
+        launches: tiles * per_tile,
+    })
+}

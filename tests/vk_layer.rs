@@ -1,0 +1,375 @@
+//! The vk layer on its own, with the validation layer on: specialization constants (a
+//! workgroup size among them), 3-D and indirect dispatch, buffer-range barriers, build-time
+//! kernel variants, optional device features, recordings that keep what they use alive,
+//! and the errors that safe code gets for misuse. Runs the test kernel glsl/test/probe.comp.
+
+use std::sync::Arc;
+
+use paprsek::gpu::kernels::kernel;
+use paprsek::vk::{
+    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorKind,
+    DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout,
+    Recorder, Specialization,
+};
+
+fn options(features: DeviceFeatures) -> ContextOptions {
+    ContextOptions {
+        device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
+        validation: true,
+        features,
+    }
+}
+
+fn context(features: DeviceFeatures) -> Context {
+    Context::new(&options(features)).unwrap_or_else(|e| {
+        panic!(
+            "the GPU tests need a Vulkan device (lavapipe will do) and the validation layer: {e}\n\
+             Run .ci/setup, or set PAPRSEK_NO_GPU=1 to mark these tests as ignored."
+        )
+    })
+}
+
+/// The push constants of probe.comp: grid width, height, depth, and what to add.
+fn push(grid: [u32; 3], add: u32) -> Vec<u8> {
+    [grid[0], grid[1], grid[2], add]
+        .iter()
+        .flat_map(|v| v.to_ne_bytes())
+        .collect()
+}
+
+struct Probe {
+    ctx: Context,
+    layout: Arc<PipelineLayout>,
+    cache: PipelineCache,
+    recorder: Recorder,
+}
+
+impl Probe {
+    fn new(features: DeviceFeatures) -> Probe {
+        let ctx = context(features);
+        let layout = PipelineLayout::new(&ctx, &[DescriptorKind::StorageBuffer], 16).unwrap();
+        let cache = PipelineCache::new(&ctx).unwrap();
+        let recorder = Recorder::new(&ctx).unwrap();
+        Probe {
+            ctx,
+            layout,
+            cache,
+            recorder,
+        }
+    }
+
+    fn pipeline(
+        &self,
+        variant: &str,
+        spec: &[Specialization],
+    ) -> paprsek::Result<Arc<ComputePipeline>> {
+        let k = kernel("test/probe", variant).unwrap();
+        ComputePipeline::new(
+            &self.ctx,
+            &self.layout,
+            &self.cache,
+            KernelCode {
+                name: k.name,
+                spirv: k.spirv,
+            },
+            spec,
+        )
+    }
+
+    fn buffer(
+        &self,
+        name: &str,
+        bytes: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Buffer {
+        Buffer::new(
+            &self.ctx,
+            &BufferDesc {
+                name,
+                size: bytes,
+                usage,
+                location,
+            },
+        )
+        .unwrap()
+    }
+
+    /// A device-local buffer holding 0, 1, 2, ... `n - 1`, and a readback buffer for it.
+    fn values(&mut self, n: u32) -> (Arc<Buffer>, Arc<Buffer>) {
+        let bytes = 4 * u64::from(n);
+        let mut staging = self.buffer(
+            "staging",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        );
+        staging.write(&(0..n).collect::<Vec<u32>>()).unwrap();
+        let values = Arc::new(self.buffer(
+            "values",
+            bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        ));
+        let readback = Arc::new(self.buffer(
+            "readback",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        ));
+        self.recorder.begin().unwrap();
+        self.recorder
+            .copy(&Arc::new(staging), 0, &values, 0, bytes)
+            .unwrap();
+        self.recorder.submit_and_wait().unwrap();
+        (values, readback)
+    }
+
+    fn read(readback: &Buffer) -> Vec<u32> {
+        bytemuck::cast_slice(readback.read().unwrap()).to_vec()
+    }
+
+    fn assert_valid(&self) {
+        let errors = self.ctx.take_validation_errors();
+        assert!(
+            errors.is_empty(),
+            "validation errors:\n{}",
+            errors.join("\n")
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn specialized_3d_dispatches_with_a_range_barrier_between_them() {
+    let mut p = Probe::new(DeviceFeatures::default());
+    let grid = [10, 3, 2];
+    let n = grid.iter().product::<u32>();
+    let (values, readback) = p.values(n);
+    // Workgroups of 8 (from the default 32) and SCALE 3.
+    let pipeline = p
+        .pipeline(
+            "",
+            &[
+                Specialization { id: 0, value: 8 },
+                Specialization { id: 1, value: 3 },
+            ],
+        )
+        .unwrap();
+    assert_eq!(pipeline.workgroup_size, [8, 1, 1]);
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    let groups = [grid[0].div_ceil(8), grid[1], grid[2]];
+    let bytes = 4 * u64::from(n);
+    p.recorder.begin().unwrap();
+    p.recorder
+        .dispatch(&pipeline, &set, &push(grid, 5), groups)
+        .unwrap();
+    p.recorder
+        .buffer_barrier(
+            &values,
+            0,
+            bytes,
+            Access::COMPUTE_READ_WRITE,
+            Access::COMPUTE_READ_WRITE,
+        )
+        .unwrap();
+    p.recorder
+        .dispatch(&pipeline, &set, &push(grid, 1), groups)
+        .unwrap();
+    p.recorder
+        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
+        .unwrap();
+    p.recorder.copy(&values, 0, &readback, 0, bytes).unwrap();
+    p.recorder
+        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
+        .unwrap();
+    // The recording holds what it references: these may go before the submission.
+    drop((pipeline, set, values));
+    p.recorder.submit_and_wait().unwrap();
+    p.assert_valid();
+    let want: Vec<u32> = (0..n).map(|i| (i * 3 + 5) * 3 + 1).collect();
+    assert_eq!(Probe::read(&readback), want);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn an_indirect_dispatch_reads_its_group_counts_from_the_gpu() {
+    let mut p = Probe::new(DeviceFeatures::default());
+    let grid = [64, 2, 3];
+    let n = grid.iter().product::<u32>();
+    let (values, readback) = p.values(n);
+    let pipeline = p.pipeline("", &[]).unwrap();
+    assert_eq!(pipeline.workgroup_size, [32, 1, 1], "the default width");
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    let arguments = Arc::new(p.buffer(
+        "dispatch arguments",
+        16,
+        vk::BufferUsageFlags::INDIRECT_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuOnly,
+    ));
+    // Only the first row of groups in x: half the grid's width runs.
+    let groups: Vec<u8> = [1u32, 2, 3].iter().flat_map(|v| v.to_ne_bytes()).collect();
+    p.recorder.begin().unwrap();
+    p.recorder.update(&arguments, 0, &groups).unwrap();
+    p.recorder
+        .barrier(Access::TRANSFER_WRITE, Access::INDIRECT_READ)
+        .unwrap();
+    p.recorder
+        .dispatch_indirect(&pipeline, &set, &push(grid, 7), &arguments, 0)
+        .unwrap();
+    p.recorder
+        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
+        .unwrap();
+    p.recorder
+        .copy(&values, 0, &readback, 0, 4 * u64::from(n))
+        .unwrap();
+    p.recorder
+        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
+        .unwrap();
+    p.recorder.submit_and_wait().unwrap();
+    p.assert_valid();
+    let got = Probe::read(&readback);
+    for (i, v) in got.iter().enumerate() {
+        let x = i as u32 % grid[0];
+        let want = if x < 32 { i as u32 + 7 } else { i as u32 };
+        assert_eq!(*v, want, "value {i}");
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn optional_features_are_enabled_only_when_asked_for_and_present() {
+    let present = context(DeviceFeatures::default()).info.features;
+    let all = DeviceFeatures {
+        float64: true,
+        int64: true,
+        int64_atomics: true,
+    };
+    match Context::new(&options(all)) {
+        Ok(ctx) => {
+            assert_eq!(
+                present, all,
+                "opened with features the device says it lacks"
+            );
+            assert_eq!(ctx.enabled, all);
+        }
+        Err(e) => {
+            let missing = all.missing_from(&present);
+            assert!(!missing.is_empty(), "refused although present: {e}");
+            assert!(e.is_bad_input());
+            for name in missing {
+                assert!(e.to_string().contains(name), "{e} should name {name}");
+            }
+        }
+    }
+    let plain = context(DeviceFeatures::default());
+    assert_eq!(plain.enabled, DeviceFeatures::default());
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_float64_variant_runs_with_the_feature_and_computes_the_same() {
+    let present = context(DeviceFeatures::default()).info.features;
+    if !present.float64 {
+        eprintln!("this device has no shaderFloat64: nothing to run");
+        return;
+    }
+    let mut p = Probe::new(DeviceFeatures {
+        float64: true,
+        ..DeviceFeatures::default()
+    });
+    let grid = [100, 1, 1];
+    let (values, readback) = p.values(100);
+    let pipeline = p
+        .pipeline("f64", &[Specialization { id: 1, value: 4 }])
+        .unwrap();
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    p.recorder.begin().unwrap();
+    p.recorder
+        .dispatch(&pipeline, &set, &push(grid, 2), [4, 1, 1])
+        .unwrap();
+    p.recorder
+        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
+        .unwrap();
+    p.recorder.copy(&values, 0, &readback, 0, 400).unwrap();
+    p.recorder
+        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
+        .unwrap();
+    p.recorder.submit_and_wait().unwrap();
+    p.assert_valid();
+    assert_eq!(
+        Probe::read(&readback),
+        (0..100).map(|i| i * 4 + 2).collect::<Vec<u32>>()
+    );
+
+    // Without the feature enabled, the validation layer refuses the f64 kernel.
+    let without = Probe::new(DeviceFeatures::default());
+    let _ = without.pipeline("f64", &[]);
+    assert!(
+        !without.ctx.take_validation_errors().is_empty(),
+        "a Float64 kernel on a device without shaderFloat64 enabled went unreported"
+    );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn misuse_is_an_error_not_undefined_behaviour() {
+    let mut p = Probe::new(DeviceFeatures::default());
+    let (values, readback) = p.values(16);
+    let pipeline = p.pipeline("", &[]).unwrap();
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+
+    assert!(message(
+        p.recorder
+            .dispatch(&pipeline, &set, &push([1, 1, 1], 0), [1, 1, 1])
+    )
+    .contains("outside a recording"));
+    p.recorder.begin().unwrap();
+    assert!(message(p.recorder.begin()).contains("already open"));
+    assert!(
+        message(p.recorder.dispatch(&pipeline, &set, &[0; 8], [1, 1, 1]))
+            .contains("push constants")
+    );
+    assert!(message(p.recorder.copy(&values, 8, &readback, 0, 64)).contains("outside"));
+    assert!(message(p.recorder.update(&values, 0, &[1, 2, 3])).contains("multiples of 4"));
+    p.recorder.submit_and_wait().unwrap();
+
+    let Err(e) = p.pipeline("", &[Specialization { id: 9, value: 1 }]) else {
+        panic!("an unknown specialization constant was accepted");
+    };
+    assert!(
+        e.to_string().contains("no specialization constant 9"),
+        "{e}"
+    );
+    let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[]) else {
+        panic!("a set without its buffer was made");
+    };
+    assert!(e.to_string().contains("binding 0 has no buffer"), "{e}");
+    let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values), (1, &values)]) else {
+        panic!("a set with a binding the layout lacks was made");
+    };
+    assert!(e.to_string().contains("not in the layout"), "{e}");
+    // A layout whose binding 0 is a uniform buffer does not fit the kernel's storage buffer.
+    let uniform = PipelineLayout::new(&p.ctx, &[DescriptorKind::UniformBuffer], 16).unwrap();
+    let k = kernel("test/probe", "").unwrap();
+    let Err(e) = ComputePipeline::new(
+        &p.ctx,
+        &uniform,
+        &p.cache,
+        KernelCode {
+            name: k.name,
+            spirv: k.spirv,
+        },
+        &[],
+    ) else {
+        panic!("a pipeline on a mismatched layout was made");
+    };
+    assert!(
+        e.to_string().contains("binds `Values` as StorageBuffer"),
+        "{e}"
+    );
+    p.assert_valid();
+}

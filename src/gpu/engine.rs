@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::kernels::kernel;
+use super::kernels::{kernel, Kernel};
 use super::layout::{Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS};
 use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, Schedule};
@@ -269,28 +269,26 @@ impl GpuEngine {
         Ok(prepared)
     }
 
-    /// The pipeline of `name` (a kernel table name) specialized by `spec`, made on first use.
+    /// The pipeline of `compiled` specialized by `spec`, made on first use.
     fn pipeline(
         &mut self,
-        name: &'static str,
+        compiled: &'static Kernel,
         spec: &[Specialization],
     ) -> Result<Arc<ComputePipeline>> {
-        let compiled =
-            kernel(name, "").ok_or_else(|| Error::Gpu(format!("kernel {name} was not built")))?;
+        let key = (compiled.name, compiled.variant, spec.to_vec());
+        if let Some(p) = self.pipelines.get(&key) {
+            return Ok(p.clone());
+        }
         // A frame's switches apply to every kernel; one that does not use a switch (the
-        // compiler removed it) is the same pipeline either way.
+        // compiler removed it) is specialized by the others alone.
         let declared = crate::vk::spirv::reflect(compiled.spirv)
-            .map_err(|e| Error::Gpu(format!("kernel {name}: {e}")))?
+            .map_err(|e| Error::Gpu(format!("kernel {}: {e}", compiled.name)))?
             .spec_constants;
-        let spec: Vec<Specialization> = spec
+        let used: Vec<Specialization> = spec
             .iter()
             .copied()
             .filter(|s| declared.iter().any(|d| d.id == s.id))
             .collect();
-        let key = (compiled.name, compiled.variant, spec.clone());
-        if let Some(p) = self.pipelines.get(&key) {
-            return Ok(p.clone());
-        }
         let pipeline = ComputePipeline::new(
             &self.ctx,
             &self.layout,
@@ -299,7 +297,7 @@ impl GpuEngine {
                 name: compiled.name,
                 spirv: compiled.spirv,
             },
-            &spec,
+            &used,
         )?;
         self.check_validation()?;
         self.pipelines.insert(key, pipeline.clone());
@@ -432,17 +430,10 @@ impl GpuEngine {
         let folder = schedule.kernel_folder();
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
-            let full = super::kernels::KERNELS
-                .iter()
-                .find(|c| {
-                    c.variant.is_empty()
-                        && c.name
-                            .strip_prefix(folder)
-                            .and_then(|r| r.strip_prefix('/'))
-                            == Some(k)
-                })
-                .ok_or_else(|| Error::Gpu(format!("kernel {folder}/{k} was not built")))?;
-            pipelines.push((k, self.pipeline(full.name, &spec)?));
+            let name = format!("{folder}/{k}");
+            let compiled = kernel(&name, "")
+                .ok_or_else(|| Error::Gpu(format!("kernel {name} was not built")))?;
+            pipelines.push((k, self.pipeline(compiled, &spec)?));
         }
         let pixels = settings.pixel_count() as u64;
         let index = self.frame_resources((schedule.name(), plan.clone(), pixels))?;

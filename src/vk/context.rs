@@ -129,12 +129,12 @@ struct ValidationLog {
 
 /// What every Vulkan object needs to destroy itself: shared by the context and the
 /// objects made from it, destroyed when the last of them is gone.
-pub(crate) struct Shared {
+pub(super) struct Shared {
     _entry: ash::Entry,
     instance: ash::Instance,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-    pub(crate) device: ash::Device,
-    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(super) device: ash::Device,
+    pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
     validation: Option<Box<ValidationLog>>,
 }
 
@@ -165,10 +165,10 @@ impl Drop for Shared {
 
 /// An open device with one compute queue.
 pub struct Context {
-    pub(crate) shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     pub info: DeviceInfo,
-    pub(crate) queue: vk::Queue,
-    pub(crate) queue_family: u32,
+    pub(super) queue: vk::Queue,
+    pub(super) queue_family: u32,
     /// The optional features enabled on the device: exactly those asked for.
     pub enabled: DeviceFeatures,
 }
@@ -520,7 +520,7 @@ impl Context {
         })
     }
 
-    pub(crate) fn device(&self) -> &ash::Device {
+    pub(super) fn device(&self) -> &ash::Device {
         &self.shared.device
     }
 

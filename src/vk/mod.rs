@@ -26,7 +26,7 @@ pub use gpu_allocator::MemoryLocation;
 use crate::Error;
 
 /// Wraps a failed Vulkan call with what was being done.
-pub(crate) fn check<T>(result: Result<T, vk::Result>, doing: &str) -> crate::Result<T> {
+fn check<T>(result: Result<T, vk::Result>, doing: &str) -> crate::Result<T> {
     result.map_err(|result| Error::Vulkan {
         doing: doing.to_owned(),
         result,

@@ -232,8 +232,9 @@ fn bad_profile_arguments_exit_2() {
             "nonesuch",
         ],
         &["render", "scenes/thesis/time.txt", "--schedule", "nonesuch"],
+        &["bench", "thesis", "--quick", "--schedule", "nonesuch"],
     ] {
         let run = paprsek(args);
-        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
     }
 }

@@ -127,7 +127,17 @@ impl Probe {
         (values, readback)
     }
 
-    fn read(readback: &Buffer) -> Vec<u32> {
+    /// Ends the open recording with the copy of `values` into `readback`, submits it, and
+    /// returns what the GPU left there, failing on any validation error.
+    fn finish(&mut self, values: &Arc<Buffer>, readback: &Arc<Buffer>) -> Vec<u32> {
+        let r = &mut self.recorder;
+        r.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
+            .unwrap();
+        r.copy(values, 0, readback, 0, values.size).unwrap();
+        r.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
+            .unwrap();
+        r.submit_and_wait().unwrap();
+        self.assert_valid();
         bytemuck::cast_slice(readback.read().unwrap()).to_vec()
     }
 
@@ -178,19 +188,10 @@ fn specialized_3d_dispatches_with_a_range_barrier_between_them() {
     p.recorder
         .dispatch(&pipeline, &set, &push(grid, 1), groups)
         .unwrap();
-    p.recorder
-        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
-        .unwrap();
-    p.recorder.copy(&values, 0, &readback, 0, bytes).unwrap();
-    p.recorder
-        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
-        .unwrap();
     // The recording holds what it references: these may go before the submission.
-    drop((pipeline, set, values));
-    p.recorder.submit_and_wait().unwrap();
-    p.assert_valid();
+    drop((pipeline, set));
     let want: Vec<u32> = (0..n).map(|i| (i * 3 + 5) * 3 + 1).collect();
-    assert_eq!(Probe::read(&readback), want);
+    assert_eq!(p.finish(&values, &readback), want);
 }
 
 #[test]
@@ -219,18 +220,7 @@ fn an_indirect_dispatch_reads_its_group_counts_from_the_gpu() {
     p.recorder
         .dispatch_indirect(&pipeline, &set, &push(grid, 7), &arguments, 0)
         .unwrap();
-    p.recorder
-        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
-        .unwrap();
-    p.recorder
-        .copy(&values, 0, &readback, 0, 4 * u64::from(n))
-        .unwrap();
-    p.recorder
-        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
-        .unwrap();
-    p.recorder.submit_and_wait().unwrap();
-    p.assert_valid();
-    let got = Probe::read(&readback);
+    let got = p.finish(&values, &readback);
     for (i, v) in got.iter().enumerate() {
         let x = i as u32 % grid[0];
         let want = if x < 32 { i as u32 + 7 } else { i as u32 };
@@ -290,17 +280,8 @@ fn the_float64_variant_runs_with_the_feature_and_computes_the_same() {
     p.recorder
         .dispatch(&pipeline, &set, &push(grid, 2), [4, 1, 1])
         .unwrap();
-    p.recorder
-        .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)
-        .unwrap();
-    p.recorder.copy(&values, 0, &readback, 0, 400).unwrap();
-    p.recorder
-        .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)
-        .unwrap();
-    p.recorder.submit_and_wait().unwrap();
-    p.assert_valid();
     assert_eq!(
-        Probe::read(&readback),
+        p.finish(&values, &readback),
         (0..100).map(|i| i * 4 + 2).collect::<Vec<u32>>()
     );
 

@@ -436,7 +436,16 @@ impl GpuEngine {
             pipelines.push((k, self.pipeline(compiled, &spec)?));
         }
         let pixels = settings.pixel_count() as u64;
-        let index = self.frame_resources((schedule.name(), plan.clone(), pixels))?;
+        let key = (schedule.name(), plan.clone(), pixels);
+        let index = match self.frame_resources(key.clone()) {
+            Ok(index) => index,
+            // The kept frames may hold the memory this one needs: free them all, try once more.
+            Err(_) if !self.frames.is_empty() => {
+                self.frames.clear();
+                self.frame_resources(key)?
+            }
+            Err(e) => return Err(e),
+        };
 
         let frame = &mut self.frames[index];
         let set = match &frame.set {

@@ -158,15 +158,60 @@ impl Image {
     }
 }
 
-/// One channel to 8 bits.
 /// True for NaN and both infinities: an f32 whose 8 exponent bits are all set.
 pub fn is_non_finite_bits(v: f32) -> bool {
     const EXPONENT: u32 = 0x7f80_0000;
     v.to_bits() & EXPONENT == EXPONENT
 }
 
+/// One channel to 8 bits.
 pub fn quantize(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// The folder `path` is written into ("." for a bare file name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// An I/O error's kind in words, without the temporary file's path that tempfile adds.
+fn reason(e: &std::io::Error) -> String {
+    std::io::Error::from(e.kind()).to_string()
+}
+
+/// Checks, before any work is done, that `path` can be written: its folder exists, a file
+/// can be made in it, and `path` is not a folder. The error names `path` and says what is
+/// wrong with it.
+pub fn check_output_path(path: &Path) -> Result<()> {
+    let fail = |reason: String| {
+        Err(Error::Write {
+            path: path.to_owned(),
+            reason,
+        })
+    };
+    let dir = folder_of(path);
+    match std::fs::metadata(dir) {
+        Err(_) => return fail(format!("the folder {} does not exist", dir.display())),
+        Ok(m) if !m.is_dir() => return fail(format!("{} is not a folder", dir.display())),
+        Ok(_) => {}
+    }
+    if path.is_dir() {
+        return fail("it is a folder".into());
+    }
+    match tempfile::Builder::new()
+        .prefix(".paprsek-check-")
+        .tempfile_in(dir)
+    {
+        Ok(_probe) => Ok(()),
+        Err(e) => fail(format!(
+            "the folder {} is not writable ({})",
+            dir.display(),
+            reason(&e)
+        )),
+    }
 }
 
 /// Runs `fill` on a temporary file in `path`'s folder, then renames it to `path`. On any
@@ -179,10 +224,7 @@ pub fn write_atomically(
         path: path.to_owned(),
         reason,
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let dir = folder_of(path);
     let mut builder = tempfile::Builder::new();
     builder.prefix(".paprsek-").suffix(".partial");
     // Temporary files are private (0600) by default; the output should get the ordinary
@@ -192,11 +234,11 @@ pub fn write_atomically(
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    let temp = builder.tempfile_in(dir).map_err(|e| fail(e.to_string()))?;
+    let temp = builder.tempfile_in(dir).map_err(|e| fail(reason(&e)))?;
     let mut out = BufWriter::new(temp);
     fill(&mut out).map_err(fail)?;
     let temp = out.into_inner().map_err(|e| fail(e.error().to_string()))?;
-    temp.as_file().sync_all().map_err(|e| fail(e.to_string()))?;
-    temp.persist(path).map_err(|e| fail(e.error.to_string()))?;
+    temp.as_file().sync_all().map_err(|e| fail(reason(&e)))?;
+    temp.persist(path).map_err(|e| fail(reason(&e.error)))?;
     Ok(())
 }

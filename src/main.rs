@@ -8,6 +8,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use paprsek::gpu::{FrameProfile, GpuRenderer};
+use paprsek::image::check_output_path;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
 use paprsek::vk::{ContextOptions, DeviceInfo};
@@ -60,13 +61,16 @@ struct CompareArgs {
     reference: PathBuf,
     /// The image to test against it.
     test: PathBuf,
-    /// The metric the threshold applies to: flip-mean, flip-p99, rmse, psnr (passes when
-    /// at least the threshold), max-diff, over-tolerance (share of pixels).
-    #[arg(long, default_value = "flip-mean")]
+    /// The metric the threshold applies to: over-tolerance (share of pixels over the
+    /// tolerance), flip-mean, flip-p99, rmse, psnr (passes when at least the threshold),
+    /// max-diff.
+    #[arg(long, default_value = "over-tolerance")]
     metric: String,
-    /// The largest value of the metric that passes (the smallest, for psnr).
-    #[arg(long, default_value_t = 0.01)]
-    threshold: f64,
+    /// The largest value of the metric that passes (the smallest, for psnr). Default per
+    /// metric: over-tolerance 0.001, flip-mean 0.002, flip-p99 0.05, rmse 0.005, psnr 45,
+    /// max-diff 0.
+    #[arg(long, allow_negative_numbers = true)]
+    threshold: Option<f64>,
     /// Per-channel tolerance in 8-bit steps for counting differing pixels.
     #[arg(long, default_value_t = 2)]
     tolerance: u8,
@@ -250,7 +254,19 @@ struct GenerateArgs {
     output: Option<PathBuf>,
 }
 
+/// Rust ignores SIGPIPE, so a closed pipe (`paprsek devices | head -1`) makes the next
+/// print panic. Unix tools end quietly instead: restore the default action.
+fn end_quietly_on_closed_pipes() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; setting a signal's
+    // disposition to SIG_DFL has no other effect on the process.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    end_quietly_on_closed_pipes();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(&args),
@@ -294,8 +310,10 @@ fn render(args: &RenderArgs) -> Result<()> {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
     };
-    // Refuse an unknown output format or schedule before spending time on the render.
+    // Refuse an unknown output format or schedule, or an output that cannot be written,
+    // before spending time on the render.
     paprsek::image::ImageFormat::from_path(&output)?;
+    check_output_path(&output)?;
     args.schedule.check()?;
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
@@ -361,6 +379,9 @@ fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
 
 fn profile(args: &ProfileArgs) -> Result<()> {
     args.schedule.check()?;
+    for path in args.json.iter().chain(&args.trace) {
+        check_output_path(path)?;
+    }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
@@ -395,6 +416,16 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     Ok(())
 }
 
+/// Checks, before the work, that the files of a run can be written into `dir`: an existing
+/// folder that takes new files, or a folder that can be made.
+fn check_output_folder(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        check_output_path(&dir.join("results.md"))
+    } else {
+        check_output_path(dir)
+    }
+}
+
 /// Writes `text` to `path` whole or not at all, and says so.
 fn write_text(path: &Path, text: &str) -> Result<()> {
     paprsek::image::write_atomically(path, |out| {
@@ -404,12 +435,17 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
-/// `paprsek compare`: 0 within the threshold, 1 over it, 2 bad input.
+/// `paprsek compare`: 0 within the threshold, 1 over it (the images differ), 2 when they
+/// could not be compared or the difference image could not be written, so that CI tells
+/// a regression from a broken artifact path.
 fn compare(args: &CompareArgs) -> ExitCode {
     match compare_images(args) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
-        Err(error) => failure(&error),
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(2)
+        }
     }
 }
 
@@ -424,8 +460,11 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
             names.join(", ")
         ))
     })?;
+    let threshold = args.threshold.unwrap_or(metric.default_threshold());
+    metric.check_threshold(threshold)?;
     if let Some(diff) = &args.diff {
         ImageFormat::from_path(diff)?;
+        paprsek::image::check_output_path(diff)?;
     }
     let reference = Image::load(&args.reference)?;
     let test = Image::load(&args.test)?;
@@ -470,7 +509,7 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
         image.save(path)?;
         println!("wrote {}", path.display());
     }
-    let pass = c.passes(metric, args.threshold);
+    let pass = c.passes(metric, threshold);
     let relation = if metric.higher_is_better() {
         ">="
     } else {
@@ -481,7 +520,7 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
         if pass { "pass" } else { "FAIL" },
         metric.name(),
         c.value(metric),
-        args.threshold
+        threshold
     );
     Ok(pass)
 }
@@ -489,6 +528,7 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
 fn bench_thesis(args: &BenchArgs) -> Result<()> {
     use paprsek::bench::{self, BenchConfig};
     args.schedule.check()?;
+    check_output_folder(&args.out)?;
     let config = BenchConfig {
         quick: args.quick,
         repeat: args
@@ -678,6 +718,9 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
 }
 
 fn generate_scene(args: &GenerateArgs) -> Result<()> {
+    if let Some(path) = &args.output {
+        check_output_path(path)?;
+    }
     let options = GenerateOptions {
         objects: args.objects,
         lights: args.lights,

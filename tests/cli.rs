@@ -381,3 +381,68 @@ fn generate_writes_the_same_scene_to_a_file_and_to_stdout() {
     assert!(stdout(&spheres).contains("Number of objects: 30"));
     assert!(!stdout(&spheres).contains("<Triangle>"));
 }
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    // Far more than a pipe holds, so the writer meets the closed pipe.
+    let run = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{}' scene generate --objects 20000 | head -c 10 > /dev/null",
+            env!("CARGO_BIN_EXE_paprsek")
+        ))
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert_eq!(stderr(&run), "", "nothing on stderr, no panic");
+}
+
+#[test]
+fn outputs_are_checked_before_the_work_and_named_as_given() {
+    let dir = scratch();
+    let not_a_folder = dir.path().join("file");
+    std::fs::write(&not_a_folder, "x").unwrap();
+    let a_folder = dir.path().join("folder.png");
+    std::fs::create_dir(&a_folder).unwrap();
+    for out in [
+        dir.path().join("missing").join("folder").join("x.png"),
+        not_a_folder.join("x.png"),
+        a_folder.clone(),
+    ] {
+        let run = paprsek(&[
+            "render",
+            "scenes/thesis/test.txt",
+            "--backend",
+            "cpu",
+            "-o",
+            arg(&out),
+        ]);
+        let err = stderr(&run);
+        assert_eq!(run.status.code(), Some(1), "{}: {err}", out.display());
+        assert!(
+            err.contains(&format!("cannot write {}", out.display())),
+            "{err}"
+        );
+        assert!(
+            !err.contains(".paprsek-"),
+            "the temporary file is not the user's: {err}"
+        );
+        assert!(
+            !stdout(&run).contains("render time"),
+            "the render ran first: {}",
+            stdout(&run)
+        );
+    }
+    assert_only(dir.path(), &["file", "folder.png"]);
+    // The same for profile's, bench's and generate's outputs.
+    let missing = dir.path().join("missing").join("p.json");
+    for args in [
+        vec!["profile", "scenes/thesis/time.txt", "--json", arg(&missing)],
+        vec!["bench", "thesis", "--quick", "--out", arg(&missing)],
+        vec!["scene", "generate", "-o", arg(&missing)],
+    ] {
+        let run = paprsek(&args);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {}", stderr(&run));
+        assert!(stderr(&run).contains("does not exist"), "{}", stderr(&run));
+    }
+}

@@ -119,7 +119,7 @@ fn identical_images_pass_and_print_every_metric() {
         "PSNR inf dB",
         "largest difference 0.00000 (0/255)",
         "pixels over 2/255 in some channel: 0 of 3072",
-        "pass: flip-mean",
+        "pass: over-tolerance",
     ] {
         assert!(out.contains(part), "{part:?} not in:\n{out}");
     }
@@ -142,7 +142,11 @@ fn a_changed_image_fails_its_threshold_with_exit_1() {
     changed.save(&b).unwrap();
     let run = paprsek(&["compare", arg(&a), arg(&b), "--diff", arg(&diff)]);
     assert_eq!(run.status.code(), Some(1), "{}", text(&run));
-    assert!(text(&run).contains("FAIL: flip-mean"), "{}", text(&run));
+    assert!(
+        text(&run).contains("FAIL: over-tolerance"),
+        "{}",
+        text(&run)
+    );
     let d = image::open(&diff).unwrap();
     assert_eq!((d.width(), d.height()), (64, 48));
     // A generous threshold on another metric passes the same pair; PSNR passes when at
@@ -224,4 +228,130 @@ fn outputs_get_ordinary_file_permissions() {
         std::fs::metadata(&out).unwrap().permissions().mode() & 0o777,
         0o644
     );
+}
+
+/// test.txt at 200x175 (its own depth 6) from the file, with `edit` applied to the text.
+fn render_test_scene(edit: impl Fn(String) -> String, gpu: bool) -> Image {
+    let text = edit(std::fs::read_to_string("scenes/thesis/test.txt").unwrap());
+    let scene = paprsek::scene::parse_str(&text, "test.txt").unwrap().scene;
+    let settings = RenderSettings {
+        width: 200,
+        height: 175,
+        depth: 6,
+    };
+    if gpu {
+        common::renderer()
+            .render_profiled(&scene, &settings)
+            .unwrap()
+            .0
+    } else {
+        trace::render(&scene, &settings)
+    }
+}
+
+/// The README's recipe, word for word: `paprsek compare golden.png out.png --diff d.png`.
+fn readme_recipe(golden: &Image, out: &Image) -> Output {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, o, d) = (
+        dir.path().join("golden.png"),
+        dir.path().join("out.png"),
+        dir.path().join("out-diff.png"),
+    );
+    golden.save(&g).unwrap();
+    out.save(&o).unwrap();
+    let run = paprsek(&["compare", arg(&g), arg(&o), "--diff", arg(&d)]);
+    assert!(
+        d.exists(),
+        "the difference image is written: {}",
+        text(&run)
+    );
+    run
+}
+
+#[test]
+fn the_readme_recipe_catches_a_moved_sphere_and_a_changed_index() {
+    let golden = render_test_scene(|t| t, false);
+    assert_eq!(readme_recipe(&golden, &golden).status.code(), Some(0));
+    // One sphere one unit to the right; the glass's index from 1.5 to 1.45.
+    let moved = render_test_scene(
+        |t| {
+            t.replacen(
+                "  position: -3.75, 0.5, 0\n",
+                "  position: -2.75, 0.5, 0\n",
+                1,
+            )
+        },
+        false,
+    );
+    let index = render_test_scene(|t| t.replace("refraction: 1.5", "refraction: 1.45"), false);
+    for (what, changed) in [("moved sphere", &moved), ("changed index", &index)] {
+        assert_ne!(bits(&golden), bits(changed), "{what}: the edit took effect");
+        let run = readme_recipe(&golden, changed);
+        assert_eq!(run.status.code(), Some(1), "{what} passed: {}", text(&run));
+        assert!(
+            text(&run).contains("FAIL: over-tolerance"),
+            "{}",
+            text(&run)
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_readme_recipe_passes_another_renderers_rounding() {
+    // float32 on the GPU against the f64 reference: 0.063% of pixels over 2/255 here,
+    // within the default 0.1%.
+    let run = readme_recipe(
+        &render_test_scene(|t| t, false),
+        &render_test_scene(|t| t, true),
+    );
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+}
+
+#[test]
+fn thresholds_must_mean_something_for_their_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.png");
+    render_small("example").save(&a).unwrap();
+    for (metric, threshold) in [
+        ("flip-mean", "nan"),
+        ("over-tolerance", "-0.1"),
+        ("over-tolerance", "1.5"),
+        ("psnr", "inf"),
+        ("rmse", "-1"),
+    ] {
+        let run = paprsek(&[
+            "compare",
+            arg(&a),
+            arg(&a),
+            "--metric",
+            metric,
+            "--threshold",
+            threshold,
+        ]);
+        assert_eq!(
+            run.status.code(),
+            Some(2),
+            "{metric} {threshold}: {}",
+            text(&run)
+        );
+        assert!(text(&run).contains("threshold"), "{}", text(&run));
+    }
+    // Every metric has a default that an identical pair passes.
+    for m in Metric::ALL {
+        let run = paprsek(&["compare", arg(&a), arg(&a), "--metric", m.name()]);
+        assert_eq!(run.status.code(), Some(0), "{}: {}", m.name(), text(&run));
+    }
+}
+
+#[test]
+fn a_difference_image_that_cannot_be_written_is_exit_2_not_a_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.png");
+    render_small("example").save(&a).unwrap();
+    let diff = dir.path().join("no-such-folder").join("d.png");
+    let run = paprsek(&["compare", arg(&a), arg(&a), "--diff", arg(&diff)]);
+    assert_eq!(run.status.code(), Some(2), "{}", text(&run));
+    assert!(text(&run).contains("no-such-folder"), "{}", text(&run));
+    assert!(!text(&run).contains(".paprsek-"), "{}", text(&run));
 }

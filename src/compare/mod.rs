@@ -107,6 +107,44 @@ impl Metric {
     pub fn higher_is_better(self) -> bool {
         self == Metric::Psnr
     }
+
+    /// The threshold a regression test uses when none is given: loose enough for the
+    /// float32 rounding of another driver, tight enough to catch a sphere moved by one unit
+    /// or a refractive index changed from 1.5 to 1.45 (test.txt; docs/testing.md has the
+    /// measurements). `max-diff` is for renders from one device: identical or not.
+    pub fn default_threshold(self) -> f64 {
+        match self {
+            Metric::FlipMean => 0.002,
+            Metric::FlipP99 => 0.05,
+            Metric::Rmse => 0.005,
+            Metric::Psnr => 45.0,
+            Metric::MaxDifference => 0.0,
+            Metric::OverTolerance => 0.001,
+        }
+    }
+
+    /// An error unless `threshold` means something for this metric: finite and not
+    /// negative, and at most 1 for a share of pixels.
+    pub fn check_threshold(self, threshold: f64) -> Result<()> {
+        let upper = match self {
+            Metric::OverTolerance => 1.0,
+            Metric::FlipMean | Metric::FlipP99 => 1.0,
+            _ => f64::MAX,
+        };
+        if threshold.is_finite() && (0.0..=upper).contains(&threshold) {
+            Ok(())
+        } else {
+            Err(Error::Invalid(format!(
+                "threshold {threshold} for {}: expected a number from 0 to {}",
+                self.name(),
+                if upper == f64::MAX {
+                    "any finite value".to_owned()
+                } else {
+                    upper.to_string()
+                }
+            )))
+        }
+    }
 }
 
 fn flip_input(image: &Image) -> nv_flip::FlipImageRgb8 {

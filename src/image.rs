@@ -126,8 +126,13 @@ impl Image {
             .expect("the pixel count matches the size")
     }
 
-    /// Reads a PNG (8-bit, to values k/255), EXR or PFM (float) image.
+    /// Reads a PNG (8- or 16-bit, to values k/255 or k/65535), EXR or PFM (float) image.
     pub fn load(path: &Path) -> Result<Image> {
+        Image::load_described(path).map(|(image, _)| image)
+    }
+
+    /// As [`Image::load`], with what the file held in words ("16-bit PNG", "float EXR").
+    pub fn load_described(path: &Path) -> Result<(Image, String)> {
         let format = ImageFormat::from_path(path)?;
         let unreadable = |reason: String| {
             Error::Invalid(format!(
@@ -141,20 +146,32 @@ impl Image {
             source,
         })?;
         if format == ImageFormat::Pfm {
-            return pfm::read(&bytes).map_err(unreadable);
+            let image = pfm::read(&bytes).map_err(unreadable)?;
+            return Ok((image, format.describe().to_owned()));
         }
         let kind = match format {
             ImageFormat::Png => image::ImageFormat::Png,
             _ => image::ImageFormat::OpenExr,
         };
-        let decoded = image::load_from_memory_with_format(&bytes, kind)
-            .map_err(|e| unreadable(e.to_string()))?
-            .to_rgb32f();
-        Ok(Image {
-            width: decoded.width(),
-            height: decoded.height(),
-            pixels: decoded.pixels().map(|p| p.0).collect(),
-        })
+        let dynamic = image::load_from_memory_with_format(&bytes, kind)
+            .map_err(|e| unreadable(e.to_string()))?;
+        let description = match format {
+            ImageFormat::Png => {
+                let color = dynamic.color();
+                let bits = 8 * color.bytes_per_pixel() / color.channel_count().max(1);
+                format!("{bits}-bit PNG")
+            }
+            _ => format.describe().to_owned(),
+        };
+        let decoded = dynamic.to_rgb32f();
+        Ok((
+            Image {
+                width: decoded.width(),
+                height: decoded.height(),
+                pixels: decoded.pixels().map(|p| p.0).collect(),
+            },
+            description,
+        ))
     }
 }
 

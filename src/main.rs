@@ -11,7 +11,7 @@ use paprsek::gpu::{FrameProfile, GpuRenderer};
 use paprsek::image::check_output_path;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
-use paprsek::vk::{ContextOptions, DeviceInfo};
+use paprsek::vk::ContextOptions;
 use paprsek::{Error, Result};
 
 #[derive(Parser)]
@@ -43,7 +43,7 @@ enum Command {
     Devices,
     /// Validate a scene file and report what rendering it involves.
     Check {
-        /// The scene file.
+        /// The scene file (- reads it from standard input).
         scene: PathBuf,
         #[command(flatten)]
         overrides: OverrideArgs,
@@ -124,9 +124,10 @@ struct BenchArgs {
     device: Option<String>,
     #[command(flatten)]
     schedule: ScheduleArg,
-    /// Folder holding the appendix scenes (house0..3, test, time).
-    #[arg(long, default_value = "scenes/thesis")]
-    scenes: PathBuf,
+    /// Folder holding the appendix scenes (house0..3, test, time); default: the copies
+    /// built into paprsek, so the bench runs from any folder.
+    #[arg(long)]
+    scenes: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -145,7 +146,7 @@ enum Backend {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// The scene file.
+    /// The scene file (- reads it from standard input).
     scene: PathBuf,
     /// Output image (.png). Default: the scene's name with .png, in the current folder.
     #[arg(short, long)]
@@ -165,21 +166,25 @@ struct RenderArgs {
 /// The GPU schedule: how a frame's rays are organised into kernel launches.
 #[derive(Args)]
 struct ScheduleArg {
-    /// GPU schedule (the Vulkan backend): thesis.
-    #[arg(long = "schedule", default_value = "thesis")]
-    name: String,
+    /// GPU schedule (the Vulkan backend): thesis (the default).
+    #[arg(long = "schedule")]
+    given: Option<String>,
 }
 
 impl ScheduleArg {
+    fn name(&self) -> &str {
+        self.given.as_deref().unwrap_or("thesis")
+    }
+
     /// Refuses an unknown name before any device is opened or work is done.
     fn check(&self) -> Result<()> {
-        paprsek::gpu::schedule(&self.name).map(|_| ())
+        paprsek::gpu::schedule(self.name()).map(|_| ())
     }
 }
 
 #[derive(Args)]
 struct ProfileArgs {
-    /// The scene file.
+    /// The scene file (- reads it from standard input).
     scene: PathBuf,
     /// Measured frames; the table shows medians over them.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
@@ -290,6 +295,11 @@ fn main() -> ExitCode {
     }
 }
 
+/// `n` with the noun in the number it needs: "1 launch", "31 launches".
+fn count(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.
 fn failure(error: &Error) -> ExitCode {
     eprintln!("error: {error}");
@@ -297,8 +307,30 @@ fn failure(error: &Error) -> ExitCode {
 }
 
 /// Reads a scene and prints its warnings.
+/// How messages name a scene argument: `<stdin>` for `-`.
+fn scene_label(path: &Path) -> String {
+    if path == Path::new("-") {
+        "<stdin>".to_owned()
+    } else {
+        path.display().to_string()
+    }
+}
+
+/// Reads a scene (`-`: standard input, named `<stdin>` in messages) and prints its
+/// warnings.
 fn load(path: &Path) -> Result<paprsek::Scene> {
-    let parsed = scene::parse_file(path)?;
+    let parsed = if path == Path::new("-") {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|source| {
+            Error::Read {
+                path: PathBuf::from("<stdin>"),
+                source,
+            }
+        })?;
+        scene::parse_str(&text, "<stdin>")?
+    } else {
+        scene::parse_file(path)?
+    };
     for warning in &parsed.warnings {
         eprintln!("warning: {warning}");
     }
@@ -315,31 +347,48 @@ fn render(args: &RenderArgs) -> Result<()> {
     paprsek::image::ImageFormat::from_path(&output)?;
     check_output_path(&output)?;
     args.schedule.check()?;
+    if args.backend == Backend::Cpu && (args.device.is_some() || args.schedule.given.is_some()) {
+        return Err(Error::Invalid(
+            "--device and --schedule choose how the GPU renders; they do not apply to \
+             --backend cpu"
+                .into(),
+        ));
+    }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
-    let start = Instant::now();
+    // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
         Backend::Cpu => {
-            let image = paprsek::trace::render(&scene, &settings);
             println!(
                 "backend: cpu (f64 reference, {} threads)",
                 rayon::current_num_threads()
             );
+            let start = Instant::now();
+            let image = paprsek::trace::render(&scene, &settings);
             println!("render time {:.3} s", start.elapsed().as_secs_f64());
             image
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
-            let mut renderer = GpuRenderer::new(&options)?.with_schedule(&args.schedule.name)?;
+            let mut renderer = GpuRenderer::new(&options)?.with_schedule(args.schedule.name())?;
+            let d = renderer.device();
+            println!(
+                "backend: vulkan, {} schedule; device {} ({}), driver {} {}",
+                args.schedule.name(),
+                d.name,
+                d.kind,
+                d.driver_name,
+                d.driver_info
+            );
             let (image, profile) = renderer.render_profiled(&scene, &settings)?;
-            print_gpu_frame(renderer.device(), &profile);
+            print_gpu_frame(&profile);
             image
         }
     };
     image.save(&output)?;
     println!(
         "{}: {}x{}, depth {}",
-        args.scene.display(),
+        scene_label(&args.scene),
         settings.width,
         settings.height,
         settings.depth
@@ -348,15 +397,11 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
-    println!(
-        "backend: vulkan, {} schedule; device {} ({}), driver {}",
-        profile.schedule, device.name, device.kind, profile.driver
-    );
+fn print_gpu_frame(profile: &FrameProfile) {
     if profile.plan.tiles > 1 {
         println!(
-            "tiles: {} of {} pixels ({:.1} MiB of buffers each)",
-            profile.plan.tiles,
+            "{} of {} pixels ({:.1} MiB of buffers each)",
+            count(profile.plan.tiles, "tile", "tiles"),
             profile.plan.tile_pixels,
             profile.plan.tile_bytes() as f64 / (1024.0 * 1024.0)
         );
@@ -368,7 +413,11 @@ fn print_gpu_frame(device: &DeviceInfo, profile: &FrameProfile) {
                 .kernel_totals()
                 .into_iter()
                 .map(|(name, total, launches)| {
-                    format!("{name} {:.1}% ({launches} launches)", 100.0 * total / frame)
+                    format!(
+                        "{name} {:.1}% ({})",
+                        100.0 * total / frame,
+                        count(launches as u64, "launch", "launches")
+                    )
                 })
                 .collect();
             println!("kernels: {}", shares.join(", "));
@@ -385,7 +434,7 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
-        .with_schedule(&args.schedule.name)?
+        .with_schedule(args.schedule.name())?
         .with_ray_counting(!args.no_ray_counts);
     settings.check()?;
     // One upload; every frame, warm-up included, renders the same prepared scene.
@@ -397,7 +446,7 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     for _ in 0..args.repeat {
         frames.push(renderer.render_prepared(&prepared, &settings)?.1);
     }
-    let label = args.scene.display().to_string();
+    let label = scene_label(&args.scene);
     let report = paprsek::profile::aggregate(
         &label,
         &settings,
@@ -466,20 +515,22 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
         ImageFormat::from_path(diff)?;
         paprsek::image::check_output_path(diff)?;
     }
-    let reference = Image::load(&args.reference)?;
-    let test = Image::load(&args.test)?;
+    let (reference, reference_kind) = Image::load_described(&args.reference)?;
+    let (test, test_kind) = Image::load_described(&args.test)?;
     let c = compare(&reference, &test, args.tolerance)?;
-    let describe = |path: &Path, image: &Image| {
-        let format = ImageFormat::from_path(path).map_or("", |f| f.describe());
+    let describe = |path: &Path, image: &Image, kind: &str| {
         format!(
-            "{} ({}x{}, {format})",
+            "{} ({}x{}, {kind})",
             path.display(),
             image.width,
             image.height
         )
     };
-    println!("reference: {}", describe(&args.reference, &reference));
-    println!("test:      {}", describe(&args.test, &test));
+    println!(
+        "reference: {}",
+        describe(&args.reference, &reference, &reference_kind)
+    );
+    println!("test:      {}", describe(&args.test, &test, &test_kind));
     println!(
         "FLIP mean {:.5}; percentiles 50th {:.5}, 90th {:.5}, 99th {:.5}",
         c.flip_mean, c.flip_p50, c.flip_p90, c.flip_p99
@@ -537,7 +588,7 @@ fn bench_thesis(args: &BenchArgs) -> Result<()> {
     };
     // Timing runs: the kernels are specialized without the ray counters.
     let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
-        .with_schedule(&args.schedule.name)?
+        .with_schedule(args.schedule.name())?
         .with_ray_counting(false);
     let device = gpu.device().clone();
     let bar = indicatif::ProgressBar::new(bench::point_count(&config) as u64);
@@ -545,7 +596,7 @@ fn bench_thesis(args: &BenchArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
             .expect("a valid template"),
     );
-    let measurements = bench::run(&mut gpu, &config, &args.scenes, |m| {
+    let measurements = bench::run(&mut gpu, &config, args.scenes.as_deref(), |m| {
         bar.set_message(format!(
             "{} {}: {:.1} ms",
             m.series.name(),
@@ -639,7 +690,10 @@ fn devices() -> Result<()> {
 }
 
 fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().unwrap_or_else(|| "render".as_ref());
+    let stem = match scene.file_stem() {
+        Some(stem) if scene != Path::new("-") => stem,
+        _ => "render".as_ref(),
+    };
     let mut name = PathBuf::from(stem);
     name.set_extension("png");
     name
@@ -648,7 +702,7 @@ fn default_output(scene: &Path) -> PathBuf {
 fn check(path: &Path, overrides: &Overrides) -> Result<()> {
     let scene = load(path)?;
     let settings = scene.settings_with(overrides)?;
-    println!("{}: a valid scene file, version 1.0", path.display());
+    println!("{}: a valid scene file, version 1.0", scene_label(path));
     println!(
         "objects: {} ({} spheres, {} triangles); lights: {}; materials: {}",
         scene.object_count(),

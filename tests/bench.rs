@@ -8,9 +8,15 @@ use common::{arg, paprsek, stderr};
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn the_quick_thesis_bench_writes_tables_csv_and_plots() {
+    // From a folder with no scenes in it: the appendix scenes are built in.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench");
-    let run = paprsek(&["bench", "thesis", "--quick", "--out", arg(&out)]);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["bench", "thesis", "--quick", "--out", "bench"])
+        .current_dir(dir.path())
+        .env("PAPRSEK_VALIDATION", "1")
+        .output()
+        .unwrap();
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(!stderr(&run).contains("warning"), "{}", stderr(&run));
 
@@ -29,6 +35,13 @@ fn the_quick_thesis_bench_writes_tables_csv_and_plots() {
     ] {
         assert!(md.contains(part), "{part:?} not in results.md:\n{md}");
     }
+    // A quick run's speed-ups say, in every column, that they are not the thesis's.
+    assert_eq!(
+        md.matches(" (not comparable: ours at 1/16 of the pixels) |")
+            .count(),
+        3,
+        "{md}"
+    );
 
     let csv = std::fs::read_to_string(out.join("measurements.csv")).unwrap();
     let mut lines = csv.lines();

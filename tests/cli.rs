@@ -446,3 +446,99 @@ fn outputs_are_checked_before_the_work_and_named_as_given() {
         assert!(stderr(&run).contains("does not exist"), "{}", stderr(&run));
     }
 }
+
+#[test]
+fn gpu_options_with_the_cpu_backend_are_refused_not_ignored() {
+    for extra in [["--device", "0"], ["--schedule", "thesis"]] {
+        let run = paprsek(&[
+            "render",
+            "scenes/thesis/example.txt",
+            "--backend",
+            "cpu",
+            extra[0],
+            extra[1],
+        ]);
+        assert_eq!(run.status.code(), Some(2), "{extra:?}: {}", stderr(&run));
+        assert!(
+            stderr(&run).contains("do not apply to --backend cpu"),
+            "{}",
+            stderr(&run)
+        );
+    }
+}
+
+#[test]
+fn a_scene_can_come_from_standard_input() {
+    use std::io::Write;
+    let dir = scratch();
+    let out = dir.path().join("piped.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args([
+            "render",
+            "-",
+            "--backend",
+            "cpu",
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "-o",
+        ])
+        .arg(&out)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let text = std::fs::read_to_string("scenes/thesis/example.txt").unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    let run = child.wait_with_output().unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(stdout(&run).contains("<stdin>: 40x30"), "{}", stdout(&run));
+    assert!(out.exists());
+    // Errors in it are located as <stdin>:line:column, exit 2.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args(["check", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(text.replace("radius: 50", "radius: fifty").as_bytes())
+        .unwrap();
+    let run = child.wait_with_output().unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr(&run).contains("<stdin>:"), "{}", stderr(&run));
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn counts_of_one_are_singular() {
+    let dir = scratch();
+    let out = dir.path().join("o.png");
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--width",
+        "16",
+        "--height",
+        "12",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = stdout(&run);
+    assert!(
+        text.contains("prim_rays") && text.contains("(1 launch)"),
+        "{text}"
+    );
+    assert!(!text.contains("1 launches"), "{text}");
+}

@@ -355,3 +355,16 @@ fn a_difference_image_that_cannot_be_written_is_exit_2_not_a_difference() {
     assert!(text(&run).contains("no-such-folder"), "{}", text(&run));
     assert!(!text(&run).contains(".paprsek-"), "{}", text(&run));
 }
+
+#[test]
+fn a_16_bit_png_is_reported_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    render_small("example").save(&a).unwrap();
+    let wide = image::open(&a).unwrap().to_rgb16();
+    wide.save(&b).unwrap();
+    let run = paprsek(&["compare", arg(&a), arg(&b)]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    assert!(text(&run).contains("64x48, 8-bit PNG"), "{}", text(&run));
+    assert!(text(&run).contains("64x48, 16-bit PNG"), "{}", text(&run));
+}

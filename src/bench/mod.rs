@@ -10,8 +10,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use crate::gpu::GpuRenderer;
+use crate::scene::builtin::thesis_scene;
 use crate::scene::generate::{generate, GenerateOptions};
-use crate::scene::{parse_file, RenderSettings, Scene};
+use crate::scene::{parse_file, parse_str, RenderSettings, Scene};
 use crate::{profile::median, trace, Error, Result};
 
 pub use report::{write_figures, write_report, Context};
@@ -206,11 +207,25 @@ fn time_cpu(scene: &Scene, settings: &RenderSettings, repeat: usize) -> f64 {
     )
 }
 
-/// Runs every point; `progress` hears about each one as it finishes.
+/// Appendix scene `name`: from `folder` when one is given, else the copy built into the
+/// binary.
+fn appendix_scene(name: &str, folder: Option<&Path>) -> Result<Scene> {
+    match folder {
+        Some(dir) => Ok(parse_file(&dir.join(format!("{name}.txt")))?.scene),
+        None => {
+            let text = thesis_scene(name)
+                .ok_or_else(|| Error::Invalid(format!("no built-in scene `{name}`")))?;
+            Ok(parse_str(text, &format!("scenes/thesis/{name}.txt (built in)"))?.scene)
+        }
+    }
+}
+
+/// Runs every point; `progress` hears about each one as it finishes. The appendix scenes
+/// come from `scenes_dir` when given, else from the binary.
 pub fn run(
     gpu: &mut GpuRenderer,
     config: &BenchConfig,
-    scenes_dir: &Path,
+    scenes_dir: Option<&Path>,
     mut progress: impl FnMut(&Measurement),
 ) -> Result<Vec<Measurement>> {
     let side = if config.quick { SIDE / 4 } else { SIDE };
@@ -252,8 +267,7 @@ pub fn run(
         out.push(m);
     }
     for (name, _) in thesis_numbers::APPENDIX {
-        let path = scenes_dir.join(format!("{name}.txt"));
-        let scene = parse_file(&path)?.scene;
+        let scene = appendix_scene(name, scenes_dir)?;
         let file = scene.settings();
         let settings = if config.quick {
             RenderSettings {

@@ -93,6 +93,12 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
     if ctx.quick {
         let _ = writeln!(w, "- **quick series**: a quarter of the resolution and fewer points; the speed-ups are not comparable with the thesis");
     }
+    // In a quick run every speed-up column says so, not only the line above.
+    let note = if ctx.quick {
+        " (not comparable: ours at 1/16 of the pixels)"
+    } else {
+        ""
+    };
 
     let _ = writeln!(
         w,
@@ -100,7 +106,7 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
     );
     let _ = writeln!(
         w,
-        "| depth | objects | thesis GPU (s) | ours GPU (s) | speed-up |\n|---|---|---|---|---|"
+        "| depth | objects | thesis GPU (s) | ours GPU (s) | speed-up{note} |\n|---|---|---|---|---|"
     );
     for d in values(all, Series::Objects, |m| m.settings.depth) {
         for o in values(all, Series::Objects, |m| m.objects) {
@@ -139,7 +145,7 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
         w,
         "The thesis's CPU tracer was a simpler C++ program; ours is the f64 reference.\n"
     );
-    let _ = writeln!(w, "| depth | spheres | thesis CPU (s) | thesis GPU (s) | thesis CPU/GPU | ours CPU (s) | ours GPU (s) | ours CPU/GPU | GPU speed-up over thesis |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "| depth | spheres | thesis CPU (s) | thesis GPU (s) | thesis CPU/GPU | ours CPU (s) | ours GPU (s) | ours CPU/GPU | GPU speed-up over thesis{note} |\n|---|---|---|---|---|---|---|---|---|");
     for d in values(all, Series::CpuGpuObjects, |m| m.settings.depth) {
         for o in values(all, Series::CpuGpuObjects, |m| m.objects) {
             let cpu = find(all, Series::CpuGpuObjects, o, 3, d, Backend::Cpu);
@@ -185,7 +191,7 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
     }
 
     let _ = writeln!(w, "\n## Appendix A renders (GPU)\n");
-    let _ = writeln!(w, "| scene | resolution | depth | objects | lights | thesis (s) | ours (s) | speed-up |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "| scene | resolution | depth | objects | lights | thesis (s) | ours (s) | speed-up{note} |\n|---|---|---|---|---|---|---|---|");
     for m in all.iter().filter(|m| m.series == Series::Appendix) {
         let thesis = APPENDIX
             .iter()

@@ -276,8 +276,12 @@ impl Profile {
         let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
         let _ = writeln!(
             w,
-            "stacks: {} tile(s) of {} pixels; hit stack {:.1} MiB + colour stack {:.1} MiB",
-            s.tiles,
+            "stacks: {} of {} pixels; hit stack {:.1} MiB + colour stack {:.1} MiB",
+            if s.tiles == 1 {
+                "1 tile".to_owned()
+            } else {
+                format!("{} tiles", s.tiles)
+            },
             s.tile_pixels,
             mib(s.hit_stack_bytes),
             mib(s.color_stack_bytes)

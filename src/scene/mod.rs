@@ -1,6 +1,7 @@
 //! The scene: its model, the thesis text format (parse and write), what effects it calls
 //! for, and a generator of scenes for the thesis's measurement series.
 
+pub mod builtin;
 mod error;
 mod features;
 pub mod generate;

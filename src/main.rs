@@ -380,6 +380,16 @@ fn render(args: &RenderArgs) -> Result<()> {
                 d.driver_name,
                 d.driver_info
             );
+            if d.kind == "CPU" {
+                let segments = (2u128 << settings.depth) - 1;
+                eprintln!(
+                    "note: {} runs Vulkan on the CPU, and the thesis schedule traces every \
+                     segment of the full ray tree ({segments} per pixel at depth {}); \
+                     `--backend cpu` traces only the rays the scene calls for and is often \
+                     several times faster here (`paprsek check` estimates both)",
+                    d.name, settings.depth
+                );
+            }
             let (image, profile) = renderer.render_profiled(&scene, &settings)?;
             print_gpu_frame(&profile);
             image
@@ -768,6 +778,81 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
              depth with --backend cpu",
             paprsek::gpu::thesis::MAX_THESIS_DEPTH
         );
+    }
+    print_frame_cost(scene, settings);
+}
+
+/// Millions, thousands or units, for counts a person reads.
+fn human(n: f64) -> String {
+    if n >= 1e9 {
+        format!("{:.2} G", n / 1e9)
+    } else if n >= 1e6 {
+        format!("{:.2} M", n / 1e6)
+    } else if n >= 1e3 {
+        format!("{:.1} k", n / 1e3)
+    } else {
+        format!("{n:.0}")
+    }
+}
+
+/// What a frame will cost: the CPU reference's time from a sample rendered now, the rays,
+/// and the thesis schedule's launches, memory and tiles on this machine's preferred device.
+fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings) {
+    use paprsek::gpu::layout::Binding;
+    use paprsek::gpu::thesis::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
+    let e = paprsek::trace::estimate(scene, settings);
+    let r = e.rays;
+    println!(
+        "cost, CPU reference: about {:.2} s on {} threads here (a {}x{} sample of this frame \
+         took {:.1} ms); {} rays ({} primary, {} shadow, {} reflected, {} refracted)",
+        e.seconds,
+        rayon::current_num_threads(),
+        e.sample.width,
+        e.sample.height,
+        e.sample_seconds * 1e3,
+        human(r.total() as f64),
+        human(r.primary as f64),
+        human(r.shadow as f64),
+        human(r.reflected as f64),
+        human(r.refracted as f64)
+    );
+    if settings.depth > MAX_THESIS_DEPTH {
+        return;
+    }
+    let pixels = settings.pixel_count() as u64;
+    let per_pixel: u64 = bytes_per_pixel(settings.depth).iter().map(|(_, b)| b).sum();
+    let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
+    println!(
+        "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
+         buffer per pixel, {:.1} MiB in all; it traces every segment of the full tree, {} \
+         segments and up to {} shadow rays ({}x the CPU reference's {} rays)",
+        launches_per_tile(settings.depth),
+        (pixels * per_pixel) as f64 / (1024.0 * 1024.0),
+        human(segments),
+        human(segments * scene.lights.len() as f64),
+        format_args!(
+            "{:.1}",
+            (segments * (1 + scene.lights.len()) as f64) / (r.total().max(1) as f64)
+        ),
+        human(r.total() as f64)
+    );
+    let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
+        devices
+            .into_iter()
+            .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
+    });
+    match preferred.map(|d| (plan_tiles(&d, pixels, settings.depth, None), d)) {
+        Some((Ok(plan), d)) => println!(
+            "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
+            d.name,
+            d.kind,
+            count(plan.tiles, "tile", "tiles"),
+            plan.tile_pixels,
+            plan.launches,
+            plan.bytes(Binding::HitStack) as f64 / (1024.0 * 1024.0)
+        ),
+        Some((Err(e), d)) => println!("on {}: {e}", d.name),
+        None => println!("no Vulkan device here to plan the tiles on"),
     }
 }
 

@@ -290,6 +290,11 @@ fn check_reports_counts_memory_and_effects() {
         // SPEC section 2: about 153 MB at 800x600, depth 3.
         "336 B; 153.8 MiB in all",
         "15 segments per pixel",
+        // The cost: the CPU reference's time from a sample, the rays, the thesis launches.
+        "cost, CPU reference: about ",
+        "(480.0 k primary,",
+        "cost, thesis schedule: 46 kernel launches per tile; 320 B",
+        "segments and up to 7.20 M shadow rays",
     ] {
         assert!(text.contains(part), "{part:?} not in:\n{text}");
     }

@@ -64,6 +64,50 @@ impl Renderer for CpuReference {
     }
 }
 
+/// What a frame will cost the CPU reference, from a small sample of it rendered now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The sample: the same view and depth at about 4096 pixels.
+    pub sample: RenderSettings,
+    pub sample_seconds: f64,
+    /// The sample's time and rays scaled by the ratio of pixels.
+    pub seconds: f64,
+    pub rays: RayCounts,
+}
+
+/// Estimates the CPU reference's cost of `scene` at `settings` by rendering the same view at
+/// about 4096 pixels (the faster of two runs) and scaling by the pixel count.
+pub fn estimate(scene: &Scene, settings: &RenderSettings) -> Estimate {
+    let pixels = settings.pixel_count() as f64;
+    let scale = (4096.0 / pixels).sqrt().min(1.0);
+    let side = |n: u32| ((f64::from(n) * scale).round() as u32).max(1);
+    let sample = RenderSettings {
+        width: side(settings.width),
+        height: side(settings.height),
+        depth: settings.depth,
+    };
+    let (mut best, mut rays) = (f64::INFINITY, RayCounts::default());
+    for _ in 0..2 {
+        let start = std::time::Instant::now();
+        let (_, counts) = render_counted(scene, &sample);
+        best = best.min(start.elapsed().as_secs_f64());
+        rays = counts;
+    }
+    let factor = pixels / sample.pixel_count() as f64;
+    let scaled = |n: u64| (n as f64 * factor).round() as u64;
+    Estimate {
+        sample,
+        sample_seconds: best,
+        seconds: best * factor,
+        rays: RayCounts {
+            primary: settings.pixel_count() as u64,
+            shadow: scaled(rays.shadow),
+            reflected: scaled(rays.reflected),
+            refracted: scaled(rays.refracted),
+        },
+    }
+}
+
 /// Renders `scene` at `settings` on the CPU.
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
     render_counted(scene, settings).0

@@ -106,6 +106,12 @@ impl DeviceInfo {
         )
     }
 
+    /// Whether paprsek picks this device before `other` when none is named: discrete,
+    /// then integrated, virtual, CPU; then by index.
+    pub fn preferred_over(&self, other: &DeviceInfo) -> bool {
+        (self.kind_rank, self.index) < (other.kind_rank, other.index)
+    }
+
     pub fn has_timestamps(&self) -> bool {
         self.timestamp_valid_bits > 0
     }

@@ -12,7 +12,7 @@ use super::schedule::{FramePlan, Schedule};
 use crate::scene::RenderSettings;
 use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};
-pub use tiles::{bytes_per_pixel, plan_tiles, MAX_THESIS_DEPTH};
+pub use tiles::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
 use walk::{thesis_walk, ThesisKernel};
 
 /// The thesis's schedule.
@@ -52,7 +52,7 @@ impl Schedule for ThesisSchedule {
                 "depth {}: the thesis schedule walks the full ray tree ({} kernel launches per \
                  tile) and accepts depths up to {MAX_THESIS_DEPTH}",
                 settings.depth,
-                4u64 << settings.depth
+                launches_per_tile(settings.depth)
             )));
         }
         plan_tiles(

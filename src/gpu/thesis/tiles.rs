@@ -6,8 +6,8 @@ use crate::gpu::schedule::{FramePlan, PlannedBuffer};
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
-/// Deepest tree the thesis schedule records: it launches `2^(d+2)` kernels per tile, so
-/// depth 12 already means about 16 000 launches.
+/// Deepest tree the thesis schedule records: it launches `3 * 2^(d+1) - 2` kernels per
+/// tile, so depth 12 already means 24 574 launches.
 pub const MAX_THESIS_DEPTH: u32 = 12;
 
 /// Pixels handled by one invocation group; tiles are multiples of it.
@@ -58,14 +58,8 @@ pub fn plan_tiles(
         )));
     }
     let tiles = pixels.div_ceil(tile_pixels);
-    let per_tile = thesis_walk(depth).len() as u64;
-    debug_assert_eq!(
-        per_tile,
-        ThesisKernel::ALL
-            .iter()
-            .map(|&k| super::walk::launches_per_tile(k, depth))
-            .sum::<u64>()
-    );
+    let per_tile = launches_per_tile(depth);
+    debug_assert_eq!(per_tile, thesis_walk(depth).len() as u64);
     Ok(FramePlan {
         tile_pixels,
         tiles,
@@ -78,4 +72,13 @@ pub fn plan_tiles(
             .collect(),
         launches: tiles * per_tile,
     })
+}
+
+/// Kernel launches of one tile's walk at `depth`: `3 * 2^(d+1) - 2` (two per node of the
+/// full tree, two per inner node, plus `prim_rays` and `final_color`).
+pub fn launches_per_tile(depth: u32) -> u64 {
+    ThesisKernel::ALL
+        .iter()
+        .map(|&k| super::walk::launches_per_tile(k, depth))
+        .sum()
 }

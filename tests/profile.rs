@@ -99,7 +99,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 21] = [
+const FIELDS: [(&str, &str); 25] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -114,6 +114,10 @@ const FIELDS: [(&str, &str); 21] = [
     ("timestamps", "boolean"),
     ("kernels", "array"),
     ("frame_ms", "number"),
+    ("frame_min_ms", "number"),
+    ("frame_max_ms", "number"),
+    ("levels", "array"),
+    ("useful_share", "number"),
     ("kernels_ms", "number"),
     ("scene_upload_ms", "number"),
     ("download_ms", "number"),
@@ -168,6 +172,9 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
         "frame time",
         "scene upload",
         "once for all 4 frames",
+        "depth level",
+        "frames min..max",
+        "useful work: ",
         "rays: ",
         "stacks: ",
     ] {
@@ -199,10 +206,37 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     assert_eq!(names, ThesisKernel::ALL.map(|k| k.name()));
     for k in kernels {
         assert!(k["launches"].is_u64());
-        for field in ["total_ms", "share", "mean_ms", "min_ms", "max_ms"] {
+        for field in [
+            "total_ms",
+            "total_min_ms",
+            "total_max_ms",
+            "share",
+            "mean_ms",
+            "min_ms",
+            "max_ms",
+        ] {
             assert!(k[field].is_number(), "{field}");
         }
     }
+    // time.txt at depth 4: one level per depth, each with its find_intersection launches
+    // (2^level of them), and every pixel an invocation of every launch.
+    let levels = p["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 5);
+    assert_eq!(
+        kernels
+            .iter()
+            .find(|k| k["name"] == "find_intersection")
+            .unwrap()["invocations"],
+        31 * 48 * 48
+    );
+    let useful = p["useful_share"].as_f64().unwrap();
+    let traced = p["rays"]["primary"].as_u64().unwrap()
+        + p["rays"]["reflected"].as_u64().unwrap()
+        + p["rays"]["refracted"].as_u64().unwrap();
+    assert!(
+        (useful - traced as f64 / (31.0 * 48.0 * 48.0)).abs() < 1e-12,
+        "{useful}"
+    );
     assert_eq!(p["schedule"], "thesis");
     assert_eq!(p["ray_counting"], true);
     assert_eq!(k_launches(kernels, "find_intersection"), 31);

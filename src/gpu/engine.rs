@@ -61,6 +61,10 @@ pub struct FrameProfile {
     pub dispatches: Vec<DispatchTiming>,
     /// Launches of each of the schedule's kernels, in the schedule's order, as recorded.
     pub launches: Vec<(&'static str, usize)>,
+    /// Invocations of each kernel in the frame (the items its launches covered), same order.
+    pub invocations: Vec<(&'static str, u64)>,
+    /// The schedule's kernel that runs once per ray slot ([`Schedule::ray_kernel`]).
+    pub ray_kernel: &'static str,
     pub plan: FramePlan,
     /// Host wall time of reading the frame back into an Image.
     pub download_ms: f64,
@@ -122,6 +126,7 @@ pub struct FrameRecording<'a> {
     /// The schedule's kernels, in its order, with their pipelines for this frame.
     pipelines: Vec<(&'static str, Arc<ComputePipeline>)>,
     launches: Vec<usize>,
+    invocations: Vec<u64>,
     timestamps: Option<&'a Arc<TimestampPool>>,
     marks: Vec<Mark>,
     buffers: &'a HashMap<Binding, Arc<Buffer>>,
@@ -165,6 +170,7 @@ impl FrameRecording<'_> {
         )?;
         let after = self.stamp()?;
         self.launches[index] += 1;
+        self.invocations[index] += invocations;
         self.marks.push(Mark {
             kernel: self.pipelines[index].0,
             label,
@@ -486,6 +492,7 @@ impl GpuEngine {
             recorder,
             set: &set,
             launches: vec![0; pipelines.len()],
+            invocations: vec![0; pipelines.len()],
             pipelines,
             timestamps: frame.timestamps.as_ref(),
             marks: Vec::new(),
@@ -501,6 +508,7 @@ impl GpuEngine {
             recorder,
             marks,
             launches,
+            invocations,
             pipelines,
             ..
         } = recording;
@@ -544,6 +552,12 @@ impl GpuEngine {
                     .map(|(name, _)| *name)
                     .zip(launches)
                     .collect(),
+                invocations: pipelines
+                    .iter()
+                    .map(|(name, _)| *name)
+                    .zip(invocations)
+                    .collect(),
+                ray_kernel: schedule.ray_kernel(),
                 plan,
                 download_ms,
                 host_ms: ms(host_start),

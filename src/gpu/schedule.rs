@@ -58,6 +58,10 @@ pub trait Schedule {
     /// Its kernels (file names in `kernel_folder`), in the order reports list them.
     fn kernels(&self) -> &'static [&'static str];
 
+    /// The kernel with one invocation per ray the schedule may trace: its invocations
+    /// against the rays traced say how much of the launched work was useful.
+    fn ray_kernel(&self) -> &'static str;
+
     /// The memory plan of a frame at `settings` on `device`, within `budget` bytes of
     /// per-tile buffers (default: the schedule's own share of device memory); an error
     /// when the settings are beyond what the schedule can do.

@@ -21,8 +21,13 @@ pub struct KernelStats {
     pub name: &'static str,
     /// Launches per frame (all tiles).
     pub launches: usize,
-    /// Median over repeats of the kernel's total GPU time in the frame.
+    /// Invocations per frame: the items its launches covered (pixels, for the thesis).
+    pub invocations: u64,
+    /// Median over repeats of the kernel's total GPU time in the frame, and the shortest
+    /// and longest of those totals: the spread across frames.
     pub total_ms: f64,
+    pub total_min_ms: f64,
+    pub total_max_ms: f64,
     /// `total_ms` over the median frame time.
     pub share: f64,
     /// Medians over repeats of the mean, shortest and longest launch.
@@ -60,6 +65,16 @@ pub struct StacksJson {
     pub color_stack_bytes: u64,
 }
 
+/// The launches that worked on rays of one depth level.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct LevelStats {
+    pub level: u32,
+    pub launches: usize,
+    /// Median over repeats of the level's total GPU time, and its share of the frame.
+    pub total_ms: f64,
+    pub share: f64,
+}
+
 /// Everything `paprsek profile` reports; serialised as the JSON of docs/profile.md.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Profile {
@@ -78,8 +93,16 @@ pub struct Profile {
     /// False when the device has no timestamps: every GPU time is then null.
     pub timestamps: bool,
     pub kernels: Vec<KernelStats>,
-    /// Median frame time: before the first kernel to the frame buffer on the host.
+    /// Median frame time: before the first kernel to the frame buffer on the host; and the
+    /// shortest and longest frame.
     pub frame_ms: Option<f64>,
+    pub frame_min_ms: Option<f64>,
+    pub frame_max_ms: Option<f64>,
+    /// GPU time by depth level of the rays worked on.
+    pub levels: Vec<LevelStats>,
+    /// Rays traced (primary, reflected, refracted) over the invocations of the schedule's
+    /// ray kernel: the share of its launched work that was a ray. Null without ray counts.
+    pub useful_share: Option<f64>,
     /// Sum of the kernels' median totals (at most the frame time; the rest is barriers
     /// and copies).
     pub kernels_ms: Option<f64>,
@@ -120,6 +143,17 @@ pub fn aggregate(
     let last = frames.last().expect("at least one measured frame");
     let timestamps = frames.iter().all(|f| f.frame_ms.is_some());
     let frame_ms = timestamps.then(|| median(frames.iter().filter_map(|f| f.frame_ms).collect()));
+    let frame_times: Vec<f64> = frames.iter().filter_map(|f| f.frame_ms).collect();
+    let spread = |pick: fn(f64, f64) -> f64| {
+        timestamps.then(|| frame_times.iter().copied().reduce(pick).unwrap_or(0.0))
+    };
+    let share_of = |ms: f64| frame_ms.map_or(0.0, |f| if f > 0.0 { ms / f } else { 0.0 });
+    let invocations_of = |name: &str| {
+        last.invocations
+            .iter()
+            .find(|(k, _)| *k == name)
+            .map_or(0, |(_, n)| *n)
+    };
     let kernels: Vec<KernelStats> = last
         .launches
         .iter()
@@ -144,11 +178,15 @@ pub fn aggregate(
                 )
             };
             let total_ms = of(|v| v.iter().sum());
+            let totals: Vec<f64> = per_frame.iter().map(|v| v.iter().sum()).collect();
             KernelStats {
                 name,
                 launches,
+                invocations: invocations_of(name),
                 total_ms,
-                share: frame_ms.map_or(0.0, |f| if f > 0.0 { total_ms / f } else { 0.0 }),
+                total_min_ms: totals.iter().copied().fold(f64::INFINITY, f64::min),
+                total_max_ms: totals.iter().copied().fold(0.0, f64::max),
+                share: share_of(total_ms),
                 mean_ms: of(|v| v.iter().sum::<f64>() / v.len() as f64),
                 min_ms: of(|v| v.iter().copied().fold(f64::INFINITY, f64::min)),
                 max_ms: of(|v| v.iter().copied().fold(0.0, f64::max)),
@@ -156,6 +194,35 @@ pub fn aggregate(
         })
         .collect();
     let kernels_ms = timestamps.then(|| kernels.iter().map(|k| k.total_ms).sum());
+    let mut level_numbers: Vec<u32> = last.dispatches.iter().map(|d| d.level).collect();
+    level_numbers.sort_unstable();
+    level_numbers.dedup();
+    let levels = level_numbers
+        .into_iter()
+        .map(|level| {
+            let total_ms = median(
+                frames
+                    .iter()
+                    .map(|f| {
+                        f.dispatches
+                            .iter()
+                            .filter(|d| d.level == level)
+                            .map(|d| d.ms)
+                            .sum()
+                    })
+                    .collect(),
+            );
+            LevelStats {
+                level,
+                launches: last.dispatches.iter().filter(|d| d.level == level).count(),
+                total_ms,
+                share: share_of(total_ms),
+            }
+        })
+        .collect();
+    let traced = last.rays.primary + last.rays.reflected + last.rays.refracted;
+    let slots = invocations_of(last.ray_kernel);
+    let useful_share = (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
     Profile {
         version: PROFILE_VERSION,
         scene: scene.to_owned(),
@@ -171,6 +238,10 @@ pub fn aggregate(
         timestamps,
         kernels,
         frame_ms,
+        frame_min_ms: spread(f64::min),
+        frame_max_ms: spread(f64::max),
+        levels,
+        useful_share,
         kernels_ms,
         scene_upload_ms,
         download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
@@ -213,24 +284,56 @@ impl Profile {
         let _ = writeln!(w);
         let _ = writeln!(
             w,
-            "{:<18} {:>9} {:>11} {:>7} {:>10} {:>10} {:>10}",
-            "kernel", "launches", "total ms", "share", "mean ms", "min ms", "max ms"
+            "{:<18} {:>9} {:>12} {:>11} {:>19} {:>7} {:>10} {:>10} {:>10}",
+            "kernel",
+            "launches",
+            "invocations",
+            "total ms",
+            "frames min..max",
+            "share",
+            "mean ms",
+            "min ms",
+            "max ms"
         );
         for k in &self.kernels {
             if self.timestamps {
                 let _ = writeln!(
                     w,
-                    "{:<18} {:>9} {:>11.3} {:>6.1}% {:>10.4} {:>10.4} {:>10.4}",
+                    "{:<18} {:>9} {:>12} {:>11.3} {:>19} {:>6.1}% {:>10.4} {:>10.4} {:>10.4}",
                     k.name,
                     k.launches,
+                    k.invocations,
                     k.total_ms,
+                    format!("{:.3}..{:.3}", k.total_min_ms, k.total_max_ms),
                     100.0 * k.share,
                     k.mean_ms,
                     k.min_ms,
                     k.max_ms
                 );
             } else {
-                let _ = writeln!(w, "{:<18} {:>9} {:>11}", k.name, k.launches, "n/a");
+                let _ = writeln!(
+                    w,
+                    "{:<18} {:>9} {:>12} {:>11}",
+                    k.name, k.launches, k.invocations, "n/a"
+                );
+            }
+        }
+        if self.timestamps && !self.levels.is_empty() {
+            let _ = writeln!(w);
+            let _ = writeln!(
+                w,
+                "{:<18} {:>9} {:>11} {:>7}",
+                "depth level", "launches", "total ms", "share"
+            );
+            for l in &self.levels {
+                let _ = writeln!(
+                    w,
+                    "{:<18} {:>9} {:>11.3} {:>6.1}%",
+                    l.level,
+                    l.launches,
+                    l.total_ms,
+                    100.0 * l.share
+                );
             }
         }
         let _ = writeln!(w);
@@ -238,7 +341,10 @@ impl Profile {
             (Some(frame), Some(kernels)) => {
                 let _ = writeln!(
                     w,
-                    "frame time {frame:.3} ms (first kernel to frame buffer on the host); kernels {kernels:.3} ms"
+                    "frame time {frame:.3} ms (first kernel to frame buffer on the host; frames \
+                     {:.3} to {:.3} ms); kernels {kernels:.3} ms",
+                    self.frame_min_ms.unwrap_or(frame),
+                    self.frame_max_ms.unwrap_or(frame)
                 );
             }
             _ => {
@@ -268,6 +374,13 @@ impl Profile {
                 "rays: {} primary, {} shadow, {} reflected, {} refracted; {} in all",
                 r.primary, r.shadow, r.reflected, r.refracted, r.total
             );
+            if let Some(useful) = self.useful_share {
+                let _ = writeln!(
+                    w,
+                    "useful work: {:.1}% of the ray slots launched held a ray",
+                    100.0 * useful
+                );
+            }
             if let Some(rps) = self.rays_per_second {
                 let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
             }

@@ -41,6 +41,10 @@ impl Schedule for ThesisSchedule {
         &KERNELS
     }
 
+    fn ray_kernel(&self) -> &'static str {
+        ThesisKernel::FindIntersection.name()
+    }
+
     fn plan(
         &self,
         device: &DeviceInfo,

@@ -23,6 +23,9 @@ use paprsek::{Error, Result};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress display on stderr (it is shown only on a terminal anyway).
+    #[arg(long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -274,16 +277,16 @@ fn main() -> ExitCode {
     end_quietly_on_closed_pipes();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(&args),
+        Command::Render(args) => render(&args, cli.quiet),
         Command::Devices => devices(),
         Command::Compare(args) => return compare(&args),
         Command::Bench {
             suite: BenchCommand::Thesis(args),
-        } => bench_thesis(&args),
+        } => bench_thesis(&args, cli.quiet),
         Command::Bench {
             suite: BenchCommand::Plot(args),
         } => bench_plot(&args),
-        Command::Profile(args) => profile(&args),
+        Command::Profile(args) => profile(&args, cli.quiet),
         Command::Check { scene, overrides } => check(&scene, &overrides.get()),
         Command::Scene {
             action: SceneCommand::Generate(args),
@@ -337,7 +340,26 @@ fn load(path: &Path) -> Result<paprsek::Scene> {
     Ok(parsed.scene)
 }
 
-fn render(args: &RenderArgs) -> Result<()> {
+/// A progress bar on stderr with the time left, counting `unit`s; drawn only on a terminal
+/// and never with `--quiet`.
+fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(len), target);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} gone, {{eta}} left {{msg}}"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
+fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     let output = match &args.output {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
@@ -364,7 +386,10 @@ fn render(args: &RenderArgs) -> Result<()> {
                 rayon::current_num_threads()
             );
             let start = Instant::now();
-            let image = paprsek::trace::render(&scene, &settings);
+            let bar = progress_bar(u64::from(settings.height), "rows", quiet);
+            let (image, _) =
+                paprsek::trace::render_with_progress(&scene, &settings, &|| bar.inc(1));
+            bar.finish_and_clear();
             println!("render time {:.3} s", start.elapsed().as_secs_f64());
             image
         }
@@ -390,7 +415,18 @@ fn render(args: &RenderArgs) -> Result<()> {
                     d.name, settings.depth
                 );
             }
-            let (image, profile) = renderer.render_profiled(&scene, &settings)?;
+            settings.check()?;
+            let prepared = renderer.prepare(&scene)?;
+            let bar = progress_bar(0, "launches", quiet);
+            let (image, profile) = renderer.render_prepared_with_progress(
+                &prepared,
+                &settings,
+                &mut |done, all| {
+                    bar.set_length(all);
+                    bar.set_position(done);
+                },
+            )?;
+            bar.finish_and_clear();
             print_gpu_frame(&profile);
             image
         }
@@ -436,7 +472,7 @@ fn print_gpu_frame(profile: &FrameProfile) {
     }
 }
 
-fn profile(args: &ProfileArgs) -> Result<()> {
+fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     args.schedule.check()?;
     for path in args.json.iter().chain(&args.trace) {
         check_output_path(path)?;
@@ -449,13 +485,17 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     settings.check()?;
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
+    let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames", quiet);
     for _ in 0..args.warmup {
         renderer.render_prepared(&prepared, &settings)?;
+        bar.inc(1);
     }
     let mut frames = Vec::new();
     for _ in 0..args.repeat {
         frames.push(renderer.render_prepared(&prepared, &settings)?.1);
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     let label = scene_label(&args.scene);
     let report = paprsek::profile::aggregate(
         &label,
@@ -586,7 +626,7 @@ fn compare_images(args: &CompareArgs) -> Result<bool> {
     Ok(pass)
 }
 
-fn bench_thesis(args: &BenchArgs) -> Result<()> {
+fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
     use paprsek::bench::{self, BenchConfig};
     args.schedule.check()?;
     check_output_folder(&args.out)?;
@@ -601,11 +641,7 @@ fn bench_thesis(args: &BenchArgs) -> Result<()> {
         .with_schedule(args.schedule.name())?
         .with_ray_counting(false);
     let device = gpu.device().clone();
-    let bar = indicatif::ProgressBar::new(bench::point_count(&config) as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
-            .expect("a valid template"),
-    );
+    let bar = progress_bar(bench::point_count(&config) as u64, "points", quiet);
     let measurements = bench::run(&mut gpu, &config, args.scenes.as_deref(), |m| {
         bar.set_message(format!(
             "{} {}: {:.1} ms",

@@ -547,3 +547,56 @@ fn counts_of_one_are_singular() {
     );
     assert!(!text.contains("1 launches"), "{text}");
 }
+
+/// Runs the binary under a pseudo-terminal (util-linux `script`), as a user at a
+/// terminal would: stderr is a terminal, so progress is drawn.
+fn at_a_terminal(args: &str) -> String {
+    let run = Command::new("script")
+        .args([
+            "-qec",
+            &format!("'{}' {args}", env!("CARGO_BIN_EXE_paprsek")),
+            "/dev/null",
+        ])
+        .output()
+        .expect("util-linux script runs");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stdout)
+    );
+    String::from_utf8_lossy(&run.stdout).into_owned()
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn long_work_shows_progress_at_a_terminal_and_nowhere_else() {
+    let dir = scratch();
+    let out = dir.path().join("p.png");
+    let gpu = format!(
+        "render scenes/thesis/time.txt --width 300 --height 300 -o '{}'",
+        out.display()
+    );
+    let shown = at_a_terminal(&gpu);
+    assert!(
+        shown.contains("94/94 launches") && shown.contains("left"),
+        "{shown}"
+    );
+    // The device line comes before the work.
+    let device = shown.find("backend: vulkan").unwrap();
+    assert!(device < shown.find("launches,").unwrap(), "{shown}");
+    let cpu = at_a_terminal(&format!(
+        "render scenes/thesis/time.txt --backend cpu -o '{}'",
+        out.display()
+    ));
+    assert!(cpu.contains("/700 rows") && cpu.contains("left"), "{cpu}");
+    let quiet = at_a_terminal(&format!("{gpu} --quiet"));
+    assert!(!quiet.contains("left"), "{quiet}");
+    // Not at a terminal: no progress either.
+    let args: Vec<String> = gpu
+        .split_whitespace()
+        .map(|a| a.trim_matches('\'').to_owned())
+        .collect();
+    let run = paprsek(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(!stderr(&run).contains("left"), "{}", stderr(&run));
+}

@@ -413,13 +413,16 @@ impl GpuEngine {
         Ok(self.frames.len() - 1)
     }
 
-    /// Renders `prepared` at `settings` with `schedule`.
+    /// Renders `prepared` at `settings` with `schedule`. `progress`, if given, hears
+    /// (launches done, launches in all) about ten times a second while the GPU works, read
+    /// from the timestamps already written (nothing is when the queue has none).
     pub fn render(
         &mut self,
         prepared: &PreparedScene,
         settings: &RenderSettings,
         schedule: &dyn Schedule,
         options: FrameOptions,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
     ) -> Result<(Image, FrameProfile)> {
         settings.check()?;
         if prepared.context_id != self.id {
@@ -522,7 +525,19 @@ impl GpuEngine {
             RAY_COUNTER_BYTES,
         )?;
         recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
-        recorder.submit_and_wait()?;
+        match (progress, &frame.timestamps) {
+            (Some(report), Some(t)) => {
+                // Query 0 opens the frame; launch i is queries 2i + 1 and 2i + 2.
+                let total = marks.len() as u64;
+                recorder.submit_and_poll(std::time::Duration::from_millis(100), || {
+                    if let Ok(written) = t.completed() {
+                        report(u64::from(written.saturating_sub(1) / 2).min(total), total);
+                    }
+                })?;
+                report(total, total);
+            }
+            _ => recorder.submit_and_wait()?,
+        }
         let errors = self.ctx.take_validation_errors();
         if !errors.is_empty() {
             return Err(Error::Validation(errors));

@@ -70,8 +70,30 @@ impl GpuRenderer {
         prepared: &PreparedScene,
         settings: &RenderSettings,
     ) -> Result<(Image, FrameProfile)> {
-        self.engine
-            .render(prepared, settings, self.schedule.as_ref(), self.options)
+        self.engine.render(
+            prepared,
+            settings,
+            self.schedule.as_ref(),
+            self.options,
+            None,
+        )
+    }
+
+    /// As [`GpuRenderer::render_prepared`], telling `progress` (launches done, launches in
+    /// all) about ten times a second while the GPU works.
+    pub fn render_prepared_with_progress(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<(Image, FrameProfile)> {
+        self.engine.render(
+            prepared,
+            settings,
+            self.schedule.as_ref(),
+            self.options,
+            Some(progress),
+        )
     }
 
     /// Prepares `scene` and renders one frame of it, with its profile.

@@ -115,6 +115,15 @@ pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
 
 /// Renders `scene` and counts the rays traced.
 pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayCounts) {
+    render_with_progress(scene, settings, &|| {})
+}
+
+/// As [`render_counted`], calling `row_done` (from any thread) as each row is finished.
+pub fn render_with_progress(
+    scene: &Scene,
+    settings: &RenderSettings,
+    row_done: &(dyn Fn() + Sync),
+) -> (Image, RayCounts) {
     let tracer = Tracer::new(scene, settings.depth);
     let view = scene.view(settings);
     let mut image = Image::new(settings.width, settings.height);
@@ -133,6 +142,7 @@ pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayCo
                 let c = tracer.trace(&ray, 0, &mut counts);
                 *pixel = [c.x as f32, c.y as f32, c.z as f32];
             }
+            row_done();
             counts
         })
         .reduce(RayCounts::default, RayCounts::add);

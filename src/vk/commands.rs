@@ -404,6 +404,16 @@ impl Recorder {
     /// Ends the recording, submits it, and waits until the GPU has finished it; then lets
     /// go of what it held.
     pub fn submit_and_wait(&mut self) -> Result<()> {
+        self.submit_and_poll(std::time::Duration::MAX, || {})
+    }
+
+    /// As [`Recorder::submit_and_wait`], calling `poll` every `every` while the GPU works
+    /// (to show progress).
+    pub fn submit_and_poll(
+        &mut self,
+        every: std::time::Duration,
+        mut poll: impl FnMut(),
+    ) -> Result<()> {
         self.ensure_recording("a submission")?;
         let buffers = [self.cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&buffers);
@@ -418,10 +428,14 @@ impl Recorder {
                 "submitting GPU work",
             )?;
             self.state = State::Pending;
-            check(
-                d.wait_for_fences(&[self.fence], true, u64::MAX),
-                "waiting for the GPU",
-            )?;
+            let timeout = u64::try_from(every.as_nanos()).unwrap_or(u64::MAX);
+            loop {
+                match d.wait_for_fences(&[self.fence], true, timeout) {
+                    Ok(()) => break,
+                    Err(vk::Result::TIMEOUT) => poll(),
+                    Err(e) => return check(Err(e), "waiting for the GPU"),
+                }
+            }
             check(d.reset_fences(&[self.fence]), "resetting a fence")?;
         }
         self.state = State::Idle;

@@ -111,6 +111,32 @@ impl TimestampPool {
         Ok(values)
     }
 
+    /// How many of the queries written so far, counted from the first, the GPU has
+    /// already written: a progress reading of work still running. Never waits.
+    pub fn completed(&self) -> Result<u32> {
+        let used = self.used.load(Ordering::Relaxed);
+        if used == 0 {
+            return Ok(0);
+        }
+        // (value, availability) pairs.
+        let mut pairs = vec![[0u64; 2]; used as usize];
+        // SAFETY: the `used` queries were reset and written by submitted work; without
+        // WAIT the call only reports what is available.
+        let result = unsafe {
+            self.shared.device.get_query_pool_results(
+                self.raw,
+                0,
+                &mut pairs,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
+            )
+        };
+        match result {
+            Ok(()) | Err(vk::Result::NOT_READY) => {}
+            Err(e) => return check(Err(e), "reading timestamp availability"),
+        }
+        Ok(pairs.iter().take_while(|p| p[1] != 0).count() as u32)
+    }
+
     /// Milliseconds from query `from` to query `to`: the difference taken modulo the
     /// valid bits (so a counter that wrapped still gives the right answer), times the period.
     pub fn elapsed_ms(&self, values: &[u64], from: u32, to: u32) -> f64 {

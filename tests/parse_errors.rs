@@ -51,10 +51,15 @@ fn error_of(text: &str) -> Diagnostic {
         Err(e) => {
             let d = e.diagnostic().clone();
             assert_eq!(d.file, "bad.txt");
+            let hint = if d.hint.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", d.hint)
+            };
             assert_eq!(
                 e.to_string(),
                 format!(
-                    "bad.txt:{}:{}: expected {}, found {}",
+                    "bad.txt:{}:{}: expected {}, found {}{hint}",
                     d.line, d.column, d.expected, d.found
                 )
             );
@@ -638,4 +643,126 @@ fn no_input_panics() {
         s.remove(cut);
         let _ = parse_str(&s, "p");
     }
+}
+
+#[test]
+fn misspellings_get_a_did_you_mean() {
+    for (from, to, hint) in [
+        ("  radius: 1", "  raduis: 1", "did you mean `radius`?"),
+        (
+            "  color: 1, 1, 1",
+            "  colour: 1, 1, 1",
+            "did you mean `color`?",
+        ),
+        ("<Sphere>", "<sphere>", "did you mean <Sphere>?"),
+        ("<Light>", "<Lihgt>", "did you mean <Light>?"),
+    ] {
+        let d = error_of(&with(from, to));
+        assert_eq!(d.hint, hint, "{d}");
+        assert!(d.to_string().ends_with(&format!("; {hint}")), "{d}");
+    }
+    // A closing tag, inside a list block.
+    let text = VALID.replacen("<end>\n\n<Triangle>", "<edn>\n\n<Triangle>", 1);
+    assert_eq!(error_of(&text).hint, "did you mean <end>?");
+    // Nothing close: no guess.
+    assert_eq!(error_of(&with("  radius: 1", "  wobble: 1")).hint, "");
+    assert_eq!(error_of(&with("<Sphere>", "<Cube>")).hint, "");
+}
+
+#[test]
+fn trailing_comments_are_ignored() {
+    let commented = VALID
+        .replacen("  radius: 1", "  radius: 1   # one unit", 1)
+        .replacen("Number of lights: 1", "Number of lights: 1 # the sun", 1)
+        .replacen("<Sphere>", "<Sphere>  # the ball", 1)
+        .replacen("<end>", "<end> # camera done", 1);
+    assert_eq!(
+        parse_str(&commented, "c.txt").unwrap(),
+        parse_str(VALID, "c.txt").unwrap()
+    );
+    // Columns still point into the line as written.
+    expect(
+        &with("  radius: 1", "  radius: x # why"),
+        16,
+        11,
+        "number",
+        "`x`",
+    );
+}
+
+#[test]
+fn a_skewed_camera_gets_the_corrected_vector() {
+    for (from, to, hint) in [
+        (
+            "  up direction: 0, 1, 0",
+            "  up direction: 0, 1, -0.1",
+            "for example `up direction: 0, 1.004988, 0`",
+        ),
+        (
+            "  right direction: 1, 0, 0",
+            "  right direction: 1, 1, 0",
+            "for example `right direction: 1.414214, 0, 0`",
+        ),
+    ] {
+        let d = error_of(&with(from, to));
+        assert_eq!(d.hint, hint, "{d}");
+        // The suggestion, pasted in, is accepted.
+        let fixed = hint
+            .trim_start_matches("for example `")
+            .trim_end_matches('`');
+        assert!(
+            parse_str(&with(from, &format!("  {fixed}")), "x").is_ok(),
+            "{fixed}"
+        );
+    }
+}
+
+/// The thesis camera of VALID in the look-at form: at (0, 0, 10) looking at the origin,
+/// up +y, and the field of view its zoom of 100 gives on the default 800-pixel Screen.
+fn look_at_camera(extra: &str) -> String {
+    let fov = 2.0 * (400.0f64 / 100.0).atan().to_degrees();
+    let start = VALID.find("<Camera>").unwrap();
+    let end = VALID.find("<Sphere>").unwrap();
+    format!(
+        "{}<Camera>\n  position: 0, 0, 10\n  look at: 0, 0, 0\n  up: 0, 2, 0\n  field of view: {fov}\n{extra}<end>\n\n{}",
+        &VALID[..start],
+        &VALID[end..]
+    )
+}
+
+#[test]
+fn the_look_at_camera_is_the_thesis_camera_it_names() {
+    let thesis = parse_str(VALID, "t.txt").unwrap().scene;
+    let look = parse_str(&look_at_camera(""), "l.txt").unwrap().scene;
+    let (a, b) = (thesis.camera, look.camera);
+    assert_eq!(a.position, b.position);
+    for (x, y) in [(a.direction, b.direction), (a.up, b.up), (a.right, b.right)] {
+        assert!((x - y).length() < 1e-12, "{x} and {y}");
+    }
+    assert!((a.zoom - b.zoom).abs() < 1e-9, "{} and {}", a.zoom, b.zoom);
+    // Written back, it is in the thesis's form, and reads back the same.
+    let written = paprsek::scene::write_scene(&look);
+    assert!(written.contains("right direction:") && !written.contains("look at"));
+    assert_eq!(parse_str(&written, "w.txt").unwrap().scene, look);
+}
+
+#[test]
+fn the_two_camera_forms_do_not_mix_and_are_checked() {
+    let d = error_of(&look_at_camera("  zoom: 100\n"));
+    assert!(d.found.contains("`zoom`, the thesis form's"), "{d}");
+    assert!(
+        d.expected.contains("`look at`, `up`, `field of view`"),
+        "{d}"
+    );
+    let d = error_of(&look_at_camera("").replace("  up: 0, 2, 0\n", ""));
+    assert!(d.expected.contains("property `up`"), "{d}");
+    let d = error_of(&look_at_camera("").replace("up: 0, 2, 0", "up: 0, 0, -3"));
+    assert!(d.expected.contains("not along the line"), "{d}");
+    let d = error_of(&look_at_camera("").replace("look at: 0, 0, 0", "look at: 0, 0, 10"));
+    assert!(d.expected.contains("other than `position`"), "{d}");
+    let fov = look_at_camera("");
+    let at = fov.find("field of view: ").unwrap() + "field of view: ".len();
+    let end = at + fov[at..].find('\n').unwrap();
+    let d = error_of(&format!("{}180{}", &fov[..at], &fov[end..]));
+    assert!(d.expected.contains("between 0 and 180 degrees"), "{d}");
 }

@@ -15,6 +15,8 @@ pub struct Diagnostic {
     pub found: String,
     /// What the format asks for there.
     pub expected: String,
+    /// A suggestion for the fix ("did you mean `radius`?"), or empty.
+    pub hint: String,
 }
 
 impl fmt::Display for Diagnostic {
@@ -23,7 +25,11 @@ impl fmt::Display for Diagnostic {
             f,
             "{}:{}:{}: expected {}, found {}",
             self.file, self.line, self.column, self.expected, self.found
-        )
+        )?;
+        if !self.hint.is_empty() {
+            write!(f, "; {}", self.hint)?;
+        }
+        Ok(())
     }
 }
 

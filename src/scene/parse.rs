@@ -44,6 +44,7 @@ pub fn parse_file(path: &Path) -> Result<Parsed> {
             column,
             found: "a byte that is not UTF-8".into(),
             expected: "text encoded as UTF-8".into(),
+            hint: String::new(),
         }))
     })?;
     Ok(parse_str(&text, &label)?)
@@ -191,7 +192,20 @@ impl BlockKind {
                 ("up direction", Vector),
                 ("right direction", Vector),
                 ("zoom", Number),
+                ("look at", Vector),
+                ("up", Vector),
+                ("field of view", Number),
             ],
+        }
+    }
+
+    /// The properties an item of this kind must have, given the ones it has: a camera is
+    /// either in the thesis's form or in the look-at form (docs/scene-format.md).
+    fn required(self, props: &[Prop]) -> Vec<&'static str> {
+        match self {
+            BlockKind::Camera if camera_form(props) == CameraForm::LookAt => LOOK_AT_FORM.to_vec(),
+            BlockKind::Camera => THESIS_CAMERA_FORM.to_vec(),
+            _ => self.properties().iter().map(|(name, _)| *name).collect(),
         }
     }
 
@@ -201,6 +215,33 @@ impl BlockKind {
             .map(|(name, _)| format!("`{name}`"))
             .collect::<Vec<_>>()
             .join(", ")
+    }
+}
+
+/// The thesis's camera: vectors and a zoom in pixels.
+const THESIS_CAMERA_FORM: [&str; 5] = [
+    "position",
+    "direction",
+    "up direction",
+    "right direction",
+    "zoom",
+];
+/// The optional look-at camera: a point to look at, an approximate up and a horizontal
+/// field of view in degrees.
+const LOOK_AT_FORM: [&str; 4] = ["position", "look at", "up", "field of view"];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CameraForm {
+    Thesis,
+    LookAt,
+}
+
+/// Which form a camera's properties are in: look-at as soon as one of its own names is.
+fn camera_form(props: &[Prop]) -> CameraForm {
+    if props.iter().any(|p| LOOK_AT_FORM[1..].contains(&p.name)) {
+        CameraForm::LookAt
+    } else {
+        CameraForm::Thesis
     }
 }
 
@@ -259,6 +300,18 @@ struct Count {
     at: Pos,
 }
 
+/// A camera as the file gives it: the look-at form needs the Screen's width for its zoom,
+/// and the Screen block may come later.
+enum CameraSpec {
+    Thesis(Camera),
+    LookAt {
+        position: DVec3,
+        target: DVec3,
+        up: DVec3,
+        degrees: f64,
+    },
+}
+
 /// A block of which the file may have only one, and where it started.
 struct Single<T> {
     value: T,
@@ -267,7 +320,7 @@ struct Single<T> {
 
 #[derive(Default)]
 struct Contents {
-    camera: Option<Single<Camera>>,
+    camera: Option<Single<CameraSpec>>,
     screen: Option<Single<Screen>>,
     lights: Vec<Light>,
     spheres: Vec<(Sphere, MaterialRef)>,
@@ -320,7 +373,21 @@ impl<'a> Parser<'a> {
             column: at.column,
             found: found.into(),
             expected: expected.into(),
+            hint: String::new(),
         }
+    }
+
+    /// An error with a suggestion for the fix (nothing when `hint` is empty).
+    fn hinted(
+        &self,
+        at: Pos,
+        found: impl Into<String>,
+        expected: impl Into<String>,
+        hint: String,
+    ) -> SceneError {
+        let mut diagnostic = self.diagnostic(at, found, expected);
+        diagnostic.hint = hint;
+        SceneError(Box::new(diagnostic))
     }
 
     fn error(&self, at: Pos, found: impl Into<String>, expected: impl Into<String>) -> SceneError {
@@ -332,12 +399,15 @@ impl<'a> Parser<'a> {
         self.warnings.push(warning);
     }
 
-    /// The next line that is neither blank nor a `#` comment.
+    /// The next line that is neither blank nor a `#` comment, without a trailing
+    /// `# comment` (no value of the format holds a `#`).
     fn next_line(&mut self) -> Option<Line<'a>> {
-        while let Some(line) = self.lines.get(self.next).copied() {
+        while let Some(mut line) = self.lines.get(self.next).copied() {
             self.next += 1;
-            let trimmed = line.text.trim();
-            if !trimmed.is_empty() && !trimmed.starts_with('#') {
+            if let Some(hash) = line.text.find('#') {
+                line.text = &line.text[..hash];
+            }
+            if !line.text.trim().is_empty() {
                 return Some(line);
             }
         }
@@ -457,10 +527,12 @@ impl<'a> Parser<'a> {
         let start = open.start();
         let kind = match tag(open.text) {
             Some(name) => BlockKind::from_tag(name).ok_or_else(|| {
-                self.error(
+                let names = ALL_BLOCKS.iter().map(|k| k.name());
+                self.hinted(
                     start,
                     format!("<{name}>"),
                     format!("a block start: one of {}", block_list()),
+                    did_you_mean(name, names, |n| format!("<{n}>")),
                 )
             })?,
             None => {
@@ -510,15 +582,21 @@ impl<'a> Parser<'a> {
                     ))
                 }
                 Some(other) => {
-                    return Err(self.error(
+                    let closers = if kind.is_list() {
+                        &["next", "end"][..]
+                    } else {
+                        &["end"][..]
+                    };
+                    return Err(self.hinted(
                         line.start(),
                         format!("<{other}>"),
                         format!(
                             "<next> or <end> closing the <{}> block opened at line {}",
                             kind.name(),
-                            start.line
+                            start.line,
                         ),
-                    ))
+                        did_you_mean(other, closers.iter().copied(), |n| format!("<{n}>")),
+                    ));
                 }
                 None => {
                     let prop = self.property(line, kind)?;
@@ -588,7 +666,13 @@ impl<'a> Parser<'a> {
                 Some(home) => format!("`{name}`, which belongs in a <{}> block", home.name()),
                 None => format!("`{name}`"),
             };
-            return Err(self.error(
+            let hint = match home {
+                Some(_) => String::new(),
+                None => did_you_mean(&name, kind.properties().iter().map(|(n, _)| *n), |n| {
+                    format!("`{n}`")
+                }),
+            };
+            return Err(self.hinted(
                 start,
                 found,
                 format!(
@@ -596,6 +680,7 @@ impl<'a> Parser<'a> {
                     kind.name(),
                     kind.property_list()
                 ),
+                hint,
             ));
         };
         let value_start = colon + 1;
@@ -717,7 +802,29 @@ impl<'a> Parser<'a> {
         closer: &str,
         contents: &mut Contents,
     ) -> Result<(), SceneError> {
-        for (name, _) in item.kind.properties() {
+        let required = item.kind.required(&item.props);
+        if item.kind == BlockKind::Camera {
+            // One form or the other: a property of neither form's list is a mix-up.
+            if let Some(stray) = item.props.iter().find(|p| !required.contains(&p.name)) {
+                let (this, other) = match camera_form(&item.props) {
+                    CameraForm::LookAt => ("look-at", "the thesis form's"),
+                    CameraForm::Thesis => ("thesis", "the look-at form's"),
+                };
+                return Err(self.error(
+                    stray.at,
+                    format!("`{}`, {other}", stray.name),
+                    format!(
+                        "the {this} form's properties only: {}",
+                        required
+                            .iter()
+                            .map(|n| format!("`{n}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        for name in &required {
             if !item.props.iter().any(|p| p.name == *name) {
                 return Err(self.error(
                     at,
@@ -878,7 +985,10 @@ impl<'a> Parser<'a> {
         })
     }
 
-    fn camera(&self, item: &Item) -> Result<Camera, SceneError> {
+    fn camera(&self, item: &Item) -> Result<CameraSpec, SceneError> {
+        if camera_form(&item.props) == CameraForm::LookAt {
+            return self.look_at_camera(item);
+        }
         let names = ["direction", "up direction", "right direction"];
         for name in names {
             let prop = item.get(name);
@@ -892,13 +1002,30 @@ impl<'a> Parser<'a> {
             let cosine = a.vector().normalize().dot(b.vector().normalize());
             if cosine.abs() > CAMERA_COSINE_TOLERANCE {
                 let degrees = cosine.clamp(-1.0, 1.0).acos().to_degrees();
-                return Err(self.error(
+                // The fix: `up` made perpendicular to `direction`, or `right` recomputed
+                // from both (right = direction x up), each keeping its length.
+                let direction = item.get("direction").vector();
+                let suggested = if j == 1 {
+                    let d = direction.normalize();
+                    let up = b.vector() - b.vector().dot(d) * d;
+                    up.normalize_or_zero() * b.vector().length()
+                } else {
+                    let up = item.get("up direction").vector();
+                    direction.cross(up).normalize_or_zero() * b.vector().length()
+                };
+                let hint = if suggested.length_squared() > 0.0 {
+                    format!("for example `{}: {}`", names[j], format_vector(suggested))
+                } else {
+                    String::new()
+                };
+                return Err(self.hinted(
                     b.at,
                     format!("an angle of {degrees:.3} degrees to `{}`", names[i]),
                     format!(
                         "`{}` perpendicular to `{}` (|cos| at most {CAMERA_COSINE_TOLERANCE})",
                         names[j], names[i]
                     ),
+                    hint,
                 ));
             }
         }
@@ -910,12 +1037,54 @@ impl<'a> Parser<'a> {
                 "a zoom greater than 0",
             ));
         }
-        Ok(Camera {
+        Ok(CameraSpec::Thesis(Camera {
             position: item.get("position").vector(),
             direction: item.get("direction").vector(),
             up: item.get("up direction").vector(),
             right: item.get("right direction").vector(),
             zoom: zoom.numbers[0],
+        }))
+    }
+
+    /// The look-at form: `position`, `look at`, `up` (any vector not along the view) and
+    /// `field of view` (horizontal, degrees, between 0 and 180).
+    fn look_at_camera(&self, item: &Item) -> Result<CameraSpec, SceneError> {
+        let position = item.get("position").vector();
+        let look_at = item.get("look at");
+        let view = look_at.vector() - position;
+        if !(view.length_squared() > 0.0) {
+            return Err(self.error(
+                look_at.at,
+                "the camera's own position",
+                "a point to look at other than `position`",
+            ));
+        }
+        let up = item.get("up");
+        let sine = view
+            .normalize()
+            .cross(up.vector().normalize_or_zero())
+            .length();
+        if !(sine > CAMERA_COSINE_TOLERANCE) {
+            return Err(self.error(
+                up.at,
+                "a zero vector or one along the view",
+                "an `up` that is not along the line from `position` to `look at`",
+            ));
+        }
+        let fov = item.get("field of view");
+        let degrees = fov.numbers[0];
+        if !(degrees > 0.0 && degrees < 180.0) {
+            return Err(self.error(
+                fov.at,
+                format!("{degrees} degrees"),
+                "a horizontal field of view between 0 and 180 degrees",
+            ));
+        }
+        Ok(CameraSpec::LookAt {
+            position,
+            target: look_at.vector(),
+            up: up.vector(),
+            degrees,
         })
     }
 
@@ -952,9 +1121,33 @@ impl<'a> Parser<'a> {
             triangle.material = resolve(&r)?;
             triangles.push(triangle);
         }
+        let screen = contents.screen.map(|s| s.value);
+        let camera = match camera.value {
+            CameraSpec::Thesis(camera) => camera,
+            CameraSpec::LookAt {
+                position,
+                target,
+                up,
+                degrees,
+            } => {
+                // The thesis camera that sees the same: unit vectors, right = direction x
+                // up, and the image plane where half the Screen's width spans half the
+                // field of view.
+                let direction = (target - position).normalize();
+                let right = direction.cross(up).normalize();
+                let half_width = f64::from(screen.unwrap_or(Screen::DEFAULT).width) / 2.0;
+                Camera {
+                    position,
+                    direction,
+                    up: right.cross(direction),
+                    right,
+                    zoom: half_width / (degrees.to_radians() / 2.0).tan(),
+                }
+            }
+        };
         Ok(Scene {
-            camera: camera.value,
-            screen: contents.screen.map(|s| s.value),
+            camera,
+            screen,
             lights: contents.lights,
             spheres,
             triangles,
@@ -968,6 +1161,38 @@ fn material_ref(item: &Item) -> MaterialRef {
     MaterialRef {
         number: prop.integer,
         at: prop.at,
+    }
+}
+
+/// A vector as a scene file writes it, to six decimals, trailing zeros dropped.
+fn format_vector(v: DVec3) -> String {
+    let one = |x: f64| {
+        let text = format!("{x:.6}");
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        if text == "-0" {
+            "0".to_owned()
+        } else {
+            text.to_owned()
+        }
+    };
+    format!("{}, {}, {}", one(v.x), one(v.y), one(v.z))
+}
+
+/// `"did you mean X?"` for the candidate closest to `found` (the same but for case, or
+/// at most two edits away and nearer than a fresh spelling), shown by `show`; else empty.
+fn did_you_mean<'c>(
+    found: &str,
+    candidates: impl Iterator<Item = &'c str>,
+    show: impl Fn(&str) -> String,
+) -> String {
+    let lower = found.to_lowercase();
+    let best = candidates
+        .map(|c| (strsim::damerau_levenshtein(&lower, &c.to_lowercase()), c))
+        .filter(|&(d, c)| d <= 2 && d < c.chars().count().min(found.chars().count()))
+        .min_by_key(|&(d, _)| d);
+    match best {
+        Some((_, c)) => format!("did you mean {}?", show(c)),
+        None => String::new(),
     }
 }
 

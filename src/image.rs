@@ -91,11 +91,37 @@ impl Image {
     /// leaves `path` as it was. An image with NaN or Inf values is refused.
     pub fn save(&self, path: &Path) -> Result<()> {
         let format = ImageFormat::from_path(path)?;
-        let bad = self.non_finite_count();
-        if bad > 0 {
-            return Err(Error::NonFinite { count: bad });
+        self.refuse_non_finite()?;
+        write_atomically(path, |out| self.encode(format, out))
+    }
+
+    /// Writes the image as a PNG to standard output (for `-o -`), whole: it is encoded in
+    /// memory first, so a failure writes nothing.
+    pub fn write_png_to_stdout(&self) -> Result<()> {
+        self.refuse_non_finite()?;
+        let mut bytes = Vec::new();
+        let fail = |reason: String| Error::Write {
+            path: "<stdout>".into(),
+            reason,
+        };
+        self.encode(ImageFormat::Png, &mut bytes).map_err(fail)?;
+        let mut stdout = std::io::stdout().lock();
+        stdout
+            .write_all(&bytes)
+            .and_then(|()| stdout.flush())
+            .map_err(|e| fail(e.to_string()))
+    }
+
+    fn refuse_non_finite(&self) -> Result<()> {
+        match self.non_finite_count() {
+            0 => Ok(()),
+            count => Err(Error::NonFinite { count }),
         }
-        write_atomically(path, |out| match format {
+    }
+
+    /// The image in `format`, written to `out`.
+    fn encode(&self, format: ImageFormat, out: &mut dyn Write) -> std::result::Result<(), String> {
+        match format {
             ImageFormat::Png => {
                 use image::ImageEncoder;
                 image::codecs::png::PngEncoder::new(out)
@@ -117,7 +143,7 @@ impl Image {
                 out.write_all(bytes.get_ref()).map_err(|e| e.to_string())
             }
             ImageFormat::Pfm => pfm::write(self, out).map_err(|e| e.to_string()),
-        })
+        }
     }
 
     fn to_rgb32f(&self) -> image::Rgb32FImage {

@@ -151,7 +151,8 @@ enum Backend {
 struct RenderArgs {
     /// The scene file (- reads it from standard input).
     scene: PathBuf,
-    /// Output image (.png). Default: the scene's name with .png, in the current folder.
+    /// Output image (.png, .exr or .pfm; - writes a PNG to standard output). Default: the
+    /// scene's name with .png, in the current folder.
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Which renderer to use.
@@ -364,10 +365,22 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
     };
+    // `-o -`: a PNG on standard output, and the messages on stderr so that they stay out
+    // of the image.
+    let to_stdout = output == Path::new("-");
+    let say = |text: String| {
+        if to_stdout {
+            eprintln!("{text}");
+        } else {
+            println!("{text}");
+        }
+    };
     // Refuse an unknown output format or schedule, or an output that cannot be written,
     // before spending time on the render.
-    paprsek::image::ImageFormat::from_path(&output)?;
-    check_output_path(&output)?;
+    if !to_stdout {
+        paprsek::image::ImageFormat::from_path(&output)?;
+        check_output_path(&output)?;
+    }
     args.schedule.check()?;
     if args.backend == Backend::Cpu && (args.device.is_some() || args.schedule.given.is_some()) {
         return Err(Error::Invalid(
@@ -381,30 +394,33 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
         Backend::Cpu => {
-            println!(
+            say(format!(
                 "backend: cpu (f64 reference, {} threads)",
                 rayon::current_num_threads()
-            );
+            ));
             let start = Instant::now();
             let bar = progress_bar(u64::from(settings.height), "rows", quiet);
             let (image, _) =
                 paprsek::trace::render_with_progress(&scene, &settings, &|| bar.inc(1));
             bar.finish_and_clear();
-            println!("render time {:.3} s", start.elapsed().as_secs_f64());
+            say(format!(
+                "render time {:.3} s",
+                start.elapsed().as_secs_f64()
+            ));
             image
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
             let mut renderer = GpuRenderer::new(&options)?.with_schedule(args.schedule.name())?;
             let d = renderer.device();
-            println!(
+            say(format!(
                 "backend: vulkan, {} schedule; device {} ({}), driver {} {}",
                 args.schedule.name(),
                 d.name,
                 d.kind,
                 d.driver_name,
                 d.driver_info
-            );
+            ));
             if d.kind == "CPU" {
                 let segments = (2u128 << settings.depth) - 1;
                 eprintln!(
@@ -427,34 +443,45 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 },
             )?;
             bar.finish_and_clear();
-            print_gpu_frame(&profile);
+            print_gpu_frame(&profile, &say);
             image
         }
     };
-    image.save(&output)?;
-    println!(
+    if to_stdout {
+        image.write_png_to_stdout()?;
+    } else {
+        image.save(&output)?;
+    }
+    say(format!(
         "{}: {}x{}, depth {}",
         scene_label(&args.scene),
         settings.width,
         settings.height,
         settings.depth
-    );
-    println!("wrote {}", output.display());
+    ));
+    say(format!(
+        "wrote {}",
+        if to_stdout {
+            "a PNG to standard output".to_owned()
+        } else {
+            output.display().to_string()
+        }
+    ));
     Ok(())
 }
 
-fn print_gpu_frame(profile: &FrameProfile) {
+fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
     if profile.plan.tiles > 1 {
-        println!(
+        say(format!(
             "{} of {} pixels ({:.1} MiB of buffers each)",
             count(profile.plan.tiles, "tile", "tiles"),
             profile.plan.tile_pixels,
             profile.plan.tile_bytes() as f64 / (1024.0 * 1024.0)
-        );
+        ));
     }
     match profile.frame_ms {
         Some(frame) => {
-            println!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)");
+            say(format!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)"));
             let shares: Vec<String> = profile
                 .kernel_totals()
                 .into_iter()
@@ -466,9 +493,9 @@ fn print_gpu_frame(profile: &FrameProfile) {
                     )
                 })
                 .collect();
-            println!("kernels: {}", shares.join(", "));
+            say(format!("kernels: {}", shares.join(", ")));
         }
-        None => println!("frame time unavailable: this device's queue has no timestamps"),
+        None => say("frame time unavailable: this device's queue has no timestamps".into()),
     }
 }
 

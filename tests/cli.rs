@@ -600,3 +600,29 @@ fn long_work_shows_progress_at_a_terminal_and_nowhere_else() {
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(!stderr(&run).contains("left"), "{}", stderr(&run));
 }
+
+#[test]
+fn dash_writes_the_png_to_standard_output_and_the_messages_to_stderr() {
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--backend",
+        "cpu",
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "-o",
+        "-",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let png = image::load_from_memory_with_format(&run.stdout, image::ImageFormat::Png)
+        .expect("standard output is one PNG");
+    assert_eq!((png.width(), png.height()), (40, 30));
+    assert!(stderr(&run).contains("backend: cpu"), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("a PNG to standard output"),
+        "{}",
+        stderr(&run)
+    );
+}

@@ -59,9 +59,12 @@ fn time_renders_on_the_cpu_at_700x700() {
 fn overrides_change_the_resolution() {
     let dir = scratch();
     let out = dir.path().join("small.png");
+    // The CPU backend: this test needs no GPU (the Vulkan default has its own test).
     let run = paprsek(&[
         "render",
         "scenes/thesis/example.txt",
+        "--backend",
+        "cpu",
         "--width",
         "40",
         "--height",

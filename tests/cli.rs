@@ -201,6 +201,12 @@ fn vulkan_is_the_default_backend_and_reports_frame_time_and_device() {
         text.contains("frame time") && text.contains("find_intersection"),
         "{text}"
     );
+    // Counts of one are singular.
+    assert!(
+        text.contains("prim_rays") && text.contains("(1 launch)"),
+        "{text}"
+    );
+    assert!(!text.contains("(1 launches)"), "{text}");
     let image = image::open(&out).unwrap();
     assert_eq!((image.width(), image.height()), (70, 70));
 }
@@ -525,30 +531,6 @@ fn a_scene_can_come_from_standard_input() {
     let run = child.wait_with_output().unwrap();
     assert_eq!(run.status.code(), Some(2));
     assert!(stderr(&run).contains("<stdin>:"), "{}", stderr(&run));
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn counts_of_one_are_singular() {
-    let dir = scratch();
-    let out = dir.path().join("o.png");
-    let run = paprsek(&[
-        "render",
-        "scenes/thesis/example.txt",
-        "--width",
-        "16",
-        "--height",
-        "12",
-        "-o",
-        arg(&out),
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    let text = stdout(&run);
-    assert!(
-        text.contains("prim_rays") && text.contains("(1 launch)"),
-        "{text}"
-    );
-    assert!(!text.contains("1 launches"), "{text}");
 }
 
 /// Runs the binary under a pseudo-terminal (util-linux `script`), as a user at a

@@ -127,6 +127,8 @@ struct BenchArgs {
     device: Option<String>,
     #[command(flatten)]
     schedule: ScheduleArg,
+    #[command(flatten)]
+    numerics: NumericsArgs,
     /// Folder holding the appendix scenes (house0..3, test, time); default: the copies
     /// built into paprsek, so the bench runs from any folder.
     #[arg(long)]
@@ -164,7 +166,44 @@ struct RenderArgs {
     #[command(flatten)]
     schedule: ScheduleArg,
     #[command(flatten)]
+    numerics: NumericsArgs,
+    #[command(flatten)]
     overrides: OverrideArgs,
+}
+
+/// The numerical methods, in every renderer (docs/shading.md).
+#[derive(Args)]
+struct NumericsArgs {
+    /// Ray-object tests: robust (stable sphere quadratic, watertight triangles, corrected
+    /// hit points) or the thesis's own.
+    #[arg(long, value_enum, default_value_t = Method::Robust)]
+    intersect: Method,
+    /// Ray offsets: robust (a few units in the last place of the hit point) or the
+    /// thesis's 1e-4 max(1, |P|).
+    #[arg(long, value_enum, default_value_t = Method::Robust)]
+    offset: Method,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Method {
+    Thesis,
+    Robust,
+}
+
+impl NumericsArgs {
+    fn get(&self) -> paprsek::scene::Numerics {
+        use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
+        Numerics {
+            intersect: match self.intersect {
+                Method::Thesis => IntersectMethod::Thesis,
+                Method::Robust => IntersectMethod::Robust,
+            },
+            offset: match self.offset {
+                Method::Thesis => OffsetMethod::Thesis,
+                Method::Robust => OffsetMethod::Robust,
+            },
+        }
+    }
 }
 
 /// The GPU schedule: how a frame's rays are organised into kernel launches.
@@ -207,6 +246,8 @@ struct ProfileArgs {
     trace: Option<PathBuf>,
     #[command(flatten)]
     schedule: ScheduleArg,
+    #[command(flatten)]
+    numerics: NumericsArgs,
     /// Run the kernels specialized without the ray counters (pure timing).
     #[arg(long)]
     no_ray_counts: bool,
@@ -391,6 +432,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
+    let numerics = args.numerics.get();
     // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
         Backend::Cpu => {
@@ -401,7 +443,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             let start = Instant::now();
             let bar = progress_bar(u64::from(settings.height), "rows", quiet);
             let (image, _) =
-                paprsek::trace::render_with_progress(&scene, &settings, &|| bar.inc(1));
+                paprsek::trace::render_with(&scene, &settings, numerics, &|| bar.inc(1));
             bar.finish_and_clear();
             say(format!(
                 "render time {:.3} s",
@@ -411,7 +453,9 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
-            let mut renderer = GpuRenderer::new(&options)?.with_schedule(args.schedule.name())?;
+            let mut renderer = GpuRenderer::new(&options)?
+                .with_schedule(args.schedule.name())?
+                .with_numerics(numerics);
             let d = renderer.device();
             say(format!(
                 "backend: vulkan, {} schedule; device {} ({}), driver {} {}",
@@ -508,6 +552,7 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     let settings = scene.settings_with(&args.overrides.get())?;
     let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
         .with_schedule(args.schedule.name())?
+        .with_numerics(args.numerics.get())
         .with_ray_counting(!args.no_ray_counts);
     settings.check()?;
     // One upload; every frame, warm-up included, renders the same prepared scene.
@@ -662,10 +707,12 @@ fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
         repeat: args
             .repeat
             .map_or(if args.quick { 1 } else { 3 }, |r| r as usize),
+        numerics: args.numerics.get(),
     };
     // Timing runs: the kernels are specialized without the ray counters.
     let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
         .with_schedule(args.schedule.name())?
+        .with_numerics(args.numerics.get())
         .with_ray_counting(false);
     let device = gpu.device().clone();
     let bar = progress_bar(bench::point_count(&config) as u64, "points", quiet);

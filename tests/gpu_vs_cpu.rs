@@ -314,7 +314,8 @@ fn the_cpu_reference_and_the_gpu_answer_one_interface() {
         height: 80,
         depth: 3,
     };
-    let mut renderers: Vec<Box<dyn Renderer>> = vec![Box::new(CpuReference), Box::new(renderer())];
+    let mut renderers: Vec<Box<dyn Renderer>> =
+        vec![Box::new(CpuReference::default()), Box::new(renderer())];
     let results: Vec<_> = renderers
         .iter_mut()
         .map(|r| (r.describe(), r.render(&scene, &settings).unwrap()))

@@ -24,7 +24,7 @@ struct Checker {
 impl Checker {
     fn cpu() -> Checker {
         Checker {
-            renderer: RefCell::new(Box::new(CpuReference)),
+            renderer: RefCell::new(Box::new(CpuReference::default())),
             tolerance: 1e-6,
         }
     }

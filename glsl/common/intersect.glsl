@@ -1,5 +1,5 @@
-// Ray-object intersection exactly as the thesis gives it (SPEC section 1), the float32
-// twin of src/trace/intersect.rs.
+// Ray-object intersection: the thesis's tests (SPEC section 1) and the robust ones, the
+// float32 twins of src/trace/intersect.rs. `*_any` choose by INTERSECT_ROBUST.
 
 #ifndef PAPRSEK_INTERSECT_GLSL
 #define PAPRSEK_INTERSECT_GLSL
@@ -54,6 +54,101 @@ float triangle_hit(vec3 origin, vec3 direction, Triangle tri) {
                && dot(cross(c - b, p - b), n) >= 0.0
                && dot(cross(a - c, p - c), n) >= 0.0;
     return inside ? t : -1.0;
+}
+
+// The sphere's two roots by the stable quadratic (Haines et al., Ray Tracing Gems ch. 7),
+// near first; false when the line misses. `direction` is of unit length.
+bool sphere_roots(vec3 origin, vec3 direction, vec4 center_radius, out float near, out float far) {
+    vec3 f = origin - center_radius.xyz;
+    float b = -dot(f, direction);
+    vec3 perpendicular = f + b * direction;
+    float r2 = center_radius.w * center_radius.w;
+    float discriminant = r2 - dot(perpendicular, perpendicular);
+    if (!(discriminant >= 0.0)) return false;
+    float q = b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(discriminant);
+    if (q == 0.0) return false;
+    float c = dot(f, f) - r2;
+    float t0 = c / q;
+    near = min(t0, q);
+    far = max(t0, q);
+    return true;
+}
+
+float sphere_nearest_robust(vec3 origin, vec3 direction, vec4 center_radius) {
+    float near, far;
+    if (!sphere_roots(origin, direction, center_radius, near, far)) return -1.0;
+    if (near > 0.0) return near;
+    return far > 0.0 ? far : -1.0;
+}
+
+int sphere_crossings_robust(vec3 origin, vec3 direction, vec4 center_radius, float reach) {
+    float near, far;
+    if (!sphere_roots(origin, direction, center_radius, near, far)) return 0;
+    return int(near > 0.0 && near < reach) + int(far > 0.0 && far < reach);
+}
+
+// The hit point moved onto the sphere: only the centre's and radius's rounding remain.
+vec3 sphere_point(vec3 origin, vec3 direction, float t, vec4 center_radius) {
+    vec3 from_center = origin + t * direction - center_radius.xyz;
+    float len = length(from_center);
+    return len > 0.0 ? center_radius.xyz + from_center * (center_radius.w / len)
+                     : origin + t * direction;
+}
+
+// The watertight test (Woop, Benthin, Wald 2013); edges and vertices count as inside. The
+// edge functions are `precise`: contracting them into FMA would compute a shared edge
+// differently for its two triangles and open a crack. Returns t > 0 or -1, and the
+// barycentric weights of a, b, c.
+float triangle_watertight(vec3 origin, vec3 direction, Triangle tri, out vec3 weights) {
+    vec3 ad = abs(direction);
+    int kz = ad.x >= ad.y && ad.x >= ad.z ? 0 : (ad.y >= ad.z ? 1 : 2);
+    int kx = (kz + 1) % 3;
+    int ky = (kz + 2) % 3;
+    if (direction[kz] < 0.0) {
+        int swap = kx;
+        kx = ky;
+        ky = swap;
+    }
+    precise float sx = direction[kx] / direction[kz];
+    precise float sy = direction[ky] / direction[kz];
+    precise float sz = 1.0 / direction[kz];
+    precise vec3 a = tri.a.xyz - origin;
+    precise vec3 b = tri.b.xyz - origin;
+    precise vec3 c = tri.c.xyz - origin;
+    precise float ax = a[kx] - sx * a[kz];
+    precise float ay = a[ky] - sy * a[kz];
+    precise float bx = b[kx] - sx * b[kz];
+    precise float by = b[ky] - sy * b[kz];
+    precise float cx = c[kx] - sx * c[kz];
+    precise float cy = c[ky] - sy * c[kz];
+    precise float u = cx * by - cy * bx;
+    precise float v = ax * cy - ay * cx;
+    precise float w = bx * ay - by * ax;
+    weights = vec3(0.0);
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) return -1.0;
+    precise float det = u + v + w;
+    if (det == 0.0 || isinf(det) || isnan(det)) return -1.0;
+    precise float t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+    float t = t_scaled / det;
+    if (!(t > 0.0) || isinf(t)) return -1.0;
+    weights = vec3(u, v, w) / det;
+    return t;
+}
+
+float sphere_nearest_any(vec3 origin, vec3 direction, vec4 center_radius) {
+    return INTERSECT_ROBUST ? sphere_nearest_robust(origin, direction, center_radius)
+                            : sphere_nearest(origin, direction, center_radius);
+}
+
+int sphere_crossings_any(vec3 origin, vec3 direction, vec4 center_radius, float reach) {
+    return INTERSECT_ROBUST ? sphere_crossings_robust(origin, direction, center_radius, reach)
+                            : sphere_crossings(origin, direction, center_radius, reach);
+}
+
+float triangle_any(vec3 origin, vec3 direction, Triangle tri) {
+    vec3 weights;
+    return INTERSECT_ROBUST ? triangle_watertight(origin, direction, tri, weights)
+                            : triangle_hit(origin, direction, tri);
 }
 
 #endif

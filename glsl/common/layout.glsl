@@ -36,11 +36,14 @@ struct Light {
 };
 
 // One node of the per-pixel hit stack: the ray that reached this tree node and what it hit.
-// A weight of 0 marks a ray that does not exist (its parent did not spawn it).
+// A weight of 0 marks a ray that does not exist (its parent did not spawn it). Once
+// find_intersection has found a hit, `origin_weight.xyz` holds the hit point instead of the
+// ray's origin (which nothing needs any more): the robust methods correct the point, and
+// every later kernel reads it from here.
 // The object index is an int of its own, never float bits: drivers may rewrite NaN
 // patterns that pass through float registers.
 struct Node {
-    vec4 origin_weight;   // ray origin, weight relative to the parent
+    vec4 origin_weight;   // ray origin (the hit point once found), weight relative to parent
     vec4 direction_t;     // unit direction, distance to the hit
     vec3 normal;          // unit geometric normal at the hit
     int object;           // index of the object hit: spheres, then triangles; -1 none
@@ -74,6 +77,10 @@ const uint RAY_REFRACTED = 3u;
 // Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the
 // counters' atomics would only add cost.
 layout(constant_id = 0) const bool COUNT_RAYS = true;
+// SPEC_INTERSECT_ROBUST and SPEC_OFFSET_ROBUST: the robust methods (docs/shading.md), or
+// the thesis's own when false.
+layout(constant_id = 1) const bool INTERSECT_ROBUST = true;
+layout(constant_id = 2) const bool OFFSET_ROBUST = true;
 
 // Adds n rays of a kind, carrying into the high word when the low one wraps.
 void count_rays(uint kind, uint n) {

@@ -6,10 +6,36 @@
 
 #include "intersect.glsl"
 
-// Distance a ray starts off the surface at p: 1e-4 max(1, |p|_inf).
+// The thesis's offset: distance a ray starts off the surface at p, 1e-4 max(1, |p|_inf).
 float ray_offset(vec3 p) {
     vec3 a = abs(p);
     return 1e-4 * max(1.0, max(a.x, max(a.y, a.z)));
+}
+
+// The robust offset (Waechter and Binder, Ray Tracing Gems ch. 6): 256 units in the last
+// place of each coordinate along the unit normal n, or n / 65536 near the origin.
+vec3 offset_ray(vec3 p, vec3 n) {
+    ivec3 ulps = ivec3(256.0 * n);
+    vec3 moved = intBitsToFloat(floatBitsToInt(p) + ivec3(p.x < 0.0 ? -ulps.x : ulps.x,
+                                                          p.y < 0.0 ? -ulps.y : ulps.y,
+                                                          p.z < 0.0 ? -ulps.z : ulps.z));
+    const float origin = 1.0 / 32.0;
+    const float float_scale = 1.0 / 65536.0;
+    return vec3(abs(p.x) < origin ? p.x + float_scale * n.x : moved.x,
+                abs(p.y) < origin ? p.y + float_scale * n.y : moved.y,
+                abs(p.z) < origin ? p.z + float_scale * n.z : moved.z);
+}
+
+// Where a ray leaving the surface at p towards the side n points to starts.
+vec3 leave(vec3 p, vec3 n) {
+    return OFFSET_ROBUST ? offset_ray(p, n) : p + ray_offset(p) * n;
+}
+
+// How far a shadow ray from `origin` goes towards the light at `light`: short of it by the
+// thesis's offset there, or by a relative 1e-4 (SHADOW_EPSILON on the host).
+float shadow_reach(vec3 origin, vec3 light) {
+    float distance = length(light - origin);
+    return OFFSET_ROBUST ? distance * (1.0 - 1e-4) : distance - ray_offset(light);
 }
 
 struct Surface {
@@ -31,7 +57,7 @@ Surface surface_of(int object) {
 float transmission(vec3 origin, vec3 direction, float reach) {
     float kept = 1.0;
     for (uint s = 0u; s < frame.size.z; ++s) {
-        int crossings = sphere_crossings(origin, direction, spheres[s].center_radius, reach);
+        int crossings = sphere_crossings_any(origin, direction, spheres[s].center_radius, reach);
         if (crossings > 0) {
             float wt = materials[spheres[s].material].weights.z;
             kept *= crossings == 2 ? wt * wt : wt;
@@ -39,7 +65,7 @@ float transmission(vec3 origin, vec3 direction, float reach) {
         }
     }
     for (uint k = 0u; k < frame.size.w; ++k) {
-        float t = triangle_hit(origin, direction, triangles[k]);
+        float t = triangle_any(origin, direction, triangles[k]);
         if (t > 0.0 && t < reach) {
             kept *= materials[triangles[k].material].weights.z;
             if (kept == 0.0) return 0.0;
@@ -53,7 +79,7 @@ float transmission(vec3 origin, vec3 direction, float reach) {
 vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface, inout uint shadow_rays) {
     Material m = materials[surface.material];
     vec3 mirrored = reflect(incoming, f);
-    vec3 origin = p + ray_offset(p) * f;
+    vec3 origin = leave(p, f);
     vec3 diffuse = vec3(0.0);
     vec3 specular = vec3(0.0);
     for (uint j = 0u; j < frame.counts.x; ++j) {
@@ -64,7 +90,7 @@ vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface, inout uint shad
         float cosine = dot(f, l);
         if (cosine <= 0.0) continue;
         shadow_rays += 1u;
-        float reach = length(lights[j].position.xyz - origin) - ray_offset(lights[j].position.xyz);
+        float reach = shadow_reach(origin, lights[j].position.xyz);
         float kept = transmission(origin, l, reach);
         if (kept == 0.0) continue;
         vec3 light_color = lights[j].color.rgb;

@@ -19,25 +19,31 @@ void main() {
     Node refracted = empty_node();
     if (object >= 0) {
         vec3 direction = n.direction_t.xyz;
-        vec3 p = n.origin_weight.xyz + n.direction_t.w * direction;
+        vec3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
         vec3 normal = n.normal;
         bool entering = dot(direction, normal) < 0.0;
         vec3 facing = entering ? normal : -normal;
         Material m = materials[surface_of(object).material];
-        float offset = ray_offset(p);
         // New directions are renormalised, so float32 rounding cannot build up along a path.
         vec3 mirrored = normalize(reflect(direction, facing));
         if (m.weights.y > 0.0) {
-            reflected = ray_node(p + offset * facing, mirrored, m.weights.y);
+            reflected = ray_node(leave(p, facing), mirrored, m.weights.y);
         }
         if (m.weights.z > 0.0) {
             float eta = entering ? 1.0 / m.optics.y : m.optics.y;
             float cos_i = -dot(direction, facing);
-            float k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
-            refracted = k < 0.0
-                ? ray_node(p + offset * facing, mirrored, m.weights.z)
-                : ray_node(p - offset * facing,
-                           normalize(eta * direction + facing * (eta * cos_i - sqrt(k))),
+            // Robust: total internal reflection decided on sin^2 of the refracted angle,
+            // every argument of sqrt kept at 0 or above (Vulkan need not keep NaN, so it
+            // must never form).
+            if (INTERSECT_ROBUST) cos_i = clamp(cos_i, -1.0, 1.0);
+            float k = INTERSECT_ROBUST
+                ? 1.0 - eta * eta * max(0.0, 1.0 - cos_i * cos_i)
+                : 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+            bool total = INTERSECT_ROBUST ? !(k > 0.0) : k < 0.0;
+            refracted = total
+                ? ray_node(leave(p, facing), mirrored, m.weights.z)
+                : ray_node(leave(p, -facing),
+                           normalize(eta * direction + facing * (eta * cos_i - sqrt(max(k, 0.0)))),
                            m.weights.z);
         }
     }

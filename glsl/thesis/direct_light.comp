@@ -19,7 +19,7 @@ void main() {
     vec3 local = frame.constants.yzw;  // background
     if (object >= 0) {
         vec3 direction = n.direction_t.xyz;
-        vec3 p = n.origin_weight.xyz + n.direction_t.w * direction;
+        vec3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
         vec3 normal = n.normal;
         vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
         uint shadow_rays = 0u;

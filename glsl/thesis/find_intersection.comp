@@ -1,8 +1,9 @@
 // Thesis step 2, kernel findIntersection: the nearest object along the ray in the given
 // hit-stack slot, and the normal there. Runs for every pixel; a ray of weight 0 (one that
 // its parent did not spawn) is marked as hitting nothing without being traced.
-// Reads: hit-stack slot `step.slot` (ray), spheres, triangles. Writes: the same node (t,
-// normal, object), the counter of the ray's kind.
+// Reads: hit-stack slot `step.slot` (ray), spheres, triangles. Writes: the same node (hit
+// point in place of the origin, t, normal, object), the counter of the ray's kind.
+// INTERSECT_ROBUST picks the robust tests and corrected hit points (intersect.glsl).
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -23,27 +24,36 @@ void main() {
         vec3 direction = n.direction_t.xyz;
         // On equal t the first object wins: spheres, then triangles, in file order.
         for (uint s = 0u; s < frame.size.z; ++s) {
-            float t = sphere_nearest(origin, direction, spheres[s].center_radius);
+            float t = sphere_nearest_any(origin, direction, spheres[s].center_radius);
             if (t > 0.0 && t < best) {
                 best = t;
                 object = int(s);
             }
         }
         for (uint j = 0u; j < frame.size.w; ++j) {
-            float t = triangle_hit(origin, direction, triangles[j]);
+            float t = triangle_any(origin, direction, triangles[j]);
             if (t > 0.0 && t < best) {
                 best = t;
                 object = int(frame.size.z + j);
             }
         }
         if (object >= 0) {
+            vec3 p = origin + best * direction;
             if (uint(object) < frame.size.z) {
                 vec4 cr = spheres[object].center_radius;
+                if (INTERSECT_ROBUST) p = sphere_point(origin, direction, best, cr);
                 // Renormalised: in float32 the hit point is a little off the surface.
-                normal = normalize(origin + best * direction - cr.xyz);
+                normal = normalize(p - cr.xyz);
             } else {
-                normal = triangles[uint(object) - frame.size.z].plane.xyz;
+                Triangle tri = triangles[uint(object) - frame.size.z];
+                if (INTERSECT_ROBUST) {
+                    vec3 w;
+                    triangle_watertight(origin, direction, tri, w);
+                    p = w.x * tri.a.xyz + w.y * tri.b.xyz + w.z * tri.c.xyz;
+                }
+                normal = tri.plane.xyz;
             }
+            n.origin_weight.xyz = p;
         }
     }
     n.direction_t.w = best;

@@ -104,6 +104,8 @@ pub struct BenchConfig {
     pub quick: bool,
     /// Frames per point; the median counts.
     pub repeat: usize,
+    /// The numerical methods of both the CPU reference and the GPU.
+    pub numerics: crate::scene::Numerics,
 }
 
 /// One point to measure, before it is measured.
@@ -195,12 +197,17 @@ fn time_gpu(
     Ok(median(times))
 }
 
-fn time_cpu(scene: &Scene, settings: &RenderSettings, repeat: usize) -> f64 {
+fn time_cpu(
+    scene: &Scene,
+    settings: &RenderSettings,
+    repeat: usize,
+    numerics: crate::scene::Numerics,
+) -> f64 {
     median(
         (0..repeat)
             .map(|_| {
                 let start = Instant::now();
-                let _ = trace::render(scene, settings);
+                let _ = trace::render_with(scene, settings, numerics, &|| {});
                 start.elapsed().as_secs_f64() * 1e3
             })
             .collect(),
@@ -246,7 +253,7 @@ pub fn run(
         })?;
         let ms = match p.backend {
             Backend::Gpu => time_gpu(gpu, &scene, &settings, repeat)?,
-            Backend::Cpu => time_cpu(&scene, &settings, repeat),
+            Backend::Cpu => time_cpu(&scene, &settings, repeat, config.numerics),
         };
         let m = Measurement {
             series: p.series,

@@ -17,11 +17,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::kernels::{kernel, Kernel};
-use super::layout::{Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS};
+use super::layout::{
+    Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS, SPEC_INTERSECT_ROBUST,
+    SPEC_OFFSET_ROBUST,
+};
 use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, Schedule};
 use crate::image::Image;
-use crate::scene::{RenderSettings, Scene};
+use crate::scene::{IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene};
 use crate::trace::RayCounts;
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorSet,
@@ -72,6 +75,7 @@ pub struct FrameProfile {
     pub host_ms: f64,
     /// False when the frame ran with the counters specialized away (all counts 0).
     pub ray_counting: bool,
+    pub numerics: Numerics,
     pub rays: RayCounts,
 }
 
@@ -101,6 +105,8 @@ pub struct FrameOptions {
     pub count_rays: bool,
     /// Caps the bytes of one tile's buffers, which makes frames split into more tiles.
     pub tile_budget: Option<u64>,
+    /// The numerical methods (robust by default).
+    pub numerics: Numerics,
 }
 
 impl Default for FrameOptions {
@@ -108,6 +114,7 @@ impl Default for FrameOptions {
         FrameOptions {
             count_rays: true,
             tile_budget: None,
+            numerics: Numerics::default(),
         }
     }
 }
@@ -432,10 +439,20 @@ impl GpuEngine {
         }
         let host_start = Instant::now();
         let plan = schedule.plan(&self.ctx.info, settings, options.tile_budget)?;
-        let spec = [Specialization {
-            id: SPEC_COUNT_RAYS,
-            value: u32::from(options.count_rays),
-        }];
+        let spec = [
+            Specialization {
+                id: SPEC_COUNT_RAYS,
+                value: u32::from(options.count_rays),
+            },
+            Specialization {
+                id: SPEC_INTERSECT_ROBUST,
+                value: u32::from(options.numerics.intersect == IntersectMethod::Robust),
+            },
+            Specialization {
+                id: SPEC_OFFSET_ROBUST,
+                value: u32::from(options.numerics.offset == OffsetMethod::Robust),
+            },
+        ];
         let folder = schedule.kernel_folder();
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
@@ -577,6 +594,7 @@ impl GpuEngine {
                 download_ms,
                 host_ms: ms(host_start),
                 ray_counting: options.count_rays,
+                numerics: options.numerics,
                 rays,
             },
         ))

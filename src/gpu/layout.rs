@@ -140,6 +140,17 @@ pub enum RayKind {
 /// Specialization constant `COUNT_RAYS` (bool): false turns the ray counters off, for
 /// timing runs.
 pub const SPEC_COUNT_RAYS: u32 = 0;
+/// Specialization constants `INTERSECT_ROBUST` and `OFFSET_ROBUST` (bool): the robust
+/// methods, or the thesis's own when false (`scene::Numerics`).
+pub const SPEC_INTERSECT_ROBUST: u32 = 1;
+pub const SPEC_OFFSET_ROBUST: u32 = 2;
+
+/// Every specialization constant the kernels share, by GLSL name.
+pub const SPEC_CONSTANTS: [(&str, u32); 3] = [
+    ("COUNT_RAYS", SPEC_COUNT_RAYS),
+    ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
+    ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
+];
 
 /// What a binding's block holds, as the host sees it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -112,7 +112,9 @@ impl GpuScene {
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 impl PreparedScene {
-    /// Uploads `scene` through staging buffers in one submission on `recorder`.
+    /// Uploads `scene` through staging buffers in one submission on `recorder`, rebased on
+    /// its camera in f64 first: the kernels see coordinates relative to the eye, as small
+    /// as the scene around it, wherever the scene sits.
     pub(super) fn upload(
         ctx: &Context,
         context_id: u64,
@@ -120,6 +122,7 @@ impl PreparedScene {
         scene: &Scene,
     ) -> Result<PreparedScene> {
         let start = Instant::now();
+        let scene = &scene.camera_relative();
         let gpu = GpuScene::new(scene);
         let mut bytes = 0;
         let mut upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {

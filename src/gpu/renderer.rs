@@ -47,6 +47,12 @@ impl GpuRenderer {
         self
     }
 
+    /// Renders with the numerical methods `numerics` (default: robust).
+    pub fn with_numerics(mut self, numerics: crate::scene::Numerics) -> Self {
+        self.options.numerics = numerics;
+        self
+    }
+
     pub fn schedule(&self) -> &dyn Schedule {
         self.schedule.as_ref()
     }

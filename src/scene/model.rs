@@ -148,6 +148,29 @@ impl Scene {
         }
     }
 
+    /// The same scene moved by `by`: camera, lights and objects. Renderers rebase every
+    /// scene on its camera this way, in f64, before anything else, so that a scene far from
+    /// the origin is traced with the small coordinates it has around the eye.
+    pub fn translated(&self, by: DVec3) -> Scene {
+        let mut moved = self.clone();
+        moved.camera.position += by;
+        for l in &mut moved.lights {
+            l.position += by;
+        }
+        for s in &mut moved.spheres {
+            s.center += by;
+        }
+        for t in &mut moved.triangles {
+            t.vertices = t.vertices.map(|v| v + by);
+        }
+        moved
+    }
+
+    /// The scene with the camera at the origin (see [`Scene::translated`]).
+    pub fn camera_relative(&self) -> Scene {
+        self.translated(-self.camera.position)
+    }
+
     /// Axis-aligned bounds of all objects, or `None` for a scene without objects.
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let sphere_boxes = self.spheres.iter().map(|s| {

@@ -90,3 +90,203 @@ impl PlaneTriangle {
         inside.then_some(t)
     }
 }
+
+/// The two roots of the sphere's quadratic by the stable method of Haines et al. (Ray
+/// Tracing Gems, ch. 7), near first: the discriminant from the perpendicular distance, the
+/// larger root without cancellation, the smaller one from Vieta. `None` when the line
+/// misses. `direction` is of unit length.
+pub fn sphere_roots(ray: &Ray, center: DVec3, radius: f64) -> Option<(f64, f64)> {
+    let f = ray.origin - center;
+    let b = -f.dot(ray.direction);
+    let perpendicular = f + b * ray.direction;
+    let discriminant = radius * radius - perpendicular.length_squared();
+    if !(discriminant >= 0.0) {
+        return None;
+    }
+    let q = b + b.signum() * discriminant.sqrt();
+    let c = f.length_squared() - radius * radius;
+    if q == 0.0 {
+        // Origin at the centre of a zero-radius sphere: touching it at t = 0 is no hit.
+        return None;
+    }
+    let (t0, t1) = (c / q, q);
+    Some(if t0 <= t1 { (t0, t1) } else { (t1, t0) })
+}
+
+/// The robust sphere test: nearest `t > 0` (the far root when the origin is inside).
+pub fn sphere_nearest_robust(ray: &Ray, center: DVec3, radius: f64) -> Option<f64> {
+    let (near, far) = sphere_roots(ray, center, radius)?;
+    if near > 0.0 {
+        Some(near)
+    } else {
+        (far > 0.0).then_some(far)
+    }
+}
+
+/// Crossings of the segment `(0, reach)` with the sphere, by the robust roots.
+pub fn sphere_crossings_robust(ray: &Ray, center: DVec3, radius: f64, reach: f64) -> u32 {
+    sphere_roots(ray, center, radius).map_or(0, |(near, far)| {
+        u32::from(near > 0.0 && near < reach) + u32::from(far > 0.0 && far < reach)
+    })
+}
+
+/// The hit point on the sphere along `ray` at `t`, moved onto the surface: rounding in
+/// `origin + t direction` grows with `t`, the reprojection leaves only that of the
+/// centre and radius.
+pub fn sphere_point(ray: &Ray, t: f64, center: DVec3, radius: f64) -> DVec3 {
+    let from_center = ray.at(t) - center;
+    let length = from_center.length();
+    if length > 0.0 {
+        center + from_center * (radius / length)
+    } else {
+        ray.at(t)
+    }
+}
+
+/// The watertight ray-triangle test of Woop, Benthin and Wald (JCGT 2013): the triangle is
+/// sheared into the ray's frame so that the three edge functions of neighbouring triangles
+/// are computed from the same numbers and never leave a crack; edges and vertices count as
+/// inside. Returns `t > 0` and the barycentric weights of the three vertices, `None` for a
+/// miss, a ray in the triangle's plane, or a degenerate triangle.
+pub fn triangle_watertight(ray: &Ray, vertices: &[DVec3; 3]) -> Option<(f64, [f64; 3])> {
+    let d = ray.direction;
+    let abs = d.abs();
+    // The dimension where the direction is largest becomes z.
+    let kz = if abs.x >= abs.y && abs.x >= abs.z {
+        0
+    } else if abs.y >= abs.z {
+        1
+    } else {
+        2
+    };
+    let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+    // Keep the winding when z is flipped.
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let sx = d[kx] / d[kz];
+    let sy = d[ky] / d[kz];
+    let sz = 1.0 / d[kz];
+    let [a, b, c] = vertices.map(|v| v - ray.origin);
+    let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
+    let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
+    let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+    let t = t_scaled / det;
+    if !(t > 0.0) || !t.is_finite() {
+        return None;
+    }
+    Some((t, [u / det, v / det, w / det]))
+}
+
+/// The hit point rebuilt from barycentric weights: it lies on the triangle to the rounding
+/// of its vertices, however far along the ray.
+pub fn triangle_point(vertices: &[DVec3; 3], weights: [f64; 3]) -> DVec3 {
+    weights[0] * vertices[0] + weights[1] * vertices[1] + weights[2] * vertices[2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ray(origin: DVec3, direction: DVec3) -> Ray {
+        Ray {
+            origin,
+            direction: direction.normalize(),
+        }
+    }
+
+    #[test]
+    fn the_stable_roots_are_the_sphere_distances() {
+        // From 10 units away, head on: t = 9 and 11.
+        let r = ray(DVec3::new(0.0, 0.0, 10.0), -DVec3::Z);
+        assert_eq!(sphere_roots(&r, DVec3::ZERO, 1.0), Some((9.0, 11.0)));
+        // Far away, where the thesis's D^2 loses the radius in float32 but not here.
+        let far = ray(DVec3::new(0.0, 0.5, 1e5), -DVec3::Z);
+        let (near, _) = sphere_roots(&far, DVec3::ZERO, 1.0).unwrap();
+        let want = 1e5 - 0.75f64.sqrt();
+        assert!(
+            (near - want).abs() <= 4.0 * f64::EPSILON * want,
+            "{near} {want}"
+        );
+        // From inside: the far root.
+        let inside = ray(DVec3::ZERO, DVec3::X);
+        assert_eq!(sphere_nearest_robust(&inside, DVec3::ZERO, 2.0), Some(2.0));
+        // Past it: nothing.
+        let past = ray(DVec3::new(0.0, 0.0, -10.0), -DVec3::Z);
+        assert_eq!(sphere_nearest_robust(&past, DVec3::ZERO, 1.0), None);
+    }
+
+    #[test]
+    fn the_reprojected_point_is_on_the_sphere() {
+        let center = DVec3::new(1e5, -3e4, 2e5);
+        let r = ray(DVec3::ZERO, center - DVec3::new(0.0, 0.3, 0.0));
+        let t = sphere_nearest_robust(&r, center, 1.0).unwrap();
+        let p = sphere_point(&r, t, center, 1.0);
+        assert!(((p - center).length() - 1.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn the_watertight_test_has_no_crack_at_a_shared_edge() {
+        // Two triangles sharing the diagonal of a unit square; rays along the diagonal
+        // hit at least one of them, never neither.
+        let square = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ];
+        let first = [square[0], square[1], square[2]];
+        let second = [square[0], square[2], square[3]];
+        for i in 0..=1000 {
+            let s = f64::from(i) / 1000.0;
+            let r = ray(DVec3::new(s, s, 10.0), DVec3::new(0.0, 0.0, -1.0));
+            let hits = [first, second]
+                .iter()
+                .filter(|t| triangle_watertight(&r, t).is_some())
+                .count();
+            assert!(hits >= 1, "the diagonal at {s} fell through");
+            // The Oblikovati quad ray of numerics.md, on a split quad's diagonal.
+        }
+        let o = ray(
+            DVec3::new(0.0, 0.0, 10.0),
+            DVec3::new(0.30458447, 0.30458447, -0.9024725),
+        );
+        let quad = [
+            DVec3::new(-10.0, -10.0, 0.0),
+            DVec3::new(10.0, -10.0, 0.0),
+            DVec3::new(10.0, 10.0, 0.0),
+            DVec3::new(-10.0, 10.0, 0.0),
+        ];
+        let hit = [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+            .iter()
+            .find_map(|t| triangle_watertight(&o, t).map(|(t_, w)| (t_, triangle_point(t, w))))
+            .expect("the split quad's diagonal is hit");
+        assert!(
+            (hit.1 - DVec3::new(3.375, 3.375, 0.0)).length() < 1e-6,
+            "{hit:?}"
+        );
+    }
+
+    #[test]
+    fn rays_in_the_plane_and_degenerate_triangles_are_misses_without_nan() {
+        let t = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let in_plane = ray(DVec3::new(-1.0, 0.2, 0.0), DVec3::X);
+        assert_eq!(triangle_watertight(&in_plane, &t), None);
+        let degenerate = [DVec3::ZERO, DVec3::X, 2.0 * DVec3::X];
+        let down = ray(DVec3::new(0.5, 0.0, 1.0), -DVec3::Z);
+        assert_eq!(triangle_watertight(&down, &degenerate), None);
+        let point = [DVec3::ONE; 3];
+        assert_eq!(triangle_watertight(&down, &point), None);
+    }
+}

@@ -11,12 +11,18 @@ use rayon::prelude::*;
 
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
+use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
-use intersect::{sphere_crossings, sphere_nearest, PlaneTriangle};
-use optics::{offset, reflect, refract, Ray};
+use intersect::{
+    sphere_crossings, sphere_crossings_robust, sphere_nearest, sphere_nearest_robust, sphere_point,
+    triangle_point, triangle_watertight, PlaneTriangle,
+};
+use optics::{offset, offset_robust, reflect, refract, refract_robust, Ray};
 
 /// Share of an object's colour that it shows without any light (docs/shading.md).
 pub const AMBIENT: f64 = 0.1;
+/// The share of its length by which a robust shadow ray stops short of its light.
+pub const SHADOW_EPSILON: f64 = 1e-4;
 /// Colour of a ray that hits nothing.
 pub const BACKGROUND: DVec3 = DVec3::ZERO;
 
@@ -45,9 +51,12 @@ impl RayCounts {
     }
 }
 
-/// The CPU reference as a [`Renderer`]: f64, on every core (rayon).
+/// The CPU reference as a [`Renderer`]: f64, on every core (rayon), with the numerical
+/// methods it is given (robust by default).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct CpuReference;
+pub struct CpuReference {
+    pub numerics: Numerics,
+}
 
 impl Renderer for CpuReference {
     fn describe(&self) -> String {
@@ -59,7 +68,7 @@ impl Renderer for CpuReference {
 
     fn render(&mut self, scene: &Scene, settings: &RenderSettings) -> crate::Result<Rendered> {
         settings.check()?;
-        let (image, rays) = render_counted(scene, settings);
+        let (image, rays) = render_with(scene, settings, self.numerics, &|| {});
         Ok(Rendered { image, rays })
     }
 }
@@ -108,24 +117,28 @@ pub fn estimate(scene: &Scene, settings: &RenderSettings) -> Estimate {
     }
 }
 
-/// Renders `scene` at `settings` on the CPU.
+/// Renders `scene` at `settings` on the CPU, with the robust methods.
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
     render_counted(scene, settings).0
 }
 
-/// Renders `scene` and counts the rays traced.
+/// Renders `scene` and counts the rays traced, with the robust methods.
 pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayCounts) {
-    render_with_progress(scene, settings, &|| {})
+    render_with(scene, settings, Numerics::default(), &|| {})
 }
 
-/// As [`render_counted`], calling `row_done` (from any thread) as each row is finished.
-pub fn render_with_progress(
+/// Renders `scene` with the methods `numerics`, calling `row_done` (from any thread) as
+/// each row is finished. The scene is rebased on its camera first (in f64), so that the
+/// picture does not depend on where the scene sits.
+pub fn render_with(
     scene: &Scene,
     settings: &RenderSettings,
+    numerics: Numerics,
     row_done: &(dyn Fn() + Sync),
 ) -> (Image, RayCounts) {
-    let tracer = Tracer::new(scene, settings.depth);
-    let view = scene.view(settings);
+    let rebased = scene.camera_relative();
+    let tracer = Tracer::new(&rebased, settings.depth, numerics);
+    let view = rebased.view(settings);
     let mut image = Image::new(settings.width, settings.height);
     let counts = image
         .pixels
@@ -163,10 +176,11 @@ pub struct Tracer<'a> {
     scene: &'a Scene,
     triangles: Vec<(PlaneTriangle, usize)>,
     depth: u32,
+    numerics: Numerics,
 }
 
 impl<'a> Tracer<'a> {
-    pub fn new(scene: &'a Scene, depth: u32) -> Self {
+    pub fn new(scene: &'a Scene, depth: u32, numerics: Numerics) -> Self {
         let triangles = scene
             .triangles
             .iter()
@@ -177,6 +191,7 @@ impl<'a> Tracer<'a> {
             scene,
             triangles,
             depth,
+            numerics,
         }
     }
 
@@ -196,10 +211,9 @@ impl<'a> Tracer<'a> {
         let (diffuse, specular) = self.direct_light(&hit, facing, ray.direction, counts);
         let mut color = m.local_weight() * (AMBIENT * hit.color + diffuse) + specular;
         if level < self.depth {
-            let step = offset(hit.point);
             if m.reflected_weight() > 0.0 {
                 let reflected = Ray {
-                    origin: hit.point + step * facing,
+                    origin: self.leave(hit.point, facing),
                     direction: reflect(ray.direction, facing).normalize(),
                 };
                 counts.reflected += 1;
@@ -214,13 +228,17 @@ impl<'a> Tracer<'a> {
                 };
                 // Total internal reflection sends the transmitted share along the mirror
                 // direction, from the side the ray came from.
-                let continued = match refract(ray.direction, facing, eta) {
+                let refracted = match self.numerics.intersect {
+                    IntersectMethod::Thesis => refract(ray.direction, facing, eta),
+                    IntersectMethod::Robust => refract_robust(ray.direction, facing, eta),
+                };
+                let continued = match refracted {
                     Some(direction) => Ray {
-                        origin: hit.point - step * facing,
+                        origin: self.leave(hit.point, -facing),
                         direction: direction.normalize(),
                     },
                     None => Ray {
-                        origin: hit.point + step * facing,
+                        origin: self.leave(hit.point, facing),
                         direction: reflect(ray.direction, facing).normalize(),
                     },
                 };
@@ -242,7 +260,7 @@ impl<'a> Tracer<'a> {
     ) -> (DVec3, DVec3) {
         let m = hit.material;
         let mirrored = reflect(incoming, facing);
-        let origin = hit.point + offset(hit.point) * facing;
+        let origin = self.leave(hit.point, facing);
         let mut diffuse = DVec3::ZERO;
         let mut specular = DVec3::ZERO;
         for light in &self.scene.lights {
@@ -261,7 +279,7 @@ impl<'a> Tracer<'a> {
                 direction: l,
             };
             counts.shadow += 1;
-            let reach = (light.position - origin).length() - offset(light.position);
+            let reach = self.shadow_reach(origin, light.position);
             let kept = self.transmission(&shadow, reach);
             if kept == 0.0 {
                 continue;
@@ -276,13 +294,36 @@ impl<'a> Tracer<'a> {
         (diffuse, specular)
     }
 
+    /// Where a ray that leaves the surface at `p` towards the side `n` points to starts.
+    fn leave(&self, p: DVec3, n: DVec3) -> DVec3 {
+        match self.numerics.offset {
+            OffsetMethod::Thesis => p + offset(p) * n,
+            OffsetMethod::Robust => offset_robust(p, n),
+        }
+    }
+
+    /// How far a shadow ray from `origin` goes towards the light at `light`: short of it
+    /// by the thesis's offset there, or by a relative 1e-4 of the distance.
+    fn shadow_reach(&self, origin: DVec3, light: DVec3) -> f64 {
+        let distance = (light - origin).length();
+        match self.numerics.offset {
+            OffsetMethod::Thesis => distance - offset(light),
+            OffsetMethod::Robust => distance * (1.0 - SHADOW_EPSILON),
+        }
+    }
+
     /// Share of light that travels along `ray` for `reach` units: each surface crossed
     /// keeps the refracted weight of its material, so opaque surfaces stop it.
     fn transmission(&self, ray: &Ray, reach: f64) -> f64 {
         let materials = &self.scene.materials;
         let mut kept = 1.0;
+        let robust = self.numerics.intersect == IntersectMethod::Robust;
         for s in &self.scene.spheres {
-            let crossings = sphere_crossings(ray, s.center, s.radius, reach);
+            let crossings = if robust {
+                sphere_crossings_robust(ray, s.center, s.radius, reach)
+            } else {
+                sphere_crossings(ray, s.center, s.radius, reach)
+            };
             if crossings > 0 {
                 kept *= materials[s.material]
                     .refracted_weight()
@@ -293,7 +334,12 @@ impl<'a> Tracer<'a> {
             }
         }
         for (plane, index) in &self.triangles {
-            if plane.intersect(ray).is_some_and(|t| t < reach) {
+            let t = if robust {
+                triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
+            } else {
+                plane.intersect(ray)
+            };
+            if t.is_some_and(|t| t < reach) {
                 let material = self.scene.triangles[*index].material;
                 kept *= materials[material].refracted_weight();
                 if kept == 0.0 {
@@ -308,25 +354,41 @@ impl<'a> Tracer<'a> {
     /// (spheres before triangles, each in file order).
     fn nearest(&self, ray: &Ray) -> Option<Hit> {
         let scene = self.scene;
+        let robust = self.numerics.intersect == IntersectMethod::Robust;
         let mut best: Option<(f64, usize, bool)> = None;
         for (i, s) in scene.spheres.iter().enumerate() {
-            if let Some(t) = sphere_nearest(ray, s.center, s.radius) {
+            let t = if robust {
+                sphere_nearest_robust(ray, s.center, s.radius)
+            } else {
+                sphere_nearest(ray, s.center, s.radius)
+            };
+            if let Some(t) = t {
                 if best.is_none_or(|(bt, _, _)| t < bt) {
                     best = Some((t, i, true));
                 }
             }
         }
         for (slot, (plane, _)) in self.triangles.iter().enumerate() {
-            if let Some(t) = plane.intersect(ray) {
+            let t = if robust {
+                triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
+            } else {
+                plane.intersect(ray)
+            };
+            if let Some(t) = t {
                 if best.is_none_or(|(bt, _, _)| t < bt) {
                     best = Some((t, slot, false));
                 }
             }
         }
         let (t, index, is_sphere) = best?;
-        let point = ray.at(t);
         Some(if is_sphere {
             let s = &scene.spheres[index];
+            // The robust point lies on the sphere; the thesis's is where the ray says.
+            let point = if robust {
+                sphere_point(ray, t, s.center, s.radius)
+            } else {
+                ray.at(t)
+            };
             Hit {
                 point,
                 normal: (point - s.center).normalize(),
@@ -336,6 +398,10 @@ impl<'a> Tracer<'a> {
         } else {
             let (plane, original) = &self.triangles[index];
             let tri = &scene.triangles[*original];
+            let point = match triangle_watertight(ray, &plane.vertices) {
+                Some((_, weights)) if robust => triangle_point(&plane.vertices, weights),
+                _ => ray.at(t),
+            };
             Hit {
                 point,
                 normal: plane.normal,

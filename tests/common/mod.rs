@@ -74,18 +74,21 @@ pub const MAX_OUTLIERS: f64 = 0.0005;
 
 /// Cases known to exceed [`MAX_OUTLIERS`], with the fraction measured on lavapipe and the
 /// reason (wgpu keeps its per-driver expectations the same way): the bound still catches
-/// any change beyond what was measured. Issue 11 (robust numerics) is to empty this list.
+/// any change beyond what was measured. The robust methods (issue 11) shrank both; the
+/// rest is open there.
 pub const KNOWN_OUTLIERS: [(&str, f64, &str); 2] = [
     (
         "test",
-        0.0045,
-        "measured 0.42% (test.txt, 160x140, depth 6): glass and mirror spheres on a mirror \
-         ground, where float32 paths deep in the tree take other turns than float64",
+        0.003,
+        "measured 0.24% with the robust methods, 0.42% with the thesis's (test.txt, \
+         160x140, depth 6): glass and mirror spheres on a mirror ground, where float32 paths \
+         deep in the tree take other turns than float64",
     ),
     (
         "test-depth8",
-        0.0035,
-        "measured 0.32% (test.txt, 96x84, depth 8): as `test`, deeper",
+        0.003,
+        "measured 0.27% with the robust methods, 0.32% with the thesis's (test.txt, 96x84, \
+         depth 8): as `test`, deeper",
     ),
 ];
 

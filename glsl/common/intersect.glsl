@@ -58,6 +58,24 @@ float triangle_hit(vec3 origin, vec3 direction, Triangle tri) {
 
 // The sphere's two roots by the stable quadratic (Haines et al., Ray Tracing Gems ch. 7),
 // near first; false when the line misses. `direction` is of unit length.
+// |f|^2 - r^2 without the cancellation of two large squares: each square split into its
+// rounded value and its exact rounding error (fma), the large parts summed and differenced
+// first. For an eye 1 unit above a sphere of radius 1e5 this is the difference between
+// t off by 0.2% and t to float32 accuracy (hard case 2). `precise` keeps the compiler from
+// folding fma(a, a, -a*a) to zero.
+float squares_minus(vec3 f, float r) {
+    precise vec3 squares = f * f;
+    precise vec3 errors = fma(f, f, -squares);
+    precise float rr = r * r;
+    precise float err_r = fma(r, r, -rr);
+    // The largest square first: the sum of the other two and the difference with r^2
+    // lose least.
+    precise float largest = max(squares.x, max(squares.y, squares.z));
+    precise float rest = squares.x + squares.y + squares.z - largest;
+    precise float head = (largest - rr) + rest;
+    return head + ((errors.x + errors.y + errors.z) - err_r);
+}
+
 bool sphere_roots(vec3 origin, vec3 direction, vec4 center_radius, out float near, out float far) {
     vec3 f = origin - center_radius.xyz;
     float b = -dot(f, direction);
@@ -67,7 +85,7 @@ bool sphere_roots(vec3 origin, vec3 direction, vec4 center_radius, out float nea
     if (!(discriminant >= 0.0)) return false;
     float q = b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(discriminant);
     if (q == 0.0) return false;
-    float c = dot(f, f) - r2;
+    float c = squares_minus(f, center_radius.w);
     float t0 = c / q;
     near = min(t0, q);
     far = max(t0, q);
@@ -87,12 +105,16 @@ int sphere_crossings_robust(vec3 origin, vec3 direction, vec4 center_radius, flo
     return int(near > 0.0 && near < reach) + int(far > 0.0 && far < reach);
 }
 
-// The hit point moved onto the sphere: only the centre's and radius's rounding remain.
+// The robust hit point. Past the sphere's own size (t > r) the point along the ray carries
+// the rounding of a long t, and moving it onto the sphere leaves only the centre's and the
+// radius's; closer than that (a huge sphere under the eye), the centre is far and the
+// point along the ray is the better one. The CPU reference chooses the same way.
 vec3 sphere_point(vec3 origin, vec3 direction, float t, vec4 center_radius) {
-    vec3 from_center = origin + t * direction - center_radius.xyz;
+    vec3 along = origin + t * direction;
+    if (t <= center_radius.w) return along;
+    vec3 from_center = along - center_radius.xyz;
     float len = length(from_center);
-    return len > 0.0 ? center_radius.xyz + from_center * (center_radius.w / len)
-                     : origin + t * direction;
+    return len > 0.0 ? center_radius.xyz + from_center * (center_radius.w / len) : along;
 }
 
 // The watertight test (Woop, Benthin, Wald 2013); edges and vertices count as inside. The
@@ -133,6 +155,15 @@ float triangle_watertight(vec3 origin, vec3 direction, Triangle tri, out vec3 we
     if (!(t > 0.0) || isinf(t)) return -1.0;
     weights = vec3(u, v, w) / det;
     return t;
+}
+
+// Robust only: for the sphere a ray leaves, the hit geometry allows: none when it leaves
+// outwards, the far side when inwards.
+float sphere_left_again(vec3 origin, vec3 direction, vec4 center_radius) {
+    float near, far;
+    bool outward = dot(direction, origin - center_radius.xyz) >= 0.0;
+    if (outward || !sphere_roots(origin, direction, center_radius, near, far)) return -1.0;
+    return far > 0.0 ? far : -1.0;
 }
 
 float sphere_nearest_any(vec3 origin, vec3 direction, vec4 center_radius) {

@@ -46,7 +46,8 @@ struct Node {
     vec4 origin_weight;   // ray origin (the hit point once found), weight relative to parent
     vec4 direction_t;     // unit direction, distance to the hit
     vec3 normal;          // unit geometric normal at the hit
-    int object;           // index of the object hit: spheres, then triangles; -1 none
+    int object;           // index of the object hit (spheres, then triangles; -1 none);
+                          // before the hit is found, the object the ray leaves
 };
 
 layout(std140, set = 0, binding = 0) uniform FrameParams {
@@ -110,8 +111,11 @@ Node empty_node() {
     return Node(vec4(0.0), vec4(0.0), vec3(0.0), NO_OBJECT);
 }
 
-Node ray_node(vec3 origin, vec3 direction, float weight) {
-    return Node(vec4(origin, weight), vec4(direction, 0.0), vec3(0.0), NO_OBJECT);
+// A ray that leaves the surface of `leaving` (NO_OBJECT for none): until
+// find_intersection replaces it with the object hit, `object` names the object left, which
+// the robust methods never find again where geometry says it cannot be.
+Node ray_node(vec3 origin, vec3 direction, float weight, int leaving) {
+    return Node(vec4(origin, weight), vec4(direction, 0.0), vec3(0.0), leaving);
 }
 
 #endif

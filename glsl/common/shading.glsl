@@ -54,10 +54,18 @@ Surface surface_of(int object) {
 
 // Share of light that travels `reach` along the ray: every surface crossed keeps its
 // material's refracted weight.
-float transmission(vec3 origin, vec3 direction, float reach) {
+// `leaving`: the object the shadow ray starts on; with the robust methods it is crossed
+// only where geometry allows (once, for a ray leaving a sphere inwards).
+float transmission(vec3 origin, vec3 direction, float reach, int leaving) {
     float kept = 1.0;
     for (uint s = 0u; s < frame.size.z; ++s) {
-        int crossings = sphere_crossings_any(origin, direction, spheres[s].center_radius, reach);
+        int crossings;
+        if (INTERSECT_ROBUST && int(s) == leaving) {
+            float t = sphere_left_again(origin, direction, spheres[s].center_radius);
+            crossings = int(t > 0.0 && t < reach);
+        } else {
+            crossings = sphere_crossings_any(origin, direction, spheres[s].center_radius, reach);
+        }
         if (crossings > 0) {
             float wt = materials[spheres[s].material].weights.z;
             kept *= crossings == 2 ? wt * wt : wt;
@@ -65,6 +73,7 @@ float transmission(vec3 origin, vec3 direction, float reach) {
         }
     }
     for (uint k = 0u; k < frame.size.w; ++k) {
+        if (INTERSECT_ROBUST && int(frame.size.z + k) == leaving) continue;
         float t = triangle_any(origin, direction, triangles[k]);
         if (t > 0.0 && t < reach) {
             kept *= materials[triangles[k].material].weights.z;
@@ -76,7 +85,8 @@ float transmission(vec3 origin, vec3 direction, float reach) {
 
 // wl (ambient + diffuse) + specular at point p, facing normal f, for a ray along `incoming`.
 // Counts the shadow rays it traces in `shadow_rays`.
-vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface, inout uint shadow_rays) {
+vec3 local_color(vec3 p, vec3 f, vec3 incoming, int object, inout uint shadow_rays) {
+    Surface surface = surface_of(object);
     Material m = materials[surface.material];
     vec3 mirrored = reflect(incoming, f);
     vec3 origin = leave(p, f);
@@ -91,7 +101,7 @@ vec3 local_color(vec3 p, vec3 f, vec3 incoming, Surface surface, inout uint shad
         if (cosine <= 0.0) continue;
         shadow_rays += 1u;
         float reach = shadow_reach(origin, lights[j].position.xyz);
-        float kept = transmission(origin, l, reach);
+        float kept = transmission(origin, l, reach, object);
         if (kept == 0.0) continue;
         vec3 light_color = lights[j].color.rgb;
         diffuse += kept * cosine * surface.color * light_color;

@@ -27,7 +27,7 @@ void main() {
         // New directions are renormalised, so float32 rounding cannot build up along a path.
         vec3 mirrored = normalize(reflect(direction, facing));
         if (m.weights.y > 0.0) {
-            reflected = ray_node(leave(p, facing), mirrored, m.weights.y);
+            reflected = ray_node(leave(p, facing), mirrored, m.weights.y, object);
         }
         if (m.weights.z > 0.0) {
             float eta = entering ? 1.0 / m.optics.y : m.optics.y;
@@ -41,10 +41,10 @@ void main() {
                 : 1.0 - eta * eta * (1.0 - cos_i * cos_i);
             bool total = INTERSECT_ROBUST ? !(k > 0.0) : k < 0.0;
             refracted = total
-                ? ray_node(leave(p, facing), mirrored, m.weights.z)
+                ? ray_node(leave(p, facing), mirrored, m.weights.z, object)
                 : ray_node(leave(p, -facing),
                            normalize(eta * direction + facing * (eta * cos_i - sqrt(max(k, 0.0)))),
-                           m.weights.z);
+                           m.weights.z, object);
         }
     }
     nodes[node_index(step.slot + 1u, i)] = reflected;

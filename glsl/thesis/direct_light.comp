@@ -23,7 +23,7 @@ void main() {
         vec3 normal = n.normal;
         vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
         uint shadow_rays = 0u;
-        local = local_color(p, facing, direction, surface_of(object), shadow_rays);
+        local = local_color(p, facing, direction, object, shadow_rays);
         count_rays(RAY_SHADOW, shadow_rays);
     } else if (weight == 0.0) {
         local = vec3(0.0);

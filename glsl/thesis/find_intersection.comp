@@ -15,6 +15,8 @@ void main() {
     if (i >= step.tile_pixels) return;
     uint k = node_index(step.slot, i);
     Node n = nodes[k];
+    // Before the search, the node's object is the one the ray leaves.
+    int leaving = n.object;
     int object = NO_OBJECT;
     float best = FAR;
     vec3 normal = vec3(0.0);
@@ -24,13 +26,17 @@ void main() {
         vec3 direction = n.direction_t.xyz;
         // On equal t the first object wins: spheres, then triangles, in file order.
         for (uint s = 0u; s < frame.size.z; ++s) {
-            float t = sphere_nearest_any(origin, direction, spheres[s].center_radius);
+            float t = INTERSECT_ROBUST && int(s) == leaving
+                ? sphere_left_again(origin, direction, spheres[s].center_radius)
+                : sphere_nearest_any(origin, direction, spheres[s].center_radius);
             if (t > 0.0 && t < best) {
                 best = t;
                 object = int(s);
             }
         }
         for (uint j = 0u; j < frame.size.w; ++j) {
+            // A ray never meets the plane it leaves again.
+            if (INTERSECT_ROBUST && int(frame.size.z + j) == leaving) continue;
             float t = triangle_any(origin, direction, triangles[j]);
             if (t > 0.0 && t < best) {
                 best = t;

@@ -14,5 +14,5 @@ void main() {
     float dx = float(pixel % width) - float(width) / 2.0 + 0.5;
     float dy = float(height) / 2.0 - float(pixel / width) - 0.5;
     vec3 direction = normalize(frame.forward.xyz + frame.right.xyz * dx + frame.up.xyz * dy);
-    nodes[node_index(0u, i)] = ray_node(frame.origin.xyz, direction, 1.0);
+    nodes[node_index(0u, i)] = ray_node(frame.origin.xyz, direction, 1.0, NO_OBJECT);
 }

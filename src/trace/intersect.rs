@@ -130,16 +130,22 @@ pub fn sphere_crossings_robust(ray: &Ray, center: DVec3, radius: f64, reach: f64
     })
 }
 
-/// The hit point on the sphere along `ray` at `t`, moved onto the surface: rounding in
-/// `origin + t direction` grows with `t`, the reprojection leaves only that of the
-/// centre and radius.
+/// The robust hit point on the sphere along `ray` at `t`. Past the sphere's own size
+/// (`t > r`) the rounding of `origin + t direction` grows with `t`, and moving the point
+/// onto the surface leaves only that of the centre and radius; closer than that (a huge
+/// sphere under the eye) the centre is far away and the point along the ray is the better
+/// one. The GPU chooses the same way.
 pub fn sphere_point(ray: &Ray, t: f64, center: DVec3, radius: f64) -> DVec3 {
-    let from_center = ray.at(t) - center;
+    let along = ray.at(t);
+    if t <= radius {
+        return along;
+    }
+    let from_center = along - center;
     let length = from_center.length();
     if length > 0.0 {
         center + from_center * (radius / length)
     } else {
-        ray.at(t)
+        along
     }
 }
 

@@ -3,7 +3,7 @@
 //! tested against. Parallel over rows with rayon; each pixel depends only on the scene, so
 //! the output is the same bytes on every run and any thread count.
 
-mod intersect;
+pub mod intersect;
 pub mod optics;
 
 use glam::DVec3;
@@ -15,12 +15,18 @@ use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{
     sphere_crossings, sphere_crossings_robust, sphere_nearest, sphere_nearest_robust, sphere_point,
-    triangle_point, triangle_watertight, PlaneTriangle,
+    sphere_roots, triangle_point, triangle_watertight, PlaneTriangle,
 };
 use optics::{offset, offset_robust, reflect, refract, refract_robust, Ray};
 
 /// Share of an object's colour that it shows without any light (docs/shading.md).
 pub const AMBIENT: f64 = 0.1;
+/// Whether `ray`, starting on the surface of the sphere centred at `center`, leaves it
+/// outwards.
+fn leaves_outward(ray: &Ray, center: DVec3) -> bool {
+    ray.direction.dot(ray.origin - center) >= 0.0
+}
+
 /// The share of its length by which a robust shadow ray stops short of its light.
 pub const SHADOW_EPSILON: f64 = 1e-4;
 /// Colour of a ray that hits nothing.
@@ -162,8 +168,16 @@ pub fn render_with(
     (image, counts)
 }
 
+/// An object of the scene: a sphere by index, or a triangle by its slot in the tracer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Object {
+    Sphere(usize),
+    Triangle(usize),
+}
+
 /// A surface point found by a ray.
 struct Hit {
+    object: Object,
     point: DVec3,
     /// Unit geometric normal: outward for spheres, by vertex winding for triangles.
     normal: DVec3,
@@ -198,7 +212,18 @@ impl<'a> Tracer<'a> {
     /// The colour seen along `ray`, which is at tree level `level` (0 = primary); the
     /// shadow, reflected and refracted rays it spawns are added to `counts`.
     pub fn trace(&self, ray: &Ray, level: u32, counts: &mut RayCounts) -> DVec3 {
-        let Some(hit) = self.nearest(ray) else {
+        self.trace_from(ray, None, level, counts)
+    }
+
+    /// As [`Tracer::trace`], for a ray that leaves the surface of `leaving`.
+    fn trace_from(
+        &self,
+        ray: &Ray,
+        leaving: Option<Object>,
+        level: u32,
+        counts: &mut RayCounts,
+    ) -> DVec3 {
+        let Some(hit) = self.nearest(ray, leaving) else {
             return BACKGROUND;
         };
         let m = hit.material;
@@ -217,7 +242,8 @@ impl<'a> Tracer<'a> {
                     direction: reflect(ray.direction, facing).normalize(),
                 };
                 counts.reflected += 1;
-                color += m.reflected_weight() * self.trace(&reflected, level + 1, counts);
+                color += m.reflected_weight()
+                    * self.trace_from(&reflected, Some(hit.object), level + 1, counts);
             }
             if m.refracted_weight() > 0.0 {
                 let entering = ray.direction.dot(hit.normal) < 0.0;
@@ -243,7 +269,8 @@ impl<'a> Tracer<'a> {
                     },
                 };
                 counts.refracted += 1;
-                color += m.refracted_weight() * self.trace(&continued, level + 1, counts);
+                color += m.refracted_weight()
+                    * self.trace_from(&continued, Some(hit.object), level + 1, counts);
             }
         }
         color
@@ -280,7 +307,7 @@ impl<'a> Tracer<'a> {
             };
             counts.shadow += 1;
             let reach = self.shadow_reach(origin, light.position);
-            let kept = self.transmission(&shadow, reach);
+            let kept = self.transmission(&shadow, reach, Some(hit.object));
             if kept == 0.0 {
                 continue;
             }
@@ -314,12 +341,21 @@ impl<'a> Tracer<'a> {
 
     /// Share of light that travels along `ray` for `reach` units: each surface crossed
     /// keeps the refracted weight of its material, so opaque surfaces stop it.
-    fn transmission(&self, ray: &Ray, reach: f64) -> f64 {
+    fn transmission(&self, ray: &Ray, reach: f64, leaving: Option<Object>) -> f64 {
         let materials = &self.scene.materials;
         let mut kept = 1.0;
         let robust = self.numerics.intersect == IntersectMethod::Robust;
-        for s in &self.scene.spheres {
-            let crossings = if robust {
+        for (i, s) in self.scene.spheres.iter().enumerate() {
+            let crossings = if robust && leaving == Some(Object::Sphere(i)) {
+                // Leaving a sphere outwards crosses it no more; inwards, once, at the far
+                // side (convexity, not arithmetic, decides).
+                match sphere_roots(ray, s.center, s.radius) {
+                    Some((_, far)) if !leaves_outward(ray, s.center) => {
+                        u32::from(far > 0.0 && far < reach)
+                    }
+                    _ => 0,
+                }
+            } else if robust {
                 sphere_crossings_robust(ray, s.center, s.radius, reach)
             } else {
                 sphere_crossings(ray, s.center, s.radius, reach)
@@ -333,7 +369,11 @@ impl<'a> Tracer<'a> {
                 }
             }
         }
-        for (plane, index) in &self.triangles {
+        for (slot, (plane, index)) in self.triangles.iter().enumerate() {
+            if robust && leaving == Some(Object::Triangle(slot)) {
+                // A ray leaving a plane never meets it again.
+                continue;
+            }
             let t = if robust {
                 triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
             } else {
@@ -352,12 +392,22 @@ impl<'a> Tracer<'a> {
 
     /// The nearest hit along `ray` at t > 0; on equal t the object listed first wins
     /// (spheres before triangles, each in file order).
-    fn nearest(&self, ray: &Ray) -> Option<Hit> {
+    ///
+    /// With the robust methods, the object the ray leaves (`leaving`) is never found again
+    /// where geometry says it cannot be: a triangle not at all, a sphere left outwards not
+    /// at all, a sphere left inwards only at its far side. Self-intersection ("acne") is
+    /// then impossible for that object, whatever the rounding.
+    fn nearest(&self, ray: &Ray, leaving: Option<Object>) -> Option<Hit> {
         let scene = self.scene;
         let robust = self.numerics.intersect == IntersectMethod::Robust;
         let mut best: Option<(f64, usize, bool)> = None;
         for (i, s) in scene.spheres.iter().enumerate() {
-            let t = if robust {
+            let t = if robust && leaving == Some(Object::Sphere(i)) {
+                match sphere_roots(ray, s.center, s.radius) {
+                    Some((_, far)) if !leaves_outward(ray, s.center) && far > 0.0 => Some(far),
+                    _ => None,
+                }
+            } else if robust {
                 sphere_nearest_robust(ray, s.center, s.radius)
             } else {
                 sphere_nearest(ray, s.center, s.radius)
@@ -369,6 +419,9 @@ impl<'a> Tracer<'a> {
             }
         }
         for (slot, (plane, _)) in self.triangles.iter().enumerate() {
+            if robust && leaving == Some(Object::Triangle(slot)) {
+                continue;
+            }
             let t = if robust {
                 triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
             } else {
@@ -390,6 +443,7 @@ impl<'a> Tracer<'a> {
                 ray.at(t)
             };
             Hit {
+                object: Object::Sphere(index),
                 point,
                 normal: (point - s.center).normalize(),
                 color: s.color,
@@ -403,6 +457,7 @@ impl<'a> Tracer<'a> {
                 _ => ray.at(t),
             };
             Hit {
+                object: Object::Triangle(index),
                 point,
                 normal: plane.normal,
                 color: tri.color,

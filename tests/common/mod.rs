@@ -61,9 +61,9 @@ pub fn failure_dir() -> PathBuf {
 
 /// The GPU (float32) against the CPU reference (float64), per channel of the linear float
 /// image, unclamped: within 0.1% of the reference value or 1e-4, whichever is larger. At
-/// this bound every scene of the suite has at most 0.037% of its pixels outside it on
-/// lavapipe (docs/testing.md has the measurements); the few outliers are single pixels
-/// where one path of the ray tree meets another object.
+/// this bound every case of the suite has at most 0.036% of its pixels outside it on
+/// lavapipe with the robust methods (docs/testing.md has the measurements); the few
+/// outliers are single pixels where one path of the ray tree meets another object.
 pub const GPU_TOLERANCE: FloatTolerance = FloatTolerance {
     relative: 1e-3,
     floor: 1e-4,
@@ -72,42 +72,14 @@ pub const GPU_TOLERANCE: FloatTolerance = FloatTolerance {
 /// Pixels allowed outside [`GPU_TOLERANCE`]: 0.05%.
 pub const MAX_OUTLIERS: f64 = 0.0005;
 
-/// Cases known to exceed [`MAX_OUTLIERS`], with the fraction measured on lavapipe and the
-/// reason (wgpu keeps its per-driver expectations the same way): the bound still catches
-/// any change beyond what was measured. The robust methods (issue 11) shrank both; the
-/// rest is open there.
-pub const KNOWN_OUTLIERS: [(&str, f64, &str); 2] = [
-    (
-        "test",
-        0.003,
-        "measured 0.24% with the robust methods, 0.42% with the thesis's (test.txt, \
-         160x140, depth 6): glass and mirror spheres on a mirror ground, where float32 paths \
-         deep in the tree take other turns than float64",
-    ),
-    (
-        "test-depth8",
-        0.003,
-        "measured 0.27% with the robust methods, 0.32% with the thesis's (test.txt, 96x84, \
-         depth 8): as `test`, deeper",
-    ),
-];
-
-/// The outlier fraction `name` may have.
-pub fn allowed_outliers(name: &str) -> f64 {
-    KNOWN_OUTLIERS
-        .iter()
-        .find(|(n, _, _)| *n == name)
-        .map_or(MAX_OUTLIERS, |&(_, allowed, _)| allowed)
-}
-
 /// Asserts the GPU image matches the CPU reference on the linear float values: at most
-/// [`allowed_outliers`] of the pixels outside [`GPU_TOLERANCE`], no NaN or Inf (by bit
+/// [`MAX_OUTLIERS`] of the pixels outside [`GPU_TOLERANCE`], no NaN or Inf (by bit
 /// pattern). On failure writes both images (PFM, lossless) and their difference under
 /// target/test-failures/ and names them.
 #[track_caller]
 pub fn assert_matches_reference(name: &str, cpu: &Image, gpu: &Image) {
     let c = compare_floats(cpu, gpu, GPU_TOLERANCE).unwrap();
-    let allowed = allowed_outliers(name);
+    let allowed = MAX_OUTLIERS;
     let ok = c.non_finite == (0, 0) && c.outlier_fraction() <= allowed;
     if !ok {
         let dir = failure_dir();

@@ -676,7 +676,9 @@ fn case_15_extreme_sizes_give_no_nan_or_inf() {
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn case_16_a_scene_far_from_the_origin_renders_as_at_the_origin() {
     let mut r = Renderers::new();
-    for file in ["example", "house0", "test", "time"] {
+    for file in [
+        "example", "house0", "house1", "house2", "house3", "test", "time",
+    ] {
         let scene = paprsek::scene::parse_file(format!("scenes/thesis/{file}.txt").as_ref())
             .unwrap()
             .scene;

@@ -76,11 +76,14 @@ float squares_minus(vec3 f, float r) {
     return head + ((errors.x + errors.y + errors.z) - err_r);
 }
 
+// False also when the origin is clearly outside (by 1% of r^2) and the ray heads away:
+// then no root lies ahead, and the callers want only roots ahead.
 bool sphere_roots(vec3 origin, vec3 direction, vec4 center_radius, out float near, out float far) {
     vec3 f = origin - center_radius.xyz;
     float b = -dot(f, direction);
-    vec3 perpendicular = f + b * direction;
     float r2 = center_radius.w * center_radius.w;
+    if (b < 0.0 && dot(f, f) > 1.01 * r2) return false;
+    vec3 perpendicular = f + b * direction;
     float discriminant = r2 - dot(perpendicular, perpendicular);
     if (!(discriminant >= 0.0)) return false;
     float q = b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(discriminant);
@@ -176,10 +179,17 @@ int sphere_crossings_any(vec3 origin, vec3 direction, vec4 center_radius, float 
                             : sphere_crossings(origin, direction, center_radius, reach);
 }
 
+// True when the triangle's plane lies behind the origin (t < 0): the robust test skips the
+// edge functions for those, as the CPU reference does (PlaneTriangle::behind).
+bool plane_behind(vec3 origin, vec3 direction, Triangle tri) {
+    return (dot(origin, tri.plane.xyz) + tri.plane.w) * dot(direction, tri.plane.xyz) > 0.0;
+}
+
 float triangle_any(vec3 origin, vec3 direction, Triangle tri) {
     vec3 weights;
-    return INTERSECT_ROBUST ? triangle_watertight(origin, direction, tri, weights)
-                            : triangle_hit(origin, direction, tri);
+    if (!INTERSECT_ROBUST) return triangle_hit(origin, direction, tri);
+    return plane_behind(origin, direction, tri) ? -1.0
+                                                : triangle_watertight(origin, direction, tri, weights);
 }
 
 #endif

@@ -71,6 +71,13 @@ impl PlaneTriangle {
         })
     }
 
+    /// True when the triangle's plane lies behind the ray's origin (`t < 0`): a cheap test
+    /// that lets the robust method skip the edge functions for half the triangles. A ray
+    /// starting on the plane is never skipped by it.
+    pub fn behind(&self, ray: &Ray) -> bool {
+        (ray.origin.dot(self.normal) + self.d) * ray.direction.dot(self.normal) > 0.0
+    }
+
     /// `t > 0` where the ray meets the plane inside the triangle (edges included).
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
         let n = self.normal;
@@ -155,44 +162,82 @@ pub fn sphere_point(ray: &Ray, t: f64, center: DVec3, radius: f64) -> DVec3 {
 /// inside. Returns `t > 0` and the barycentric weights of the three vertices, `None` for a
 /// miss, a ray in the triangle's plane, or a degenerate triangle.
 pub fn triangle_watertight(ray: &Ray, vertices: &[DVec3; 3]) -> Option<(f64, [f64; 3])> {
-    let d = ray.direction;
-    let abs = d.abs();
-    // The dimension where the direction is largest becomes z.
-    let kz = if abs.x >= abs.y && abs.x >= abs.z {
-        0
-    } else if abs.y >= abs.z {
-        1
-    } else {
-        2
-    };
-    let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
-    // Keep the winding when z is flipped.
-    if d[kz] < 0.0 {
-        std::mem::swap(&mut kx, &mut ky);
+    RayShear::new(ray).triangle(vertices)
+}
+
+/// What the watertight test needs of a ray, computed once for all the triangles it is
+/// tested against: the axis where the direction is largest (as z) and the shear that
+/// makes the direction that axis.
+#[derive(Debug, Clone, Copy)]
+pub struct RayShear {
+    origin: DVec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f64,
+    sy: f64,
+    sz: f64,
+}
+
+impl RayShear {
+    pub fn new(ray: &Ray) -> RayShear {
+        let d = ray.direction;
+        let abs = d.abs();
+        let kz = if abs.x >= abs.y && abs.x >= abs.z {
+            0
+        } else if abs.y >= abs.z {
+            1
+        } else {
+            2
+        };
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        // Keep the winding when z is flipped.
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        RayShear {
+            origin: ray.origin,
+            kx,
+            ky,
+            kz,
+            sx: d[kx] / d[kz],
+            sy: d[ky] / d[kz],
+            sz: 1.0 / d[kz],
+        }
     }
-    let sx = d[kx] / d[kz];
-    let sy = d[ky] / d[kz];
-    let sz = 1.0 / d[kz];
-    let [a, b, c] = vertices.map(|v| v - ray.origin);
-    let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
-    let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
-    let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
-    let u = cx * by - cy * bx;
-    let v = ax * cy - ay * cx;
-    let w = bx * ay - by * ax;
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return None;
+
+    /// [`triangle_watertight`] for this ray.
+    pub fn triangle(&self, vertices: &[DVec3; 3]) -> Option<(f64, [f64; 3])> {
+        let &RayShear {
+            origin,
+            kx,
+            ky,
+            kz,
+            sx,
+            sy,
+            sz,
+        } = self;
+        let [a, b, c] = vertices.map(|v| v - origin);
+        let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
+        let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
+        let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+        let t = t_scaled / det;
+        if !(t > 0.0) || !t.is_finite() {
+            return None;
+        }
+        Some((t, [u / det, v / det, w / det]))
     }
-    let det = u + v + w;
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
-    let t = t_scaled / det;
-    if !(t > 0.0) || !t.is_finite() {
-        return None;
-    }
-    Some((t, [u / det, v / det, w / det]))
 }
 
 /// The hit point rebuilt from barycentric weights: it lies on the triangle to the rounding

@@ -15,7 +15,7 @@ use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{
     sphere_crossings, sphere_crossings_robust, sphere_nearest, sphere_nearest_robust, sphere_point,
-    sphere_roots, triangle_point, triangle_watertight, PlaneTriangle,
+    sphere_roots, triangle_point, PlaneTriangle, RayShear,
 };
 use optics::{offset, offset_robust, reflect, refract, refract_robust, Ray};
 
@@ -369,13 +369,18 @@ impl<'a> Tracer<'a> {
                 }
             }
         }
+        let shear = RayShear::new(ray);
         for (slot, (plane, index)) in self.triangles.iter().enumerate() {
             if robust && leaving == Some(Object::Triangle(slot)) {
                 // A ray leaving a plane never meets it again.
                 continue;
             }
             let t = if robust {
-                triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
+                if plane.behind(ray) {
+                    None
+                } else {
+                    shear.triangle(&plane.vertices).map(|(t, _)| t)
+                }
             } else {
                 plane.intersect(ray)
             };
@@ -418,12 +423,17 @@ impl<'a> Tracer<'a> {
                 }
             }
         }
+        let shear = RayShear::new(ray);
         for (slot, (plane, _)) in self.triangles.iter().enumerate() {
             if robust && leaving == Some(Object::Triangle(slot)) {
                 continue;
             }
             let t = if robust {
-                triangle_watertight(ray, &plane.vertices).map(|(t, _)| t)
+                if plane.behind(ray) {
+                    None
+                } else {
+                    shear.triangle(&plane.vertices).map(|(t, _)| t)
+                }
             } else {
                 plane.intersect(ray)
             };
@@ -452,9 +462,9 @@ impl<'a> Tracer<'a> {
         } else {
             let (plane, original) = &self.triangles[index];
             let tri = &scene.triangles[*original];
-            let point = match triangle_watertight(ray, &plane.vertices) {
-                Some((_, weights)) if robust => triangle_point(&plane.vertices, weights),
-                _ => ray.at(t),
+            let point = match robust.then(|| shear.triangle(&plane.vertices)).flatten() {
+                Some((_, weights)) => triangle_point(&plane.vertices, weights),
+                None => ray.at(t),
             };
             Hit {
                 object: Object::Triangle(index),

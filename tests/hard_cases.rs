@@ -87,6 +87,38 @@ fn light(position: DVec3) -> Light {
     }
 }
 
+/// Keeps `scenes/hard/NAME.txt` in step with the scene a case builds, so that a person can
+/// render and look at it: `PAPRSEK_BLESS=1` writes it, otherwise the file must be exactly
+/// what the writer makes of the scene, and must read back as the same scene.
+fn record(name: &str, scene: &Scene) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/hard")
+        .join(format!("{name}.txt"));
+    let text = format!(
+        "# Hard case {name} of docs/NUMERICS.md, written by tests/hard_cases.rs\n# (PAPRSEK_BLESS=1 cargo test --release --test hard_cases rewrites it).\n{}",
+        paprsek::scene::write_scene(scene)
+    );
+    if std::env::var("PAPRSEK_BLESS").is_ok_and(|v| v == "1") {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, &text).unwrap();
+        return;
+    }
+    let stored = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; bless with PAPRSEK_BLESS=1 cargo test --release --test hard_cases",
+            path.display()
+        )
+    });
+    assert_eq!(stored, text, "{} is not the case's scene", path.display());
+    let parsed = paprsek::scene::parse_str(&stored, name).unwrap().scene;
+    assert_eq!(
+        &parsed,
+        scene,
+        "{} reads back as another scene",
+        path.display()
+    );
+}
+
 /// Both renderers with both sets of methods.
 struct Renderers {
     gpu: [GpuRenderer; 2],
@@ -176,6 +208,9 @@ fn case_01_a_far_unit_sphere_is_hit_where_float64_hits_it() {
         );
         s.spheres
             .push(sphere(DVec3::new(0.0, 0.0, -distance), 1.0, DVec3::ONE, 0));
+        if distance == 1e5 {
+            record("01-far-unit-sphere", &s);
+        }
         let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
         let wrong = hit_mismatches(&cpu, &gpu);
         eprintln!(
@@ -210,6 +245,7 @@ fn case_02_a_huge_ground_sphere_is_where_it_is() {
         0,
     ));
     s.lights.push(light(DVec3::new(0.0, 1e4, 0.0)));
+    record("02-huge-ground-sphere", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     let share = outside(&cpu, &gpu);
     eprintln!(
@@ -253,6 +289,9 @@ fn case_04_a_lit_sphere_has_no_acne_at_any_size_or_distance() {
             );
             s.spheres.push(sphere(center, radius, DVec3::ONE, 0));
             s.lights.push(light(eye));
+            if radius == 100.0 && offset == 1e5 {
+                record("04-sphere-acne", &s);
+            }
             let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
             let sphere_pixels = 4096 - misses(&cpu);
             let counts = [&cpu, &gpu, &cpu_thesis, &gpu_thesis].map(ambient_only);
@@ -294,6 +333,9 @@ fn case_05_a_grazing_light_on_a_huge_floor_casts_no_acne() {
         s.lights.push(light(
             o + 1e4 * DVec3::new(elevation.cos(), elevation.sin(), 0.0),
         ));
+        if offset > 0.0 {
+            record("05-grazing-light-floor", &s);
+        }
         let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
         let floor = 96 * 96 - misses(&cpu);
         // Lit floor: ambient 0.1 plus sin(1 degree) = 0.017 of diffuse; acne shows 0.1.
@@ -364,6 +406,7 @@ fn case_07_a_closed_mesh_has_no_cracks() {
         vec![MATTE],
     );
     s.triangles = sphere_mesh(16);
+    record("07-closed-mesh", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     let cracks = [&cpu, &gpu, &cpu_thesis, &gpu_thesis].map(misses);
     eprintln!(
@@ -388,6 +431,7 @@ fn case_08_the_ray_on_a_split_quads_diagonal_hits() {
         .map(|(x, y)| DVec3::new(x, y, 0.0));
     s.triangles.push(triangle(q[0], q[1], q[2], DVec3::ONE, 0));
     s.triangles.push(triangle(q[0], q[2], q[3], DVec3::ONE, 0));
+    record("08-split-quad-diagonal", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     eprintln!(
         "case 8: hit by robust CPU {} GPU {}, thesis CPU {} GPU {}",
@@ -434,6 +478,7 @@ fn case_09_rays_in_a_triangles_plane_miss_without_nan() {
         DVec3::ONE,
         0,
     ));
+    record("09-in-plane-rays", &s);
     let images = r.all(&s);
     for image in &images {
         assert_eq!(image.non_finite_count(), 0);
@@ -500,6 +545,7 @@ fn case_10_degenerate_triangles_change_nothing() {
     ] {
         s.triangles.insert(0, t);
     }
+    record("10-degenerate-triangles", &s);
     for numerics in [ROBUST, THESIS] {
         let bits = |i: &Image| common::bits(i);
         assert_eq!(
@@ -535,6 +581,7 @@ fn case_11_12_inside_a_glass_sphere_total_internal_reflection_stays_finite() {
         0,
     ));
     s.lights.push(light(DVec3::new(3.0, 4.0, 2.0)));
+    record("11-12-inside-glass", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     assert_eq!(cpu.non_finite_count() + cpu_thesis.non_finite_count(), 0);
     let share = outside(&cpu, &gpu);
@@ -578,7 +625,13 @@ fn case_13_the_central_ray_through_an_air_bubble_in_glass_is_undeviated() {
         DVec3::new(1.0, 0.0, 0.0),
         0,
     ));
+    record("13-air-bubble-in-glass", &s);
     // No lights: what arrives is the target's ambient colour, 0.1 red.
+    eprintln!(
+        "case 13: thesis CPU {:?}, GPU {:?}",
+        Renderers::cpu(&s, THESIS).pixels[0],
+        r.gpu(&s, THESIS).pixels[0]
+    );
     for (image, tolerance) in [
         (Renderers::cpu(&s, ROBUST), 1e-6),
         (r.gpu(&s, ROBUST), 1e-5),
@@ -618,6 +671,7 @@ fn case_14_facing_mirrors_terminate_and_never_lose_light() {
         });
     }
     s.lights.push(light(DVec3::new(0.0, 1.0, 0.0)));
+    record("14-facing-mirrors", &s);
     let mut last = [0.0f32; 2];
     for depth in 8..=64 {
         let mut deeper = s.clone();
@@ -661,6 +715,9 @@ fn case_15_extreme_sizes_give_no_nan_or_inf() {
             .push(sphere(DVec3::new(1.0, 0.0, 0.0), 0.5, DVec3::ONE, 0));
         // A light on the second sphere's surface.
         s.lights.push(light(DVec3::new(1.5, 0.0, 0.0)));
+        if radius == 1e20 {
+            record("15-huge-sphere", &s);
+        }
         for numerics in [ROBUST, THESIS] {
             assert_eq!(
                 Renderers::cpu(&s, numerics).non_finite_count(),
@@ -747,6 +804,7 @@ fn case_17_a_tiny_sphere_in_a_mirror() {
         0,
     ));
     s.spheres[0].center = DVec3::new(0.0, 0.0, 2.0);
+    record("17-tiny-sphere-in-mirror", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     let share = outside(&cpu, &gpu);
     eprintln!(
@@ -798,6 +856,18 @@ fn case_18_an_occluder_just_before_the_light_shadows_and_one_beyond_does_not() {
             s.spheres.push(sphere(centre, radius, DVec3::ONE, 0));
             // But the camera must see the floor past the small sphere: it is tiny, on axis.
             s.camera.position = DVec3::new(0.0, distance * 3.0, 0.0) + DVec3::X * (4.0 * radius);
+            if distance == 1e-3 && !beyond {
+                record("18-occluder-before-light", &s);
+            }
+            let thesis =
+                [Renderers::cpu(&s, THESIS), r.gpu(&s, THESIS)].map(|i| i.pixels[0][0] > 0.5);
+            if thesis != [lit, lit] {
+                eprintln!(
+                    "case 18: thesis wrong (CPU lit {}, GPU lit {}) with the light at \
+                     {distance}, occluder beyond {beyond}",
+                    thesis[0], thesis[1]
+                );
+            }
             for (name, image) in [
                 ("CPU", Renderers::cpu(&s, ROBUST)),
                 ("GPU", r.gpu(&s, ROBUST)),
@@ -831,6 +901,9 @@ fn case_03_tangent_rays_agree_with_float64_past_eight_ulps() {
                 );
                 s.spheres.push(sphere(DVec3::ZERO, radius, DVec3::ONE, 0));
                 let want_hit = sign < 0.0;
+                if radius == 1.0 && k == 2.0 && sign < 0.0 {
+                    record("03-tangent-ray", &s);
+                }
                 let [cpu, gpu, _, gpu_thesis] = r.all(&s);
                 let hit = |i: &Image| misses(i) == 0;
                 if hit(&gpu_thesis) != want_hit {
@@ -865,6 +938,7 @@ fn case_06_a_thin_glass_shell_keeps_its_inside() {
     s.spheres
         .push(sphere(DVec3::ZERO, 0.6, DVec3::new(0.2, 0.4, 0.9), 0));
     s.lights.push(light(DVec3::new(3.0, 3.0, 5.0)));
+    record("06-thin-glass-shell", &s);
     let [cpu, gpu, cpu_thesis, gpu_thesis] = r.all(&s);
     let share = outside(&cpu, &gpu);
     eprintln!(

@@ -99,11 +99,13 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 25] = [
+const FIELDS: [(&str, &str); 27] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
     ("ray_counting", "boolean"),
+    ("intersect", "string"),
+    ("offset", "string"),
     ("width", "integer"),
     ("height", "integer"),
     ("depth", "integer"),
@@ -239,6 +241,10 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     );
     assert_eq!(p["schedule"], "thesis");
     assert_eq!(p["ray_counting"], true);
+    assert_eq!(
+        (&p["intersect"], &p["offset"]),
+        (&"robust".into(), &"robust".into())
+    );
     assert_eq!(k_launches(kernels, "find_intersection"), 31);
     for field in ["primary", "shadow", "reflected", "refracted", "total"] {
         assert!(p["rays"][field].is_u64());

@@ -83,6 +83,9 @@ pub struct Profile {
     pub schedule: &'static str,
     /// False when the kernels ran with the ray counters specialized away.
     pub ray_counting: bool,
+    /// The numerical methods (`--intersect`, `--offset`): "robust" or "thesis".
+    pub intersect: &'static str,
+    pub offset: &'static str,
     pub width: u32,
     pub height: u32,
     pub depth: u32,
@@ -228,6 +231,8 @@ pub fn aggregate(
         scene: scene.to_owned(),
         schedule: last.schedule,
         ray_counting: last.ray_counting,
+        intersect: last.numerics.intersect.name(),
+        offset: last.numerics.offset.name(),
         width: settings.width,
         height: settings.height,
         depth: settings.depth,
@@ -272,12 +277,15 @@ impl Profile {
         let _ = writeln!(w, "device: {} / driver: {}", self.device, self.driver);
         let _ = writeln!(
             w,
-            "{}: {}x{}, depth {}, {} schedule; medians of {} frames after {} warm-up",
+            "{}: {}x{}, depth {}, {} schedule, {} intersection, {} offsets; medians of {} \
+             frames after {} warm-up",
             self.scene,
             self.width,
             self.height,
             self.depth,
             self.schedule,
+            self.intersect,
+            self.offset,
             self.repeats,
             self.warmup
         );

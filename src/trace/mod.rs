@@ -371,19 +371,7 @@ impl<'a> Tracer<'a> {
         }
         let shear = RayShear::new(ray);
         for (slot, (plane, index)) in self.triangles.iter().enumerate() {
-            if robust && leaving == Some(Object::Triangle(slot)) {
-                // A ray leaving a plane never meets it again.
-                continue;
-            }
-            let t = if robust {
-                if plane.behind(ray) {
-                    None
-                } else {
-                    shear.triangle(&plane.vertices).map(|(t, _)| t)
-                }
-            } else {
-                plane.intersect(ray)
-            };
+            let t = self.triangle_t(ray, &shear, slot, plane, leaving);
             if t.is_some_and(|t| t < reach) {
                 let material = self.scene.triangles[*index].material;
                 kept *= materials[material].refracted_weight();
@@ -393,6 +381,29 @@ impl<'a> Tracer<'a> {
             }
         }
         kept
+    }
+
+    /// Where `ray` meets the triangle in `slot`, by the render's method: with the robust
+    /// one, never the triangle the ray leaves (a ray leaving a plane never meets it again)
+    /// and never a plane behind the ray.
+    fn triangle_t(
+        &self,
+        ray: &Ray,
+        shear: &RayShear,
+        slot: usize,
+        plane: &PlaneTriangle,
+        leaving: Option<Object>,
+    ) -> Option<f64> {
+        match self.numerics.intersect {
+            IntersectMethod::Thesis => plane.intersect(ray),
+            IntersectMethod::Robust => {
+                if leaving == Some(Object::Triangle(slot)) || plane.behind(ray) {
+                    None
+                } else {
+                    shear.triangle(&plane.vertices).map(|(t, _)| t)
+                }
+            }
+        }
     }
 
     /// The nearest hit along `ray` at t > 0; on equal t the object listed first wins
@@ -425,19 +436,7 @@ impl<'a> Tracer<'a> {
         }
         let shear = RayShear::new(ray);
         for (slot, (plane, _)) in self.triangles.iter().enumerate() {
-            if robust && leaving == Some(Object::Triangle(slot)) {
-                continue;
-            }
-            let t = if robust {
-                if plane.behind(ray) {
-                    None
-                } else {
-                    shear.triangle(&plane.vertices).map(|(t, _)| t)
-                }
-            } else {
-                plane.intersect(ray)
-            };
-            if let Some(t) = t {
+            if let Some(t) = self.triangle_t(ray, &shear, slot, plane, leaving) {
                 if best.is_none_or(|(bt, _, _)| t < bt) {
                     best = Some((t, slot, false));
                 }

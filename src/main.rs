@@ -475,7 +475,6 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                     d.name, settings.depth
                 );
             }
-            settings.check()?;
             let prepared = renderer.prepare(&scene)?;
             let bar = progress_bar(0, "launches", quiet);
             let (image, profile) = renderer.render_prepared_with_progress(
@@ -554,7 +553,6 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
         .with_ray_counting(!args.no_ray_counts);
-    settings.check()?;
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
     let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames", quiet);

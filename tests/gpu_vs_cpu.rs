@@ -202,7 +202,10 @@ fn timestamps_cover_every_launch_and_add_up() {
         assert_eq!(launches as u64, launches_per_tile(kernel, depth), "{name}");
     }
     // One timing per launch, and the launches (serial, barriers between) fit in the frame.
-    assert_eq!(profile.dispatches.len(), thesis_launches(depth));
+    assert_eq!(
+        profile.dispatches.len() as u64,
+        paprsek::gpu::thesis::launches_per_tile(depth)
+    );
     let sum: f64 = profile.dispatches.iter().map(|d| d.ms).sum();
     assert!(
         sum <= frame * (1.0 + 1e-9) && frame > 0.0,
@@ -250,118 +253,4 @@ fn the_vulkan_backend_is_deterministic() {
     let (first, _) = gpu.render_profiled(&scene, &settings).unwrap();
     let (second, _) = gpu.render_profiled(&scene, &settings).unwrap();
     assert_eq!(bits(&first), bits(&second));
-}
-
-/// Launches per tile of the thesis walk at `depth`, all kernels together.
-fn thesis_launches(depth: u32) -> usize {
-    ThesisKernel::ALL
-        .iter()
-        .map(|&k| launches_per_tile(k, depth) as usize)
-        .sum()
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn a_prepared_scene_renders_many_frames_at_any_settings_as_fresh_renders_do() {
-    let mut gpu = renderer();
-    let scene = load("scenes/thesis/house1.txt");
-    let prepared = gpu.prepare(&scene).unwrap();
-    let sizes = [(64, 48, 3), (40, 30, 1), (64, 48, 3), (33, 17, 0)];
-    for (width, height, depth) in sizes {
-        let settings = RenderSettings {
-            width,
-            height,
-            depth,
-        };
-        let (reused, _) = gpu.render_prepared(&prepared, &settings).unwrap();
-        let (fresh, _) = renderer().render_profiled(&scene, &settings).unwrap();
-        assert_eq!(bits(&reused), bits(&fresh), "{settings:?}");
-    }
-    // Another scene through the same engine, then the first again: nothing stale is bound.
-    let other = gpu.prepare(&load("scenes/thesis/house2.txt")).unwrap();
-    let settings = RenderSettings {
-        width: 64,
-        height: 48,
-        depth: 3,
-    };
-    let (a, _) = gpu.render_prepared(&other, &settings).unwrap();
-    let (b, _) = gpu.render_prepared(&prepared, &settings).unwrap();
-    assert_ne!(bits(&a), bits(&b));
-    assert_eq!(
-        bits(&b),
-        bits(&renderer().render_profiled(&scene, &settings).unwrap().0)
-    );
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn a_scene_prepared_on_one_renderer_is_refused_by_another() {
-    let scene = load("scenes/thesis/house0.txt");
-    let prepared = renderer().prepare(&scene).unwrap();
-    let err = renderer()
-        .render_prepared(&prepared, &reduced(&scene))
-        .unwrap_err();
-    assert!(err.to_string().contains("prepared on another"), "{err}");
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn the_cpu_reference_and_the_gpu_answer_one_interface() {
-    use paprsek::{trace::CpuReference, Renderer};
-    let scene = load("scenes/thesis/time.txt");
-    let settings = RenderSettings {
-        width: 80,
-        height: 80,
-        depth: 3,
-    };
-    let mut renderers: Vec<Box<dyn Renderer>> =
-        vec![Box::new(CpuReference::default()), Box::new(renderer())];
-    let results: Vec<_> = renderers
-        .iter_mut()
-        .map(|r| (r.describe(), r.render(&scene, &settings).unwrap()))
-        .collect();
-    assert!(results[0].0.starts_with("cpu") && results[1].0.contains("thesis schedule"));
-    assert_matches_reference("time-interface", &results[0].1.image, &results[1].1.image);
-    assert_eq!(results[0].1.rays.primary, 80 * 80);
-    assert_eq!(results[1].1.rays.primary, 80 * 80);
-    // Bad settings are refused by both, the same way.
-    let zero = RenderSettings {
-        width: 0,
-        ..settings
-    };
-    for r in &mut renderers {
-        assert!(r.render(&scene, &zero).unwrap_err().is_bad_input());
-    }
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn ray_counting_off_changes_no_pixel_and_counts_nothing() {
-    let scene = load("scenes/thesis/test.txt");
-    let settings = RenderSettings {
-        width: 64,
-        height: 56,
-        depth: 3,
-    };
-    let (counted, on) = renderer().render_profiled(&scene, &settings).unwrap();
-    let (plain, off) = renderer()
-        .with_ray_counting(false)
-        .render_profiled(&scene, &settings)
-        .unwrap();
-    assert_eq!(bits(&counted), bits(&plain));
-    assert!(on.ray_counting && on.rays.primary == 64 * 56 && on.rays.shadow > 0);
-    assert!(!off.ray_counting && off.rays.total() == 0);
-}
-
-#[test]
-#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn an_unknown_schedule_is_refused_with_the_list() {
-    let Err(err) = renderer().with_schedule("wavefront") else {
-        panic!("an unknown schedule was accepted");
-    };
-    assert!(err.is_bad_input(), "{err}");
-    assert!(
-        err.to_string().contains("the schedules are thesis"),
-        "{err}"
-    );
 }

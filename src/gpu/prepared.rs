@@ -27,8 +27,6 @@ pub struct PreparedScene {
     pub(super) lights: Arc<Buffer>,
     /// Host wall time of the upload, staging included.
     pub upload_ms: f64,
-    /// Bytes uploaded.
-    pub bytes: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -124,10 +122,8 @@ impl PreparedScene {
         let start = Instant::now();
         let scene = &scene.camera_relative();
         let gpu = GpuScene::new(scene);
-        let mut bytes = 0;
-        let mut upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
+        let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
             let size = data.len() as u64;
-            bytes += size;
             let mut staging = Buffer::new(
                 ctx,
                 &BufferDesc {
@@ -179,7 +175,6 @@ impl PreparedScene {
             materials,
             lights,
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
-            bytes,
         })
     }
 

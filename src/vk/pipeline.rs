@@ -81,10 +81,6 @@ impl PipelineLayout {
             push_bytes,
         }))
     }
-
-    pub fn bindings(&self) -> &[DescriptorKind] {
-        &self.bindings
-    }
 }
 
 impl Drop for PipelineLayout {

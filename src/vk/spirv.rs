@@ -68,10 +68,6 @@ impl StructLayout {
         }
         Some(end)
     }
-
-    pub fn member(&self, name: &str) -> Option<&MemberLayout> {
-        self.members.iter().find(|m| m.name == name)
-    }
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]

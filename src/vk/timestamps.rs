@@ -51,10 +51,6 @@ impl TimestampPool {
         })))
     }
 
-    pub fn capacity(&self) -> u32 {
-        self.capacity
-    }
-
     /// Records the reset of every query into `cmd`.
     pub(super) fn record_reset(&self, cmd: vk::CommandBuffer) {
         self.used.store(0, Ordering::Relaxed);

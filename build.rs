@@ -19,6 +19,11 @@ use std::path::{Path, PathBuf};
 #[path = "src/vk/spirv.rs"]
 mod spirv;
 
+// The numbers host and kernels share: each is defined as a macro for every kernel.
+#[allow(dead_code)]
+#[path = "src/gpu/constants.rs"]
+mod constants;
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
     let glsl = root.join("glsl");
@@ -61,6 +66,9 @@ fn main() {
             // no semantics; drivers ignore them.
             options.set_generate_debug_info();
             options.set_warnings_as_errors();
+            for (macro_name, value) in constants::GLSL_DEFINES {
+                options.add_macro_definition(macro_name, Some(&format!("{value}u")));
+            }
             for (macro_name, value) in &defines {
                 options.add_macro_definition(macro_name, Some(value));
             }

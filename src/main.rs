@@ -50,6 +50,9 @@ enum Command {
         scene: PathBuf,
         #[command(flatten)]
         overrides: OverrideArgs,
+        /// The contribution cutoff the estimate assumes (see `render --cutoff`).
+        #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+        cutoff: f32,
     },
     /// Make scene files.
     Scene {
@@ -139,6 +142,26 @@ struct BenchArgs {
 enum SceneCommand {
     /// Generate a deterministic scene for the thesis's measurement series.
     Generate(GenerateArgs),
+    /// Write a scene in another renderer's format.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The scene file (- reads it from standard input).
+    scene: PathBuf,
+    /// Write POV-Ray 3.7 SDL (the only format for now; docs/scene-format.md lists how its
+    /// shading differs).
+    #[arg(long, required = true)]
+    pov: bool,
+    /// Output file; default: standard output.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// The contribution cutoff, written as POV-Ray's adc_bailout.
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+    cutoff: f32,
+    #[command(flatten)]
+    overrides: OverrideArgs,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -182,6 +205,10 @@ struct NumericsArgs {
     /// thesis's 1e-4 max(1, |P|).
     #[arg(long, value_enum, default_value_t = Method::Robust)]
     offset: Method,
+    /// Contribution cutoff: a reflected or refracted ray whose weight along its path is
+    /// below it is not traced; 0 traces every ray (docs/shading.md).
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+    cutoff: f32,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -191,6 +218,12 @@ enum Method {
 }
 
 impl NumericsArgs {
+    /// The cutoff, checked (0 to 1).
+    fn cutoff(&self) -> Result<f32> {
+        paprsek::scene::check_cutoff(self.cutoff)?;
+        Ok(self.cutoff)
+    }
+
     fn get(&self) -> paprsek::scene::Numerics {
         use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
         Numerics {
@@ -209,19 +242,23 @@ impl NumericsArgs {
 /// The GPU schedule: how a frame's rays are organised into kernel launches.
 #[derive(Args)]
 struct ScheduleArg {
-    /// GPU schedule (the Vulkan backend): thesis (the default).
+    /// GPU schedule (the Vulkan backend): auto (the default: picks per frame, see
+    /// docs/gpu.md), megakernel, wavefront or thesis.
     #[arg(long = "schedule")]
     given: Option<String>,
 }
 
 impl ScheduleArg {
     fn name(&self) -> &str {
-        self.given.as_deref().unwrap_or("thesis")
+        self.given.as_deref().unwrap_or("auto")
     }
 
     /// Refuses an unknown name before any device is opened or work is done.
     fn check(&self) -> Result<()> {
-        paprsek::gpu::schedule(self.name()).map(|_| ())
+        match self.name() {
+            "auto" => Ok(()),
+            name => paprsek::gpu::schedule(name).map(|_| ()),
+        }
     }
 }
 
@@ -329,10 +366,17 @@ fn main() -> ExitCode {
             suite: BenchCommand::Plot(args),
         } => bench_plot(&args),
         Command::Profile(args) => profile(&args, cli.quiet),
-        Command::Check { scene, overrides } => check(&scene, &overrides.get()),
+        Command::Check {
+            scene,
+            overrides,
+            cutoff,
+        } => check(&scene, &overrides.get(), cutoff),
         Command::Scene {
             action: SceneCommand::Generate(args),
         } => generate_scene(&args),
+        Command::Scene {
+            action: SceneCommand::Export(args),
+        } => export_scene(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -433,6 +477,9 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let numerics = args.numerics.get();
+    let cutoff = args.numerics.cutoff()?;
+    say(Features::of(&scene, &settings, cutoff).summary());
+    let lights = scene.lights.len() as u64;
     // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
         Backend::Cpu => {
@@ -442,40 +489,39 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             ));
             let start = Instant::now();
             let bar = progress_bar(u64::from(settings.height), "rows", quiet);
-            let (image, _) =
-                paprsek::trace::render_with(&scene, &settings, numerics, &|| bar.inc(1));
+            let reference = paprsek::trace::CpuReference { numerics, cutoff };
+            let (image, rays) =
+                paprsek::trace::render_with(&scene, &settings, reference, &|| bar.inc(1));
             bar.finish_and_clear();
             say(format!(
                 "render time {:.3} s",
                 start.elapsed().as_secs_f64()
             ));
+            print_rays(&rays, &settings, lights, &say);
             image
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
             let mut renderer = GpuRenderer::new(&options)?
                 .with_schedule(args.schedule.name())?
-                .with_numerics(numerics);
+                .with_numerics(numerics)
+                .with_cutoff(cutoff);
+            let prepared = renderer.prepare(&scene)?;
+            let chosen = renderer.schedule_for(&prepared, &settings)?.name();
             let d = renderer.device();
             say(format!(
-                "backend: vulkan, {} schedule; device {} ({}), driver {} {}",
-                args.schedule.name(),
+                "backend: vulkan, {} schedule{}; device {} ({}), driver {} {}",
+                chosen,
+                if args.schedule.name() == "auto" {
+                    " (auto)"
+                } else {
+                    ""
+                },
                 d.name,
                 d.kind,
                 d.driver_name,
                 d.driver_info
             ));
-            if d.kind == "CPU" {
-                let segments = (2u128 << settings.depth) - 1;
-                eprintln!(
-                    "note: {} runs Vulkan on the CPU, and the thesis schedule traces every \
-                     segment of the full ray tree ({segments} per pixel at depth {}); \
-                     `--backend cpu` traces only the rays the scene calls for and is often \
-                     several times faster here (`paprsek check` estimates both)",
-                    d.name, settings.depth
-                );
-            }
-            let prepared = renderer.prepare(&scene)?;
             let bar = progress_bar(0, "launches", quiet);
             let (image, profile) = renderer.render_prepared_with_progress(
                 &prepared,
@@ -487,6 +533,9 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             )?;
             bar.finish_and_clear();
             print_gpu_frame(&profile, &say);
+            if profile.ray_counting {
+                print_rays(&profile.rays, &settings, lights, &say);
+            }
             image
         }
     };
@@ -513,7 +562,41 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
+/// The rays traced, by kind and by level, and what they saved against the full tree.
+fn print_rays(
+    rays: &paprsek::trace::RayStats,
+    settings: &RenderSettings,
+    lights: u64,
+    say: &dyn Fn(String),
+) {
+    let t = rays.total();
+    let full =
+        paprsek::trace::full_tree_rays(settings.pixel_count() as u64, settings.depth, lights);
+    say(format!(
+        "rays: {} ({} primary, {} shadow, {} reflected, {} refracted); {:.2}% of the full \
+         tree's {} saved",
+        human(t.total() as f64),
+        human(t.primary as f64),
+        human(t.shadow as f64),
+        human(t.reflected as f64),
+        human(t.refracted as f64),
+        100.0 * (1.0 - t.total() as f64 / full),
+        human(full)
+    ));
+    for line in paprsek::profile::level_lines(&paprsek::profile::rays_by_level(rays)) {
+        say(format!("  {line}"));
+    }
+}
+
 fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
+    if profile.regrown > 0 {
+        say(format!(
+            "the {} queues overflowed; rendered again {} with {} rays per pixel per queue",
+            profile.schedule,
+            count(u64::from(profile.regrown), "time", "times"),
+            profile.plan.queue_rays_per_pixel
+        ));
+    }
     if profile.plan.tiles > 1 {
         say(format!(
             "{} of {} pixels ({:.1} MiB of buffers each)",
@@ -817,7 +900,8 @@ fn default_output(scene: &Path) -> PathBuf {
     name
 }
 
-fn check(path: &Path, overrides: &Overrides) -> Result<()> {
+fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<()> {
+    paprsek::scene::check_cutoff(cutoff)?;
     let scene = load(path)?;
     let settings = scene.settings_with(overrides)?;
     println!("{}: a valid scene file, version 1.0", scene_label(path));
@@ -840,11 +924,11 @@ fn check(path: &Path, overrides: &Overrides) -> Result<()> {
         depth,
     } = scene.screen();
     println!("file asks for {width}x{height}, depth {depth} ({source})");
-    print_render_plan(&scene, &settings);
+    print_render_plan(&scene, &settings, cutoff);
     Ok(())
 }
 
-fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
+fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f32) {
     println!(
         "rendering at {}x{}, depth {}",
         settings.width, settings.height, settings.depth
@@ -856,16 +940,8 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
         ),
         None => println!("bounds: none (no objects)"),
     }
-    let features = Features::of(scene, settings);
-    let names = features.names();
-    println!(
-        "effects called for: {}",
-        if names.is_empty() {
-            "none (flat colours only)".to_owned()
-        } else {
-            names.join(", ")
-        }
-    );
+    let features = Features::of(scene, settings, cutoff);
+    println!("{}", features.summary());
     let depth = u64::from(settings.depth);
     let bytes = thesis_stack_bytes(settings);
     println!(
@@ -880,14 +956,14 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings) {
         (2u128 << settings.depth) - 1,
         settings.depth
     );
-    if settings.depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
+    if features.effective_depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
         println!(
-            "note: the Vulkan backend's thesis schedule accepts depths up to {}; render this \
-             depth with --backend cpu",
+            "note: the thesis schedule traces depths up to {}; the megakernel and wavefront \
+             schedules (and auto) go to 64",
             paprsek::gpu::thesis::MAX_THESIS_DEPTH
         );
     }
-    print_frame_cost(scene, settings);
+    print_frame_cost(scene, settings, cutoff);
 }
 
 /// Millions, thousands or units, for counts a person reads.
@@ -905,10 +981,14 @@ fn human(n: f64) -> String {
 
 /// What a frame will cost: the CPU reference's time from a sample rendered now, the rays,
 /// and the thesis schedule's launches, memory and tiles on this machine's preferred device.
-fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings) {
+fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f32) {
     use paprsek::gpu::layout::Binding;
     use paprsek::gpu::thesis::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
-    let e = paprsek::trace::estimate(scene, settings);
+    let reference = paprsek::trace::CpuReference {
+        cutoff,
+        ..Default::default()
+    };
+    let e = paprsek::trace::estimate(scene, settings, reference);
     let r = e.rays;
     println!(
         "cost, CPU reference: about {:.2} s on {} threads here (a {}x{} sample of this frame \
@@ -962,6 +1042,22 @@ fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings) {
         Some((Err(e), d)) => println!("on {}: {e}", d.name),
         None => println!("no Vulkan device here to plan the tiles on"),
     }
+}
+
+fn export_scene(args: &ExportArgs) -> Result<()> {
+    debug_assert!(args.pov, "clap requires --pov");
+    paprsek::scene::check_cutoff(args.cutoff)?;
+    if let Some(path) = &args.output {
+        check_output_path(path)?;
+    }
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let text = scene::write_pov(&scene, settings.depth, args.cutoff);
+    match &args.output {
+        Some(path) => write_text(path, &text)?,
+        None => print!("{text}"),
+    }
+    Ok(())
 }
 
 fn generate_scene(args: &GenerateArgs) -> Result<()> {

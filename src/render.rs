@@ -5,7 +5,7 @@
 
 use crate::image::Image;
 use crate::scene::{RenderSettings, Scene};
-use crate::trace::RayCounts;
+use crate::trace::RayStats;
 use crate::Result;
 
 /// What a render gives back.
@@ -13,7 +13,8 @@ use crate::Result;
 pub struct Rendered {
     /// Linear RGB, f32, unclamped.
     pub image: Image,
-    pub rays: RayCounts,
+    /// Rays traced, by level and kind.
+    pub rays: RayStats,
 }
 
 /// A renderer: the CPU reference or the GPU on some device and schedule.

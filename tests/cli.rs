@@ -194,16 +194,22 @@ fn vulkan_is_the_default_backend_and_reports_frame_time_and_device() {
     assert!(run.status.success(), "{}", stderr(&run));
     let text = stdout(&run);
     assert!(
-        text.contains("backend: vulkan, thesis schedule; device "),
+        text.contains("backend: vulkan, wavefront schedule (auto); device "),
         "{text}"
     );
     assert!(
-        text.contains("frame time") && text.contains("find_intersection"),
+        text.contains("frame time") && text.contains("trace "),
         "{text}"
     );
     // Counts of one are singular.
     assert!(
-        text.contains("prim_rays") && text.contains("(1 launch)"),
+        text.contains("generate") && text.contains("(1 launch)"),
+        "{text}"
+    );
+    // What ran and what it saved.
+    assert!(text.contains("effects: reflection, refraction, shadows, specular"));
+    assert!(
+        text.contains("of the full tree's") && text.contains("level  4: "),
         "{text}"
     );
     assert!(!text.contains("(1 launches)"), "{text}");
@@ -295,7 +301,7 @@ fn check_reports_counts_memory_and_effects() {
         "objects: 3 (1 spheres, 2 triangles); lights: 1; materials: 2",
         "800x600, depth 3 (no Screen block: defaults)",
         "bounds: (-90, -100, -150) to (100, 10, -50)",
-        "effects called for: reflection, refraction, shadows, specular",
+        "effects: reflection, refraction, shadows, specular; depth 3 traced of 3 asked",
         // SPEC section 2: about 153 MB at 800x600, depth 3.
         "336 B; 153.8 MiB in all",
         "15 segments per pixel",
@@ -320,8 +326,13 @@ fn check_reports_counts_memory_and_effects() {
         "scenes/thesis/example.txt",
         "--depth",
         "13",
+        "--cutoff",
+        "0",
     ]));
-    assert!(deep.contains("accepts depths up to 12"), "{deep}");
+    assert!(
+        deep.contains("thesis schedule traces depths up to 12"),
+        "{deep}"
+    );
     let flat = stdout(&paprsek(&[
         "check",
         "scenes/thesis/example.txt",
@@ -329,7 +340,9 @@ fn check_reports_counts_memory_and_effects() {
         "0",
     ]));
     assert!(
-        flat.contains("effects called for: shadows, specular"),
+        flat.contains(
+            "effects: shadows, specular; switched off: reflection, refraction; depth 0 traced"
+        ),
         "{flat}"
     );
 }
@@ -558,7 +571,7 @@ fn long_work_shows_progress_at_a_terminal_and_nowhere_else() {
     let dir = scratch();
     let out = dir.path().join("p.png");
     let gpu = format!(
-        "render scenes/thesis/time.txt --width 300 --height 300 -o '{}'",
+        "render scenes/thesis/time.txt --width 300 --height 300 --schedule thesis -o '{}'",
         out.display()
     );
     let shown = at_a_terminal(&gpu);

@@ -6,9 +6,10 @@ mod common;
 use common::{assert_matches_reference, bits, reduced, renderer};
 use paprsek::gpu::layout::Binding;
 use paprsek::gpu::thesis::walk::{launches_per_tile, ThesisKernel};
+use paprsek::gpu::SCHEDULES;
 use paprsek::scene::generate::{generate, GenerateOptions};
-use paprsek::scene::{parse_file, RenderSettings, Scene};
-use paprsek::trace;
+use paprsek::scene::{parse_file, RenderSettings, Scene, DEFAULT_CUTOFF};
+use paprsek::trace::{self, RayStats};
 
 fn load(path: &str) -> Scene {
     parse_file(path.as_ref()).unwrap().scene
@@ -24,39 +25,72 @@ fn scene_files() -> Vec<String> {
     files
 }
 
+/// The schedules `--schedule` names, `auto` last.
+fn schedules() -> Vec<&'static str> {
+    let mut names: Vec<&str> = SCHEDULES.iter().copied().filter(|&s| s != "auto").collect();
+    names.push("auto");
+    names
+}
+
+/// Every schedule gives the CPU reference's picture, with and without the cutoff, and
+/// counts the same rays, level by level (float32 may turn a few hits at edges).
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn every_scene_matches_the_cpu_reference() {
-    let mut gpu = renderer();
+fn every_schedule_matches_the_cpu_reference_on_every_scene() {
     let files = scene_files();
     assert!(files.len() >= 7);
-    for file in files {
-        let scene = load(&file);
-        let settings = reduced(&scene);
-        let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
-        let name = std::path::Path::new(&file)
-            .file_stem()
-            .unwrap()
-            .to_str()
-            .unwrap()
-            .to_owned();
-        let (reference, counts) = trace::render_counted(&scene, &settings);
-        assert_matches_reference(&name, &reference, &image);
-        assert_eq!(profile.plan.tiles, 1);
-        // The kernels count the rays they trace; float32 may turn a few hits at edges.
-        let g = profile.rays;
-        assert_eq!(g.primary, settings.pixel_count() as u64);
+    for cutoff in [0.0, DEFAULT_CUTOFF] {
+        let mut gpus: Vec<_> = schedules()
+            .into_iter()
+            .map(|s| (s, renderer().with_schedule(s).unwrap().with_cutoff(cutoff)))
+            .collect();
+        for file in &files {
+            let scene = load(file);
+            let settings = reduced(&scene);
+            let name = std::path::Path::new(file)
+                .file_stem()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .to_owned();
+            let cpu = trace::CpuReference {
+                cutoff,
+                ..Default::default()
+            };
+            let (reference, counts) = trace::render_with(&scene, &settings, cpu, &|| {});
+            for (schedule, gpu) in &mut gpus {
+                let label = format!("{name}-{schedule}-cutoff{cutoff}");
+                let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
+                assert_matches_reference(&label, &reference, &image);
+                assert_eq!(profile.plan.tiles, 1, "{label}");
+                assert_rays_match(&label, &profile.rays, &counts, settings.pixel_count());
+            }
+        }
+    }
+}
+
+/// The GPU's ray counts against the CPU's, kind by kind and level by level.
+fn assert_rays_match(label: &str, gpu: &RayStats, cpu: &RayStats, pixels: usize) {
+    assert_eq!(gpu.total().primary, pixels as u64, "{label}");
+    assert_eq!(
+        gpu.levels.len(),
+        cpu.levels.len(),
+        "{label}: levels GPU {:?}, CPU {:?}",
+        gpu.levels,
+        cpu.levels
+    );
+    for (level, (g, c)) in gpu.levels.iter().zip(&cpu.levels).enumerate() {
         for (kind, gpu, cpu) in [
-            ("shadow", g.shadow, counts.shadow),
-            ("reflected", g.reflected, counts.reflected),
-            ("refracted", g.refracted, counts.refracted),
+            ("primary", g.primary, c.primary),
+            ("shadow", g.shadow, c.shadow),
+            ("reflected", g.reflected, c.reflected),
+            ("refracted", g.refracted, c.refracted),
         ] {
             let allowed = (0.005 * cpu as f64).max(2.0);
             assert!(
                 gpu.abs_diff(cpu) as f64 <= allowed,
-                "{name}: {kind} rays: GPU {gpu}, CPU {cpu}"
+                "{label}: level {level} {kind} rays: GPU {gpu}, CPU {cpu}"
             );
-            eprintln!("{name}: {kind} rays GPU {gpu}, CPU {cpu}");
         }
     }
 }
@@ -114,10 +148,11 @@ fn a_small_memory_budget_splits_the_frame_into_tiles_with_the_same_result() {
         height: 150,
         depth: 4,
     };
-    let (whole, one) = renderer().render_profiled(&scene, &settings).unwrap();
+    let thesis = || renderer().with_schedule("thesis").unwrap();
+    let (whole, one) = thesis().render_profiled(&scene, &settings).unwrap();
     // At depth 4 a pixel needs 5 x 48 + 9 x 16 + 16 = 400 bytes: 1 MiB holds 2621 pixels,
     // so tiles of 2560 (a multiple of 64), 9 of them for 22 500 pixels.
-    let (tiled, many) = renderer()
+    let (tiled, many) = thesis()
         .with_stack_budget(1 << 20)
         .render_profiled(&scene, &settings)
         .unwrap();
@@ -155,7 +190,7 @@ fn full_hd_at_depth_six_renders_by_tiling_on_this_device() {
         height: 1080,
         depth: 6,
     };
-    let mut gpu = renderer();
+    let mut gpu = renderer().with_schedule("thesis").unwrap();
     let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
     eprintln!("1920x1080 depth 6: {:?}", profile.plan);
     let range = u64::from(gpu.device().max_storage_buffer_range);
@@ -173,7 +208,7 @@ fn full_hd_at_depth_six_renders_by_tiling_on_this_device() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn timestamps_cover_every_launch_and_add_up() {
-    let mut gpu = renderer();
+    let mut gpu = renderer().with_schedule("thesis").unwrap().with_cutoff(0.0);
     let scene = load("scenes/thesis/house0.txt");
     let depth = 3;
     let (_, profile) = gpu
@@ -222,7 +257,8 @@ fn timestamps_cover_every_launch_and_add_up() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn depths_beyond_the_full_tree_limit_are_refused() {
-    let mut gpu = renderer();
+    // Without the cutoff, example's mirrors reach depth 13.
+    let mut gpu = renderer().with_schedule("thesis").unwrap().with_cutoff(0.0);
     let scene = load("scenes/thesis/example.txt");
     let err = gpu
         .render_profiled(
@@ -242,15 +278,17 @@ fn depths_beyond_the_full_tree_limit_are_refused() {
 
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn the_vulkan_backend_is_deterministic() {
-    let mut gpu = renderer();
+fn every_schedule_is_deterministic() {
     let scene = load("scenes/thesis/house2.txt");
     let settings = RenderSettings {
         width: 120,
         height: 90,
         depth: 3,
     };
-    let (first, _) = gpu.render_profiled(&scene, &settings).unwrap();
-    let (second, _) = gpu.render_profiled(&scene, &settings).unwrap();
-    assert_eq!(bits(&first), bits(&second));
+    for schedule in schedules() {
+        let mut gpu = renderer().with_schedule(schedule).unwrap();
+        let (first, _) = gpu.render_profiled(&scene, &settings).unwrap();
+        let (second, _) = gpu.render_profiled(&scene, &settings).unwrap();
+        assert_eq!(bits(&first), bits(&second), "{schedule}");
+    }
 }

@@ -135,7 +135,11 @@ impl Renderers {
     }
 
     fn cpu(scene: &Scene, numerics: Numerics) -> Image {
-        trace::render_with(scene, &scene.settings(), numerics, &|| {}).0
+        let reference = trace::CpuReference {
+            numerics,
+            ..Default::default()
+        };
+        trace::render_with(scene, &scene.settings(), reference, &|| {}).0
     }
 
     /// The GPU image, checked for NaN and Inf by bit pattern.

@@ -26,9 +26,16 @@ fn profiles_count_every_launch_and_add_up() {
         height: 56,
         depth,
     };
-    let mut gpu = common::renderer();
+    // The thesis schedule without the cutoff walks the full tree of depth 3.
+    let thesis = || {
+        common::renderer()
+            .with_schedule("thesis")
+            .unwrap()
+            .with_cutoff(0.0)
+    };
+    let mut gpu = thesis();
     // A small budget forces several tiles: counts are per tile times tiles.
-    let mut tiled = common::renderer().with_stack_budget(64 * 1024);
+    let mut tiled = thesis().with_stack_budget(64 * 1024);
     for renderer in [&mut gpu, &mut tiled] {
         let prepared = renderer.prepare(&scene).unwrap();
         let frames: Vec<_> = (0..3)
@@ -36,7 +43,7 @@ fn profiles_count_every_launch_and_add_up() {
             .collect();
         let p = aggregate("test.txt", &settings, &frames, 0, prepared.upload_ms);
         assert_eq!(p.scene_upload_ms, prepared.upload_ms);
-        let tiles = p.stacks.tiles as usize;
+        let tiles = p.memory.tiles as usize;
         for k in &p.kernels {
             let kernel = ThesisKernel::from_name(k.name).unwrap();
             assert_eq!(
@@ -69,6 +76,9 @@ fn the_trace_has_one_slice_per_launch() {
         .unwrap()
         .scene;
     let (_, frame) = common::renderer()
+        .with_schedule("thesis")
+        .unwrap()
+        .with_cutoff(0.0)
         .render_profiled(
             &scene,
             &RenderSettings {
@@ -99,7 +109,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 27] = [
+const FIELDS: [(&str, &str); 34] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -109,6 +119,9 @@ const FIELDS: [(&str, &str); 27] = [
     ("width", "integer"),
     ("height", "integer"),
     ("depth", "integer"),
+    ("effective_depth", "integer"),
+    ("cutoff", "number"),
+    ("effects", "object"),
     ("device", "string"),
     ("driver", "string"),
     ("repeats", "integer"),
@@ -125,8 +138,12 @@ const FIELDS: [(&str, &str); 27] = [
     ("download_ms", "number"),
     ("host_ms", "number"),
     ("rays", "object"),
+    ("rays_by_level", "array"),
+    ("full_tree_rays", "number"),
+    ("rays_saved_share", "number"),
     ("rays_per_second", "number"),
-    ("stacks", "object"),
+    ("regrown", "integer"),
+    ("memory", "object"),
 ];
 
 fn has_type(v: &serde_json::Value, kind: &str) -> bool {
@@ -162,6 +179,8 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
         arg(&json),
         "--trace",
         arg(&trace),
+        "--schedule",
+        "thesis",
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     let table = stdout(&run);
@@ -178,7 +197,10 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
         "frames min..max",
         "useful work: ",
         "rays: ",
-        "stacks: ",
+        "level  0: ",
+        "rays saved: ",
+        "traced to depth 4 of 4",
+        "memory: ",
     ] {
         assert!(table.contains(part), "{part:?} not in:\n{table}");
     }
@@ -241,6 +263,20 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     );
     assert_eq!(p["schedule"], "thesis");
     assert_eq!(p["ray_counting"], true);
+    // The levels' rays add up to the totals.
+    let levels = p["rays_by_level"].as_array().unwrap();
+    assert_eq!(levels.len(), 5);
+    for field in ["primary", "shadow", "reflected", "refracted", "total"] {
+        let sum: u64 = levels.iter().map(|l| l[field].as_u64().unwrap()).sum();
+        assert_eq!(sum, p["rays"][field].as_u64().unwrap(), "{field}");
+    }
+    let full = 48.0 * 48.0 * 31.0 * 6.0;
+    assert_eq!(p["full_tree_rays"].as_f64().unwrap(), full);
+    let saved = p["rays_saved_share"].as_f64().unwrap();
+    assert!(
+        (saved - (1.0 - p["rays"]["total"].as_u64().unwrap() as f64 / full)).abs() < 1e-12,
+        "{saved}"
+    );
     assert_eq!(
         (&p["intersect"], &p["offset"]),
         (&"robust".into(), &"robust".into())

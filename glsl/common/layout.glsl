@@ -36,14 +36,16 @@ struct Light {
 };
 
 // One node of the per-pixel hit stack: the ray that reached this tree node and what it hit.
-// A weight of 0 marks a ray that does not exist (its parent did not spawn it). Once
+// The weight is the ray's float32 weight along its path (the product of the material
+// weights from the primary ray down); 0 marks a ray that does not exist (its parent did
+// not spawn it, or the cutoff stopped it). Once
 // find_intersection has found a hit, `origin_weight.xyz` holds the hit point instead of the
 // ray's origin (which nothing needs any more): the robust methods correct the point, and
 // every later kernel reads it from here.
 // The object index is an int of its own, never float bits: drivers may rewrite NaN
 // patterns that pass through float registers.
 struct Node {
-    vec4 origin_weight;   // ray origin (the hit point once found), weight relative to parent
+    vec4 origin_weight;   // ray origin (the hit point once found), weight along the path
     vec4 direction_t;     // unit direction, distance to the hit
     vec3 normal;          // unit geometric normal at the hit
     int object;           // index of the object hit (spheres, then triangles; -1 none);
@@ -56,8 +58,9 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
     vec4 right;
     vec4 up;
     uvec4 size;     // width, height, spheres, triangles
-    uvec4 counts;   // lights, depth, 0, 0
+    uvec4 counts;   // lights, depth traced (the effective depth), 0, 0
     vec4 constants; // ambient, background r, g, b
+    vec4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
 
 layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[]; };
@@ -67,8 +70,35 @@ layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { vec4 colors[]; };
 layout(std430, set = 0, binding = 7) buffer FrameBuffer { vec4 pixels[]; };
-// Rays traced, by kind (RAY_*), each a 64-bit count as (low, high) words.
-layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[8]; };
+// Rays traced, by tree level and kind (RAY_*), each a 64-bit count as (low, high) words,
+// then the frame's status word (STATUS_*). The sizes are macros from src/gpu/constants.rs.
+layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[COUNTER_WORDS]; };
+
+// A ray waiting in a wavefront queue; a shadow ray waiting in the shadow queue, with what
+// its light gives the pixel when nothing stops it.
+struct QueuedRay {
+    vec4 origin_weight;  // origin, float32 weight along the path
+    vec3 direction;
+    int leaving;         // the object the ray leaves (NO_OBJECT: none)
+    uint pixel;          // pixel of the tile
+    uint kind;           // RAY_*
+    uint pad[2];
+};
+struct ShadowRay {
+    vec4 origin_reach;   // origin, how far the ray goes
+    vec3 direction;
+    int leaving;
+    vec3 contribution;   // diffuse and specular of the light, times the path weight
+    uint pixel;
+};
+layout(std430, set = 0, binding = 9) buffer RayQueues { QueuedRay queued[]; };
+layout(std430, set = 0, binding = 10) buffer ShadowQueue { ShadowRay shadows[]; };
+// Indirect dispatch sizes of the trace and the shadow kernel (x, y, z, pad), then the
+// fill counts of the two ray queues and of the shadow queue.
+layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE_STATE_WORDS]; };
+// Per pixel of the tile: r, g, b as 64-bit fixed-point integers (low, high words; 32
+// fraction bits), then 2 unused words. Integer sums do not depend on the order of adding.
+layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
 
 const uint RAY_PRIMARY = 0u;
 const uint RAY_SHADOW = 1u;
@@ -82,12 +112,32 @@ layout(constant_id = 0) const bool COUNT_RAYS = true;
 // the thesis's own when false.
 layout(constant_id = 1) const bool INTERSECT_ROBUST = true;
 layout(constant_id = 2) const bool OFFSET_ROBUST = true;
+// SPEC_REFLECTION .. SPEC_SPECULAR: the effects the frame calls for (scene::Features);
+// false compiles the effect out.
+layout(constant_id = 3) const bool REFLECTION = true;
+layout(constant_id = 4) const bool REFRACTION = true;
+layout(constant_id = 5) const bool SHADOWS = true;
+layout(constant_id = 6) const bool SPECULAR = true;
 
-// Adds n rays of a kind, carrying into the high word when the low one wraps.
-void count_rays(uint kind, uint n) {
+// Adds n rays of a kind at a tree level, carrying into the high word when the low one
+// wraps.
+void count_rays(uint kind, uint level, uint n) {
     if (!COUNT_RAYS || n == 0u) return;
-    uint before = atomicAdd(ray_counts[2u * kind], n);
-    if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[2u * kind + 1u], 1u);
+    uint i = 2u * (min(level, RAY_LEVELS - 1u) * RAY_KINDS + kind);
+    uint before = atomicAdd(ray_counts[i], n);
+    if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[i + 1u], 1u);
+}
+
+// Raises a flag of the frame's status word (STATUS_*), which the host reads after the frame.
+void raise_status(uint flag) {
+    atomicOr(ray_counts[STATUS_WORD], flag);
+}
+
+// The float32 weight along its path of a ray spawned with material weight w from a ray of
+// path weight `path`, or 0 when the cutoff stops it (scene::traced_weight on the host).
+float traced_weight(float path, float w) {
+    float product = path * w;
+    return product > 0.0 && product >= frame.cutoff.x ? product : 0.0;
 }
 
 // Which step of the ray-tree walk a dispatch is: set by the host for each dispatch.
@@ -96,8 +146,10 @@ layout(push_constant) uniform Step {
     uint color_pos;    // colour-stack position this step reads or writes
     uint tile_start;   // first pixel of the tile, in row-major order
     uint tile_pixels;  // pixels in the tile: one invocation each
-    uint leaf;         // 1 when the node is at the depth limit
+    uint level;        // tree level of the rays worked on (0 = primary), for the counters
     uint ray_kind;     // RAY_* of the node's ray, for the counters
+    uint queue_capacity;   // wavefront: rays one ray queue holds
+    uint shadow_capacity;  // wavefront: rays the shadow queue holds
 } step;
 
 const int NO_OBJECT = -1;

@@ -83,35 +83,55 @@ float transmission(vec3 origin, vec3 direction, float reach, int leaving) {
     return kept;
 }
 
-// wl (ambient + diffuse) + specular at point p, facing normal f, for a ray along `incoming`.
-// Counts the shadow rays it traces in `shadow_rays`.
+// What light j gives the point p (facing normal f, seen along `incoming`, reflected
+// direction `mirrored`) if nothing stops its light: wl times the diffuse share plus the
+// highlight. False when the light cannot light p (behind the surface, or at p). `l` and
+// `reach`: the shadow ray from `origin` that decides.
+bool light_share(vec3 p, vec3 f, vec3 mirrored, vec3 origin, Surface surface, Material m,
+                 uint j, out vec3 l, out float reach, out vec3 share) {
+    l = vec3(0.0);
+    reach = 0.0;
+    share = vec3(0.0);
+    vec3 to_light = lights[j].position.xyz - p;
+    float distance = length(to_light);
+    if (!(distance > 0.0)) return false;
+    l = to_light / distance;
+    float cosine = dot(f, l);
+    if (cosine <= 0.0) return false;
+    reach = shadow_reach(origin, lights[j].position.xyz);
+    vec3 light_color = lights[j].color.rgb;
+    share = m.weights.x * cosine * surface.color * light_color;
+    float highlight = dot(mirrored, l);
+    if (SPECULAR && m.weights.w > 0.0 && highlight > 0.0) {
+        share += m.weights.w * pow(highlight, m.optics.x) * light_color;
+    }
+    return true;
+}
+
+// The ambient share of the surface's own colour: wl * ambient * colour.
+vec3 ambient_color(Surface surface, Material m) {
+    return m.weights.x * frame.constants.x * surface.color;
+}
+
+// wl (ambient + diffuse) + specular at point p, facing normal f, for a ray along `incoming`
+// (docs/shading.md), with the shadow rays traced here. Counts them in `shadow_rays`.
 vec3 local_color(vec3 p, vec3 f, vec3 incoming, int object, inout uint shadow_rays) {
     Surface surface = surface_of(object);
     Material m = materials[surface.material];
+    vec3 color = ambient_color(surface, m);
+    if (!SHADOWS) return color;
     vec3 mirrored = reflect(incoming, f);
     vec3 origin = leave(p, f);
-    vec3 diffuse = vec3(0.0);
-    vec3 specular = vec3(0.0);
     for (uint j = 0u; j < frame.counts.x; ++j) {
-        vec3 to_light = lights[j].position.xyz - p;
-        float distance = length(to_light);
-        if (!(distance > 0.0)) continue;
-        vec3 l = to_light / distance;
-        float cosine = dot(f, l);
-        if (cosine <= 0.0) continue;
+        vec3 l, share;
+        float reach;
+        if (!light_share(p, f, mirrored, origin, surface, m, j, l, reach, share)) continue;
         shadow_rays += 1u;
-        float reach = shadow_reach(origin, lights[j].position.xyz);
         float kept = transmission(origin, l, reach, object);
         if (kept == 0.0) continue;
-        vec3 light_color = lights[j].color.rgb;
-        diffuse += kept * cosine * surface.color * light_color;
-        float highlight = dot(mirrored, l);
-        if (m.weights.w > 0.0 && highlight > 0.0) {
-            specular += kept * m.weights.w * pow(highlight, m.optics.x) * light_color;
-        }
+        color += kept * share;
     }
-    float ambient = frame.constants.x;
-    return m.weights.x * (ambient * surface.color + diffuse) + specular;
+    return color;
 }
 
 #endif

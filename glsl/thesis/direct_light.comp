@@ -1,7 +1,7 @@
 // Thesis step 3, kernel directLight: the colour the lights give the hit in the given slot
-// (ambient, diffuse and specular with hard shadows; no reflection or refraction), pushed
-// on the colour stack with the node's weight. A leaf (at the depth limit) pushes its
-// final, weighted colour at once.
+// (ambient, diffuse and specular with hard shadows; no reflection or refraction), times
+// the node's weight along its path, pushed on the colour stack. Weighting by the path
+// weight here lets indirect_light simply add a node's three entries.
 // Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`,
 // the shadow-ray counter.
 #version 450
@@ -24,11 +24,8 @@ void main() {
         vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
         uint shadow_rays = 0u;
         local = local_color(p, facing, direction, object, shadow_rays);
-        count_rays(RAY_SHADOW, shadow_rays);
-    } else if (weight == 0.0) {
-        local = vec3(0.0);
+        count_rays(RAY_SHADOW, step.level, shadow_rays);
     }
-    colors[color_index(step.color_pos, i)] = step.leaf != 0u
-        ? vec4(weight * local, weight)
-        : vec4(local, weight);
+    // A node without a ray (weight 0) adds nothing.
+    colors[color_index(step.color_pos, i)] = vec4(weight * local, weight);
 }

@@ -8,7 +8,7 @@
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "../common/layout.glsl"
-#include "../common/intersect.glsl"
+#include "../common/trace.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -16,54 +16,14 @@ void main() {
     uint k = node_index(step.slot, i);
     Node n = nodes[k];
     // Before the search, the node's object is the one the ray leaves.
-    int leaving = n.object;
-    int object = NO_OBJECT;
-    float best = FAR;
-    vec3 normal = vec3(0.0);
+    Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
     if (n.origin_weight.w > 0.0) {
-        count_rays(step.ray_kind, 1u);
-        vec3 origin = n.origin_weight.xyz;
-        vec3 direction = n.direction_t.xyz;
-        // On equal t the first object wins: spheres, then triangles, in file order.
-        for (uint s = 0u; s < frame.size.z; ++s) {
-            float t = INTERSECT_ROBUST && int(s) == leaving
-                ? sphere_left_again(origin, direction, spheres[s].center_radius)
-                : sphere_nearest_any(origin, direction, spheres[s].center_radius);
-            if (t > 0.0 && t < best) {
-                best = t;
-                object = int(s);
-            }
-        }
-        for (uint j = 0u; j < frame.size.w; ++j) {
-            // A ray never meets the plane it leaves again.
-            if (INTERSECT_ROBUST && int(frame.size.z + j) == leaving) continue;
-            float t = triangle_any(origin, direction, triangles[j]);
-            if (t > 0.0 && t < best) {
-                best = t;
-                object = int(frame.size.z + j);
-            }
-        }
-        if (object >= 0) {
-            vec3 p = origin + best * direction;
-            if (uint(object) < frame.size.z) {
-                vec4 cr = spheres[object].center_radius;
-                if (INTERSECT_ROBUST) p = sphere_point(origin, direction, best, cr);
-                // Renormalised: in float32 the hit point is a little off the surface.
-                normal = normalize(p - cr.xyz);
-            } else {
-                Triangle tri = triangles[uint(object) - frame.size.z];
-                if (INTERSECT_ROBUST) {
-                    vec3 w;
-                    triangle_watertight(origin, direction, tri, w);
-                    p = w.x * tri.a.xyz + w.y * tri.b.xyz + w.z * tri.c.xyz;
-                }
-                normal = tri.plane.xyz;
-            }
-            n.origin_weight.xyz = p;
-        }
+        count_rays(step.ray_kind, step.level, 1u);
+        hit = nearest_hit(n.origin_weight.xyz, n.direction_t.xyz, n.object);
+        if (hit.object >= 0) n.origin_weight.xyz = hit.point;
     }
-    n.direction_t.w = best;
-    n.normal = normal;
-    n.object = object;
+    n.direction_t.w = hit.t;
+    n.normal = hit.normal;
+    n.object = hit.object;
     nodes[k] = n;
 }

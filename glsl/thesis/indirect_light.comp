@@ -1,6 +1,7 @@
 // Thesis step 6 (one node), kernel indirectLight: once both children of a node have
-// final colours, the node's final colour is its weight times (direct light + reflected
-// + refracted). The three entries at color_pos, +1, +2 become one at color_pos.
+// final colours, the node's final colour is its direct light plus the reflected and the
+// refracted colour, each already weighted along its path (direct_light). The three
+// entries at color_pos, +1, +2 become one at color_pos.
 // Reads and writes: colour-stack entries `step.color_pos` .. `step.color_pos + 2`.
 #version 450
 #extension GL_GOOGLE_include_directive : require
@@ -13,5 +14,5 @@ void main() {
     vec4 own = colors[color_index(step.color_pos, i)];
     vec3 reflected = colors[color_index(step.color_pos + 1u, i)].rgb;
     vec3 refracted = colors[color_index(step.color_pos + 2u, i)].rgb;
-    colors[color_index(step.color_pos, i)] = vec4(own.w * (own.rgb + reflected + refracted), own.w);
+    colors[color_index(step.color_pos, i)] = vec4(own.rgb + reflected + refracted, own.w);
 }

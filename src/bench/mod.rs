@@ -207,7 +207,11 @@ fn time_cpu(
         (0..repeat)
             .map(|_| {
                 let start = Instant::now();
-                let _ = trace::render_with(scene, settings, numerics, &|| {});
+                let reference = trace::CpuReference {
+                    numerics,
+                    ..trace::CpuReference::default()
+                };
+                let _ = trace::render_with(scene, settings, reference, &|| {});
                 start.elapsed().as_secs_f64() * 1e3
             })
             .collect(),

@@ -16,16 +16,21 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::constants::{RAY_KINDS, RAY_LEVELS, STATUS_QUEUE_OVERFLOW, STATUS_WORD};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
     Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS, SPEC_INTERSECT_ROBUST,
-    SPEC_OFFSET_ROBUST,
+    SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SPECULAR,
+    SPEC_STACK_SIZE,
 };
 use super::prepared::PreparedScene;
-use super::schedule::{FramePlan, Schedule};
+use super::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::image::Image;
-use crate::scene::{IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene};
-use crate::trace::RayCounts;
+use crate::scene::{
+    check_cutoff, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene,
+    DEFAULT_CUTOFF,
+};
+use crate::trace::{RayCounts, RayStats};
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorSet,
     DeviceInfo, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,
@@ -76,7 +81,14 @@ pub struct FrameProfile {
     /// False when the frame ran with the counters specialized away (all counts 0).
     pub ray_counting: bool,
     pub numerics: Numerics,
-    pub rays: RayCounts,
+    /// The effects the frame ran with, its effective depth and cutoff.
+    pub features: Features,
+    /// Lights of the scene (for the full tree's shadow rays).
+    pub lights: u32,
+    /// Rays traced, by level and kind (all 0 without ray counting).
+    pub rays: RayStats,
+    /// Times the frame was rendered again with larger queues, after its queues overflowed.
+    pub regrown: u32,
 }
 
 impl FrameProfile {
@@ -98,7 +110,7 @@ impl FrameProfile {
 }
 
 /// Per-frame choices that are not render settings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameOptions {
     /// Count rays by kind (a little slower); off, the kernels are specialized without the
     /// counters.
@@ -107,6 +119,8 @@ pub struct FrameOptions {
     pub tile_budget: Option<u64>,
     /// The numerical methods (robust by default).
     pub numerics: Numerics,
+    /// Rays whose float32 path weight is below it are not traced (`scene::traced_weight`).
+    pub cutoff: f32,
 }
 
 impl Default for FrameOptions {
@@ -115,6 +129,7 @@ impl Default for FrameOptions {
             count_rays: true,
             tile_budget: None,
             numerics: Numerics::default(),
+            cutoff: DEFAULT_CUTOFF,
         }
     }
 }
@@ -141,6 +156,13 @@ pub struct FrameRecording<'a> {
 }
 
 impl FrameRecording<'_> {
+    fn pipeline(&self, kernel: &'static str) -> Result<usize> {
+        self.pipelines
+            .iter()
+            .position(|(name, _)| *name == kernel)
+            .ok_or_else(|| Error::Gpu(format!("kernel {kernel} is not in the schedule")))
+    }
+
     fn stamp(&mut self) -> Result<Option<u32>> {
         match self.timestamps {
             Some(t) => self
@@ -160,11 +182,7 @@ impl FrameRecording<'_> {
         invocations: u64,
         label: LaunchLabel,
     ) -> Result<()> {
-        let index = self
-            .pipelines
-            .iter()
-            .position(|(name, _)| *name == kernel)
-            .ok_or_else(|| Error::Gpu(format!("kernel {kernel} is not in the schedule")))?;
+        let index = self.pipeline(kernel)?;
         let pipeline = self.pipelines[index].1.clone();
         let groups = u32::try_from(invocations.div_ceil(u64::from(pipeline.workgroup_size[0])))
             .map_err(|_| Error::Gpu(format!("{invocations} invocations of {kernel}")))?;
@@ -184,6 +202,57 @@ impl FrameRecording<'_> {
             span: before.zip(after),
         });
         Ok(())
+    }
+
+    /// A launch of the schedule's `kernel` whose workgroup count the GPU wrote: the
+    /// (x, y, z) words at byte `offset` of the frame buffer bound at `arguments`, timed.
+    pub fn dispatch_indirect<P: bytemuck::Pod>(
+        &mut self,
+        kernel: &'static str,
+        push: &P,
+        arguments: Binding,
+        offset: u64,
+        label: LaunchLabel,
+    ) -> Result<()> {
+        let index = self.pipeline(kernel)?;
+        let pipeline = self.pipelines[index].1.clone();
+        let buffer = self
+            .buffers
+            .get(&arguments)
+            .ok_or_else(|| Error::Gpu(format!("the plan has no {arguments:?} buffer")))?
+            .clone();
+        let before = self.stamp()?;
+        self.recorder.dispatch_indirect(
+            &pipeline,
+            self.set,
+            bytemuck::bytes_of(push),
+            &buffer,
+            offset,
+        )?;
+        let after = self.stamp()?;
+        self.launches[index] += 1;
+        self.marks.push(Mark {
+            kernel: self.pipelines[index].0,
+            label,
+            span: before.zip(after),
+        });
+        Ok(())
+    }
+
+    /// Copies the tile frame buffer's first `tile_pixels` pixels to their place in the
+    /// frame's readback buffer, between the barriers that order it after the kernel that
+    /// wrote them and before the next tile's kernels.
+    pub fn copy_tile_to_readback(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
+        self.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        self.copy_to_readback(
+            Binding::FrameBuffer,
+            0,
+            tile_start * PIXEL_BYTES,
+            tile_pixels * PIXEL_BYTES,
+        )?;
+        self.barrier(Access::TRANSFER_READ, Access::COMPUTE_READ_WRITE)?;
+        // The next tile's kernels rewrite what this tile's indirect dispatches read.
+        self.barrier(Access::INDIRECT_READ, Access::COMPUTE_READ_WRITE)
     }
 
     /// A global memory barrier.
@@ -370,12 +439,18 @@ impl GpuEngine {
         );
         for planned in &plan.buffers {
             let name = format!("{:?}", planned.binding);
+            // Kernels write the sizes of later dispatches into the queue state.
+            let indirect = if planned.binding == Binding::QueueState {
+                vk::BufferUsageFlags::INDIRECT_BUFFER
+            } else {
+                vk::BufferUsageFlags::empty()
+            };
             buffers.insert(
                 planned.binding,
                 self.buffer(
                     &name,
                     planned.bytes,
-                    storage | vk::BufferUsageFlags::TRANSFER_SRC,
+                    storage | vk::BufferUsageFlags::TRANSFER_SRC | indirect,
                     MemoryLocation::GpuOnly,
                 )?,
             );
@@ -423,36 +498,104 @@ impl GpuEngine {
     /// Renders `prepared` at `settings` with `schedule`. `progress`, if given, hears
     /// (launches done, launches in all) about ten times a second while the GPU works, read
     /// from the timestamps already written (nothing is when the queue has none).
+    ///
+    /// The kernels are specialized for the effects the scene calls for at these settings
+    /// (`scene::Features`) and trace to its effective depth. A frame whose queues overflow
+    /// is rendered again with the schedule's larger plan.
     pub fn render(
         &mut self,
         prepared: &PreparedScene,
         settings: &RenderSettings,
         schedule: &dyn Schedule,
         options: FrameOptions,
-        progress: Option<&mut dyn FnMut(u64, u64)>,
+        mut progress: Option<&mut dyn FnMut(u64, u64)>,
     ) -> Result<(Image, FrameProfile)> {
         settings.check()?;
+        check_cutoff(options.cutoff)?;
         if prepared.context_id != self.id {
             return Err(Error::Gpu(
                 "the scene was prepared on another engine; prepare it on this one".into(),
             ));
         }
         let host_start = Instant::now();
-        let plan = schedule.plan(&self.ctx.info, settings, options.tile_budget)?;
-        let spec = [
+        let frame = FrameSpec {
+            settings: *settings,
+            features: prepared.effects.at(settings.depth, options.cutoff),
+            lights: prepared.light_count(),
+        };
+        let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
+        let mut regrown = 0;
+        loop {
+            let (image, mut profile, status) = self.run_frame(
+                prepared,
+                &frame,
+                schedule,
+                &plan,
+                options,
+                progress.as_deref_mut(),
+            )?;
+            if status & STATUS_QUEUE_OVERFLOW == 0 {
+                profile.regrown = regrown;
+                profile.host_ms = ms(host_start);
+                return Ok((image, profile));
+            }
+            plan = match schedule.grow(&self.ctx.info, &frame, options.tile_budget, &plan) {
+                Some(next) => next?,
+                None => {
+                    return Err(Error::Gpu(format!(
+                        "the {} schedule's queues overflowed with {} rays per pixel, its \
+                         largest plan",
+                        schedule.name(),
+                        plan.queue_rays_per_pixel
+                    )))
+                }
+            };
+            regrown += 1;
+        }
+    }
+
+    /// The specialization of every kernel for `frame` and `options`.
+    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 8] {
+        let f = &frame.features;
+        let flag = |id, on: bool| Specialization {
+            id,
+            value: u32::from(on),
+        };
+        [
+            flag(SPEC_COUNT_RAYS, options.count_rays),
+            flag(
+                SPEC_INTERSECT_ROBUST,
+                options.numerics.intersect == IntersectMethod::Robust,
+            ),
+            flag(
+                SPEC_OFFSET_ROBUST,
+                options.numerics.offset == OffsetMethod::Robust,
+            ),
+            flag(SPEC_REFLECTION, f.reflection),
+            flag(SPEC_REFRACTION, f.refraction),
+            flag(SPEC_SHADOWS, f.shadows),
+            flag(SPEC_SPECULAR, f.specular),
             Specialization {
-                id: SPEC_COUNT_RAYS,
-                value: u32::from(options.count_rays),
+                id: SPEC_STACK_SIZE,
+                value: frame.traced_depth() + 1,
             },
-            Specialization {
-                id: SPEC_INTERSECT_ROBUST,
-                value: u32::from(options.numerics.intersect == IntersectMethod::Robust),
-            },
-            Specialization {
-                id: SPEC_OFFSET_ROBUST,
-                value: u32::from(options.numerics.offset == OffsetMethod::Robust),
-            },
-        ];
+        ]
+    }
+
+    /// One submission of `frame` with `plan`: the image, its profile and the frame's
+    /// status word.
+    fn run_frame<'f>(
+        &mut self,
+        prepared: &PreparedScene,
+        frame_spec: &FrameSpec,
+        schedule: &dyn Schedule,
+        plan: &FramePlan,
+        options: FrameOptions,
+        progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
+    ) -> Result<(Image, FrameProfile, u32)> {
+        let host_start = Instant::now();
+        let settings = &frame_spec.settings;
+        let spec = Self::specialization(frame_spec, &options);
         let folder = schedule.kernel_folder();
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
@@ -493,7 +636,7 @@ impl GpuEngine {
                 set
             }
         };
-        let params = prepared.frame_params(settings);
+        let params = prepared.frame_params(settings, &frame_spec.features);
 
         let recorder = &mut self.recorder;
         recorder.begin()?;
@@ -520,7 +663,7 @@ impl GpuEngine {
             readback: &frame.readback,
         };
         let frame_start = recording.stamp()?;
-        schedule.record(&mut recording, settings, &plan)?;
+        schedule.record(&mut recording, frame_spec, plan)?;
         // The host reads the frame once the copies are done.
         recording.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
         let frame_end = recording.stamp()?;
@@ -567,7 +710,13 @@ impl GpuEngine {
         let download_start = Instant::now();
         let image = read_image(&frame.readback, settings)?;
         let download_ms = ms(download_start);
-        let rays = read_rays(&frame.counters_readback)?;
+        let (rays, status) = read_counters(&frame.counters_readback)?;
+        let names: Vec<&'static str> = pipelines.iter().map(|(name, _)| *name).collect();
+        let invocations = names
+            .iter()
+            .zip(invocations)
+            .map(|(&name, n)| (name, n + schedule.indirect_invocations(name, &rays)))
+            .collect();
         let info = &self.ctx.info;
         Ok((
             image,
@@ -579,24 +728,20 @@ impl GpuEngine {
                 schedule: schedule.name(),
                 frame_ms,
                 dispatches,
-                launches: pipelines
-                    .iter()
-                    .map(|(name, _)| *name)
-                    .zip(launches)
-                    .collect(),
-                invocations: pipelines
-                    .iter()
-                    .map(|(name, _)| *name)
-                    .zip(invocations)
-                    .collect(),
+                launches: names.iter().copied().zip(launches).collect(),
+                invocations,
                 ray_kernel: schedule.ray_kernel(),
-                plan,
+                plan: plan.clone(),
                 download_ms,
                 host_ms: ms(host_start),
                 ray_counting: options.count_rays,
                 numerics: options.numerics,
+                features: frame_spec.features,
+                lights: frame_spec.lights,
                 rays,
+                regrown: 0,
             },
+            status,
         ))
     }
 }
@@ -645,19 +790,25 @@ fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result<Image> {
     })
 }
 
-fn read_rays(readback: &Buffer) -> Result<RayCounts> {
+/// The ray counts by level and kind, and the status word.
+fn read_counters(readback: &Buffer) -> Result<(RayStats, u32)> {
     let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
         .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
-    let count = |k: RayKind| {
-        let i = 2 * k as usize;
-        u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
-    };
-    Ok(RayCounts {
-        primary: count(RayKind::Primary),
-        shadow: count(RayKind::Shadow),
-        reflected: count(RayKind::Reflected),
-        refracted: count(RayKind::Refracted),
-    })
+    let levels = (0..RAY_LEVELS as usize)
+        .map(|level| {
+            let count = |k: RayKind| {
+                let i = 2 * (level * RAY_KINDS as usize + k as usize);
+                u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
+            };
+            RayCounts {
+                primary: count(RayKind::Primary),
+                shadow: count(RayKind::Shadow),
+                reflected: count(RayKind::Reflected),
+                refracted: count(RayKind::Refracted),
+            }
+        })
+        .collect();
+    Ok((RayStats { levels }.trimmed(), words[STATUS_WORD as usize]))
 }
 
 fn ms(since: Instant) -> f64 {

@@ -8,6 +8,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use super::constants::{COUNTER_WORDS, QUEUE_STATE_WORDS};
 use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
 use crate::vk::DescriptorKind;
 
@@ -97,10 +98,12 @@ shader_struct! {
         pub up: [f32; 4],
         /// width, height, spheres, triangles
         pub size: [u32; 4],
-        /// lights, depth, 0, 0
+        /// lights, depth traced (the effective depth), 0, 0
         pub counts: [u32; 4],
         /// ambient, background r, g, b
         pub constants: [f32; 4],
+        /// the contribution cutoff (`scene::traced_weight`), 0, 0, 0
+        pub cutoff: [f32; 4],
     }
 }
 
@@ -111,9 +114,45 @@ shader_struct! {
         pub color_pos: u32,
         pub tile_start: u32,
         pub tile_pixels: u32,
-        pub leaf: u32,
+        /// Tree level of the rays the dispatch works on (0 = primary), for the counters.
+        pub level: u32,
         /// `RayKind` of the node's ray, for the counters.
         pub ray_kind: u32,
+        /// Rays one wavefront ray queue holds (0 for other schedules).
+        pub queue_capacity: u32,
+        /// Rays the wavefront shadow queue holds (0 for other schedules).
+        pub shadow_capacity: u32,
+    }
+}
+
+shader_struct! {
+    /// A ray waiting in a wavefront queue (`QueuedRay`).
+    pub struct GpuQueuedRay as "QueuedRay" {
+        /// Origin, float32 weight along the path.
+        pub origin_weight: [f32; 4],
+        pub direction: [f32; 3],
+        /// The object the ray leaves (-1: none).
+        pub leaving: i32,
+        /// Pixel of the tile the ray's colour goes to.
+        pub pixel: u32,
+        /// `RayKind`, for the counters.
+        pub kind: u32,
+        pub pad: [u32; 2],
+    }
+}
+
+shader_struct! {
+    /// A shadow ray waiting in the wavefront shadow queue (`ShadowRay`): what its light
+    /// gives the pixel if nothing stops it.
+    pub struct GpuShadowRay as "ShadowRay" {
+        /// Origin, how far the ray goes (short of the light).
+        pub origin_reach: [f32; 4],
+        pub direction: [f32; 3],
+        /// The object the ray leaves.
+        pub leaving: i32,
+        /// The light's diffuse and specular share, times the path weight.
+        pub contribution: [f32; 3],
+        pub pixel: u32,
     }
 }
 
@@ -123,9 +162,15 @@ pub const NODE_BYTES: u64 = std::mem::size_of::<GpuNode>() as u64;
 pub const COLOR_BYTES: u64 = 16;
 /// Bytes of one frame-buffer pixel (`vec4`).
 pub const PIXEL_BYTES: u64 = 16;
-/// The ray counters: one (low, high) pair of u32 per ray kind.
-pub const RAY_COUNTER_WORDS: u32 = 8;
-pub const RAY_COUNTER_BYTES: u64 = 4 * RAY_COUNTER_WORDS as u64;
+/// Bytes of the counters buffer: ray counts by level and kind, then the status word
+/// (`constants`).
+pub const RAY_COUNTER_BYTES: u64 = 4 * COUNTER_WORDS as u64;
+/// Bytes of one wavefront queue entry and of one shadow-queue entry.
+pub const QUEUED_RAY_BYTES: u64 = std::mem::size_of::<GpuQueuedRay>() as u64;
+pub const SHADOW_RAY_BYTES: u64 = std::mem::size_of::<GpuShadowRay>() as u64;
+/// Bytes of one pixel's fixed-point sum in the wavefront accumulator (`sums`, u32 words):
+/// three channels of two words (a 64-bit integer with 32 fraction bits), padded to 8 words.
+pub const ACCUMULATOR_PIXEL_BYTES: u64 = 32;
 
 /// The kinds of ray the kernels count; the value is the counter's index (`RAY_*` in
 /// layout.glsl).
@@ -144,12 +189,26 @@ pub const SPEC_COUNT_RAYS: u32 = 0;
 /// methods, or the thesis's own when false (`scene::Numerics`).
 pub const SPEC_INTERSECT_ROBUST: u32 = 1;
 pub const SPEC_OFFSET_ROBUST: u32 = 2;
+/// Specialization constants for the effects a frame calls for (`scene::Features`): false
+/// compiles the effect out of every kernel.
+pub const SPEC_REFLECTION: u32 = 3;
+pub const SPEC_REFRACTION: u32 = 4;
+pub const SPEC_SHADOWS: u32 = 5;
+pub const SPEC_SPECULAR: u32 = 6;
+/// Specialization constant `STACK_SIZE` (uint): entries of the megakernel's per-invocation
+/// ray stack, the effective depth + 1.
+pub const SPEC_STACK_SIZE: u32 = 7;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 3] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 8] = [
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
+    ("REFLECTION", SPEC_REFLECTION),
+    ("REFRACTION", SPEC_REFRACTION),
+    ("SHADOWS", SPEC_SHADOWS),
+    ("SPECULAR", SPEC_SPECULAR),
+    ("STACK_SIZE", SPEC_STACK_SIZE),
 ];
 
 /// What a binding's block holds, as the host sees it.
@@ -185,11 +244,15 @@ pub enum Binding {
     ColorStack = 6,
     FrameBuffer = 7,
     RayCounters = 8,
+    RayQueues = 9,
+    ShadowQueue = 10,
+    QueueState = 11,
+    Accumulator = 12,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 9] = [
+    pub const ALL: [Binding; 13] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -199,6 +262,10 @@ impl Binding {
         Binding::ColorStack,
         Binding::FrameBuffer,
         Binding::RayCounters,
+        Binding::RayQueues,
+        Binding::ShadowQueue,
+        Binding::QueueState,
+        Binding::Accumulator,
     ];
 
     pub fn number(self) -> u32 {
@@ -224,6 +291,10 @@ impl Binding {
             Binding::ColorStack => "ColorStack",
             Binding::FrameBuffer => "FrameBuffer",
             Binding::RayCounters => "RayCounters",
+            Binding::RayQueues => "RayQueues",
+            Binding::ShadowQueue => "ShadowQueue",
+            Binding::QueueState => "QueueState",
+            Binding::Accumulator => "Accumulator",
         }
     }
 
@@ -255,8 +326,16 @@ impl Binding {
             Binding::RayCounters => BlockContents::Array {
                 member: "ray_counts",
                 element: Element::Plain { bytes: 4 },
-                length: Some(RAY_COUNTER_WORDS),
+                length: Some(COUNTER_WORDS),
             },
+            Binding::RayQueues => array("queued", Element::Struct(GpuQueuedRay::LAYOUT)),
+            Binding::ShadowQueue => array("shadows", Element::Struct(GpuShadowRay::LAYOUT)),
+            Binding::QueueState => BlockContents::Array {
+                member: "queue_state",
+                element: Element::Plain { bytes: 4 },
+                length: Some(QUEUE_STATE_WORDS),
+            },
+            Binding::Accumulator => array("sums", Element::Plain { bytes: 4 }),
         }
     }
 
@@ -391,11 +470,16 @@ mod tests {
                 );
             }
             for s in &r.spec_constants {
-                if s.name == "COUNT_RAYS" && s.id != SPEC_COUNT_RAYS {
-                    problems.push(format!(
-                        "{}: COUNT_RAYS has id {}, the host says {SPEC_COUNT_RAYS}",
-                        k.name, s.id
-                    ));
+                match SPEC_CONSTANTS.iter().find(|(name, _)| *name == s.name) {
+                    Some(&(_, id)) if id == s.id => {}
+                    Some(&(_, id)) => problems.push(format!(
+                        "{}: {} has id {}, the host says {id}",
+                        k.name, s.name, s.id
+                    )),
+                    None => problems.push(format!(
+                        "{}: specialization constant {} (id {}) is not declared on the host",
+                        k.name, s.name, s.id
+                    )),
                 }
             }
             checked += 1;

@@ -1,18 +1,25 @@
 //! The ray tracer on the GPU, built on `vk`: the host/shader interface, prepared scenes,
-//! the engine every schedule runs on, and the schedules (today the thesis's six kernels
-//! with per-pixel stacks).
+//! the engine every schedule runs on, and the schedules: the thesis's six kernels with
+//! per-pixel stacks, the megakernel and the wavefront.
 
+pub mod constants;
 mod engine;
 pub mod kernels;
 pub mod layout;
+mod megakernel;
 mod prepared;
 mod renderer;
 mod schedule;
 pub mod thesis;
+mod wavefront;
 
 pub use engine::{
     DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
 };
+pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
-pub use schedule::{schedule, FramePlan, PlannedBuffer, Schedule, SCHEDULES};
+pub use schedule::{
+    pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule, AUTO_WAVEFRONT_DEPTH, SCHEDULES,
+};
+pub use wavefront::WavefrontSchedule;

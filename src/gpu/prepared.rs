@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::{FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle};
-use crate::scene::{Camera, Material, RenderSettings, Scene, Screen, View};
+use crate::scene::{Camera, Features, Material, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::trace::{AMBIENT, BACKGROUND};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
 use crate::Result;
@@ -21,6 +21,8 @@ pub struct PreparedScene {
     camera: Camera,
     screen: Screen,
     counts: SceneCounts,
+    /// What the scene's materials allow, for each frame's [`Features`].
+    pub effects: SceneEffects,
     pub(super) spheres: Arc<Buffer>,
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
@@ -120,6 +122,7 @@ impl PreparedScene {
         scene: &Scene,
     ) -> Result<PreparedScene> {
         let start = Instant::now();
+        let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
         let gpu = GpuScene::new(scene);
         let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
@@ -165,6 +168,7 @@ impl PreparedScene {
             context_id,
             camera: scene.camera,
             screen: scene.screen(),
+            effects,
             counts: SceneCounts {
                 spheres: gpu.spheres.len() as u32,
                 triangles: gpu.triangles.len() as u32,
@@ -184,7 +188,17 @@ impl PreparedScene {
     }
 
     /// The uniform block of one frame at `settings`.
-    pub(super) fn frame_params(&self, settings: &RenderSettings) -> FrameParams {
+    /// Lights of the scene.
+    pub fn light_count(&self) -> u32 {
+        self.counts.lights
+    }
+
+    /// The frame constants at `settings`, tracing to the effective depth of `features`.
+    pub(super) fn frame_params(
+        &self,
+        settings: &RenderSettings,
+        features: &Features,
+    ) -> FrameParams {
         let view = self.view(settings);
         FrameParams {
             origin: v4(view.origin, 0.0),
@@ -197,13 +211,14 @@ impl PreparedScene {
                 self.counts.spheres,
                 self.counts.triangles,
             ],
-            counts: [self.counts.lights, settings.depth, 0, 0],
+            counts: [self.counts.lights, features.effective_depth, 0, 0],
             constants: [
                 AMBIENT as f32,
                 BACKGROUND.x as f32,
                 BACKGROUND.y as f32,
                 BACKGROUND.z as f32,
             ],
+            cutoff: [features.cutoff, 0.0, 0.0, 0.0],
         }
     }
 }

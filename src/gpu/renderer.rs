@@ -3,8 +3,7 @@
 
 use super::engine::{FrameOptions, FrameProfile, GpuEngine};
 use super::prepared::PreparedScene;
-use super::schedule::{schedule, Schedule};
-use super::thesis::ThesisSchedule;
+use super::schedule::{pick, schedule, FrameSpec, Schedule};
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
 use crate::scene::{RenderSettings, Scene};
@@ -14,24 +13,36 @@ use crate::Result;
 /// A device with a schedule ready to run: prepare a scene once, render it many times.
 pub struct GpuRenderer {
     engine: GpuEngine,
-    schedule: Box<dyn Schedule>,
+    /// `None`: `auto`, a schedule picked for each frame ([`pick`]).
+    schedule: Option<Box<dyn Schedule>>,
     options: FrameOptions,
 }
 
 impl GpuRenderer {
-    /// Opens the device, with the thesis schedule.
+    /// Opens the device, with the `auto` schedule.
     pub fn new(options: &ContextOptions) -> Result<Self> {
         Ok(GpuRenderer {
             engine: GpuEngine::new(options)?,
-            schedule: Box::new(ThesisSchedule),
+            schedule: None,
             options: FrameOptions::default(),
         })
     }
 
-    /// Renders with the schedule called `name` (see [`super::SCHEDULES`]).
+    /// Renders with the schedule called `name` (see [`super::SCHEDULES`]; `auto` picks one
+    /// for each frame).
     pub fn with_schedule(mut self, name: &str) -> Result<Self> {
-        self.schedule = schedule(name)?;
+        self.schedule = match name {
+            "auto" => None,
+            _ => Some(schedule(name)?),
+        };
         Ok(self)
+    }
+
+    /// Traces no ray whose float32 path weight is below `cutoff` (default
+    /// `scene::DEFAULT_CUTOFF`; 0 traces every ray).
+    pub fn with_cutoff(mut self, cutoff: f32) -> Self {
+        self.options.cutoff = cutoff;
+        self
     }
 
     /// Caps the bytes of one tile's buffers (default: the schedule's share of device
@@ -53,8 +64,28 @@ impl GpuRenderer {
         self
     }
 
-    pub fn schedule(&self) -> &dyn Schedule {
-        self.schedule.as_ref()
+    /// The schedule's name as chosen: `auto` or a schedule's own.
+    pub fn schedule_name(&self) -> &'static str {
+        self.schedule.as_ref().map_or("auto", |s| s.name())
+    }
+
+    /// The schedule a frame of `prepared` at `settings` runs with.
+    pub fn schedule_for(
+        &self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+    ) -> Result<Box<dyn Schedule>> {
+        match &self.schedule {
+            Some(s) => schedule(s.name()),
+            None => {
+                let frame = FrameSpec {
+                    settings: *settings,
+                    features: prepared.effects.at(settings.depth, self.options.cutoff),
+                    lights: prepared.light_count(),
+                };
+                schedule(pick(&frame))
+            }
+        }
     }
 
     pub fn device(&self) -> &DeviceInfo {
@@ -76,13 +107,9 @@ impl GpuRenderer {
         prepared: &PreparedScene,
         settings: &RenderSettings,
     ) -> Result<(Image, FrameProfile)> {
-        self.engine.render(
-            prepared,
-            settings,
-            self.schedule.as_ref(),
-            self.options,
-            None,
-        )
+        let schedule = self.schedule_for(prepared, settings)?;
+        self.engine
+            .render(prepared, settings, schedule.as_ref(), self.options, None)
     }
 
     /// As [`GpuRenderer::render_prepared`], telling `progress` (launches done, launches in
@@ -93,10 +120,11 @@ impl GpuRenderer {
         settings: &RenderSettings,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<(Image, FrameProfile)> {
+        let schedule = self.schedule_for(prepared, settings)?;
         self.engine.render(
             prepared,
             settings,
-            self.schedule.as_ref(),
+            schedule.as_ref(),
             self.options,
             Some(progress),
         )
@@ -119,7 +147,7 @@ impl Renderer for GpuRenderer {
         let d = self.device();
         format!(
             "vulkan, {} schedule; device {} ({}), driver {} {}",
-            self.schedule.name(),
+            self.schedule_name(),
             d.name,
             d.kind,
             d.driver_name,

@@ -6,8 +6,11 @@
 
 use super::engine::FrameRecording;
 use super::layout::Binding;
+use super::megakernel::MegakernelSchedule;
 use super::thesis::ThesisSchedule;
-use crate::scene::RenderSettings;
+use super::wavefront::WavefrontSchedule;
+use crate::scene::{Features, RenderSettings};
+use crate::trace::RayStats;
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -16,6 +19,26 @@ use crate::{Error, Result};
 pub struct PlannedBuffer {
     pub binding: Binding,
     pub bytes: u64,
+}
+
+/// What one frame is asked to do: the settings, the effects its scene calls for at them
+/// (with the effective depth, which schedules trace to, and the cutoff), and the lights.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSpec {
+    pub settings: RenderSettings,
+    pub features: Features,
+    pub lights: u32,
+}
+
+impl FrameSpec {
+    /// The depth the schedule traces: the deepest level a ray can reach.
+    pub fn traced_depth(&self) -> u32 {
+        self.features.effective_depth
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.settings.pixel_count() as u64
+    }
 }
 
 /// How a frame is cut into tiles and what memory each tile uses; frames with equal plans
@@ -29,6 +52,8 @@ pub struct FramePlan {
     pub buffers: Vec<PlannedBuffer>,
     /// Kernel launches the whole frame records (sizes its timestamp pool).
     pub launches: u64,
+    /// Entries per pixel of the tile in each ray queue (0: the schedule has none).
+    pub queue_rays_per_pixel: u64,
 }
 
 impl FramePlan {
@@ -62,13 +87,13 @@ pub trait Schedule {
     /// against the rays traced say how much of the launched work was useful.
     fn ray_kernel(&self) -> &'static str;
 
-    /// The memory plan of a frame at `settings` on `device`, within `budget` bytes of
-    /// per-tile buffers (default: the schedule's own share of device memory); an error
-    /// when the settings are beyond what the schedule can do.
+    /// The memory plan of a frame on `device`, within `budget` bytes of per-tile buffers
+    /// (default: the schedule's own share of device memory); an error when the frame is
+    /// beyond what the schedule can do.
     fn plan(
         &self,
         device: &DeviceInfo,
-        settings: &RenderSettings,
+        frame: &FrameSpec,
         budget: Option<u64>,
     ) -> Result<FramePlan>;
 
@@ -76,19 +101,55 @@ pub trait Schedule {
     /// each tile's pixels into the frame's readback buffer.
     fn record(
         &self,
-        frame: &mut FrameRecording<'_>,
-        settings: &RenderSettings,
+        recording: &mut FrameRecording<'_>,
+        frame: &FrameSpec,
         plan: &FramePlan,
     ) -> Result<()>;
+
+    /// A plan with more room, after a frame with `plan` raised the overflow flag (its
+    /// queues could not hold the rays); `None` when the schedule has no larger plan.
+    fn grow(
+        &self,
+        _device: &DeviceInfo,
+        _frame: &FrameSpec,
+        _budget: Option<u64>,
+        _plan: &FramePlan,
+    ) -> Option<Result<FramePlan>> {
+        None
+    }
+
+    /// Invocations of `kernel` in a frame that traced `rays`, for kernels whose sizes the
+    /// GPU wrote (indirect dispatches); 0 for the others.
+    fn indirect_invocations(&self, _kernel: &str, _rays: &RayStats) -> u64 {
+        0
+    }
 }
 
-/// The names `--schedule` accepts.
-pub const SCHEDULES: [&str; 1] = ["thesis"];
+/// The names `--schedule` accepts; `auto` picks one of the others for each frame
+/// ([`pick`]).
+pub const SCHEDULES: [&str; 4] = ["auto", "megakernel", "wavefront", "thesis"];
 
-/// The schedule called `name`.
+/// The schedule `auto` picks for a frame, by the rule docs/gpu.md gives with its
+/// measurements: the megakernel, unless some hit can spawn two rays and the tree is deep
+/// (effective depth 3 or more), where the wavefront's queues keep the invocations that
+/// still have rays together and the megakernel's would idle beside the deepest pixel.
+pub fn pick(frame: &FrameSpec) -> &'static str {
+    if frame.features.branching && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH {
+        "wavefront"
+    } else {
+        "megakernel"
+    }
+}
+
+/// The effective depth from which `auto` picks the wavefront for branching scenes.
+pub const AUTO_WAVEFRONT_DEPTH: u32 = 3;
+
+/// The schedule called `name` (not `auto`, which the renderer resolves per frame).
 pub fn schedule(name: &str) -> Result<Box<dyn Schedule>> {
     match name {
         "thesis" => Ok(Box::new(ThesisSchedule)),
+        "megakernel" => Ok(Box::new(MegakernelSchedule)),
+        "wavefront" => Ok(Box::new(WavefrontSchedule)),
         _ => Err(Error::Invalid(format!(
             "unknown schedule `{name}`; the schedules are {}",
             SCHEDULES.join(", ")

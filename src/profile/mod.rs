@@ -8,12 +8,12 @@ use serde::Serialize;
 use crate::gpu::layout::Binding;
 use crate::gpu::FrameProfile;
 use crate::scene::RenderSettings;
-use crate::trace::RayCounts;
+use crate::trace::{full_tree_rays, RayCounts, RayStats};
 
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 2;
+pub const PROFILE_VERSION: u32 = 3;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -57,12 +57,48 @@ impl From<RayCounts> for RaysJson {
     }
 }
 
+/// The rays of one tree level.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
-pub struct StacksJson {
+pub struct LevelRaysJson {
+    pub level: u32,
+    #[serde(flatten)]
+    pub rays: RaysJson,
+}
+
+/// Rays by level, from the counts.
+pub fn rays_by_level(rays: &RayStats) -> Vec<LevelRaysJson> {
+    rays.levels
+        .iter()
+        .enumerate()
+        .map(|(level, &r)| LevelRaysJson {
+            level: level as u32,
+            rays: r.into(),
+        })
+        .collect()
+}
+
+/// The effects the kernels were specialized for (`scene::Features`).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct EffectsJson {
+    pub reflection: bool,
+    pub refraction: bool,
+    pub shadows: bool,
+    pub specular: bool,
+}
+
+/// The frame's device memory per tile.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct MemoryJson {
     pub tiles: u64,
     pub tile_pixels: u64,
+    /// Every per-tile buffer together.
+    pub tile_bytes: u64,
     pub hit_stack_bytes: u64,
     pub color_stack_bytes: u64,
+    /// The wavefront's ray and shadow queues.
+    pub queue_bytes: u64,
+    /// Entries per pixel in each wavefront ray queue (0: no queues).
+    pub queue_rays_per_pixel: u64,
 }
 
 /// The launches that worked on rays of one depth level.
@@ -88,7 +124,12 @@ pub struct Profile {
     pub offset: &'static str,
     pub width: u32,
     pub height: u32,
+    /// The depth asked for, and the deepest level a ray could reach under the cutoff and
+    /// the scene's materials (what the kernels traced to).
     pub depth: u32,
+    pub effective_depth: u32,
+    pub cutoff: f32,
+    pub effects: EffectsJson,
     pub device: String,
     pub driver: String,
     pub repeats: usize,
@@ -116,8 +157,16 @@ pub struct Profile {
     pub download_ms: f64,
     pub host_ms: f64,
     pub rays: RaysJson,
+    pub rays_by_level: Vec<LevelRaysJson>,
+    /// Rays of the thesis's full ray tree at the depth asked for (every pixel's
+    /// 2^(depth+1) - 1 segments, each with a shadow ray per light), and the share of them
+    /// not traced. Null without ray counts.
+    pub full_tree_rays: f64,
+    pub rays_saved_share: Option<f64>,
     pub rays_per_second: Option<f64>,
-    pub stacks: StacksJson,
+    /// Times the frame was rendered again with larger queues (wavefront).
+    pub regrown: u32,
+    pub memory: MemoryJson,
 }
 
 /// Median of `values` (the mean of the middle two for an even count); 0 for none.
@@ -223,7 +272,13 @@ pub fn aggregate(
             }
         })
         .collect();
-    let traced = last.rays.primary + last.rays.reflected + last.rays.refracted;
+    let totals = last.rays.total();
+    let traced = totals.primary + totals.reflected + totals.refracted;
+    let full_tree = full_tree_rays(
+        settings.pixel_count() as u64,
+        settings.depth,
+        u64::from(last.lights),
+    );
     let slots = invocations_of(last.ray_kernel);
     let useful_share = (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
     Profile {
@@ -236,6 +291,14 @@ pub fn aggregate(
         width: settings.width,
         height: settings.height,
         depth: settings.depth,
+        effective_depth: last.features.effective_depth,
+        cutoff: last.features.cutoff,
+        effects: EffectsJson {
+            reflection: last.features.reflection,
+            refraction: last.features.refraction,
+            shadows: last.features.shadows,
+            specular: last.features.specular,
+        },
         device: last.device.clone(),
         driver: last.driver.clone(),
         repeats: frames.len(),
@@ -251,17 +314,40 @@ pub fn aggregate(
         scene_upload_ms,
         download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
         host_ms: median(frames.iter().map(|f| f.host_ms).collect()),
-        rays: last.rays.into(),
+        rays: totals.into(),
+        rays_by_level: rays_by_level(&last.rays),
+        full_tree_rays: full_tree,
+        rays_saved_share: (last.ray_counting && full_tree > 0.0)
+            .then(|| 1.0 - totals.total() as f64 / full_tree),
         rays_per_second: frame_ms
             .filter(|&f| f > 0.0 && last.ray_counting)
-            .map(|f| last.rays.total() as f64 / (f / 1e3)),
-        stacks: StacksJson {
+            .map(|f| totals.total() as f64 / (f / 1e3)),
+        regrown: last.regrown,
+        memory: MemoryJson {
             tiles: last.plan.tiles,
             tile_pixels: last.plan.tile_pixels,
+            tile_bytes: last.plan.tile_bytes(),
             hit_stack_bytes: last.plan.bytes(Binding::HitStack),
             color_stack_bytes: last.plan.bytes(Binding::ColorStack),
+            queue_bytes: last.plan.bytes(Binding::RayQueues)
+                + last.plan.bytes(Binding::ShadowQueue),
+            queue_rays_per_pixel: last.plan.queue_rays_per_pixel,
         },
     }
+}
+
+/// One line per tree level: its rays by kind.
+pub fn level_lines(levels: &[LevelRaysJson]) -> Vec<String> {
+    levels
+        .iter()
+        .map(|l| {
+            let r = &l.rays;
+            format!(
+                "level {:>2}: {} primary, {} reflected, {} refracted, {} shadow",
+                l.level, r.primary, r.reflected, r.refracted, r.shadow
+            )
+        })
+        .collect()
 }
 
 impl Profile {
@@ -288,6 +374,28 @@ impl Profile {
             self.offset,
             self.repeats,
             self.warmup
+        );
+        let e = &self.effects;
+        let off: Vec<&str> = [
+            (e.reflection, "reflection"),
+            (e.refraction, "refraction"),
+            (e.shadows, "shadows"),
+            (e.specular, "specular"),
+        ]
+        .into_iter()
+        .filter_map(|(on, name)| (!on).then_some(name))
+        .collect();
+        let _ = writeln!(
+            w,
+            "traced to depth {} of {} (cutoff {}); switched off: {}",
+            self.effective_depth,
+            self.depth,
+            self.cutoff,
+            if off.is_empty() {
+                "nothing".to_owned()
+            } else {
+                off.join(", ")
+            }
         );
         let _ = writeln!(w);
         let _ = writeln!(
@@ -382,6 +490,18 @@ impl Profile {
                 "rays: {} primary, {} shadow, {} reflected, {} refracted; {} in all",
                 r.primary, r.shadow, r.reflected, r.refracted, r.total
             );
+            for line in level_lines(&self.rays_by_level) {
+                let _ = writeln!(w, "  {line}");
+            }
+            if let Some(saved) = self.rays_saved_share {
+                let _ = writeln!(
+                    w,
+                    "rays saved: {:.2}% of the full tree's {:.4e} (depth {})",
+                    100.0 * saved,
+                    self.full_tree_rays,
+                    self.depth
+                );
+            }
             if let Some(useful) = self.useful_share {
                 let _ = writeln!(
                     w,
@@ -393,19 +513,27 @@ impl Profile {
                 let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
             }
         }
-        let s = &self.stacks;
+        let s = &self.memory;
         let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
         let _ = writeln!(
             w,
-            "stacks: {} of {} pixels; hit stack {:.1} MiB + colour stack {:.1} MiB",
+            "memory: {} of {} pixels, {:.1} MiB per tile (hit stack {:.1} MiB, colour stack \
+             {:.1} MiB, queues {:.1} MiB{})",
             if s.tiles == 1 {
                 "1 tile".to_owned()
             } else {
                 format!("{} tiles", s.tiles)
             },
             s.tile_pixels,
+            mib(s.tile_bytes),
             mib(s.hit_stack_bytes),
-            mib(s.color_stack_bytes)
+            mib(s.color_stack_bytes),
+            mib(s.queue_bytes),
+            if self.regrown > 0 {
+                format!("; grown {} times after overflows", self.regrown)
+            } else {
+                String::new()
+            }
         );
         out
     }

@@ -8,13 +8,17 @@ pub mod generate;
 mod model;
 mod numerics;
 mod parse;
+mod pov;
 mod settings;
 mod write;
 
 pub use error::{Diagnostic, SceneError};
-pub use features::{thesis_stack_bytes, Features};
+pub use features::{
+    check_cutoff, thesis_stack_bytes, traced_weight, Features, SceneEffects, DEFAULT_CUTOFF,
+};
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{parse_file, parse_str, Parsed};
+pub use pov::write_pov;
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 pub use write::write_scene;

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
+use crate::scene::{check_cutoff, traced_weight, DEFAULT_CUTOFF};
 use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{
@@ -47,7 +48,8 @@ impl RayCounts {
         self.primary + self.shadow + self.reflected + self.refracted
     }
 
-    fn add(self, o: RayCounts) -> RayCounts {
+    /// Both counts, kind by kind.
+    pub fn plus(self, o: RayCounts) -> RayCounts {
         RayCounts {
             primary: self.primary + o.primary,
             shadow: self.shadow + o.shadow,
@@ -57,11 +59,74 @@ impl RayCounts {
     }
 }
 
+/// Rays traced by kind and by tree level: entry `l` holds the rays of level `l` (0: the
+/// primary rays; a reflected or refracted ray is one level below the ray that spawned it)
+/// and the shadow rays traced from their hits.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RayStats {
+    pub levels: Vec<RayCounts>,
+}
+
+impl RayStats {
+    /// Every level's counts added together.
+    pub fn total(&self) -> RayCounts {
+        self.levels
+            .iter()
+            .fold(RayCounts::default(), |a, &b| a.plus(b))
+    }
+
+    /// The counts of `level`, made (with every level above it) if there are none yet.
+    pub fn level_mut(&mut self, level: u32) -> &mut RayCounts {
+        let l = level as usize;
+        if self.levels.len() <= l {
+            self.levels.resize(l + 1, RayCounts::default());
+        }
+        &mut self.levels[l]
+    }
+
+    /// Both counts, level by level.
+    pub fn merge(mut self, other: RayStats) -> RayStats {
+        for (l, c) in other.levels.into_iter().enumerate() {
+            let mine = self.level_mut(l as u32);
+            *mine = mine.plus(c);
+        }
+        self
+    }
+
+    /// The levels, without empty ones at the bottom of the tree.
+    pub fn trimmed(mut self) -> RayStats {
+        while self.levels.last().is_some_and(|c| c.total() == 0) {
+            self.levels.pop();
+        }
+        self
+    }
+}
+
+/// Rays of the thesis's full ray tree for `pixels` pixels at `depth` with `lights`
+/// lights: every pixel's full binary tree of `2^(depth+1) - 1` segments, each with one
+/// shadow ray per light. As f64, since it overflows u64 at depth 64.
+pub fn full_tree_rays(pixels: u64, depth: u32, lights: u64) -> f64 {
+    let segments = 2f64.powi(depth as i32 + 1) - 1.0;
+    pixels as f64 * segments * (1.0 + lights as f64)
+}
+
 /// The CPU reference as a [`Renderer`]: f64, on every core (rayon), with the numerical
-/// methods it is given (robust by default).
-#[derive(Debug, Clone, Copy, Default)]
+/// methods it is given (robust by default) and a contribution cutoff (default
+/// [`DEFAULT_CUTOFF`]).
+#[derive(Debug, Clone, Copy)]
 pub struct CpuReference {
     pub numerics: Numerics,
+    /// Rays whose float32 path weight is below it are not traced ([`traced_weight`]).
+    pub cutoff: f32,
+}
+
+impl Default for CpuReference {
+    fn default() -> Self {
+        CpuReference {
+            numerics: Numerics::default(),
+            cutoff: DEFAULT_CUTOFF,
+        }
+    }
 }
 
 impl Renderer for CpuReference {
@@ -74,7 +139,8 @@ impl Renderer for CpuReference {
 
     fn render(&mut self, scene: &Scene, settings: &RenderSettings) -> crate::Result<Rendered> {
         settings.check()?;
-        let (image, rays) = render_with(scene, settings, self.numerics, &|| {});
+        check_cutoff(self.cutoff)?;
+        let (image, rays) = render_with(scene, settings, *self, &|| {});
         Ok(Rendered { image, rays })
     }
 }
@@ -92,7 +158,7 @@ pub struct Estimate {
 
 /// Estimates the CPU reference's cost of `scene` at `settings` by rendering the same view at
 /// about 4096 pixels (the faster of two runs) and scaling by the pixel count.
-pub fn estimate(scene: &Scene, settings: &RenderSettings) -> Estimate {
+pub fn estimate(scene: &Scene, settings: &RenderSettings, reference: CpuReference) -> Estimate {
     let pixels = settings.pixel_count() as f64;
     let scale = (4096.0 / pixels).sqrt().min(1.0);
     let side = |n: u32| ((f64::from(n) * scale).round() as u32).max(1);
@@ -104,9 +170,9 @@ pub fn estimate(scene: &Scene, settings: &RenderSettings) -> Estimate {
     let (mut best, mut rays) = (f64::INFINITY, RayCounts::default());
     for _ in 0..2 {
         let start = std::time::Instant::now();
-        let (_, counts) = render_counted(scene, &sample);
+        let (_, counts) = render_with(scene, &sample, reference, &|| {});
         best = best.min(start.elapsed().as_secs_f64());
-        rays = counts;
+        rays = counts.total();
     }
     let factor = pixels / sample.pixel_count() as f64;
     let scaled = |n: u64| (n as f64 * factor).round() as u64;
@@ -123,27 +189,30 @@ pub fn estimate(scene: &Scene, settings: &RenderSettings) -> Estimate {
     }
 }
 
-/// Renders `scene` at `settings` on the CPU, with the robust methods.
+/// Renders `scene` at `settings` on the CPU, with the robust methods and the default
+/// cutoff.
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Image {
     render_counted(scene, settings).0
 }
 
-/// Renders `scene` and counts the rays traced, with the robust methods.
-pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayCounts) {
-    render_with(scene, settings, Numerics::default(), &|| {})
+/// Renders `scene` and counts the rays traced, with the robust methods and the default
+/// cutoff.
+pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RayStats) {
+    render_with(scene, settings, CpuReference::default(), &|| {})
 }
 
-/// Renders `scene` with the methods `numerics`, calling `row_done` (from any thread) as
-/// each row is finished. The scene is rebased on its camera first (in f64), so that the
-/// picture does not depend on where the scene sits.
+/// Renders `scene` with the methods and cutoff of `reference`, calling `row_done` (from
+/// any thread) as each row is finished. The scene is rebased on its camera first (in
+/// f64), so that the picture does not depend on where the scene sits.
 pub fn render_with(
     scene: &Scene,
     settings: &RenderSettings,
-    numerics: Numerics,
+    reference: CpuReference,
     row_done: &(dyn Fn() + Sync),
-) -> (Image, RayCounts) {
+) -> (Image, RayStats) {
     let rebased = scene.camera_relative();
-    let tracer = Tracer::new(&rebased, settings.depth, numerics);
+    let tracer =
+        Tracer::new(&rebased, settings.depth, reference.numerics).with_cutoff(reference.cutoff);
     let view = rebased.view(settings);
     let mut image = Image::new(settings.width, settings.height);
     let counts = image
@@ -151,21 +220,21 @@ pub fn render_with(
         .par_chunks_mut(settings.width as usize)
         .enumerate()
         .map(|(y, row)| {
-            let mut counts = RayCounts::default();
+            let mut counts = RayStats::default();
             for (x, pixel) in row.iter_mut().enumerate() {
                 let ray = Ray {
                     origin: view.origin,
                     direction: view.primary_direction(x as u32, y as u32),
                 };
-                counts.primary += 1;
+                counts.level_mut(0).primary += 1;
                 let c = tracer.trace(&ray, 0, &mut counts);
                 *pixel = [c.x as f32, c.y as f32, c.z as f32];
             }
             row_done();
             counts
         })
-        .reduce(RayCounts::default, RayCounts::add);
-    (image, counts)
+        .reduce(RayStats::default, RayStats::merge);
+    (image, counts.trimmed())
 }
 
 /// An object of the scene: a sphere by index, or a triangle by its slot in the tracer.
@@ -191,6 +260,7 @@ pub struct Tracer<'a> {
     triangles: Vec<(PlaneTriangle, usize)>,
     depth: u32,
     numerics: Numerics,
+    cutoff: f32,
 }
 
 impl<'a> Tracer<'a> {
@@ -206,22 +276,32 @@ impl<'a> Tracer<'a> {
             triangles,
             depth,
             numerics,
+            cutoff: 0.0,
         }
     }
 
-    /// The colour seen along `ray`, which is at tree level `level` (0 = primary); the
-    /// shadow, reflected and refracted rays it spawns are added to `counts`.
-    pub fn trace(&self, ray: &Ray, level: u32, counts: &mut RayCounts) -> DVec3 {
-        self.trace_from(ray, None, level, counts)
+    /// Traces no ray whose float32 path weight is below `cutoff` (default 0: every ray).
+    pub fn with_cutoff(mut self, cutoff: f32) -> Self {
+        self.cutoff = cutoff;
+        self
     }
 
-    /// As [`Tracer::trace`], for a ray that leaves the surface of `leaving`.
+    /// The colour seen along `ray`, which is at tree level `level` (0 = primary) with
+    /// path weight 1; the shadow, reflected and refracted rays it spawns are added to
+    /// `counts`.
+    pub fn trace(&self, ray: &Ray, level: u32, counts: &mut RayStats) -> DVec3 {
+        self.trace_from(ray, None, level, 1.0, counts)
+    }
+
+    /// As [`Tracer::trace`], for a ray that leaves the surface of `leaving`, with the
+    /// float32 weight `path` along its path (which only the cutoff reads).
     fn trace_from(
         &self,
         ray: &Ray,
         leaving: Option<Object>,
         level: u32,
-        counts: &mut RayCounts,
+        path: f32,
+        counts: &mut RayStats,
     ) -> DVec3 {
         let Some(hit) = self.nearest(ray, leaving) else {
             return BACKGROUND;
@@ -233,19 +313,21 @@ impl<'a> Tracer<'a> {
         } else {
             -hit.normal
         };
-        let (diffuse, specular) = self.direct_light(&hit, facing, ray.direction, counts);
+        let (diffuse, specular) =
+            self.direct_light(&hit, facing, ray.direction, counts.level_mut(level));
         let mut color = m.local_weight() * (AMBIENT * hit.color + diffuse) + specular;
         if level < self.depth {
-            if m.reflected_weight() > 0.0 {
+            let spawned = |weight: f64| traced_weight(path, weight as f32, self.cutoff);
+            if let Some(weight) = spawned(m.reflected_weight()) {
                 let reflected = Ray {
                     origin: self.leave(hit.point, facing),
                     direction: reflect(ray.direction, facing).normalize(),
                 };
-                counts.reflected += 1;
+                counts.level_mut(level + 1).reflected += 1;
                 color += m.reflected_weight()
-                    * self.trace_from(&reflected, Some(hit.object), level + 1, counts);
+                    * self.trace_from(&reflected, Some(hit.object), level + 1, weight, counts);
             }
-            if m.refracted_weight() > 0.0 {
+            if let Some(weight) = spawned(m.refracted_weight()) {
                 let entering = ray.direction.dot(hit.normal) < 0.0;
                 let eta = if entering {
                     1.0 / m.refraction
@@ -268,9 +350,9 @@ impl<'a> Tracer<'a> {
                         direction: reflect(ray.direction, facing).normalize(),
                     },
                 };
-                counts.refracted += 1;
+                counts.level_mut(level + 1).refracted += 1;
                 color += m.refracted_weight()
-                    * self.trace_from(&continued, Some(hit.object), level + 1, counts);
+                    * self.trace_from(&continued, Some(hit.object), level + 1, weight, counts);
             }
         }
         color

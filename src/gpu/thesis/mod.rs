@@ -7,9 +7,8 @@ mod tiles;
 pub mod walk;
 
 use super::engine::{FrameRecording, LaunchLabel};
-use super::layout::{Binding, StepParams, PIXEL_BYTES};
-use super::schedule::{FramePlan, Schedule};
-use crate::scene::RenderSettings;
+use super::layout::StepParams;
+use super::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};
 pub use tiles::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
@@ -48,33 +47,29 @@ impl Schedule for ThesisSchedule {
     fn plan(
         &self,
         device: &DeviceInfo,
-        settings: &RenderSettings,
+        frame: &FrameSpec,
         budget: Option<u64>,
     ) -> Result<FramePlan> {
-        if settings.depth > MAX_THESIS_DEPTH {
+        let depth = frame.traced_depth();
+        if depth > MAX_THESIS_DEPTH {
             return Err(Error::Invalid(format!(
-                "depth {}: the thesis schedule walks the full ray tree ({} kernel launches per \
-                 tile) and accepts depths up to {MAX_THESIS_DEPTH}",
-                settings.depth,
-                launches_per_tile(settings.depth)
+                "depth {depth}: the thesis schedule walks the full ray tree ({} kernel \
+                 launches per tile) and accepts depths up to {MAX_THESIS_DEPTH}; the \
+                 megakernel and wavefront schedules go to 64",
+                launches_per_tile(depth)
             )));
         }
-        plan_tiles(
-            device,
-            settings.pixel_count() as u64,
-            settings.depth,
-            budget,
-        )
+        plan_tiles(device, frame.pixels(), depth, budget)
     }
 
     fn record(
         &self,
-        frame: &mut FrameRecording<'_>,
-        settings: &RenderSettings,
+        recording: &mut FrameRecording<'_>,
+        frame: &FrameSpec,
         plan: &FramePlan,
     ) -> Result<()> {
-        let pixels = settings.pixel_count() as u64;
-        let walk = thesis_walk(settings.depth);
+        let pixels = frame.pixels();
+        let walk = thesis_walk(frame.traced_depth());
         for tile in 0..plan.tiles {
             let tile_start = tile * plan.tile_pixels;
             let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
@@ -84,27 +79,20 @@ impl Schedule for ThesisSchedule {
                     color_pos: launch.color_pos,
                     tile_start: tile_start as u32,
                     tile_pixels: tile_pixels as u32,
-                    leaf: u32::from(launch.leaf),
+                    level: launch.level,
                     ray_kind: launch.ray as u32,
+                    queue_capacity: 0,
+                    shadow_capacity: 0,
                 };
                 let label = LaunchLabel {
                     level: launch.level,
                     tile: tile as u32,
                 };
-                frame.dispatch(launch.kernel.name(), &push, tile_pixels, label)?;
+                recording.dispatch(launch.kernel.name(), &push, tile_pixels, label)?;
                 // Every launch reads what the one before it wrote (stacks, frame buffer).
-                frame.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+                recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
             }
-            // final_color's tile goes to its place in the host-visible frame ...
-            frame.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
-            frame.copy_to_readback(
-                Binding::FrameBuffer,
-                0,
-                tile_start * PIXEL_BYTES,
-                tile_pixels * PIXEL_BYTES,
-            )?;
-            // ... before the next tile's final_color overwrites the tile frame buffer.
-            frame.barrier(Access::TRANSFER_READ, Access::COMPUTE_READ_WRITE)?;
+            recording.copy_tile_to_readback(tile_start, tile_pixels)?;
         }
         Ok(())
     }

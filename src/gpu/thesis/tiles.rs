@@ -71,6 +71,7 @@ pub fn plan_tiles(
             })
             .collect(),
         launches: tiles * per_tile,
+        queue_rays_per_pixel: 0,
     })
 }
 

@@ -1,0 +1,18 @@
+// Wavefront step 3, per level: one invocation per queued shadow ray. What reaches the light
+// through the scene's surfaces (transmission) scales the light's share, which goes to the
+// ray's pixel.
+// Reads: the shadow queue, QueueState, scene. Writes: Accumulator.
+#version 450
+#extension GL_GOOGLE_include_directive : require
+#include "../common/layout.glsl"
+#include "../common/shading.glsl"
+#include "wavefront.glsl"
+layout(local_size_x = WAVEFRONT_GROUP) in;
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= min(queue_state[shadow_count_word(step.level)], step.shadow_capacity)) return;
+    ShadowRay s = shadows[i];
+    float kept = transmission(s.origin_reach.xyz, s.direction, s.origin_reach.w, s.leaving);
+    if (kept > 0.0) accumulate(s.pixel, kept * s.contribution);
+}

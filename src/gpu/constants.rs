@@ -1,0 +1,38 @@
+//! Numbers the host and the kernels must agree on, in one place. `build.rs` includes this
+//! file and defines each entry of [`GLSL_DEFINES`] as a macro for every kernel it
+//! compiles, so GLSL never spells one of these numbers itself.
+
+/// Tree levels the ray counters keep: the primary level and one per depth step up to
+/// `scene::MAX_DEPTH` (64).
+pub const RAY_LEVELS: u32 = 65;
+/// Ray kinds the counters keep per level (`RayKind`).
+pub const RAY_KINDS: u32 = 4;
+/// Words of the counters buffer: a 64-bit count, as (low, high) u32 words, per level and
+/// kind, then the status words.
+pub const RAY_COUNT_WORDS: u32 = 2 * RAY_KINDS * RAY_LEVELS;
+/// Index of the frame's status word, after the counts: flags the kernels raise.
+pub const STATUS_WORD: u32 = RAY_COUNT_WORDS;
+/// Status flag: a wavefront queue was too small for the rays spawned into it, and rays
+/// were lost; the host renders the frame again with larger queues.
+pub const STATUS_QUEUE_OVERFLOW: u32 = 1;
+/// Words of the counters buffer in all (the status word padded to 16 bytes).
+pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 4;
+/// Deepest tree the megakernel and the wavefront accept (their stacks and queues do not
+/// grow with 2^depth): `scene::MAX_DEPTH`.
+pub const MAX_STREAM_DEPTH: u32 = RAY_LEVELS - 1;
+
+/// Words of the wavefront's queue state (`QueueState`): for every level, the indirect
+/// dispatch sizes of its trace and shadow kernels and the fill counts of its queues
+/// (glsl/wavefront/wavefront.glsl).
+pub const QUEUE_STATE_WORDS: u32 = 8 * RAY_LEVELS;
+
+/// The macros every kernel is compiled with: name and value.
+pub const GLSL_DEFINES: [(&str, u32); 7] = [
+    ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),
+    ("RAY_LEVELS", RAY_LEVELS),
+    ("RAY_KINDS", RAY_KINDS),
+    ("COUNTER_WORDS", COUNTER_WORDS),
+    ("STATUS_WORD", STATUS_WORD),
+    ("STATUS_QUEUE_OVERFLOW", STATUS_QUEUE_OVERFLOW),
+    ("MAX_STREAM_DEPTH", MAX_STREAM_DEPTH),
+];

@@ -1,0 +1,118 @@
+//! The megakernel schedule: one dispatch per tile, in which every invocation traces its
+//! pixel's whole ray tree depth first with a small stack of the rays still to trace
+//! (`glsl/megakernel/megakernel.comp`). Nothing but the tile's frame buffer lives in
+//! device memory, and an invocation stops where the weights end, so the cost follows the
+//! rays traced, not the full tree.
+
+use bytemuck::Zeroable;
+
+use super::constants::MAX_STREAM_DEPTH;
+use super::engine::{FrameRecording, LaunchLabel};
+use super::layout::{Binding, StepParams, PIXEL_BYTES};
+use super::schedule::{FramePlan, FrameSpec, PlannedBuffer, Schedule};
+use crate::vk::DeviceInfo;
+use crate::{Error, Result};
+
+/// The megakernel schedule.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MegakernelSchedule;
+
+const KERNEL: &str = "megakernel";
+
+/// Pixels per workgroup (the kernel's `local_size_x`); tiles are multiples of it.
+const GROUP: u64 = 64;
+
+impl Schedule for MegakernelSchedule {
+    fn name(&self) -> &'static str {
+        "megakernel"
+    }
+
+    fn kernel_folder(&self) -> &'static str {
+        "megakernel"
+    }
+
+    fn kernels(&self) -> &'static [&'static str] {
+        &[KERNEL]
+    }
+
+    fn ray_kernel(&self) -> &'static str {
+        KERNEL
+    }
+
+    fn plan(
+        &self,
+        device: &DeviceInfo,
+        frame: &FrameSpec,
+        budget: Option<u64>,
+    ) -> Result<FramePlan> {
+        check_stream_depth(frame, "megakernel")?;
+        let budget = budget.unwrap_or(device.device_local_bytes() / 2);
+        let limit = [
+            u64::from(device.max_storage_buffer_range) / PIXEL_BYTES,
+            budget / PIXEL_BYTES,
+            u64::from(device.max_workgroup_count_x) * GROUP,
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(0);
+        let pixels = frame.pixels();
+        let tile_pixels = if pixels <= limit {
+            pixels
+        } else {
+            limit / GROUP * GROUP
+        };
+        if tile_pixels == 0 {
+            return Err(Error::Gpu(format!(
+                "the frame buffer of even {GROUP} pixels exceeds this device's limits or the \
+                 memory budget of {budget} bytes"
+            )));
+        }
+        let tiles = pixels.div_ceil(tile_pixels);
+        Ok(FramePlan {
+            tile_pixels,
+            tiles,
+            buffers: vec![PlannedBuffer {
+                binding: Binding::FrameBuffer,
+                bytes: tile_pixels * PIXEL_BYTES,
+            }],
+            launches: tiles,
+            queue_rays_per_pixel: 0,
+        })
+    }
+
+    fn record(
+        &self,
+        recording: &mut FrameRecording<'_>,
+        frame: &FrameSpec,
+        plan: &FramePlan,
+    ) -> Result<()> {
+        let pixels = frame.pixels();
+        for tile in 0..plan.tiles {
+            let tile_start = tile * plan.tile_pixels;
+            let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
+            let push = StepParams {
+                tile_start: tile_start as u32,
+                tile_pixels: tile_pixels as u32,
+                ..StepParams::zeroed()
+            };
+            let label = LaunchLabel {
+                level: 0,
+                tile: tile as u32,
+            };
+            recording.dispatch(KERNEL, &push, tile_pixels, label)?;
+            recording.copy_tile_to_readback(tile_start, tile_pixels)?;
+        }
+        Ok(())
+    }
+}
+
+/// Refuses depths past what the stack and queue schedules keep counters for.
+pub(super) fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
+    if frame.traced_depth() > MAX_STREAM_DEPTH {
+        return Err(Error::Invalid(format!(
+            "depth {}: the {schedule} schedule accepts depths up to {MAX_STREAM_DEPTH}",
+            frame.traced_depth()
+        )));
+    }
+    Ok(())
+}

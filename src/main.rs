@@ -968,7 +968,9 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
 
 /// Millions, thousands or units, for counts a person reads.
 fn human(n: f64) -> String {
-    if n >= 1e9 {
+    if n >= 1e12 {
+        format!("{n:.3e}")
+    } else if n >= 1e9 {
         format!("{:.2} G", n / 1e9)
     } else if n >= 1e6 {
         format!("{:.2} M", n / 1e6)

@@ -9,7 +9,7 @@ use bytemuck::Zeroable;
 use super::constants::MAX_STREAM_DEPTH;
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{Binding, StepParams, PIXEL_BYTES};
-use super::schedule::{FramePlan, FrameSpec, PlannedBuffer, Schedule};
+use super::schedule::{tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule};
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -56,11 +56,7 @@ impl Schedule for MegakernelSchedule {
         .min()
         .unwrap_or(0);
         let pixels = frame.pixels();
-        let tile_pixels = if pixels <= limit {
-            pixels
-        } else {
-            limit / GROUP * GROUP
-        };
+        let tile_pixels = tile_pixels(pixels, limit, GROUP);
         if tile_pixels == 0 {
             return Err(Error::Gpu(format!(
                 "the frame buffer of even {GROUP} pixels exceeds this device's limits or the \

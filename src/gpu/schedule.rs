@@ -72,6 +72,17 @@ impl FramePlan {
     }
 }
 
+/// Pixels per tile for a frame of `pixels` whose tiles may hold at most `limit`: the whole
+/// frame when it fits, else the largest multiple of `group` (the kernels' workgroup width)
+/// within the limit; 0 when not even one group fits.
+pub fn tile_pixels(pixels: u64, limit: u64, group: u64) -> u64 {
+    if pixels <= limit {
+        pixels
+    } else {
+        limit / group * group
+    }
+}
+
 /// A way to organise a frame's work into kernel launches.
 pub trait Schedule {
     /// The name `--schedule` takes.
@@ -130,9 +141,11 @@ pub trait Schedule {
 pub const SCHEDULES: [&str; 4] = ["auto", "megakernel", "wavefront", "thesis"];
 
 /// The schedule `auto` picks for a frame, by the rule docs/gpu.md gives with its
-/// measurements: the megakernel, unless some hit can spawn two rays and the tree is deep
-/// (effective depth 3 or more), where the wavefront's queues keep the invocations that
-/// still have rays together and the megakernel's would idle beside the deepest pixel.
+/// measurements (docs/BENCHMARKS.md): the wavefront where a hit can spawn two rays and
+/// secondary rays exist (effective depth 1 or more), since its queues keep the
+/// invocations that still have rays together while the megakernel's idle beside the
+/// busiest pixel of their group; the megakernel otherwise (ray casting, or one ray per
+/// level), where it is one launch with no queue traffic.
 pub fn pick(frame: &FrameSpec) -> &'static str {
     if frame.features.branching && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH {
         "wavefront"
@@ -141,8 +154,8 @@ pub fn pick(frame: &FrameSpec) -> &'static str {
     }
 }
 
-/// The effective depth from which `auto` picks the wavefront for branching scenes.
-pub const AUTO_WAVEFRONT_DEPTH: u32 = 3;
+/// The effective depth from which `auto` picks the wavefront for branching trees.
+pub const AUTO_WAVEFRONT_DEPTH: u32 = 1;
 
 /// The schedule called `name` (not `auto`, which the renderer resolves per frame).
 pub fn schedule(name: &str) -> Result<Box<dyn Schedule>> {

@@ -24,7 +24,7 @@ use super::layout::{
     Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES, QUEUED_RAY_BYTES, SHADOW_RAY_BYTES,
 };
 use super::megakernel::check_stream_depth;
-use super::schedule::{FramePlan, FrameSpec, PlannedBuffer, Schedule};
+use super::schedule::{tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule};
 use crate::trace::RayStats;
 use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};
@@ -88,11 +88,7 @@ impl WavefrontSchedule {
             .min()
             .unwrap_or(0);
         let pixels = frame.pixels();
-        let tile_pixels = if pixels <= limit {
-            pixels
-        } else {
-            limit / GROUP * GROUP
-        };
+        let tile_pixels = tile_pixels(pixels, limit, GROUP);
         if tile_pixels == 0 {
             return Err(Error::Gpu(format!(
                 "the ray queues of even {GROUP} pixels ({} bytes, {rays_per_pixel} rays per \

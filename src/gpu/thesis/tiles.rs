@@ -2,7 +2,7 @@
 
 use super::walk::{thesis_walk, ThesisKernel};
 use crate::gpu::layout::{Binding, COLOR_BYTES, NODE_BYTES, PIXEL_BYTES};
-use crate::gpu::schedule::{FramePlan, PlannedBuffer};
+use crate::gpu::schedule::{tile_pixels, FramePlan, PlannedBuffer};
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -45,11 +45,7 @@ pub fn plan_tiles(
         ])
         .min()
         .unwrap_or(0);
-    let tile_pixels = if pixels <= limit {
-        pixels
-    } else {
-        limit / GROUP * GROUP
-    };
+    let tile_pixels = tile_pixels(pixels, limit, GROUP);
     if tile_pixels == 0 {
         return Err(Error::Gpu(format!(
             "the stacks of even {GROUP} pixels ({} bytes) exceed this device's limits or the \

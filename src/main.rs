@@ -51,7 +51,7 @@ enum Command {
         #[command(flatten)]
         overrides: OverrideArgs,
         /// The contribution cutoff the estimate assumes (see `render --cutoff`).
-        #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+        #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF, allow_negative_numbers = true)]
         cutoff: f32,
     },
     /// Make scene files.
@@ -158,7 +158,7 @@ struct ExportArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// The contribution cutoff, written as POV-Ray's adc_bailout.
-    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF, allow_negative_numbers = true)]
     cutoff: f32,
     #[command(flatten)]
     overrides: OverrideArgs,
@@ -207,7 +207,7 @@ struct NumericsArgs {
     offset: Method,
     /// Contribution cutoff: a reflected or refracted ray whose weight along its path is
     /// below it is not traced; 0 traces every ray (docs/shading.md).
-    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF)]
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF, allow_negative_numbers = true)]
     cutoff: f32,
 }
 
@@ -878,6 +878,11 @@ fn devices() -> Result<()> {
             "   float64: {}; maxStorageBufferRange {} bytes",
             if d.features.float64 { "yes" } else { "no" },
             d.max_storage_buffer_range
+        );
+        println!(
+            "   subgroups: {} invocations; arithmetic and ballot in compute: {}",
+            d.subgroup_size,
+            if d.subgroup_arithmetic { "yes" } else { "no" }
         );
         for (i, (size, local)) in d.heaps.iter().enumerate() {
             println!(

@@ -624,3 +624,122 @@ fn dash_writes_the_png_to_standard_output_and_the_messages_to_stderr() {
         stderr(&run)
     );
 }
+
+#[test]
+fn export_writes_pov_ray_sdl_and_refuses_bad_input() {
+    let dir = scratch();
+    let file = dir.path().join("time.pov");
+    let run = paprsek(&[
+        "scene",
+        "export",
+        "--pov",
+        "scenes/thesis/time.txt",
+        "--depth",
+        "2",
+        "-o",
+        arg(&file),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let pov = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        pov.contains("max_trace_level 3 adc_bailout 0.00390625"),
+        "{pov}"
+    );
+    assert_eq!(pov.matches("sphere {").count(), 37);
+    assert_eq!(pov.matches("triangle {").count(), 74);
+    // The same text on standard output.
+    let out = paprsek(&[
+        "scene",
+        "export",
+        "--pov",
+        "scenes/thesis/time.txt",
+        "--depth",
+        "2",
+    ]);
+    assert_eq!(stdout(&out), pov);
+    // Bad input: exit 2 and nothing written.
+    let bad = bad_scene(dir.path());
+    let target = dir.path().join("bad.pov");
+    let run = paprsek(&["scene", "export", "--pov", arg(&bad), "-o", arg(&target)]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(stderr(&run).contains("bad.txt:"), "{}", stderr(&run));
+    assert!(!target.exists());
+    let run = paprsek(&["scene", "export", "scenes/thesis/time.txt"]);
+    assert_eq!(run.status.code(), Some(2), "--pov is required");
+}
+
+#[test]
+fn a_cutoff_outside_zero_to_one_is_refused_before_any_work() {
+    let dir = scratch();
+    let out = dir.path().join("x.png");
+    for args in [
+        &[
+            "render",
+            "scenes/thesis/example.txt",
+            "--cutoff",
+            "2",
+            "-o",
+            arg(&out),
+        ][..],
+        &[
+            "render",
+            "scenes/thesis/example.txt",
+            "--backend",
+            "cpu",
+            "--cutoff",
+            "-0.5",
+            "-o",
+            arg(&out),
+        ],
+        &["check", "scenes/thesis/example.txt", "--cutoff", "NaN"],
+        &[
+            "scene",
+            "export",
+            "--pov",
+            "scenes/thesis/example.txt",
+            "--cutoff",
+            "1.5",
+        ],
+    ] {
+        let run = paprsek(args);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
+        assert!(stderr(&run).contains("cutoff"), "{}", stderr(&run));
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn the_cpu_reference_prints_its_rays_by_level_and_honours_the_cutoff() {
+    let dir = scratch();
+    let out = dir.path().join("t.exr");
+    let counts = |cutoff: &str| {
+        let run = paprsek(&[
+            "render",
+            "scenes/thesis/test.txt",
+            "--backend",
+            "cpu",
+            "--width",
+            "40",
+            "--height",
+            "35",
+            "--cutoff",
+            cutoff,
+            "-o",
+            arg(&out),
+        ]);
+        assert!(run.status.success(), "{}", stderr(&run));
+        stdout(&run)
+    };
+    let all = counts("0");
+    let cut = counts("0.5");
+    assert!(
+        all.contains("level  6: ") && all.contains("depth 6 traced of 6"),
+        "{all}"
+    );
+    // The strongest weight is 0.85: 0.85^5 < 0.5 < 0.85^4, so depth 4 remains.
+    assert!(cut.contains("depth 4 traced of 6"), "{cut}");
+    assert!(
+        cut.contains("level  1: ") && !cut.contains("level  5: "),
+        "{cut}"
+    );
+}

@@ -14,50 +14,81 @@ layout(local_size_x = WAVEFRONT_GROUP) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     uint level = step.level;
-    if (i >= min(queue_state[ray_count_word(level)], step.queue_capacity)) return;
-    QueuedRay ray = queued[queue_slot(level, i)];
-    float path = ray.origin_weight.w;
-    count_rays(ray.kind, level, 1u);
-    Hit hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
-    if (hit.object < 0) {
-        accumulate(ray.pixel, path * frame.constants.yzw);
-        return;
+    // Invocations without a ray stay to the end: the queues' entries are taken by the
+    // whole subgroup together (take_entries).
+    bool has_ray = i < min(queue_state[ray_count_word(level)], step.queue_capacity);
+    QueuedRay ray;
+    Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
+    float path = 0.0;
+    if (has_ray) {
+        ray = queued[queue_slot(level, i)];
+        path = ray.origin_weight.w;
+        count_rays(ray.kind, level, 1u);
+        hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
+        if (hit.object < 0) accumulate(ray.pixel, path * frame.constants.yzw);
     }
-    vec3 facing = facing_normal(ray.direction, hit.normal);
-    Surface surface = surface_of(hit.object);
-    Material m = materials[surface.material];
-    accumulate(ray.pixel, path * ambient_color(surface, m));
+    bool shaded = has_ray && hit.object >= 0;
+    vec3 facing = vec3(0.0);
+    Surface surface = Surface(vec3(0.0), 0u);
+    Material m = Material(vec4(0.0), vec4(0.0));
+    if (shaded) {
+        facing = facing_normal(ray.direction, hit.normal);
+        surface = surface_of(hit.object);
+        m = materials[surface.material];
+        accumulate(ray.pixel, path * ambient_color(surface, m));
+    }
+
     if (SHADOWS) {
-        vec3 mirrored = reflect(ray.direction, facing);
-        vec3 origin = leave(hit.point, facing);
-        uint shadow_rays = 0u;
-        for (uint j = 0u; j < frame.counts.x; ++j) {
-            vec3 l, share;
-            float reach;
-            if (!light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach, share)) {
-                continue;
+        // First the lights that can light the hit, then one entry each.
+        vec3 mirrored = shaded ? reflect(ray.direction, facing) : vec3(0.0);
+        vec3 origin = shaded ? leave(hit.point, facing) : vec3(0.0);
+        uint lit = 0u;
+        if (shaded) {
+            for (uint j = 0u; j < frame.counts.x; ++j) {
+                vec3 l, share;
+                float reach;
+                lit += light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
+                                   share) ? 1u : 0u;
             }
-            shadow_rays += 1u;
-            uint entry;
-            if (take_entry(shadow_count_word(level), shadow_args(level), step.shadow_capacity, entry)) {
-                shadows[entry] = ShadowRay(vec4(origin, reach), l, hit.object, path * share,
-                                           ray.pixel);
+            count_rays(RAY_SHADOW, level, lit);
+        }
+        uint entry = take_entries(shadow_count_word(level), shadow_args(level),
+                                  step.shadow_capacity, lit);
+        if (shaded) {
+            for (uint j = 0u; j < frame.counts.x && lit > 0u; ++j) {
+                vec3 l, share;
+                float reach;
+                if (!light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
+                                 share)) {
+                    continue;
+                }
+                if (entry < step.shadow_capacity) {
+                    shadows[entry] = ShadowRay(vec4(origin, reach), l, hit.object, path * share,
+                                               ray.pixel);
+                }
+                entry += 1u;
+                lit -= 1u;
             }
         }
-        count_rays(RAY_SHADOW, level, shadow_rays);
     }
-    if (level >= frame.counts.y || !(REFLECTION || REFRACTION)) return;
-    float wr = REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
-    float wt = REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
+
+    if (!(REFLECTION || REFRACTION)) return;
+    bool spawns = shaded && level < frame.counts.y;
+    float wr = spawns && REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
+    float wt = spawns && REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
     uint next = level + 1u;
+    uint wanted = (wr > 0.0 ? 1u : 0u) + (wt > 0.0 ? 1u : 0u);
+    uint entry = take_entries(ray_count_word(next), trace_args(next), step.queue_capacity, wanted);
     vec3 origin, direction;
-    uint entry;
-    if (wr > 0.0 && take_entry(ray_count_word(next), trace_args(next), step.queue_capacity, entry)) {
-        reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
-        queued[queue_slot(next, entry)] = QueuedRay(vec4(origin, wr), direction, hit.object,
-                                                   ray.pixel, RAY_REFLECTED, uint[2](0u, 0u));
+    if (wr > 0.0) {
+        if (entry < step.queue_capacity) {
+            reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
+            queued[queue_slot(next, entry)] = QueuedRay(vec4(origin, wr), direction, hit.object,
+                                                       ray.pixel, RAY_REFLECTED, uint[2](0u, 0u));
+        }
+        entry += 1u;
     }
-    if (wt > 0.0 && take_entry(ray_count_word(next), trace_args(next), step.queue_capacity, entry)) {
+    if (wt > 0.0 && entry < step.queue_capacity) {
         refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
         queued[queue_slot(next, entry)] = QueuedRay(vec4(origin, wt), direction, hit.object,
                                                    ray.pixel, RAY_REFRACTED, uint[2](0u, 0u));

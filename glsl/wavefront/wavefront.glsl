@@ -14,6 +14,10 @@
 #ifndef PAPRSEK_WAVEFRONT_GLSL
 #define PAPRSEK_WAVEFRONT_GLSL
 
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+
 // Invocations per workgroup of every wavefront kernel; the dispatch sizes count in it.
 #define WAVEFRONT_GROUP 64
 
@@ -25,18 +29,26 @@ uint shadow_count_word(uint level) { return 8u * level + 7u; }
 // The queue entry `i` of level `level`'s ray queue.
 uint queue_slot(uint level, uint i) { return (level % 2u) * step.queue_capacity + i; }
 
-// Takes the next free entry of the queue whose fill count is at `count_word` and whose
-// dispatch size is at `args_word`, growing that dispatch to cover it. Returns false (and
-// raises the overflow flag, so the host renders the frame again with larger queues) when
-// the queue is full.
-bool take_entry(uint count_word, uint args_word, uint capacity, out uint entry) {
-    entry = atomicAdd(queue_state[count_word], 1u);
-    if (entry >= capacity) {
-        raise_status(STATUS_QUEUE_OVERFLOW);
-        return false;
+// Takes `n` consecutive free entries of the queue whose fill count is at `count_word` and
+// whose dispatch size is at `args_word`, for every active invocation of the subgroup at
+// once: one atomic per subgroup instead of one per entry, since thousands of invocations
+// filling one queue would otherwise queue up on its counter. Returns the first of this
+// invocation's entries; the caller writes those below `capacity`. An entry at or past
+// `capacity` raises the overflow flag, so the host renders the frame again with larger
+// queues. Every active invocation of the subgroup must call it together.
+uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
+    uint total = subgroupAdd(n);
+    uint before = subgroupExclusiveAdd(n);
+    uint base = 0u;
+    if (subgroupElect() && total > 0u) {
+        base = atomicAdd(queue_state[count_word], total);
+        uint end = min(base + total, capacity);
+        if (base + total > capacity) raise_status(STATUS_QUEUE_OVERFLOW);
+        if (end > 0u) {
+            atomicMax(queue_state[args_word], (end - 1u) / uint(WAVEFRONT_GROUP) + 1u);
+        }
     }
-    atomicMax(queue_state[args_word], entry / uint(WAVEFRONT_GROUP) + 1u);
-    return true;
+    return subgroupBroadcastFirst(base) + before;
 }
 
 // Adds colour c (every channel 0 or more) to the pixel's fixed-point sums: 32 integer and

@@ -522,6 +522,7 @@ impl GpuEngine {
             settings: *settings,
             features: prepared.effects.at(settings.depth, options.cutoff),
             lights: prepared.light_count(),
+            objects: prepared.object_count(),
         };
         let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
         let mut regrown = 0;

@@ -20,6 +20,7 @@ pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
 pub use schedule::{
-    pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule, AUTO_WAVEFRONT_DEPTH, SCHEDULES,
+    pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule, AUTO_WAVEFRONT_DEPTH,
+    AUTO_WAVEFRONT_OBJECTS, SCHEDULES,
 };
 pub use wavefront::WavefrontSchedule;

@@ -193,6 +193,11 @@ impl PreparedScene {
         self.counts.lights
     }
 
+    /// Objects of the scene as uploaded (degenerate triangles dropped).
+    pub fn object_count(&self) -> u32 {
+        self.counts.spheres + self.counts.triangles
+    }
+
     /// The frame constants at `settings`, tracing to the effective depth of `features`.
     pub(super) fn frame_params(
         &self,

@@ -82,8 +82,9 @@ impl GpuRenderer {
                     settings: *settings,
                     features: prepared.effects.at(settings.depth, self.options.cutoff),
                     lights: prepared.light_count(),
+                    objects: prepared.object_count(),
                 };
-                schedule(pick(&frame))
+                schedule(pick(&frame, self.engine.device().subgroup_arithmetic))
             }
         }
     }

@@ -28,6 +28,8 @@ pub struct FrameSpec {
     pub settings: RenderSettings,
     pub features: Features,
     pub lights: u32,
+    /// Spheres and triangles of the scene.
+    pub objects: u32,
 }
 
 impl FrameSpec {
@@ -141,18 +143,31 @@ pub trait Schedule {
 pub const SCHEDULES: [&str; 4] = ["auto", "megakernel", "wavefront", "thesis"];
 
 /// The schedule `auto` picks for a frame, by the rule docs/gpu.md gives with its
-/// measurements (docs/BENCHMARKS.md): the wavefront where a hit can spawn two rays and
-/// secondary rays exist (effective depth 1 or more), since its queues keep the
+/// measurements (docs/BENCHMARKS.md): the wavefront where a hit can spawn two rays,
+/// secondary rays exist (effective depth 1 or more) and each ray has enough objects to
+/// test to outweigh the queues' launches and traffic, since its queues keep the
 /// invocations that still have rays together while the megakernel's idle beside the
-/// busiest pixel of their group; the megakernel otherwise (ray casting, or one ray per
-/// level), where it is one launch with no queue traffic.
-pub fn pick(frame: &FrameSpec) -> &'static str {
-    if frame.features.branching && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH {
+/// busiest pixel of their group; the megakernel otherwise (ray casting, one ray per
+/// level, a handful of objects), where it is one launch with no queue traffic, and on a
+/// device without the subgroup operations the wavefront needs.
+///
+/// `subgroups`: the device has the subgroup operations (`DeviceInfo::subgroup_arithmetic`).
+pub fn pick(frame: &FrameSpec, subgroups: bool) -> &'static str {
+    if frame.features.branching
+        && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH
+        && frame.objects >= AUTO_WAVEFRONT_OBJECTS
+        && subgroups
+    {
         "wavefront"
     } else {
         "megakernel"
     }
 }
+
+/// The objects from which `auto` picks the wavefront for branching trees: the thesis's
+/// example (3 objects) ran 2.6x faster as a megakernel on the H100, every thesis scene of
+/// 50 objects or more 1.1-1.4x faster as a wavefront.
+pub const AUTO_WAVEFRONT_OBJECTS: u32 = 16;
 
 /// The effective depth from which `auto` picks the wavefront for branching trees.
 pub const AUTO_WAVEFRONT_DEPTH: u32 = 1;
@@ -167,5 +182,61 @@ pub fn schedule(name: &str) -> Result<Box<dyn Schedule>> {
             "unknown schedule `{name}`; the schedules are {}",
             SCHEDULES.join(", ")
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(branching: bool, effective_depth: u32, objects: u32) -> FrameSpec {
+        FrameSpec {
+            settings: RenderSettings {
+                width: 8,
+                height: 8,
+                depth: 4,
+            },
+            features: Features {
+                reflection: true,
+                refraction: branching,
+                shadows: true,
+                specular: true,
+                branching,
+                depth: 4,
+                effective_depth,
+                cutoff: 0.0,
+            },
+            lights: 1,
+            objects,
+        }
+    }
+
+    #[test]
+    fn auto_picks_the_wavefront_only_for_branching_trees_of_enough_objects() {
+        assert_eq!(pick(&frame(true, 4, 111), true), "wavefront");
+        assert_eq!(
+            pick(&frame(true, 4, 111), false),
+            "megakernel",
+            "no subgroups"
+        );
+        assert_eq!(
+            pick(&frame(false, 4, 111), true),
+            "megakernel",
+            "one ray per level"
+        );
+        assert_eq!(
+            pick(&frame(true, 0, 111), true),
+            "megakernel",
+            "ray casting"
+        );
+        assert_eq!(
+            pick(&frame(true, 4, 3), true),
+            "megakernel",
+            "a handful of objects"
+        );
+        for name in SCHEDULES.iter().filter(|&&n| n != "auto") {
+            assert_eq!(schedule(name).unwrap().name(), *name);
+        }
+        assert!(schedule("auto").is_err() && schedule("nonesuch").is_err());
     }
 }

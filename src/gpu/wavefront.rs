@@ -65,6 +65,13 @@ impl WavefrontSchedule {
         rays_per_pixel: u64,
     ) -> Result<FramePlan> {
         check_stream_depth(frame, "wavefront")?;
+        if !device.subgroup_arithmetic {
+            return Err(Error::Gpu(format!(
+                "the wavefront schedule needs subgroup basic, ballot and arithmetic operations \
+                 in compute shaders, which {} lacks; use --schedule megakernel",
+                device.name
+            )));
+        }
         let shadows_per_pixel = rays_per_pixel * u64::from(frame.lights.max(1));
         let per_pixel = [
             (Binding::RayQueues, 2 * rays_per_pixel * QUEUED_RAY_BYTES),

@@ -89,6 +89,11 @@ pub struct DeviceInfo {
     pub heaps: Vec<(u64, bool)>,
     pub max_storage_buffer_range: u32,
     pub max_workgroup_count_x: u32,
+    /// Invocations per subgroup (0 when the device does not say: Vulkan 1.0).
+    pub subgroup_size: u32,
+    /// Compute shaders have subgroup basic, ballot and arithmetic operations (Vulkan 1.1),
+    /// which the wavefront's queues use to take their entries one atomic per subgroup.
+    pub subgroup_arithmetic: bool,
     /// Index of a queue family with compute.
     queue_family: Option<u32>,
     kind_rank: u32,
@@ -266,10 +271,19 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
     unsafe {
         let props = instance.get_physical_device_properties(pd);
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
         if props.api_version >= vk::API_VERSION_1_2 {
-            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+            let mut props2 = vk::PhysicalDeviceProperties2::default()
+                .push_next(&mut driver)
+                .push_next(&mut subgroup);
+            instance.get_physical_device_properties2(pd, &mut props2);
+        } else if props.api_version >= vk::API_VERSION_1_1 {
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
             instance.get_physical_device_properties2(pd, &mut props2);
         }
+        let subgroup_ops = vk::SubgroupFeatureFlags::BASIC
+            | vk::SubgroupFeatureFlags::BALLOT
+            | vk::SubgroupFeatureFlags::ARITHMETIC;
         let driver_name = driver
             .driver_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
@@ -322,6 +336,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             heaps,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
             max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
+            subgroup_size: subgroup.subgroup_size,
+            subgroup_arithmetic: subgroup
+                .supported_stages
+                .contains(vk::ShaderStageFlags::COMPUTE)
+                && subgroup.supported_operations.contains(subgroup_ops),
             queue_family: compute.map(|i| i as u32),
             kind_rank,
         }

@@ -69,6 +69,55 @@ fn every_schedule_matches_the_cpu_reference_on_every_scene() {
     }
 }
 
+/// The other committed scenes under every schedule, without the cutoff, at 160 pixels wide
+/// or less: the benchmarks' own against the CPU reference; the numerical hard cases, whose
+/// float32 limits `tests/hard_cases.rs` judges case by case (a sphere of radius 1e20 is
+/// beyond float32's squares), against the megakernel, so every schedule meets what the
+/// hard-case tests hold the default renderer to.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn every_schedule_matches_the_cpu_reference_on_the_other_committed_scenes() {
+    let mut files: Vec<String> = ["scenes/hard", "scenes/bench"]
+        .iter()
+        .flat_map(|dir| std::fs::read_dir(dir).unwrap())
+        .map(|e| e.unwrap().path().to_str().unwrap().to_owned())
+        .filter(|p| p.ends_with(".txt"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 19, "{files:?}");
+    let mut gpus: Vec<_> = schedules()
+        .into_iter()
+        .map(|s| (s, renderer().with_schedule(s).unwrap().with_cutoff(0.0)))
+        .collect();
+    let cpu = trace::CpuReference {
+        cutoff: 0.0,
+        ..Default::default()
+    };
+    for file in &files {
+        let scene = load(file);
+        let file_settings = scene.settings();
+        let settings = if file_settings.width > 160 {
+            reduced(&scene)
+        } else {
+            file_settings
+        };
+        let (mut reference, mut counts) = trace::render_with(&scene, &settings, cpu, &|| {});
+        if file.starts_with("scenes/hard") {
+            let (image, profile) = gpus[0].1.render_profiled(&scene, &settings).unwrap();
+            (reference, counts) = (image, profile.rays);
+        }
+        for (schedule, gpu) in &mut gpus {
+            if *schedule == "thesis" && settings.depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
+                continue;
+            }
+            let label = format!("{file}-{schedule}");
+            let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
+            assert_matches_reference(&label, &reference, &image);
+            assert_rays_match(&label, &profile.rays, &counts, settings.pixel_count());
+        }
+    }
+}
+
 /// The GPU's ray counts against the CPU's, kind by kind and level by level.
 fn assert_rays_match(label: &str, gpu: &RayStats, cpu: &RayStats, pixels: usize) {
     assert_eq!(gpu.total().primary, pixels as u64, "{label}");

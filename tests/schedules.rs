@@ -197,3 +197,26 @@ fn the_cutoff_stops_faint_rays_in_every_renderer_alike() {
         assert_eq!(profile.rays.levels.len(), 5, "{schedule}");
     }
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn full_hd_at_depth_64_renders_with_both_stream_schedules() {
+    let scene = paprsek::scene::parse_file("scenes/bench/facing-mirrors.txt".as_ref())
+        .unwrap()
+        .scene;
+    let settings = scene.settings();
+    assert_eq!(
+        (settings.width, settings.height, settings.depth),
+        (1920, 1080, 64)
+    );
+    let (reference, counts) = trace::render_counted(&scene, &settings);
+    assert_eq!(counts.levels.len(), 65);
+    for schedule in ["megakernel", "wavefront"] {
+        let mut gpu = renderer().with_schedule(schedule).unwrap();
+        let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
+        eprintln!("{schedule}: {:?}", profile.plan);
+        assert_eq!(image.non_finite_count(), 0, "NaN or Inf in a GPU image");
+        assert_matches_reference(&format!("mirrors-1080p-{schedule}"), &reference, &image);
+        assert_eq!(profile.rays.levels.len(), 65, "{schedule}");
+    }
+}

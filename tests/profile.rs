@@ -57,9 +57,20 @@ fn profiles_count_every_launch_and_add_up() {
             assert!(p.timestamps, "a device with timestamps times every frame");
         }
         if p.timestamps {
-            let frame = p.frame_ms.unwrap();
-            assert!(p.kernels_ms.unwrap() <= frame * (1.0 + 1e-9), "{p:?}");
-            assert!(p.kernels.iter().map(|k| k.share).sum::<f64>() <= 1.0 + 1e-9);
+            // Within each frame the serial launches fit in the frame. The medians of the
+            // kernels need not add up to at most the median frame (a median of sums is not
+            // a sum of medians), only to at most the longest frame.
+            for f in &frames {
+                let sum: f64 = f.dispatches.iter().map(|d| d.ms).sum();
+                assert!(sum <= f.frame_ms.unwrap() * (1.0 + 1e-9), "{f:?}");
+            }
+            let longest = p.frame_max_ms.unwrap();
+            assert!(p.kernels_ms.unwrap() <= longest * (1.0 + 1e-9), "{p:?}");
+            let shares: f64 = p.kernels.iter().map(|k| k.share).sum();
+            assert!(
+                shares <= longest / p.frame_ms.unwrap() * (1.0 + 1e-9),
+                "{shares}"
+            );
         }
         assert_eq!(p.rays.primary, 64 * 56);
         assert_eq!(

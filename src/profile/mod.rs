@@ -147,8 +147,8 @@ pub struct Profile {
     /// Rays traced (primary, reflected, refracted) over the invocations of the schedule's
     /// ray kernel: the share of its launched work that was a ray. Null without ray counts.
     pub useful_share: Option<f64>,
-    /// Sum of the kernels' median totals: within each frame the launches fit in the frame
-    /// (the rest is barriers and copies); a sum of medians is at most the longest frame.
+    /// Sum of the kernels' median totals. Within each frame the launches fit in the frame
+    /// (the rest is barriers and copies); this sum of medians can pass the median frame.
     pub kernels_ms: Option<f64>,
     /// Host wall time of uploading the scene, once for all the frames.
     pub scene_upload_ms: f64,

@@ -1,4 +1,5 @@
-// Wavefront step 2, per level: one invocation per ray of the level's queue. It finds the
+// Wavefront step 2, per level: one invocation per ray of the level's queue (at level 0, per
+// pixel, making its primary ray). It finds the
 // ray's nearest hit, adds the ambient light (or the background) to its pixel, queues one
 // shadow ray per light that can light the hit, and queues the reflected and refracted
 // rays that the material and the cutoff call for into the next level's queue.
@@ -7,6 +8,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/layout.glsl"
+#include "../common/camera.glsl"
 #include "../common/trace.glsl"
 #include "wavefront.glsl"
 layout(local_size_x = WAVEFRONT_GROUP) in;
@@ -21,11 +23,21 @@ void main() {
     Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
     float path = 0.0;
     if (has_ray) {
-        ray = queued[queue_slot(level, i)];
+        ray = level == 0u
+            ? QueuedRay(vec4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
+                        NO_OBJECT, i, RAY_PRIMARY, uint[2](0u, 0u))
+            : queued[queue_slot(level, i)];
         path = ray.origin_weight.w;
         count_rays(ray.kind, level, 1u);
         hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
-        if (hit.object < 0) accumulate(ray.pixel, path * frame.constants.yzw);
+        if (hit.object < 0) {
+            vec3 background = path * frame.constants.yzw;
+            if (level == 0u) {
+                store_sums(ray.pixel, background);
+            } else {
+                accumulate(ray.pixel, background);
+            }
+        }
     }
     bool shaded = has_ray && hit.object >= 0;
     vec3 facing = vec3(0.0);
@@ -35,7 +47,12 @@ void main() {
         facing = facing_normal(ray.direction, hit.normal);
         surface = surface_of(hit.object);
         m = materials[surface.material];
-        accumulate(ray.pixel, path * ambient_color(surface, m));
+        vec3 ambient = path * ambient_color(surface, m);
+        if (level == 0u) {
+            store_sums(ray.pixel, ambient);
+        } else {
+            accumulate(ray.pixel, ambient);
+        }
     }
 
     if (SHADOWS) {

@@ -1,6 +1,9 @@
 // What the wavefront kernels share: the queue state's layout and the fixed-point pixel
 // sums.
 //
+// Level 0 has no queue: its trace makes each pixel's primary ray itself, and sets the
+// pixel's sums with its first contribution (no zeroing pass).
+//
 // Queue state (QueueState, zeroed by `generate` for each tile), for every tree level L:
 //   words 8L .. 8L+2   indirect dispatch size of `trace` at level L (x, y, z)
 //   word  8L+3         rays in level L's queue
@@ -8,8 +11,8 @@
 //   word  8L+7         shadow rays queued at level L
 // Every level has its own words, so no kernel resets a count that another reads: the
 // kernels that fill a queue also raise its dispatch size (atomicMax), and nothing goes
-// back to the host between levels. Ray queues alternate between two halves of RayQueues
-// (level L uses half L % 2); the shadow queue is reused by every level.
+// back to the host between levels. Ray queues of levels 1 and deeper alternate between two
+// halves of RayQueues (level L uses half L % 2); the shadow queue is reused by every level.
 
 #ifndef PAPRSEK_WAVEFRONT_GLSL
 #define PAPRSEK_WAVEFRONT_GLSL
@@ -51,20 +54,40 @@ uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
     return subgroupBroadcastFirst(base) + before;
 }
 
-// Adds colour c (every channel 0 or more) to the pixel's fixed-point sums: 32 integer and
-// 32 fraction bits per channel in (low, high) words, the carry taken by hand. Integer
+// Channel value v (0 or more) as a 64-bit fixed-point number, 32 integer and 32 fraction
+// bits, in (low, high) words; NaN and values of 0 or less give 0.
+void fixed_point(float v, out uint low, out uint high) {
+    v = min(v, 2147483520.0);
+    low = 0u;
+    high = 0u;
+    if (!(v > 0.0)) return;
+    float whole = floor(v);
+    high = uint(whole);
+    low = uint((v - whole) * 4294967296.0);
+}
+
+// Adds colour c to the pixel's fixed-point sums, the carry taken by hand. Integer
 // addition is associative, so the sum has the same bits in any order of adding.
 void accumulate(uint pixel, vec3 c) {
     for (uint ch = 0u; ch < 3u; ++ch) {
-        float v = min(c[ch], 2147483520.0);
-        if (!(v > 0.0)) continue;
-        float whole = floor(v);
-        uint high = uint(whole);
-        uint low = uint((v - whole) * 4294967296.0);
+        uint low, high;
+        fixed_point(c[ch], low, high);
+        if (low == 0u && high == 0u) continue;
         uint base = 8u * pixel + 2u * ch;
         uint before = atomicAdd(sums[base], low);
         uint carry = before > 0xFFFFFFFFu - low ? 1u : 0u;
         if (high + carry != 0u) atomicAdd(sums[base + 1u], high + carry);
+    }
+}
+
+// Sets the pixel's sums to colour c: for the first contribution of a pixel, which only
+// its primary ray makes (level 0's trace runs before anything else adds to the pixel).
+void store_sums(uint pixel, vec3 c) {
+    for (uint ch = 0u; ch < 3u; ++ch) {
+        uint low, high;
+        fixed_point(c[ch], low, high);
+        sums[8u * pixel + 2u * ch] = low;
+        sums[8u * pixel + 2u * ch + 1u] = high;
     }
 }
 

@@ -1,6 +1,7 @@
 //! The wavefront schedule (after pbrt-v4's GPU wavefront): the rays of one tree level at a
-//! time, in queues. Per tile, `generate` fills level 0's queue with the primary rays;
-//! then for each level `trace` intersects every queued ray, adds its ambient light to its
+//! time, in queues. Per tile, `generate` zeroes the queue state; then for each level
+//! `trace` intersects every queued ray (at level 0, every pixel's primary ray, made in
+//! place rather than queued), adds its ambient light to its
 //! pixel, queues its shadow rays and the reflected and refracted rays its material and the
 //! cutoff call for into the next level's queue; `shadow` traces the shadow rays and adds
 //! what reaches each light. `resolve` turns the pixels' sums into colours.
@@ -207,8 +208,8 @@ impl Schedule for WavefrontSchedule {
                 r.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
                 r.barrier(Access::COMPUTE_READ_WRITE, Access::INDIRECT_READ)
             };
-            // `generate` also zeroes the queue state, which may be longer than the tile.
-            let generate = tile_pixels.max(u64::from(QUEUE_STATE_WORDS));
+            // `generate` zeroes the queue state, one invocation per word.
+            let generate = u64::from(QUEUE_STATE_WORDS);
             recording.dispatch(GENERATE, &push(0)?, generate, label(0))?;
             after_write(recording)?;
             for level in 0..=frame.traced_depth() {

@@ -165,7 +165,7 @@ pub fn pick(frame: &FrameSpec, subgroups: bool) -> &'static str {
 }
 
 /// The objects from which `auto` picks the wavefront for branching trees: the thesis's
-/// example (3 objects) ran 2.6x faster as a megakernel on the H100, every thesis scene of
+/// example (3 objects) ran 2.5x faster as a megakernel on the H100, every thesis scene of
 /// 50 objects or more 1.1-1.4x faster as a wavefront.
 pub const AUTO_WAVEFRONT_OBJECTS: u32 = 16;
 

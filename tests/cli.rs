@@ -308,7 +308,7 @@ fn check_reports_counts_memory_and_effects() {
         // The cost: the CPU reference's time from a sample, the rays, the thesis launches.
         "cost, CPU reference: about ",
         "(480.0 k primary,",
-        "cost, thesis schedule: 46 kernel launches per tile; 320 B",
+        "cost, thesis schedule: 46 kernel launches per tile; 316 B",
         "segments and up to 7.20 M shadow rays",
     ] {
         assert!(text.contains(part), "{part:?} not in:\n{text}");

@@ -199,14 +199,14 @@ fn a_small_memory_budget_splits_the_frame_into_tiles_with_the_same_result() {
     };
     let thesis = || renderer().with_schedule("thesis").unwrap();
     let (whole, one) = thesis().render_profiled(&scene, &settings).unwrap();
-    // At depth 4 a pixel needs 5 x 48 + 9 x 16 + 16 = 400 bytes: 1 MiB holds 2621 pixels,
-    // so tiles of 2560 (a multiple of 64), 9 of them for 22 500 pixels.
+    // At depth 4 a pixel needs 5 x 48 + 9 x 16 + 12 = 396 bytes: 1 MiB holds 2647 pixels,
+    // so tiles of 2624 (a multiple of 64), 9 of them for 22 500 pixels.
     let (tiled, many) = thesis()
         .with_stack_budget(1 << 20)
         .render_profiled(&scene, &settings)
         .unwrap();
     assert_eq!(one.plan.tiles, 1);
-    assert_eq!((many.plan.tiles, many.plan.tile_pixels), (9, 2560));
+    assert_eq!((many.plan.tiles, many.plan.tile_pixels), (9, 2624));
     assert_eq!(
         bits(&whole),
         bits(&tiled),

@@ -69,7 +69,9 @@ layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materi
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { vec4 colors[]; };
-layout(std430, set = 0, binding = 7) buffer FrameBuffer { vec4 pixels[]; };
+// The tile's pixels as linear RGB, three floats each (no padding: the frame is copied to
+// host memory as it is, and every byte crosses the bus).
+layout(std430, set = 0, binding = 7) buffer FrameBuffer { float pixels[]; };
 // Rays traced, by tree level and kind (RAY_*), each a 64-bit count as (low, high) words,
 // then the frame's status word (STATUS_*). The sizes are macros from src/gpu/constants.rs.
 layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[COUNTER_WORDS]; };
@@ -126,6 +128,13 @@ void count_rays(uint kind, uint level, uint n) {
     uint i = 2u * (min(level, RAY_LEVELS - 1u) * RAY_KINDS + kind);
     uint before = atomicAdd(ray_counts[i], n);
     if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[i + 1u], 1u);
+}
+
+// Writes pixel i of the tile.
+void write_pixel(uint i, vec3 c) {
+    pixels[3u * i] = c.r;
+    pixels[3u * i + 1u] = c.g;
+    pixels[3u * i + 2u] = c.b;
 }
 
 // Raises a flag of the frame's status word (STATUS_*), which the host reads after the frame.

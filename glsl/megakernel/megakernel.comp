@@ -69,5 +69,5 @@ void main() {
                                       RAY_REFLECTED);
         }
     }
-    pixels[i] = vec4(color, 1.0);
+    write_pixel(i, color);
 }

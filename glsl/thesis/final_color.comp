@@ -9,5 +9,5 @@ layout(local_size_x = 64) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    pixels[i] = vec4(colors[color_index(0u, i)].rgb, 1.0);
+    write_pixel(i, colors[color_index(0u, i)].rgb);
 }

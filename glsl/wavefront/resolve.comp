@@ -15,5 +15,5 @@ void main() {
         uint base = 8u * i + 2u * ch;
         c[ch] = float(sums[base + 1u]) + float(sums[base]) * (1.0 / 4294967296.0);
     }
-    pixels[i] = vec4(c, 1.0);
+    write_pixel(i, c);
 }

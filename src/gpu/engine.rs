@@ -784,7 +784,7 @@ fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result<Image> {
         width: settings.width,
         height: settings.height,
         pixels: floats
-            .chunks_exact(4)
+            .chunks_exact(3)
             .take(settings.pixel_count())
             .map(|p| [p[0], p[1], p[2]])
             .collect(),

@@ -160,8 +160,8 @@ shader_struct! {
 pub const NODE_BYTES: u64 = std::mem::size_of::<GpuNode>() as u64;
 /// Bytes of one colour-stack entry (`vec4`: colour and weight).
 pub const COLOR_BYTES: u64 = 16;
-/// Bytes of one frame-buffer pixel (`vec4`).
-pub const PIXEL_BYTES: u64 = 16;
+/// Bytes of one frame-buffer pixel: linear RGB, three `float`s of `pixels`.
+pub const PIXEL_BYTES: u64 = 12;
 /// Bytes of the counters buffer: ray counts by level and kind, then the status word
 /// (`constants`).
 pub const RAY_COUNTER_BYTES: u64 = 4 * COUNTER_WORDS as u64;
@@ -317,12 +317,7 @@ impl Binding {
                     bytes: COLOR_BYTES as u32,
                 },
             ),
-            Binding::FrameBuffer => array(
-                "pixels",
-                Element::Plain {
-                    bytes: PIXEL_BYTES as u32,
-                },
-            ),
+            Binding::FrameBuffer => array("pixels", Element::Plain { bytes: 4 }),
             Binding::RayCounters => BlockContents::Array {
                 member: "ray_counts",
                 element: Element::Plain { bytes: 4 },

@@ -947,6 +947,24 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
     }
     let features = Features::of(scene, settings, cutoff);
     println!("{}", features.summary());
+    let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
+        devices
+            .into_iter()
+            .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
+    });
+    if let Some(d) = &preferred {
+        let frame = paprsek::gpu::FrameSpec {
+            settings: *settings,
+            features,
+            lights: scene.lights.len() as u32,
+            objects: scene.object_count() as u32,
+        };
+        println!(
+            "schedule: auto picks the {} on {} (docs/gpu.md gives the rule)",
+            paprsek::gpu::pick(&frame, d.subgroup_arithmetic),
+            d.name
+        );
+    }
     let depth = u64::from(settings.depth);
     let bytes = thesis_stack_bytes(settings);
     println!(
@@ -968,7 +986,7 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
             paprsek::gpu::thesis::MAX_THESIS_DEPTH
         );
     }
-    print_frame_cost(scene, settings, cutoff);
+    print_frame_cost(scene, settings, cutoff, preferred.as_ref());
 }
 
 /// Millions, thousands or units, for counts a person reads.
@@ -988,7 +1006,12 @@ fn human(n: f64) -> String {
 
 /// What a frame will cost: the CPU reference's time from a sample rendered now, the rays,
 /// and the thesis schedule's launches, memory and tiles on this machine's preferred device.
-fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f32) {
+fn print_frame_cost(
+    scene: &paprsek::Scene,
+    settings: &RenderSettings,
+    cutoff: f32,
+    preferred: Option<&paprsek::vk::DeviceInfo>,
+) {
     use paprsek::gpu::layout::Binding;
     use paprsek::gpu::thesis::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
     let reference = paprsek::trace::CpuReference {
@@ -1031,12 +1054,7 @@ fn print_frame_cost(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f
         ),
         human(r.total() as f64)
     );
-    let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
-        devices
-            .into_iter()
-            .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
-    });
-    match preferred.map(|d| (plan_tiles(&d, pixels, settings.depth, None), d)) {
+    match preferred.map(|d| (plan_tiles(d, pixels, settings.depth, None), d)) {
         Some((Ok(plan), d)) => println!(
             "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
             d.name,

@@ -302,6 +302,8 @@ fn check_reports_counts_memory_and_effects() {
         "800x600, depth 3 (no Screen block: defaults)",
         "bounds: (-90, -100, -150) to (100, 10, -50)",
         "effects: reflection, refraction, shadows, specular; depth 3 traced of 3 asked",
+        // Three objects: too few for the wavefront's queues to pay.
+        "schedule: auto picks the megakernel on ",
         // SPEC section 2: about 153 MB at 800x600, depth 3.
         "336 B; 153.8 MiB in all",
         "15 segments per pixel",

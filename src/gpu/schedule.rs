@@ -165,8 +165,8 @@ pub fn pick(frame: &FrameSpec, subgroups: bool) -> &'static str {
 }
 
 /// The objects from which `auto` picks the wavefront for branching trees: the thesis's
-/// example (3 objects) ran 2.5x faster as a megakernel on the H100, every thesis scene of
-/// 50 objects or more 1.1-1.4x faster as a wavefront.
+/// example (3 objects) ran 2.4x faster as a megakernel on the H100, every thesis scene of
+/// 50 objects or more 1.2-1.5x faster as a wavefront.
 pub const AUTO_WAVEFRONT_OBJECTS: u32 = 16;
 
 /// The effective depth from which `auto` picks the wavefront for branching trees.

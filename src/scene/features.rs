@@ -150,30 +150,30 @@ impl Features {
         SceneEffects::of(scene).at(settings.depth, cutoff)
     }
 
-    /// The names of the effects called for, for messages.
-    pub fn names(&self) -> Vec<&'static str> {
+    /// Each effect with whether it is called for.
+    fn effects(&self) -> [(bool, &'static str); 4] {
         [
             (self.reflection, "reflection"),
             (self.refraction, "refraction"),
             (self.shadows, "shadows"),
             (self.specular, "specular"),
         ]
-        .into_iter()
-        .filter_map(|(on, name)| on.then_some(name))
-        .collect()
+    }
+
+    /// The names of the effects called for, for messages.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.effects()
+            .into_iter()
+            .filter_map(|(on, name)| on.then_some(name))
+            .collect()
     }
 
     /// The effects switched off, for messages.
     pub fn switched_off(&self) -> Vec<&'static str> {
-        [
-            (self.reflection, "reflection"),
-            (self.refraction, "refraction"),
-            (self.shadows, "shadows"),
-            (self.specular, "specular"),
-        ]
-        .into_iter()
-        .filter_map(|(on, name)| (!on).then_some(name))
-        .collect()
+        self.effects()
+            .into_iter()
+            .filter_map(|(on, name)| (!on).then_some(name))
+            .collect()
     }
 
     /// One line for `check` and `render`: what runs, what was switched off, and the depth

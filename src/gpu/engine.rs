@@ -518,26 +518,24 @@ impl GpuEngine {
             ));
         }
         let host_start = Instant::now();
-        let frame = FrameSpec {
-            settings: *settings,
-            features: prepared.effects.at(settings.depth, options.cutoff),
-            lights: prepared.light_count(),
-            objects: prepared.object_count(),
-        };
+        let frame = prepared.frame(settings, options.cutoff);
         let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
         let mut regrown = 0;
         loop {
-            let (image, mut profile, status) = self.run_frame(
+            let attempt = Attempt {
+                plan: &plan,
+                regrown,
+                host_start,
+            };
+            let (image, profile, status) = self.run_frame(
                 prepared,
                 &frame,
                 schedule,
-                &plan,
+                attempt,
                 options,
                 progress.as_deref_mut(),
             )?;
             if status & STATUS_QUEUE_OVERFLOW == 0 {
-                profile.regrown = regrown;
-                profile.host_ms = ms(host_start);
                 return Ok((image, profile));
             }
             plan = match schedule.grow(&self.ctx.info, &frame, options.tile_budget, &plan) {
@@ -583,18 +581,18 @@ impl GpuEngine {
         ]
     }
 
-    /// One submission of `frame` with `plan`: the image, its profile and the frame's
-    /// status word.
+    /// One submission of `frame` with the attempt's plan: the image, its profile and the
+    /// frame's status word.
     fn run_frame<'f>(
         &mut self,
         prepared: &PreparedScene,
         frame_spec: &FrameSpec,
         schedule: &dyn Schedule,
-        plan: &FramePlan,
+        attempt: Attempt<'_>,
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
     ) -> Result<(Image, FrameProfile, u32)> {
-        let host_start = Instant::now();
+        let plan = attempt.plan;
         let settings = &frame_spec.settings;
         let spec = Self::specialization(frame_spec, &options);
         let folder = schedule.kernel_folder();
@@ -734,17 +732,25 @@ impl GpuEngine {
                 ray_kernel: schedule.ray_kernel(),
                 plan: plan.clone(),
                 download_ms,
-                host_ms: ms(host_start),
+                host_ms: ms(attempt.host_start),
                 ray_counting: options.count_rays,
                 numerics: options.numerics,
                 features: frame_spec.features,
                 lights: frame_spec.lights,
                 rays,
-                regrown: 0,
+                regrown: attempt.regrown,
             },
             status,
         ))
     }
+}
+
+/// One try at rendering a frame: the plan, how many larger plans came before it, and when
+/// the frame's host work began (its profile's `host_ms` spans every try).
+struct Attempt<'a> {
+    plan: &'a FramePlan,
+    regrown: u32,
+    host_start: Instant,
 }
 
 /// The bindings a prepared scene provides.

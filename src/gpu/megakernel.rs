@@ -6,10 +6,11 @@
 
 use bytemuck::Zeroable;
 
-use super::constants::MAX_STREAM_DEPTH;
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{Binding, StepParams, PIXEL_BYTES};
-use super::schedule::{tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule};
+use super::schedule::{
+    check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
+};
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -100,15 +101,4 @@ impl Schedule for MegakernelSchedule {
         }
         Ok(())
     }
-}
-
-/// Refuses depths past what the stack and queue schedules keep counters for.
-pub(super) fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
-    if frame.traced_depth() > MAX_STREAM_DEPTH {
-        return Err(Error::Invalid(format!(
-            "depth {}: the {schedule} schedule accepts depths up to {MAX_STREAM_DEPTH}",
-            frame.traced_depth()
-        )));
-    }
-    Ok(())
 }

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::{FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle};
+use super::schedule::FrameSpec;
 use crate::scene::{Camera, Features, Material, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::trace::{AMBIENT, BACKGROUND};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
@@ -22,7 +23,7 @@ pub struct PreparedScene {
     screen: Screen,
     counts: SceneCounts,
     /// What the scene's materials allow, for each frame's [`Features`].
-    pub effects: SceneEffects,
+    effects: SceneEffects,
     pub(super) spheres: Arc<Buffer>,
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
@@ -188,14 +189,16 @@ impl PreparedScene {
     }
 
     /// The uniform block of one frame at `settings`.
-    /// Lights of the scene.
-    pub fn light_count(&self) -> u32 {
-        self.counts.lights
-    }
-
-    /// Objects of the scene as uploaded (degenerate triangles dropped).
-    pub fn object_count(&self) -> u32 {
-        self.counts.spheres + self.counts.triangles
+    /// What a frame of this scene at `settings` under `cutoff` is asked to do: the
+    /// effects it calls for, its lights and its objects as uploaded (degenerate triangles
+    /// dropped).
+    pub fn frame(&self, settings: &RenderSettings, cutoff: f32) -> FrameSpec {
+        FrameSpec {
+            settings: *settings,
+            features: self.effects.at(settings.depth, cutoff),
+            lights: self.counts.lights,
+            objects: self.counts.spheres + self.counts.triangles,
+        }
     }
 
     /// The frame constants at `settings`, tracing to the effective depth of `features`.

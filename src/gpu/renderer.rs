@@ -3,7 +3,7 @@
 
 use super::engine::{FrameOptions, FrameProfile, GpuEngine};
 use super::prepared::PreparedScene;
-use super::schedule::{pick, schedule, FrameSpec, Schedule};
+use super::schedule::{pick, schedule, Schedule};
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
 use crate::scene::{RenderSettings, Scene};
@@ -78,12 +78,7 @@ impl GpuRenderer {
         match &self.schedule {
             Some(s) => schedule(s.name()),
             None => {
-                let frame = FrameSpec {
-                    settings: *settings,
-                    features: prepared.effects.at(settings.depth, self.options.cutoff),
-                    lights: prepared.light_count(),
-                    objects: prepared.object_count(),
-                };
+                let frame = prepared.frame(settings, self.options.cutoff);
                 schedule(pick(&frame, self.engine.device().subgroup_arithmetic))
             }
         }

@@ -4,6 +4,7 @@
 //! (pipelines, scene and frame buffers, timestamps, ray counters, submission, readback).
 //! Nothing outside a schedule's module knows its kernel names.
 
+use super::constants::MAX_STREAM_DEPTH;
 use super::engine::FrameRecording;
 use super::layout::Binding;
 use super::megakernel::MegakernelSchedule;
@@ -83,6 +84,17 @@ pub fn tile_pixels(pixels: u64, limit: u64, group: u64) -> u64 {
     } else {
         limit / group * group
     }
+}
+
+/// Refuses depths past what the stack and queue schedules keep counters for.
+pub(super) fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
+    if frame.traced_depth() > MAX_STREAM_DEPTH {
+        return Err(Error::Invalid(format!(
+            "depth {}: the {schedule} schedule accepts depths up to {MAX_STREAM_DEPTH}",
+            frame.traced_depth()
+        )));
+    }
+    Ok(())
 }
 
 /// A way to organise a frame's work into kernel launches.

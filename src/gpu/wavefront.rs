@@ -24,8 +24,9 @@ use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{
     Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES, QUEUED_RAY_BYTES, SHADOW_RAY_BYTES,
 };
-use super::megakernel::check_stream_depth;
-use super::schedule::{tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule};
+use super::schedule::{
+    check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
+};
 use crate::trace::RayStats;
 use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};

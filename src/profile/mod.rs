@@ -130,6 +130,9 @@ pub struct Profile {
     pub effective_depth: u32,
     pub cutoff: f32,
     pub effects: EffectsJson,
+    /// The effects' names that were off, for the table (the JSON has `effects`).
+    #[serde(skip)]
+    pub switched_off: Vec<&'static str>,
     pub device: String,
     pub driver: String,
     pub repeats: usize,
@@ -299,6 +302,7 @@ pub fn aggregate(
             shadows: last.features.shadows,
             specular: last.features.specular,
         },
+        switched_off: last.features.switched_off(),
         device: last.device.clone(),
         driver: last.driver.clone(),
         repeats: frames.len(),
@@ -375,26 +379,16 @@ impl Profile {
             self.repeats,
             self.warmup
         );
-        let e = &self.effects;
-        let off: Vec<&str> = [
-            (e.reflection, "reflection"),
-            (e.refraction, "refraction"),
-            (e.shadows, "shadows"),
-            (e.specular, "specular"),
-        ]
-        .into_iter()
-        .filter_map(|(on, name)| (!on).then_some(name))
-        .collect();
         let _ = writeln!(
             w,
             "traced to depth {} of {} (cutoff {}); switched off: {}",
             self.effective_depth,
             self.depth,
             self.cutoff,
-            if off.is_empty() {
+            if self.switched_off.is_empty() {
                 "nothing".to_owned()
             } else {
-                off.join(", ")
+                self.switched_off.join(", ")
             }
         );
         let _ = writeln!(w);

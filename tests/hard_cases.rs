@@ -7,11 +7,13 @@
 
 mod common;
 
+use common::{sphere, triangle};
+
 use glam::DVec3;
 
 use paprsek::compare::compare_floats;
 use paprsek::gpu::GpuRenderer;
-use paprsek::scene::{Camera, Light, Material, Numerics, Scene, Screen, Sphere, Triangle};
+use paprsek::scene::{Camera, Light, Material, Numerics, Scene, Screen, Triangle};
 use paprsek::{trace, Image};
 
 const MATTE: Material = Material {
@@ -60,23 +62,6 @@ fn scene(camera: Camera, size: u32, depth: u32, materials: Vec<Material>) -> Sce
         spheres: Vec::new(),
         triangles: Vec::new(),
         materials,
-    }
-}
-
-fn sphere(center: DVec3, radius: f64, color: DVec3, material: usize) -> Sphere {
-    Sphere {
-        center,
-        radius,
-        color,
-        material,
-    }
-}
-
-fn triangle(a: DVec3, b: DVec3, c: DVec3, color: DVec3, material: usize) -> Triangle {
-    Triangle {
-        vertices: [a, b, c],
-        color,
-        material,
     }
 }
 

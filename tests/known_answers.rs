@@ -5,11 +5,13 @@
 
 mod common;
 
+use common::{sphere, triangle};
+
 use std::cell::RefCell;
 
 use glam::DVec3;
 
-use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen, Sphere, Triangle};
+use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
 use paprsek::trace::CpuReference;
 use paprsek::{Image, Renderer};
 
@@ -126,23 +128,6 @@ fn scene(camera: Camera, materials: Vec<Material>) -> Scene {
         spheres: Vec::new(),
         triangles: Vec::new(),
         materials,
-    }
-}
-
-fn sphere(center: DVec3, radius: f64, color: DVec3, material: usize) -> Sphere {
-    Sphere {
-        center,
-        radius,
-        color,
-        material,
-    }
-}
-
-fn triangle(a: DVec3, b: DVec3, c: DVec3, color: DVec3, material: usize) -> Triangle {
-    Triangle {
-        vertices: [a, b, c],
-        color,
-        material,
     }
 }
 

@@ -146,3 +146,33 @@ pub fn stderr(out: &Output) -> String {
 pub fn stdout(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
+
+/// A sphere of the scene model, for tests that build scenes in code.
+pub fn sphere(
+    center: glam::DVec3,
+    radius: f64,
+    color: glam::DVec3,
+    material: usize,
+) -> paprsek::scene::Sphere {
+    paprsek::scene::Sphere {
+        center,
+        radius,
+        color,
+        material,
+    }
+}
+
+/// A triangle of the scene model, vertices in winding order.
+pub fn triangle(
+    a: glam::DVec3,
+    b: glam::DVec3,
+    c: glam::DVec3,
+    color: glam::DVec3,
+    material: usize,
+) -> paprsek::scene::Triangle {
+    paprsek::scene::Triangle {
+        vertices: [a, b, c],
+        color,
+        material,
+    }
+}

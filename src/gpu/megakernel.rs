@@ -28,10 +28,6 @@ impl Schedule for MegakernelSchedule {
         "megakernel"
     }
 
-    fn kernel_folder(&self) -> &'static str {
-        "megakernel"
-    }
-
     fn kernels(&self) -> &'static [&'static str] {
         &[KERNEL]
     }

@@ -102,8 +102,10 @@ pub trait Schedule {
     /// The name `--schedule` takes.
     fn name(&self) -> &'static str;
 
-    /// The folder under `glsl/` that holds its kernels.
-    fn kernel_folder(&self) -> &'static str;
+    /// The folder under `glsl/` that holds its kernels: by default its name.
+    fn kernel_folder(&self) -> &'static str {
+        self.name()
+    }
 
     /// Its kernels (file names in `kernel_folder`), in the order reports list them.
     fn kernels(&self) -> &'static [&'static str];

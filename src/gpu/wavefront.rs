@@ -134,10 +134,6 @@ impl Schedule for WavefrontSchedule {
         "wavefront"
     }
 
-    fn kernel_folder(&self) -> &'static str {
-        "wavefront"
-    }
-
     fn kernels(&self) -> &'static [&'static str] {
         &KERNELS
     }

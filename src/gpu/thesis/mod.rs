@@ -32,10 +32,6 @@ impl Schedule for ThesisSchedule {
         "thesis"
     }
 
-    fn kernel_folder(&self) -> &'static str {
-        "thesis"
-    }
-
     fn kernels(&self) -> &'static [&'static str] {
         &KERNELS
     }

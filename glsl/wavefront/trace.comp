@@ -56,7 +56,10 @@ void main() {
     }
 
     if (SHADOWS) {
-        // First the lights that can light the hit, then one entry each.
+        // First count the lights that can light the hit, since the subgroup takes all its
+        // entries at once; then visit them again to fill one entry each. The second visit
+        // redoes a few dot products per light instead of holding every light's shadow
+        // ray, for any number of lights, in registers.
         vec3 mirrored = shaded ? reflect(ray.direction, facing) : vec3(0.0);
         vec3 origin = shaded ? leave(hit.point, facing) : vec3(0.0);
         uint lit = 0u;

@@ -191,7 +191,37 @@ struct RenderArgs {
     #[command(flatten)]
     numerics: NumericsArgs,
     #[command(flatten)]
+    sampling: SamplingArgs,
+    #[command(flatten)]
     overrides: OverrideArgs,
+}
+
+/// Samples per pixel and the GPU's arithmetic precision (docs/ACCURACY.md).
+#[derive(Args)]
+struct SamplingArgs {
+    /// Samples per pixel: 1 traces each pixel's centre; more are stratified with a fixed
+    /// jitter (the same bits on every run) and box-filtered, in every renderer.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SAMPLES)))]
+    spp: u32,
+    /// The GPU kernels' arithmetic: f32 (the default) or f64, on devices with
+    /// shaderFloat64. The CPU reference is always f64.
+    #[arg(long, value_enum)]
+    precision: Option<PrecisionArg>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PrecisionArg {
+    F32,
+    F64,
+}
+
+impl SamplingArgs {
+    fn precision(&self) -> paprsek::gpu::Precision {
+        match self.precision {
+            Some(PrecisionArg::F64) => paprsek::gpu::Precision::F64,
+            _ => paprsek::gpu::Precision::F32,
+        }
+    }
 }
 
 /// The numerical methods, in every renderer (docs/shading.md).
@@ -285,6 +315,8 @@ struct ProfileArgs {
     schedule: ScheduleArg,
     #[command(flatten)]
     numerics: NumericsArgs,
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// Run the kernels specialized without the ray counters (pure timing).
     #[arg(long)]
     no_ray_counts: bool,
@@ -467,10 +499,14 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         check_output_path(&output)?;
     }
     args.schedule.check()?;
-    if args.backend == Backend::Cpu && (args.device.is_some() || args.schedule.given.is_some()) {
+    if args.backend == Backend::Cpu
+        && (args.device.is_some()
+            || args.schedule.given.is_some()
+            || args.sampling.precision.is_some())
+    {
         return Err(Error::Invalid(
-            "--device and --schedule choose how the GPU renders; they do not apply to \
-             --backend cpu"
+            "--device, --schedule and --precision choose how the GPU renders; they do not \
+             apply to --backend cpu (always f64)"
                 .into(),
         ));
     }
@@ -489,7 +525,11 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             ));
             let start = Instant::now();
             let bar = progress_bar(u64::from(settings.height), "rows", quiet);
-            let reference = paprsek::trace::CpuReference { numerics, cutoff };
+            let reference = paprsek::trace::CpuReference {
+                numerics,
+                cutoff,
+                samples: args.sampling.spp,
+            };
             let (image, rays) =
                 paprsek::trace::render_with(&scene, &settings, reference, &|| bar.inc(1));
             bar.finish_and_clear();
@@ -505,18 +545,21 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             let mut renderer = GpuRenderer::new(&options)?
                 .with_schedule(args.schedule.name())?
                 .with_numerics(numerics)
-                .with_cutoff(cutoff);
+                .with_cutoff(cutoff)
+                .with_precision(args.sampling.precision())
+                .with_samples(args.sampling.spp);
             let prepared = renderer.prepare(&scene)?;
             let chosen = renderer.schedule_for(&prepared, &settings)?.name();
             let d = renderer.device();
             say(format!(
-                "backend: vulkan, {} schedule{}; device {} ({}), driver {} {}",
+                "backend: vulkan, {} schedule{}, {}; device {} ({}), driver {} {}",
                 chosen,
                 if args.schedule.name() == "auto" {
                     " (auto)"
                 } else {
                     ""
                 },
+                args.sampling.precision(),
                 d.name,
                 d.kind,
                 d.driver_name,
@@ -545,11 +588,12 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         image.save(&output)?;
     }
     say(format!(
-        "{}: {}x{}, depth {}",
+        "{}: {}x{}, depth {}, {}",
         scene_label(&args.scene),
         settings.width,
         settings.height,
-        settings.depth
+        settings.depth,
+        count(u64::from(args.sampling.spp), "sample per pixel", "samples per pixel")
     ));
     say(format!(
         "wrote {}",
@@ -635,6 +679,9 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
+        .with_cutoff(args.numerics.cutoff()?)
+        .with_precision(args.sampling.precision())
+        .with_samples(args.sampling.spp)
         .with_ray_counting(!args.no_ray_counts);
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
@@ -958,6 +1005,8 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
             features,
             lights: scene.lights.len() as u32,
             objects: scene.object_count() as u32,
+            precision: paprsek::gpu::Precision::F32,
+            samples: 1,
         };
         println!(
             "schedule: auto picks the {} on {} (docs/gpu.md gives the rule)",
@@ -1038,7 +1087,7 @@ fn print_frame_cost(
         return;
     }
     let pixels = settings.pixel_count() as u64;
-    let per_pixel: u64 = bytes_per_pixel(settings.depth).iter().map(|(_, b)| b).sum();
+    let per_pixel: u64 = bytes_per_pixel(settings.depth, paprsek::gpu::Precision::F32).iter().map(|(_, b)| b).sum();
     let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
     println!(
         "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
@@ -1054,7 +1103,7 @@ fn print_frame_cost(
         ),
         human(r.total() as f64)
     );
-    match preferred.map(|d| (plan_tiles(d, pixels, settings.depth, None), d)) {
+    match preferred.map(|d| (plan_tiles(d, pixels, settings.depth, paprsek::gpu::Precision::F32, None), d)) {
         Some((Ok(plan), d)) => println!(
             "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
             d.name,

@@ -17,6 +17,8 @@ fn options(features: DeviceFeatures) -> ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
         features,
+        where_present: DeviceFeatures::default(),
+        withhold: DeviceFeatures::default(),
     }
 }
 

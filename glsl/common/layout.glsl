@@ -6,33 +6,52 @@
 #ifndef PAPRSEK_LAYOUT_GLSL
 #define PAPRSEK_LAYOUT_GLSL
 
+// The arithmetic precision of geometry and shading: float32, or float64 in the `f64`
+// variant of every kernel (PRECISION_F64, the host's `Precision::F64`; the device needs
+// shaderFloat64). `real` is that type. A literal like 1e-4 is a float32 constant, rounded
+// before it is widened: constants that are not exact in float32 are written as quotients
+// of exact ones, which round once, in `real` (THESIS_OFFSET, SHADOW_EPSILON). Path weights stay float32 in both:
+// they decide the cutoff, exactly as every renderer decides it (traced_weight). The frame
+// buffer stays float32: it is the image.
+#ifdef PRECISION_F64
+#define real double
+#define real2 dvec2
+#define real3 dvec3
+#define real4 dvec4
+#else
+#define real float
+#define real2 vec2
+#define real3 vec3
+#define real4 vec4
+#endif
+
 struct Sphere {
-    vec4 center_radius;
-    vec3 color;
+    real4 center_radius;
+    real3 color;
     uint material;
 };
 
 // Degenerate triangles are dropped on the host, so `plane` (unit normal, d of
 // P.N + d = 0) is always well defined.
 struct Triangle {
-    vec4 a;
-    vec4 b;
-    vec4 c;
-    vec4 plane;
-    vec3 color;
+    real4 a;
+    real4 b;
+    real4 c;
+    real4 plane;
+    real3 color;
     uint material;
 };
 
 // Weights precomputed on the host from docs/shading.md: local, reflected, refracted, and
 // the highlight's ks = specular / 100.
 struct Material {
-    vec4 weights;  // wl, wr, wt, ks
-    vec4 optics;   // shininess, refractive index, unused, unused
+    real4 weights;  // wl, wr, wt, ks
+    real4 optics;   // shininess, refractive index, unused, unused
 };
 
 struct Light {
-    vec4 position;
-    vec4 color;
+    real4 position;
+    real4 color;
 };
 
 // One node of the per-pixel hit stack: the ray that reached this tree node and what it hit.
@@ -45,22 +64,22 @@ struct Light {
 // The object index is an int of its own, never float bits: drivers may rewrite NaN
 // patterns that pass through float registers.
 struct Node {
-    vec4 origin_weight;   // ray origin (the hit point once found), weight along the path
-    vec4 direction_t;     // unit direction, distance to the hit
-    vec3 normal;          // unit geometric normal at the hit
+    real4 origin_weight;   // ray origin (the hit point once found), weight along the path
+    real4 direction_t;     // unit direction, distance to the hit
+    real3 normal;          // unit geometric normal at the hit
     int object;           // index of the object hit (spheres, then triangles; -1 none);
                           // before the hit is found, the object the ray leaves
 };
 
 layout(std140, set = 0, binding = 0) uniform FrameParams {
-    vec4 origin;    // camera position
-    vec4 forward;   // unit view direction times the image-plane distance in pixels
-    vec4 right;
-    vec4 up;
+    real4 origin;    // camera position
+    real4 forward;   // unit view direction times the image-plane distance in pixels
+    real4 right;
+    real4 up;
     uvec4 size;     // width, height, spheres, triangles
-    uvec4 counts;   // lights, depth traced (the effective depth), 0, 0
-    vec4 constants; // ambient, background r, g, b
-    vec4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
+    uvec4 counts;   // lights, depth traced (the effective depth), samples per pixel, 0
+    real4 constants; // ambient, background r, g, b
+    real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
 
 layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[]; };
@@ -68,7 +87,7 @@ layout(std430, set = 0, binding = 2) readonly buffer Triangles { Triangle triang
 layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
-layout(std430, set = 0, binding = 6) buffer ColorStack { vec4 colors[]; };
+layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
 // The tile's pixels as linear RGB, three floats each (no padding: the frame is copied to
 // host memory as it is, and every byte crosses the bus).
 layout(std430, set = 0, binding = 7) buffer FrameBuffer { float pixels[]; };
@@ -79,18 +98,17 @@ layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[COUNTE
 // A ray waiting in a wavefront queue; a shadow ray waiting in the shadow queue, with what
 // its light gives the pixel when nothing stops it.
 struct QueuedRay {
-    vec4 origin_weight;  // origin, float32 weight along the path
-    vec3 direction;
+    real4 origin_weight;  // origin, float32 weight along the path
+    real3 direction;
     int leaving;         // the object the ray leaves (NO_OBJECT: none)
     uint pixel;          // pixel of the tile
     uint kind;           // RAY_*
-    uint pad[2];
 };
 struct ShadowRay {
-    vec4 origin_reach;   // origin, how far the ray goes
-    vec3 direction;
+    real4 origin_reach;   // origin, how far the ray goes
+    real3 direction;
     int leaving;
-    vec3 contribution;   // diffuse and specular of the light, times the path weight
+    real3 contribution;   // diffuse and specular of the light, times the path weight
     uint pixel;
 };
 layout(std430, set = 0, binding = 9) buffer RayQueues { QueuedRay queued[]; };
@@ -131,10 +149,10 @@ void count_rays(uint kind, uint level, uint n) {
 }
 
 // Writes pixel i of the tile.
-void write_pixel(uint i, vec3 c) {
-    pixels[3u * i] = c.r;
-    pixels[3u * i + 1u] = c.g;
-    pixels[3u * i + 2u] = c.b;
+void write_pixel(uint i, real3 c) {
+    pixels[3u * i] = float(c.r);
+    pixels[3u * i + 1u] = float(c.g);
+    pixels[3u * i + 2u] = float(c.b);
 }
 
 // Raises a flag of the frame's status word (STATUS_*), which the host reads after the frame.
@@ -144,9 +162,9 @@ void raise_status(uint flag) {
 
 // The float32 weight along its path of a ray spawned with material weight w from a ray of
 // path weight `path`, or 0 when the cutoff stops it (scene::traced_weight on the host).
-float traced_weight(float path, float w) {
-    float product = path * w;
-    return product > 0.0 && product >= frame.cutoff.x ? product : 0.0;
+float traced_weight(float path, real w) {
+    float product = path * float(w);
+    return product > 0.0 && product >= float(frame.cutoff.x) ? product : 0.0;
 }
 
 // Which step of the ray-tree walk a dispatch is: set by the host for each dispatch.
@@ -159,24 +177,29 @@ layout(push_constant) uniform Step {
     uint ray_kind;     // RAY_* of the node's ray, for the counters
     uint queue_capacity;   // wavefront: rays one ray queue holds
     uint shadow_capacity;  // wavefront: rays the shadow queue holds
+    uint sample_index;     // which of the pixel's frame.counts.z samples is traced
 } step;
 
 const int NO_OBJECT = -1;
-const float FAR = 3.402823e38;
+const real FAR = 3.402823e38;
+// docs/shading.md's 1e-4s: the thesis's ray offset, and the robust shadow ray's relative
+// shortfall (SHADOW_EPSILON on the host).
+const real THESIS_OFFSET = real(1.0) / real(10000.0);
+const real SHADOW_EPSILON = real(1.0) / real(10000.0);
 
 // Stacks are stored slot-major, so neighbouring invocations touch neighbouring memory.
 uint node_index(uint slot, uint i) { return slot * step.tile_pixels + i; }
 uint color_index(uint pos, uint i) { return pos * step.tile_pixels + i; }
 
 Node empty_node() {
-    return Node(vec4(0.0), vec4(0.0), vec3(0.0), NO_OBJECT);
+    return Node(real4(0.0), real4(0.0), real3(0.0), NO_OBJECT);
 }
 
 // A ray that leaves the surface of `leaving` (NO_OBJECT for none): until
 // find_intersection replaces it with the object hit, `object` names the object left, which
 // the robust methods never find again where geometry says it cannot be.
-Node ray_node(vec3 origin, vec3 direction, float weight, int leaving) {
-    return Node(vec4(origin, weight), vec4(direction, 0.0), vec3(0.0), leaving);
+Node ray_node(real3 origin, real3 direction, float weight, int leaving) {
+    return Node(real4(origin, weight), real4(direction, 0.0), real3(0.0), leaving);
 }
 
 #endif

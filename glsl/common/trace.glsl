@@ -11,18 +11,18 @@
 // A surface point found by a ray.
 struct Hit {
     int object;    // spheres, then triangles; NO_OBJECT when the ray hits nothing
-    float t;
-    vec3 point;    // corrected onto the surface by the robust methods
-    vec3 normal;   // unit geometric normal: outward for spheres, by winding for triangles
+    real t;
+    real3 point;    // corrected onto the surface by the robust methods
+    real3 normal;   // unit geometric normal: outward for spheres, by winding for triangles
 };
 
 // The nearest hit along the ray at t > 0; on equal t the first object wins (spheres, then
 // triangles, in file order). `leaving`: the object the ray starts on, which the robust
 // methods never find again where geometry says it cannot be.
-Hit nearest_hit(vec3 origin, vec3 direction, int leaving) {
-    Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
+Hit nearest_hit(real3 origin, real3 direction, int leaving) {
+    Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
     for (uint s = 0u; s < frame.size.z; ++s) {
-        float t = INTERSECT_ROBUST && int(s) == leaving
+        real t = INTERSECT_ROBUST && int(s) == leaving
             ? sphere_left_again(origin, direction, spheres[s].center_radius)
             : sphere_nearest_any(origin, direction, spheres[s].center_radius);
         if (t > 0.0 && t < hit.t) {
@@ -33,23 +33,23 @@ Hit nearest_hit(vec3 origin, vec3 direction, int leaving) {
     for (uint j = 0u; j < frame.size.w; ++j) {
         // A ray never meets the plane it leaves again.
         if (INTERSECT_ROBUST && int(frame.size.z + j) == leaving) continue;
-        float t = triangle_any(origin, direction, triangles[j]);
+        real t = triangle_any(origin, direction, triangles[j]);
         if (t > 0.0 && t < hit.t) {
             hit.t = t;
             hit.object = int(frame.size.z + j);
         }
     }
     if (hit.object < 0) return hit;
-    vec3 p = origin + hit.t * direction;
+    real3 p = origin + hit.t * direction;
     if (uint(hit.object) < frame.size.z) {
-        vec4 cr = spheres[hit.object].center_radius;
+        real4 cr = spheres[hit.object].center_radius;
         if (INTERSECT_ROBUST) p = sphere_point(origin, direction, hit.t, cr);
         // Renormalised: in float32 the hit point is a little off the surface.
         hit.normal = normalize(p - cr.xyz);
     } else {
         Triangle tri = triangles[uint(hit.object) - frame.size.z];
         if (INTERSECT_ROBUST) {
-            vec3 w;
+            real3 w;
             triangle_watertight(origin, direction, tri, w);
             p = w.x * tri.a.xyz + w.y * tri.b.xyz + w.z * tri.c.xyz;
         }
@@ -60,13 +60,13 @@ Hit nearest_hit(vec3 origin, vec3 direction, int leaving) {
 }
 
 // The side of the surface a ray along `direction` arrives on.
-vec3 facing_normal(vec3 direction, vec3 normal) {
+real3 facing_normal(real3 direction, real3 normal) {
     return dot(direction, normal) < 0.0 ? normal : -normal;
 }
 
 // The mirror ray at a hit: its start and (renormalised) direction.
-void reflected_ray(vec3 p, vec3 direction, vec3 normal, out vec3 origin, out vec3 dir) {
-    vec3 facing = facing_normal(direction, normal);
+void reflected_ray(real3 p, real3 direction, real3 normal, out real3 origin, out real3 dir) {
+    real3 facing = facing_normal(direction, normal);
     origin = leave(p, facing);
     // New directions are renormalised, so float32 rounding cannot build up along a path.
     dir = normalize(reflect(direction, facing));
@@ -74,16 +74,16 @@ void reflected_ray(vec3 p, vec3 direction, vec3 normal, out vec3 origin, out vec
 
 // The transmitted ray at a hit with refractive index `index`: Snell's law, or the mirror
 // direction from the side the ray came from on total internal reflection.
-void refracted_ray(vec3 p, vec3 direction, vec3 normal, float index, out vec3 origin,
-                   out vec3 dir) {
+void refracted_ray(real3 p, real3 direction, real3 normal, real index, out real3 origin,
+                   out real3 dir) {
     bool entering = dot(direction, normal) < 0.0;
-    vec3 facing = entering ? normal : -normal;
-    float eta = entering ? 1.0 / index : index;
-    float cos_i = -dot(direction, facing);
+    real3 facing = entering ? normal : -normal;
+    real eta = entering ? 1.0 / index : index;
+    real cos_i = -dot(direction, facing);
     // Robust: total internal reflection decided on sin^2 of the refracted angle, every
     // argument of sqrt kept at 0 or above (Vulkan need not keep NaN, so it must never form).
     if (INTERSECT_ROBUST) cos_i = clamp(cos_i, -1.0, 1.0);
-    float k = INTERSECT_ROBUST ? 1.0 - eta * eta * max(0.0, 1.0 - cos_i * cos_i)
+    real k = INTERSECT_ROBUST ? 1.0 - eta * eta * max(0.0, 1.0 - cos_i * cos_i)
                                : 1.0 - eta * eta * (1.0 - cos_i * cos_i);
     bool total = INTERSECT_ROBUST ? !(k > 0.0) : k < 0.0;
     if (total) {

@@ -4,6 +4,7 @@
 // is needed, and a ray is pushed only when its material and the cutoff call for it: the
 // invocation stops where the weights end.
 // Reads: frame, scene. Writes: the tile's frame buffer, the ray counters.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -16,8 +17,8 @@ layout(local_size_x = 64) in;
 layout(constant_id = 7) const uint STACK_SIZE = RAY_LEVELS;
 
 struct PendingRay {
-    vec4 origin_weight;  // origin, float32 weight along the path
-    vec3 direction;
+    real4 origin_weight;  // origin, float32 weight along the path
+    real3 direction;
     int leaving;         // the object the ray leaves
     uint level;
     uint kind;           // RAY_*
@@ -29,21 +30,21 @@ void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     uint depth = frame.counts.y;
-    vec3 background = frame.constants.yzw;
-    vec3 color = vec3(0.0);
-    stack[0] = PendingRay(vec4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
+    real3 background = frame.constants.yzw;
+    real3 color = real3(0.0);
+    stack[0] = PendingRay(real4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
                           NO_OBJECT, 0u, RAY_PRIMARY);
     uint top = 1u;
     while (top > 0u) {
         PendingRay ray = stack[--top];
-        float path = ray.origin_weight.w;
+        float path = float(ray.origin_weight.w);
         count_rays(ray.kind, ray.level, 1u);
         Hit hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
         if (hit.object < 0) {
             color += path * background;
             continue;
         }
-        vec3 facing = facing_normal(ray.direction, hit.normal);
+        real3 facing = facing_normal(ray.direction, hit.normal);
         uint shadow_rays = 0u;
         color += path * local_color(hit.point, facing, ray.direction, hit.object, shadow_rays);
         count_rays(RAY_SHADOW, ray.level, shadow_rays);
@@ -51,7 +52,7 @@ void main() {
         Material m = materials[surface_of(hit.object).material];
         float wr = REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
         float wt = REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
-        vec3 origin, direction;
+        real3 origin, direction;
         // Depth-first order cannot fill the stack; if it ever did, the host hears of it.
         if ((wt > 0.0 ? 1u : 0u) + (wr > 0.0 ? 1u : 0u) > STACK_SIZE - top) {
             raise_status(STATUS_QUEUE_OVERFLOW);
@@ -60,14 +61,14 @@ void main() {
         // The refracted ray waits below the reflected one, which is traced first.
         if (wt > 0.0) {
             refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
-            stack[top++] = PendingRay(vec4(origin, wt), direction, hit.object, ray.level + 1u,
+            stack[top++] = PendingRay(real4(origin, wt), direction, hit.object, ray.level + 1u,
                                       RAY_REFRACTED);
         }
         if (wr > 0.0) {
             reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
-            stack[top++] = PendingRay(vec4(origin, wr), direction, hit.object, ray.level + 1u,
+            stack[top++] = PendingRay(real4(origin, wr), direction, hit.object, ray.level + 1u,
                                       RAY_REFLECTED);
         }
     }
-    write_pixel(i, color);
+    store_sample(i, step.tile_start + i, color);
 }

@@ -5,6 +5,7 @@
 // that the cutoff stops, gets weight 0. Total internal reflection sends the refracted share
 // along the mirror direction.
 // Reads: hit-stack slot `step.slot`, scene. Writes: slots `step.slot` and `step.slot + 1`.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -19,13 +20,13 @@ void main() {
     Node reflected = empty_node();
     Node refracted = empty_node();
     if (object >= 0) {
-        vec3 direction = n.direction_t.xyz;
-        vec3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
-        float path = n.origin_weight.w;
+        real3 direction = n.direction_t.xyz;
+        real3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
+        float path = float(n.origin_weight.w);
         Material m = materials[surface_of(object).material];
         float wr = REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
         float wt = REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
-        vec3 origin, dir;
+        real3 origin, dir;
         if (wr > 0.0) {
             reflected_ray(p, direction, n.normal, origin, dir);
             reflected = ray_node(origin, dir, wr, object);

@@ -4,6 +4,7 @@
 // weight here lets indirect_light simply add a node's three entries.
 // Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`,
 // the shadow-ray counter.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -14,18 +15,18 @@ void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     Node n = nodes[node_index(step.slot, i)];
-    float weight = n.origin_weight.w;
+    float weight = float(n.origin_weight.w);
     int object = n.object;
-    vec3 local = frame.constants.yzw;  // background
+    real3 local = frame.constants.yzw;  // background
     if (object >= 0) {
-        vec3 direction = n.direction_t.xyz;
-        vec3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
-        vec3 normal = n.normal;
-        vec3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
+        real3 direction = n.direction_t.xyz;
+        real3 p = n.origin_weight.xyz;  // the hit point (find_intersection)
+        real3 normal = n.normal;
+        real3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
         uint shadow_rays = 0u;
         local = local_color(p, facing, direction, object, shadow_rays);
         count_rays(RAY_SHADOW, step.level, shadow_rays);
     }
     // A node without a ray (weight 0) adds nothing.
-    colors[color_index(step.color_pos, i)] = vec4(weight * local, weight);
+    colors[color_index(step.color_pos, i)] = real4(weight * local, weight);
 }

@@ -1,13 +1,15 @@
 // Thesis kernel finalColor: the primary rays' final colours, from the bottom of the colour
-// stack to the tile's frame buffer (linear RGBA float).
+// stack to the tile's frame buffer (linear RGBA real).
 // Reads: colour-stack entry 0. Writes: frame buffer.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "../common/layout.glsl"
+#include "../common/camera.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    write_pixel(i, colors[color_index(0u, i)].rgb);
+    store_sample(i, step.tile_start + i, colors[color_index(0u, i)].rgb);
 }

@@ -4,6 +4,7 @@
 // Reads: hit-stack slot `step.slot` (ray), spheres, triangles. Writes: the same node (hit
 // point in place of the origin, t, normal, object), the counter of the ray's kind.
 // INTERSECT_ROBUST picks the robust tests and corrected hit points (intersect.glsl).
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -16,7 +17,7 @@ void main() {
     uint k = node_index(step.slot, i);
     Node n = nodes[k];
     // Before the search, the node's object is the one the ray leaves.
-    Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
+    Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
     if (n.origin_weight.w > 0.0) {
         count_rays(step.ray_kind, step.level, 1u);
         hit = nearest_hit(n.origin_weight.xyz, n.direction_t.xyz, n.object);

@@ -3,6 +3,7 @@
 // refracted colour, each already weighted along its path (direct_light). The three
 // entries at color_pos, +1, +2 become one at color_pos.
 // Reads and writes: colour-stack entries `step.color_pos` .. `step.color_pos + 2`.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -11,8 +12,8 @@ layout(local_size_x = 64) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    vec4 own = colors[color_index(step.color_pos, i)];
-    vec3 reflected = colors[color_index(step.color_pos + 1u, i)].rgb;
-    vec3 refracted = colors[color_index(step.color_pos + 2u, i)].rgb;
-    colors[color_index(step.color_pos, i)] = vec4(own.rgb + reflected + refracted, own.w);
+    real4 own = colors[color_index(step.color_pos, i)];
+    real3 reflected = colors[color_index(step.color_pos + 1u, i)].rgb;
+    real3 refracted = colors[color_index(step.color_pos + 2u, i)].rgb;
+    colors[color_index(step.color_pos, i)] = real4(own.rgb + reflected + refracted, own.w);
 }

@@ -1,5 +1,6 @@
 // Thesis step 1, kernel primRays: the primary ray of every pixel of the tile.
 // Reads: frame (camera). Writes: hit-stack slot 0 (ray, weight 1).
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
@@ -9,6 +10,6 @@ layout(local_size_x = 64) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    vec3 direction = primary_direction(step.tile_start + i);
+    real3 direction = primary_direction(step.tile_start + i);
     nodes[node_index(0u, i)] = ray_node(frame.origin.xyz, direction, 1.0, NO_OBJECT);
 }

@@ -1,6 +1,7 @@
 // Wavefront step 1, per tile: the queue state zeroed, with level 0's dispatch size (one
 // invocation per pixel of the tile: level 0's trace makes the primary rays itself).
 // Writes: QueueState.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/layout.glsl"

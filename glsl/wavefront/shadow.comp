@@ -2,6 +2,7 @@
 // through the scene's surfaces (transmission) scales the light's share, which goes to the
 // ray's pixel.
 // Reads: the shadow queue, QueueState, scene. Writes: Accumulator.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/layout.glsl"
@@ -13,6 +14,6 @@ void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= min(queue_state[shadow_count_word(step.level)], step.shadow_capacity)) return;
     ShadowRay s = shadows[i];
-    float kept = transmission(s.origin_reach.xyz, s.direction, s.origin_reach.w, s.leaving);
+    real kept = transmission(s.origin_reach.xyz, s.direction, s.origin_reach.w, s.leaving);
     if (kept > 0.0) accumulate(s.pixel, kept * s.contribution);
 }

@@ -5,6 +5,7 @@
 // rays that the material and the cutoff call for into the next level's queue.
 // Reads: level `step.level`'s queue, scene. Writes: the next level's queue, the shadow
 // queue, QueueState, Accumulator, the ray counters.
+// variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/layout.glsl"
@@ -20,18 +21,18 @@ void main() {
     // whole subgroup together (take_entries).
     bool has_ray = i < min(queue_state[ray_count_word(level)], step.queue_capacity);
     QueuedRay ray;
-    Hit hit = Hit(NO_OBJECT, FAR, vec3(0.0), vec3(0.0));
+    Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
     float path = 0.0;
     if (has_ray) {
         ray = level == 0u
-            ? QueuedRay(vec4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
-                        NO_OBJECT, i, RAY_PRIMARY, uint[2](0u, 0u))
+            ? QueuedRay(real4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
+                        NO_OBJECT, i, RAY_PRIMARY)
             : queued[queue_slot(level, i)];
-        path = ray.origin_weight.w;
+        path = float(ray.origin_weight.w);
         count_rays(ray.kind, level, 1u);
         hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
         if (hit.object < 0) {
-            vec3 background = path * frame.constants.yzw;
+            real3 background = path * frame.constants.yzw;
             if (level == 0u) {
                 store_sums(ray.pixel, background);
             } else {
@@ -40,14 +41,14 @@ void main() {
         }
     }
     bool shaded = has_ray && hit.object >= 0;
-    vec3 facing = vec3(0.0);
-    Surface surface = Surface(vec3(0.0), 0u);
-    Material m = Material(vec4(0.0), vec4(0.0));
+    real3 facing = real3(0.0);
+    Surface surface = Surface(real3(0.0), 0u);
+    Material m = Material(real4(0.0), real4(0.0));
     if (shaded) {
         facing = facing_normal(ray.direction, hit.normal);
         surface = surface_of(hit.object);
         m = materials[surface.material];
-        vec3 ambient = path * ambient_color(surface, m);
+        real3 ambient = path * ambient_color(surface, m);
         if (level == 0u) {
             store_sums(ray.pixel, ambient);
         } else {
@@ -60,13 +61,13 @@ void main() {
         // entries at once; then visit them again to fill one entry each. The second visit
         // redoes a few dot products per light instead of holding every light's shadow
         // ray, for any number of lights, in registers.
-        vec3 mirrored = shaded ? reflect(ray.direction, facing) : vec3(0.0);
-        vec3 origin = shaded ? leave(hit.point, facing) : vec3(0.0);
+        real3 mirrored = shaded ? reflect(ray.direction, facing) : real3(0.0);
+        real3 origin = shaded ? leave(hit.point, facing) : real3(0.0);
         uint lit = 0u;
         if (shaded) {
             for (uint j = 0u; j < frame.counts.x; ++j) {
-                vec3 l, share;
-                float reach;
+                real3 l, share;
+                real reach;
                 lit += light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
                                    share) ? 1u : 0u;
             }
@@ -76,14 +77,14 @@ void main() {
                                   step.shadow_capacity, lit);
         if (shaded) {
             for (uint j = 0u; j < frame.counts.x && lit > 0u; ++j) {
-                vec3 l, share;
-                float reach;
+                real3 l, share;
+                real reach;
                 if (!light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
                                  share)) {
                     continue;
                 }
                 if (entry < step.shadow_capacity) {
-                    shadows[entry] = ShadowRay(vec4(origin, reach), l, hit.object, path * share,
+                    shadows[entry] = ShadowRay(real4(origin, reach), l, hit.object, path * share,
                                                ray.pixel);
                 }
                 entry += 1u;
@@ -99,18 +100,18 @@ void main() {
     uint next = level + 1u;
     uint wanted = (wr > 0.0 ? 1u : 0u) + (wt > 0.0 ? 1u : 0u);
     uint entry = take_entries(ray_count_word(next), trace_args(next), step.queue_capacity, wanted);
-    vec3 origin, direction;
+    real3 origin, direction;
     if (wr > 0.0) {
         if (entry < step.queue_capacity) {
             reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
-            queued[queue_slot(next, entry)] = QueuedRay(vec4(origin, wr), direction, hit.object,
-                                                       ray.pixel, RAY_REFLECTED, uint[2](0u, 0u));
+            queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wr), direction, hit.object,
+                                                       ray.pixel, RAY_REFLECTED);
         }
         entry += 1u;
     }
     if (wt > 0.0 && entry < step.queue_capacity) {
         refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
-        queued[queue_slot(next, entry)] = QueuedRay(vec4(origin, wt), direction, hit.object,
-                                                   ray.pixel, RAY_REFRACTED, uint[2](0u, 0u));
+        queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wt), direction, hit.object,
+                                                   ray.pixel, RAY_REFRACTED);
     }
 }

@@ -56,19 +56,19 @@ uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
 
 // Channel value v (0 or more) as a 64-bit fixed-point number, 32 integer and 32 fraction
 // bits, in (low, high) words; NaN and values of 0 or less give 0.
-void fixed_point(float v, out uint low, out uint high) {
+void fixed_point(real v, out uint low, out uint high) {
     v = min(v, 2147483520.0);
     low = 0u;
     high = 0u;
     if (!(v > 0.0)) return;
-    float whole = floor(v);
+    real whole = floor(v);
     high = uint(whole);
     low = uint((v - whole) * 4294967296.0);
 }
 
 // Adds colour c to the pixel's fixed-point sums, the carry taken by hand. Integer
 // addition is associative, so the sum has the same bits in any order of adding.
-void accumulate(uint pixel, vec3 c) {
+void accumulate(uint pixel, real3 c) {
     for (uint ch = 0u; ch < 3u; ++ch) {
         uint low, high;
         fixed_point(c[ch], low, high);
@@ -82,7 +82,7 @@ void accumulate(uint pixel, vec3 c) {
 
 // Sets the pixel's sums to colour c: for the first contribution of a pixel, which only
 // its primary ray makes (level 0's trace runs before anything else adds to the pixel).
-void store_sums(uint pixel, vec3 c) {
+void store_sums(uint pixel, real3 c) {
     for (uint ch = 0u; ch < 3u; ++ch) {
         uint low, high;
         fixed_point(c[ch], low, high);

@@ -19,7 +19,7 @@ use std::time::Instant;
 use super::constants::{RAY_KINDS, RAY_LEVELS, STATUS_QUEUE_OVERFLOW, STATUS_WORD};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
-    Binding, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS, SPEC_INTERSECT_ROBUST,
+    Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS, SPEC_INTERSECT_ROBUST,
     SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SPECULAR,
     SPEC_STACK_SIZE,
 };
@@ -27,7 +27,7 @@ use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::image::Image;
 use crate::scene::{
-    check_cutoff, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene,
+    check_cutoff, check_samples, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene,
     DEFAULT_CUTOFF,
 };
 use crate::trace::{RayCounts, RayStats};
@@ -121,6 +121,10 @@ pub struct FrameOptions {
     pub numerics: Numerics,
     /// Rays whose float32 path weight is below it are not traced (`scene::traced_weight`).
     pub cutoff: f32,
+    /// The precision the kernels compute in; scenes are prepared at it.
+    pub precision: Precision,
+    /// Samples per pixel (`scene::pixel_sample`).
+    pub samples: u32,
 }
 
 impl Default for FrameOptions {
@@ -130,6 +134,8 @@ impl Default for FrameOptions {
             tile_budget: None,
             numerics: Numerics::default(),
             cutoff: DEFAULT_CUTOFF,
+            precision: Precision::F32,
+            samples: 1,
         }
     }
 }
@@ -278,9 +284,13 @@ impl FrameRecording<'_> {
     }
 }
 
+/// What frame resources are made for: the schedule, its plan, the frame's pixels and the
+/// kernels' precision (which sizes the uniform block).
+type FrameKey = (&'static str, FramePlan, u64, Precision);
+
 /// The buffers of frames with one plan, and the set binding them with a prepared scene.
 struct FrameResources {
-    key: (&'static str, FramePlan, u64),
+    key: FrameKey,
     buffers: HashMap<Binding, Arc<Buffer>>,
     readback: Arc<Buffer>,
     counters_readback: Arc<Buffer>,
@@ -310,8 +320,12 @@ pub struct GpuEngine {
 }
 
 impl GpuEngine {
+    /// Opens the device, with float64 arithmetic enabled where it has it (for
+    /// `Precision::F64`).
     pub fn new(options: &ContextOptions) -> Result<Self> {
-        let ctx = Context::new(options)?;
+        let mut options = options.clone();
+        options.where_present.float64 = true;
+        let ctx = Context::new(&options)?;
         let push_bytes = std::mem::size_of::<super::layout::StepParams>() as u32;
         let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
         let engine = GpuEngine {
@@ -344,11 +358,24 @@ impl GpuEngine {
         }
     }
 
-    /// Uploads `scene` once, for any number of frames.
-    pub fn prepare(&mut self, scene: &Scene) -> Result<PreparedScene> {
-        let prepared = PreparedScene::upload(&self.ctx, self.id, &mut self.recorder, scene)?;
+    /// Uploads `scene` once, for any number of frames computed in `precision`.
+    pub fn prepare(&mut self, scene: &Scene, precision: Precision) -> Result<PreparedScene> {
+        self.check_precision(precision)?;
+        let prepared =
+            PreparedScene::upload(&self.ctx, self.id, &mut self.recorder, scene, precision)?;
         self.check_validation()?;
         Ok(prepared)
+    }
+
+    /// Refuses a precision the device cannot compute in.
+    fn check_precision(&self, precision: Precision) -> Result<()> {
+        if precision == Precision::F64 && !self.ctx.enabled.float64 {
+            return Err(Error::Gpu(format!(
+                "--precision f64 needs shaderFloat64, which {} lacks; use --precision f32",
+                self.ctx.info.name
+            )));
+        }
+        Ok(())
     }
 
     /// The pipeline of `compiled` specialized by `spec`, made on first use.
@@ -406,7 +433,7 @@ impl GpuEngine {
 
     /// The index in `frames` of the resources for `key`, made (and the oldest dropped)
     /// when there are none.
-    fn frame_resources(&mut self, key: (&'static str, FramePlan, u64)) -> Result<usize> {
+    fn frame_resources(&mut self, key: FrameKey) -> Result<usize> {
         if let Some(i) = self.frames.iter().position(|f| f.key == key) {
             // Most recently used last.
             let f = self.frames.remove(i);
@@ -416,14 +443,14 @@ impl GpuEngine {
         while self.frames.len() >= KEPT_FRAMES {
             self.frames.remove(0);
         }
-        let (_, plan, pixels) = &key;
+        let (_, plan, pixels, precision) = &key;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let mut buffers = HashMap::new();
         buffers.insert(
             Binding::Frame,
             self.buffer(
                 "frame params",
-                std::mem::size_of::<super::layout::FrameParams>() as u64,
+                precision.frame_params_bytes(),
                 vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuOnly,
             )?,
@@ -512,13 +539,21 @@ impl GpuEngine {
     ) -> Result<(Image, FrameProfile)> {
         settings.check()?;
         check_cutoff(options.cutoff)?;
+        check_samples(options.samples)?;
+        self.check_precision(options.precision)?;
         if prepared.context_id != self.id {
             return Err(Error::Gpu(
                 "the scene was prepared on another engine; prepare it on this one".into(),
             ));
         }
+        if prepared.precision != options.precision {
+            return Err(Error::Gpu(format!(
+                "the scene was prepared at {} and the frame asks for {}; prepare it at {}",
+                prepared.precision, options.precision, options.precision
+            )));
+        }
         let host_start = Instant::now();
-        let frame = prepared.frame(settings, options.cutoff);
+        let frame = prepared.frame(settings, options.cutoff, options.samples);
         let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
         let mut regrown = 0;
         loop {
@@ -599,12 +634,14 @@ impl GpuEngine {
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
             let name = format!("{folder}/{k}");
-            let compiled = kernel(&name, "")
-                .ok_or_else(|| Error::Gpu(format!("kernel {name} was not built")))?;
+            let variant = frame_spec.precision.variant();
+            let compiled = kernel(&name, variant).ok_or_else(|| {
+                Error::Gpu(format!("kernel {name} (variant `{variant}`) was not built"))
+            })?;
             pipelines.push((k, self.pipeline(compiled, &spec)?));
         }
         let pixels = settings.pixel_count() as u64;
-        let key = (schedule.name(), plan.clone(), pixels);
+        let key = (schedule.name(), plan.clone(), pixels, frame_spec.precision);
         let index = match self.frame_resources(key.clone()) {
             Ok(index) => index,
             // The kept frames may hold the memory this one needs: free them all, try once more.
@@ -635,18 +672,15 @@ impl GpuEngine {
                 set
             }
         };
-        let params = prepared.frame_params(settings, &frame_spec.features);
+        let params =
+            prepared.frame_params(settings, &frame_spec.features, frame_spec.samples);
 
         let recorder = &mut self.recorder;
         recorder.begin()?;
         if let Some(t) = &frame.timestamps {
             recorder.reset_timestamps(t)?;
         }
-        recorder.update(
-            &frame.buffers[&Binding::Frame],
-            0,
-            bytemuck::bytes_of(&params),
-        )?;
+        recorder.update(&frame.buffers[&Binding::Frame], 0, &params)?;
         recorder.fill(&frame.buffers[&Binding::RayCounters], 0)?;
         // The kernels read the frame's constants and count into zeroed counters.
         recorder.barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE)?;

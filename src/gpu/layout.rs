@@ -39,73 +39,237 @@ macro_rules! shader_struct {
     };
 }
 
-shader_struct! {
-    pub struct GpuSphere as "Sphere" {
-        pub center_radius: [f32; 4],
-        pub color: [f32; 3],
-        pub material: u32,
+/// The arithmetic precision of the kernels: GLSL's `real` (glsl/common/layout.glsl) is
+/// `float`, or `double` in every kernel's `f64` variant, and the host's buffers follow.
+/// Path weights and the frame buffer are float32 in both.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Precision {
+    #[default]
+    F32,
+    F64,
+}
+
+impl Precision {
+    pub const ALL: [Precision; 2] = [Precision::F32, Precision::F64];
+
+    /// The name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Precision> {
+        Precision::ALL.into_iter().find(|p| p.name() == text)
+    }
+
+    /// The kernel variant compiled for it (`// variant f64: PRECISION_F64`).
+    pub fn variant(self) -> &'static str {
+        match self {
+            Precision::F32 => "",
+            Precision::F64 => "f64",
+        }
+    }
+
+    /// Bytes of one hit-stack node (`Node`).
+    pub fn node_bytes(self) -> u64 {
+        match self {
+            Precision::F32 => std::mem::size_of::<single::GpuNode>() as u64,
+            Precision::F64 => std::mem::size_of::<double::GpuNode>() as u64,
+        }
+    }
+
+    /// Bytes of one colour-stack entry (`real4`: colour and weight).
+    pub fn color_bytes(self) -> u64 {
+        match self {
+            Precision::F32 => 16,
+            Precision::F64 => 32,
+        }
+    }
+
+    /// Bytes of one wavefront queue entry (`QueuedRay`).
+    pub fn queued_ray_bytes(self) -> u64 {
+        match self {
+            Precision::F32 => std::mem::size_of::<single::GpuQueuedRay>() as u64,
+            Precision::F64 => std::mem::size_of::<double::GpuQueuedRay>() as u64,
+        }
+    }
+
+    /// Bytes of one shadow-queue entry (`ShadowRay`).
+    pub fn shadow_ray_bytes(self) -> u64 {
+        match self {
+            Precision::F32 => std::mem::size_of::<single::GpuShadowRay>() as u64,
+            Precision::F64 => std::mem::size_of::<double::GpuShadowRay>() as u64,
+        }
+    }
+
+    /// Bytes of the uniform block `FrameParams`.
+    pub fn frame_params_bytes(self) -> u64 {
+        match self {
+            Precision::F32 => std::mem::size_of::<single::FrameParams>() as u64,
+            Precision::F64 => std::mem::size_of::<double::FrameParams>() as u64,
+        }
+    }
+
+    /// The host's layout of the struct the kernels call `glsl_name`, at this precision.
+    fn layouts(self) -> RealLayouts {
+        match self {
+            Precision::F32 => single::LAYOUTS,
+            Precision::F64 => double::LAYOUTS,
+        }
     }
 }
 
-shader_struct! {
-    pub struct GpuTriangle as "Triangle" {
-        pub a: [f32; 4],
-        pub b: [f32; 4],
-        pub c: [f32; 4],
-        /// Unit normal and `d` of `P.N + d = 0`.
-        pub plane: [f32; 4],
-        pub color: [f32; 3],
-        pub material: u32,
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
-shader_struct! {
-    pub struct GpuMaterial as "Material" {
-        /// wl, wr, wt, ks (docs/shading.md).
-        pub weights: [f32; 4],
-        /// shininess, refractive index, 0, 0.
-        pub optics: [f32; 4],
-    }
+/// The member tables of the structs whose members are `real`, at one precision.
+#[derive(Debug, Clone, Copy)]
+struct RealLayouts {
+    frame: HostStruct,
+    sphere: HostStruct,
+    triangle: HostStruct,
+    material: HostStruct,
+    light: HostStruct,
+    node: HostStruct,
+    queued_ray: HostStruct,
+    shadow_ray: HostStruct,
 }
 
-shader_struct! {
-    pub struct GpuLight as "Light" {
-        pub position: [f32; 4],
-        pub color: [f32; 4],
-    }
+/// Declares the structs whose GLSL members are `real`, once for each precision: `$real`
+/// is the host's type for `real`, and `$pad` is 0 for float32 and 1 for float64, where
+/// `dvec3`'s 32-byte alignment and std430's rounding of a struct to its alignment ask for
+/// the padding words spelled out as `_pad` members.
+macro_rules! real_structs {
+    ($module:ident, $real:ty, $pad:literal) => {
+        pub mod $module {
+            use super::*;
+
+            shader_struct! {
+                pub struct GpuSphere as "Sphere" {
+                    pub center_radius: [$real; 4],
+                    pub color: [$real; 3],
+                    pub material: u32,
+                    pub _pad: [u32; $pad],
+                }
+            }
+
+            shader_struct! {
+                pub struct GpuTriangle as "Triangle" {
+                    pub a: [$real; 4],
+                    pub b: [$real; 4],
+                    pub c: [$real; 4],
+                    /// Unit normal and `d` of `P.N + d = 0`.
+                    pub plane: [$real; 4],
+                    pub color: [$real; 3],
+                    pub material: u32,
+                    pub _pad: [u32; $pad],
+                }
+            }
+
+            shader_struct! {
+                pub struct GpuMaterial as "Material" {
+                    /// wl, wr, wt, ks (docs/shading.md).
+                    pub weights: [$real; 4],
+                    /// shininess, refractive index, 0, 0.
+                    pub optics: [$real; 4],
+                }
+            }
+
+            shader_struct! {
+                pub struct GpuLight as "Light" {
+                    pub position: [$real; 4],
+                    pub color: [$real; 4],
+                }
+            }
+
+            shader_struct! {
+                /// One node of the per-pixel hit stack (`Node`): the ray that reached a
+                /// tree node and what it hit.
+                pub struct GpuNode as "Node" {
+                    /// Ray origin, weight along the path (0: the ray does not exist).
+                    pub origin_weight: [$real; 4],
+                    /// Unit direction, distance to the hit.
+                    pub direction_t: [$real; 4],
+                    pub normal: [$real; 3],
+                    /// Index of the object hit (spheres, then triangles), -1 for none.
+                    pub object: i32,
+                    pub _pad: [u32; $pad],
+                }
+            }
+
+            shader_struct! {
+                /// The uniform block `FrameParams` (std140): camera, counts and constants
+                /// of a frame.
+                pub struct FrameParams as "FrameParams" {
+                    pub origin: [$real; 4],
+                    pub forward: [$real; 4],
+                    pub right: [$real; 4],
+                    pub up: [$real; 4],
+                    /// width, height, spheres, triangles
+                    pub size: [u32; 4],
+                    /// lights, depth traced (the effective depth), samples per pixel, 0
+                    pub counts: [u32; 4],
+                    /// ambient, background r, g, b
+                    pub constants: [$real; 4],
+                    /// the contribution cutoff (`scene::traced_weight`), 0, 0, 0
+                    pub cutoff: [$real; 4],
+                }
+            }
+
+            shader_struct! {
+                /// A ray waiting in a wavefront queue (`QueuedRay`).
+                pub struct GpuQueuedRay as "QueuedRay" {
+                    /// Origin, float32 weight along the path.
+                    pub origin_weight: [$real; 4],
+                    pub direction: [$real; 3],
+                    /// The object the ray leaves (-1: none).
+                    pub leaving: i32,
+                    /// Pixel of the tile the ray's colour goes to.
+                    pub pixel: u32,
+                    /// `RayKind`, for the counters.
+                    pub kind: u32,
+                    pub _pad: [u32; 2 + 5 * $pad],
+                }
+            }
+
+            shader_struct! {
+                /// A shadow ray waiting in the wavefront shadow queue (`ShadowRay`): what
+                /// its light gives the pixel if nothing stops it.
+                pub struct GpuShadowRay as "ShadowRay" {
+                    /// Origin, how far the ray goes (short of the light).
+                    pub origin_reach: [$real; 4],
+                    pub direction: [$real; 3],
+                    /// The object the ray leaves.
+                    pub leaving: i32,
+                    pub _pad_aligns_contribution: [u32; $pad],
+                    /// The light's diffuse and specular share, times the path weight.
+                    pub contribution: [$real; 3],
+                    pub pixel: u32,
+                    pub _pad: [u32; $pad],
+                }
+            }
+
+            pub(super) const LAYOUTS: RealLayouts = RealLayouts {
+                frame: FrameParams::LAYOUT,
+                sphere: GpuSphere::LAYOUT,
+                triangle: GpuTriangle::LAYOUT,
+                material: GpuMaterial::LAYOUT,
+                light: GpuLight::LAYOUT,
+                node: GpuNode::LAYOUT,
+                queued_ray: GpuQueuedRay::LAYOUT,
+                shadow_ray: GpuShadowRay::LAYOUT,
+            };
+        }
+    };
 }
 
-shader_struct! {
-    /// One node of the per-pixel hit stack (`Node`): the ray that reached a tree node and
-    /// what it hit.
-    pub struct GpuNode as "Node" {
-        /// Ray origin, weight relative to the parent (0: the ray does not exist).
-        pub origin_weight: [f32; 4],
-        /// Unit direction, distance to the hit.
-        pub direction_t: [f32; 4],
-        pub normal: [f32; 3],
-        /// Index of the object hit (spheres, then triangles), -1 for none.
-        pub object: i32,
-    }
-}
-
-shader_struct! {
-    /// The uniform block `FrameParams` (std140): camera, counts and constants of a frame.
-    pub struct FrameParams as "FrameParams" {
-        pub origin: [f32; 4],
-        pub forward: [f32; 4],
-        pub right: [f32; 4],
-        pub up: [f32; 4],
-        /// width, height, spheres, triangles
-        pub size: [u32; 4],
-        /// lights, depth traced (the effective depth), 0, 0
-        pub counts: [u32; 4],
-        /// ambient, background r, g, b
-        pub constants: [f32; 4],
-        /// the contribution cutoff (`scene::traced_weight`), 0, 0, 0
-        pub cutoff: [f32; 4],
-    }
-}
+real_structs!(single, f32, 0);
+real_structs!(double, f64, 1);
 
 shader_struct! {
     /// The push constants `Step`: which step of a schedule a dispatch is.
@@ -122,52 +286,17 @@ shader_struct! {
         pub queue_capacity: u32,
         /// Rays the wavefront shadow queue holds (0 for other schedules).
         pub shadow_capacity: u32,
+        /// Which of the pixel's samples the dispatch traces (`FrameParams::counts[2]` in
+        /// all).
+        pub sample_index: u32,
     }
 }
 
-shader_struct! {
-    /// A ray waiting in a wavefront queue (`QueuedRay`).
-    pub struct GpuQueuedRay as "QueuedRay" {
-        /// Origin, float32 weight along the path.
-        pub origin_weight: [f32; 4],
-        pub direction: [f32; 3],
-        /// The object the ray leaves (-1: none).
-        pub leaving: i32,
-        /// Pixel of the tile the ray's colour goes to.
-        pub pixel: u32,
-        /// `RayKind`, for the counters.
-        pub kind: u32,
-        pub pad: [u32; 2],
-    }
-}
-
-shader_struct! {
-    /// A shadow ray waiting in the wavefront shadow queue (`ShadowRay`): what its light
-    /// gives the pixel if nothing stops it.
-    pub struct GpuShadowRay as "ShadowRay" {
-        /// Origin, how far the ray goes (short of the light).
-        pub origin_reach: [f32; 4],
-        pub direction: [f32; 3],
-        /// The object the ray leaves.
-        pub leaving: i32,
-        /// The light's diffuse and specular share, times the path weight.
-        pub contribution: [f32; 3],
-        pub pixel: u32,
-    }
-}
-
-/// Bytes of one hit-stack node.
-pub const NODE_BYTES: u64 = std::mem::size_of::<GpuNode>() as u64;
-/// Bytes of one colour-stack entry (`vec4`: colour and weight).
-pub const COLOR_BYTES: u64 = 16;
 /// Bytes of one frame-buffer pixel: linear RGB, three `float`s of `pixels`.
 pub const PIXEL_BYTES: u64 = 12;
 /// Bytes of the counters buffer: ray counts by level and kind, then the status word
 /// (`constants`).
 pub const RAY_COUNTER_BYTES: u64 = 4 * COUNTER_WORDS as u64;
-/// Bytes of one wavefront queue entry and of one shadow-queue entry.
-pub const QUEUED_RAY_BYTES: u64 = std::mem::size_of::<GpuQueuedRay>() as u64;
-pub const SHADOW_RAY_BYTES: u64 = std::mem::size_of::<GpuShadowRay>() as u64;
 /// Bytes of one pixel's fixed-point sum in the wavefront accumulator (`sums`, u32 words):
 /// three channels of two words (a 64-bit integer with 32 fraction bits), padded to 8 words.
 pub const ACCUMULATOR_PIXEL_BYTES: u64 = 32;
@@ -298,23 +427,25 @@ impl Binding {
         }
     }
 
-    pub fn contents(self) -> BlockContents {
+    /// What the block holds when the kernels compute in `precision`.
+    pub fn contents(self, precision: Precision) -> BlockContents {
+        let real = precision.layouts();
         let array = |member, element| BlockContents::Array {
             member,
             element,
             length: None,
         };
         match self {
-            Binding::Frame => BlockContents::Struct(FrameParams::LAYOUT),
-            Binding::Spheres => array("spheres", Element::Struct(GpuSphere::LAYOUT)),
-            Binding::Triangles => array("triangles", Element::Struct(GpuTriangle::LAYOUT)),
-            Binding::Materials => array("materials", Element::Struct(GpuMaterial::LAYOUT)),
-            Binding::Lights => array("lights", Element::Struct(GpuLight::LAYOUT)),
-            Binding::HitStack => array("nodes", Element::Struct(GpuNode::LAYOUT)),
+            Binding::Frame => BlockContents::Struct(real.frame),
+            Binding::Spheres => array("spheres", Element::Struct(real.sphere)),
+            Binding::Triangles => array("triangles", Element::Struct(real.triangle)),
+            Binding::Materials => array("materials", Element::Struct(real.material)),
+            Binding::Lights => array("lights", Element::Struct(real.light)),
+            Binding::HitStack => array("nodes", Element::Struct(real.node)),
             Binding::ColorStack => array(
                 "colors",
                 Element::Plain {
-                    bytes: COLOR_BYTES as u32,
+                    bytes: precision.color_bytes() as u32,
                 },
             ),
             Binding::FrameBuffer => array("pixels", Element::Plain { bytes: 4 }),
@@ -323,8 +454,8 @@ impl Binding {
                 element: Element::Plain { bytes: 4 },
                 length: Some(COUNTER_WORDS),
             },
-            Binding::RayQueues => array("queued", Element::Struct(GpuQueuedRay::LAYOUT)),
-            Binding::ShadowQueue => array("shadows", Element::Struct(GpuShadowRay::LAYOUT)),
+            Binding::RayQueues => array("queued", Element::Struct(real.queued_ray)),
+            Binding::ShadowQueue => array("shadows", Element::Struct(real.shadow_ray)),
             Binding::QueueState => BlockContents::Array {
                 member: "queue_state",
                 element: Element::Plain { bytes: 4 },
@@ -362,7 +493,7 @@ mod tests {
         out
     }
 
-    fn binding_differences(b: Binding, r: &BindingLayout) -> Vec<String> {
+    fn binding_differences(b: Binding, precision: Precision, r: &BindingLayout) -> Vec<String> {
         let mut out = Vec::new();
         if r.kind != b.kind() {
             out.push(format!(
@@ -378,7 +509,7 @@ mod tests {
                 r.block.name
             ));
         }
-        match b.contents() {
+        match b.contents(precision) {
             BlockContents::Struct(host) => out.extend(struct_differences(&host, &r.block)),
             BlockContents::Array {
                 member,
@@ -439,8 +570,14 @@ mod tests {
         let mut problems = Vec::new();
         let mut bound = std::collections::BTreeSet::new();
         let mut checked = 0;
+        let mut variants = std::collections::BTreeSet::new();
         for k in render_kernels() {
             let r = reflect(k.spirv).unwrap();
+            let precision = Precision::ALL
+                .into_iter()
+                .find(|p| p.variant() == k.variant)
+                .unwrap_or_else(|| panic!("{} variant `{}`: which precision?", k.name, k.variant));
+            variants.insert(k.variant);
             for b in &r.bindings {
                 let Some(&host) = Binding::ALL.get(b.binding as usize).filter(|_| b.set == 0)
                 else {
@@ -452,9 +589,9 @@ mod tests {
                 };
                 bound.insert(host);
                 problems.extend(
-                    binding_differences(host, b)
+                    binding_differences(host, precision, b)
                         .into_iter()
-                        .map(|p| format!("{}: {p}", k.name)),
+                        .map(|p| format!("{} ({precision}): {p}", k.name)),
                 );
             }
             if let Some(push) = &r.push_constants {
@@ -480,6 +617,7 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 6, "only {checked} kernels checked");
+        assert_eq!(variants.len(), Precision::ALL.len(), "both precisions are checked");
         // A binding the host declares that no kernel uses is a host-only addition.
         for b in Binding::ALL {
             if !bound.contains(&b) {
@@ -500,14 +638,15 @@ mod tests {
     #[test]
     fn the_interface_check_sees_a_one_sided_change() {
         let sphere = render_kernels()
+            .filter(|k| k.variant.is_empty())
             .find_map(|k| reflect(k.spirv).unwrap().struct_named("Sphere").cloned())
             .expect("some kernel reads spheres");
-        assert!(struct_differences(&GpuSphere::LAYOUT, &sphere).is_empty());
+        assert!(struct_differences(&single::GpuSphere::LAYOUT, &sphere).is_empty());
 
         const EXTRA: [HostMember; 4] = [
-            GpuSphere::LAYOUT.members[0],
-            GpuSphere::LAYOUT.members[1],
-            GpuSphere::LAYOUT.members[2],
+            single::GpuSphere::LAYOUT.members[0],
+            single::GpuSphere::LAYOUT.members[1],
+            single::GpuSphere::LAYOUT.members[2],
             HostMember {
                 name: "emission",
                 offset: 32,
@@ -517,7 +656,7 @@ mod tests {
         let added = HostStruct {
             members: &EXTRA,
             size: 48,
-            ..GpuSphere::LAYOUT
+            ..single::GpuSphere::LAYOUT
         };
         let problems = struct_differences(&added, &sphere);
         assert!(
@@ -530,7 +669,7 @@ mod tests {
         let mut kernel_added = sphere.clone();
         kernel_added.members.push(kernel_added.members[2].clone());
         kernel_added.members[3].name = "emission".into();
-        let problems = struct_differences(&GpuSphere::LAYOUT, &kernel_added);
+        let problems = struct_differences(&single::GpuSphere::LAYOUT, &kernel_added);
         assert!(
             problems
                 .iter()
@@ -539,7 +678,7 @@ mod tests {
         );
 
         const SWAPPED: [HostMember; 3] = [
-            GpuSphere::LAYOUT.members[0],
+            single::GpuSphere::LAYOUT.members[0],
             HostMember {
                 name: "material",
                 offset: 16,
@@ -553,11 +692,12 @@ mod tests {
         ];
         let swapped = HostStruct {
             members: &SWAPPED,
-            ..GpuSphere::LAYOUT
+            ..single::GpuSphere::LAYOUT
         };
         assert!(!struct_differences(&swapped, &sphere).is_empty());
 
         let binding = render_kernels()
+            .filter(|k| k.variant.is_empty())
             .find_map(|k| {
                 reflect(k.spirv)
                     .unwrap()
@@ -565,7 +705,7 @@ mod tests {
                     .cloned()
             })
             .unwrap();
-        assert!(binding_differences(Binding::Spheres, &binding).is_empty());
-        assert!(!binding_differences(Binding::Triangles, &binding).is_empty());
+        assert!(binding_differences(Binding::Spheres, Precision::F32, &binding).is_empty());
+        assert!(!binding_differences(Binding::Triangles, Precision::F32, &binding).is_empty());
     }
 }

@@ -11,7 +11,7 @@ use super::layout::{Binding, StepParams, PIXEL_BYTES};
 use super::schedule::{
     check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
 };
-use crate::vk::DeviceInfo;
+use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};
 
 /// The megakernel schedule.
@@ -68,7 +68,7 @@ impl Schedule for MegakernelSchedule {
                 binding: Binding::FrameBuffer,
                 bytes: tile_pixels * PIXEL_BYTES,
             }],
-            launches: tiles,
+            launches: tiles * u64::from(frame.samples),
             queue_rays_per_pixel: 0,
         })
     }
@@ -83,16 +83,21 @@ impl Schedule for MegakernelSchedule {
         for tile in 0..plan.tiles {
             let tile_start = tile * plan.tile_pixels;
             let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
-            let push = StepParams {
-                tile_start: tile_start as u32,
-                tile_pixels: tile_pixels as u32,
-                ..StepParams::zeroed()
-            };
             let label = LaunchLabel {
                 level: 0,
                 tile: tile as u32,
             };
-            recording.dispatch(KERNEL, &push, tile_pixels, label)?;
+            for sample_index in 0..frame.samples {
+                let push = StepParams {
+                    tile_start: tile_start as u32,
+                    tile_pixels: tile_pixels as u32,
+                    sample_index,
+                    ..StepParams::zeroed()
+                };
+                recording.dispatch(KERNEL, &push, tile_pixels, label)?;
+                // The next sample adds to what this one wrote.
+                recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+            }
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;
         }
         Ok(())

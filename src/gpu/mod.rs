@@ -16,6 +16,7 @@ mod wavefront;
 pub use engine::{
     DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
 };
+pub use layout::Precision;
 pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;

@@ -5,10 +5,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::layout::{FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle};
+use super::layout::Precision;
 use super::schedule::FrameSpec;
-use crate::scene::{Camera, Features, Material, RenderSettings, Scene, SceneEffects, Screen, View};
-use crate::trace::{AMBIENT, BACKGROUND};
+use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
 use crate::Result;
 
@@ -24,6 +23,8 @@ pub struct PreparedScene {
     counts: SceneCounts,
     /// What the scene's materials allow, for each frame's [`Features`].
     effects: SceneEffects,
+    /// The precision of the uploaded buffers, which the kernels must compute in.
+    pub precision: Precision,
     pub(super) spheres: Arc<Buffer>,
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
@@ -39,76 +40,139 @@ struct SceneCounts {
     lights: u32,
 }
 
-fn v4(v: glam::DVec3, w: f64) -> [f32; 4] {
-    [v.x as f32, v.y as f32, v.z as f32, w as f32]
+/// The scene's buffers as the kernels read them at one precision, and its counts.
+struct SceneBytes {
+    spheres: Vec<u8>,
+    triangles: Vec<u8>,
+    materials: Vec<u8>,
+    lights: Vec<u8>,
+    counts: SceneCounts,
 }
 
-fn v3(v: glam::DVec3) -> [f32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32]
+/// What a frame's uniform block is made of, whatever the precision.
+struct FrameValues {
+    view: View,
+    counts: SceneCounts,
+    effective_depth: u32,
+    samples: u32,
+    cutoff: f32,
 }
 
-fn gpu_material(m: &Material) -> GpuMaterial {
-    GpuMaterial {
-        weights: [
-            m.local_weight() as f32,
-            m.reflected_weight() as f32,
-            m.refracted_weight() as f32,
-            m.specular_weight() as f32,
-        ],
-        optics: [m.shininess as f32, m.refraction as f32, 0.0, 0.0],
-    }
-}
+/// The scene and frame uploads at one precision (`$real` for GLSL's `real`), from the
+/// f64 scene: planes and weights are computed in f64, as the CPU reference computes them,
+/// then rounded; degenerate triangles are left out (never hit).
+macro_rules! uploads_at {
+    ($module:ident, $real:ty) => {
+        mod $module {
+            use super::{FrameValues, SceneBytes, SceneCounts};
+            use crate::gpu::layout::$module::{
+                FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle,
+            };
+            use crate::scene::{Material, Scene};
+            use crate::trace::{AMBIENT, BACKGROUND};
+            use glam::DVec3;
 
-/// The scene as the kernels read it. Planes and weights are computed in f64, as the CPU
-/// reference computes them, then rounded; degenerate triangles are left out (never hit).
-struct GpuScene {
-    spheres: Vec<GpuSphere>,
-    triangles: Vec<GpuTriangle>,
-    materials: Vec<GpuMaterial>,
-    lights: Vec<GpuLight>,
-}
+            fn v4(v: DVec3, w: f64) -> [$real; 4] {
+                [v.x as $real, v.y as $real, v.z as $real, w as $real]
+            }
 
-impl GpuScene {
-    fn new(scene: &Scene) -> GpuScene {
-        GpuScene {
-            spheres: scene
-                .spheres
-                .iter()
-                .map(|s| GpuSphere {
-                    center_radius: v4(s.center, s.radius),
-                    color: v3(s.color),
-                    material: s.material as u32,
-                })
-                .collect(),
-            triangles: scene
-                .triangles
-                .iter()
-                .filter(|t| !t.is_degenerate())
-                .map(|t| {
-                    let normal = t.cross().normalize();
-                    let [a, b, c] = t.vertices;
-                    GpuTriangle {
-                        a: v4(a, 0.0),
-                        b: v4(b, 0.0),
-                        c: v4(c, 0.0),
-                        plane: v4(normal, -normal.dot(a)),
-                        color: v3(t.color),
-                        material: t.material as u32,
-                    }
-                })
-                .collect(),
-            materials: scene.materials.iter().map(gpu_material).collect(),
-            lights: scene
-                .lights
-                .iter()
-                .map(|l| GpuLight {
-                    position: v4(l.position, 1.0),
-                    color: v4(l.color, 0.0),
-                })
-                .collect(),
+            fn v3(v: DVec3) -> [$real; 3] {
+                [v.x as $real, v.y as $real, v.z as $real]
+            }
+
+            fn material(m: &Material) -> GpuMaterial {
+                GpuMaterial {
+                    weights: [
+                        m.local_weight() as $real,
+                        m.reflected_weight() as $real,
+                        m.refracted_weight() as $real,
+                        m.specular_weight() as $real,
+                    ],
+                    optics: [m.shininess as $real, m.refraction as $real, 0.0, 0.0],
+                }
+            }
+
+            pub(super) fn scene(scene: &Scene) -> SceneBytes {
+                let spheres: Vec<GpuSphere> = scene
+                    .spheres
+                    .iter()
+                    .map(|s| GpuSphere {
+                        center_radius: v4(s.center, s.radius),
+                        color: v3(s.color),
+                        material: s.material as u32,
+                        _pad: Default::default(),
+                    })
+                    .collect();
+                let triangles: Vec<GpuTriangle> = scene
+                    .triangles
+                    .iter()
+                    .filter(|t| !t.is_degenerate())
+                    .map(|t| {
+                        let normal = t.cross().normalize();
+                        let [a, b, c] = t.vertices;
+                        GpuTriangle {
+                            a: v4(a, 0.0),
+                            b: v4(b, 0.0),
+                            c: v4(c, 0.0),
+                            plane: v4(normal, -normal.dot(a)),
+                            color: v3(t.color),
+                            material: t.material as u32,
+                            _pad: Default::default(),
+                        }
+                    })
+                    .collect();
+                let materials: Vec<GpuMaterial> = scene.materials.iter().map(material).collect();
+                let lights: Vec<GpuLight> = scene
+                    .lights
+                    .iter()
+                    .map(|l| GpuLight {
+                        position: v4(l.position, 1.0),
+                        color: v4(l.color, 0.0),
+                    })
+                    .collect();
+                SceneBytes {
+                    counts: SceneCounts {
+                        spheres: spheres.len() as u32,
+                        triangles: triangles.len() as u32,
+                        lights: lights.len() as u32,
+                    },
+                    spheres: bytemuck::cast_slice(&spheres).to_vec(),
+                    triangles: bytemuck::cast_slice(&triangles).to_vec(),
+                    materials: bytemuck::cast_slice(&materials).to_vec(),
+                    lights: bytemuck::cast_slice(&lights).to_vec(),
+                }
+            }
+
+            pub(super) fn frame(f: &FrameValues) -> Vec<u8> {
+                let view = &f.view;
+                let params = FrameParams {
+                    origin: v4(view.origin, 0.0),
+                    forward: v4(view.forward, 0.0),
+                    right: v4(view.right, 0.0),
+                    up: v4(view.up, 0.0),
+                    size: [
+                        view.width,
+                        view.height,
+                        f.counts.spheres,
+                        f.counts.triangles,
+                    ],
+                    counts: [f.counts.lights, f.effective_depth, f.samples, 0],
+                    constants: [
+                        AMBIENT as $real,
+                        BACKGROUND.x as $real,
+                        BACKGROUND.y as $real,
+                        BACKGROUND.z as $real,
+                    ],
+                    cutoff: [f.cutoff as $real, 0.0, 0.0, 0.0],
+                };
+                bytemuck::bytes_of(&params).to_vec()
+            }
         }
-    }
+    };
 }
+
+uploads_at!(single, f32);
+uploads_at!(double, f64);
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -121,11 +185,15 @@ impl PreparedScene {
         context_id: u64,
         recorder: &mut Recorder,
         scene: &Scene,
+        precision: Precision,
     ) -> Result<PreparedScene> {
         let start = Instant::now();
         let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
-        let gpu = GpuScene::new(scene);
+        let gpu = match precision {
+            Precision::F32 => single::scene(scene),
+            Precision::F64 => double::scene(scene),
+        };
         let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
             let size = data.len() as u64;
             let mut staging = Buffer::new(
@@ -151,10 +219,10 @@ impl PreparedScene {
             Ok((Arc::new(staging), Arc::new(device)))
         };
         let uploads = [
-            upload("spheres", bytemuck::cast_slice(&gpu.spheres))?,
-            upload("triangles", bytemuck::cast_slice(&gpu.triangles))?,
-            upload("materials", bytemuck::cast_slice(&gpu.materials))?,
-            upload("lights", bytemuck::cast_slice(&gpu.lights))?,
+            upload("spheres", &gpu.spheres)?,
+            upload("triangles", &gpu.triangles)?,
+            upload("materials", &gpu.materials)?,
+            upload("lights", &gpu.lights)?,
         ];
         recorder.begin()?;
         for (staging, device) in &uploads {
@@ -170,11 +238,8 @@ impl PreparedScene {
             camera: scene.camera,
             screen: scene.screen(),
             effects,
-            counts: SceneCounts {
-                spheres: gpu.spheres.len() as u32,
-                triangles: gpu.triangles.len() as u32,
-                lights: gpu.lights.len() as u32,
-            },
+            precision,
+            counts: gpu.counts,
             spheres,
             triangles,
             materials,
@@ -188,45 +253,38 @@ impl PreparedScene {
         View::new(&self.camera, self.screen, settings)
     }
 
-    /// The uniform block of one frame at `settings`.
-    /// What a frame of this scene at `settings` under `cutoff` is asked to do: the
-    /// effects it calls for, its lights and its objects as uploaded (degenerate triangles
-    /// dropped).
-    pub fn frame(&self, settings: &RenderSettings, cutoff: f32) -> FrameSpec {
+    /// What a frame of this scene at `settings` under `cutoff`, with `samples` per pixel,
+    /// is asked to do: the effects it calls for, its lights and its objects as uploaded
+    /// (degenerate triangles dropped), at the scene's precision.
+    pub fn frame(&self, settings: &RenderSettings, cutoff: f32, samples: u32) -> FrameSpec {
         FrameSpec {
             settings: *settings,
             features: self.effects.at(settings.depth, cutoff),
             lights: self.counts.lights,
             objects: self.counts.spheres + self.counts.triangles,
+            precision: self.precision,
+            samples,
         }
     }
 
-    /// The frame constants at `settings`, tracing to the effective depth of `features`.
+    /// The frame's uniform block at the scene's precision: `settings`' view, tracing to
+    /// the effective depth of `features`, with `samples` per pixel.
     pub(super) fn frame_params(
         &self,
         settings: &RenderSettings,
         features: &Features,
-    ) -> FrameParams {
-        let view = self.view(settings);
-        FrameParams {
-            origin: v4(view.origin, 0.0),
-            forward: v4(view.forward, 0.0),
-            right: v4(view.right, 0.0),
-            up: v4(view.up, 0.0),
-            size: [
-                view.width,
-                view.height,
-                self.counts.spheres,
-                self.counts.triangles,
-            ],
-            counts: [self.counts.lights, features.effective_depth, 0, 0],
-            constants: [
-                AMBIENT as f32,
-                BACKGROUND.x as f32,
-                BACKGROUND.y as f32,
-                BACKGROUND.z as f32,
-            ],
-            cutoff: [features.cutoff, 0.0, 0.0, 0.0],
+        samples: u32,
+    ) -> Vec<u8> {
+        let values = FrameValues {
+            view: self.view(settings),
+            counts: self.counts,
+            effective_depth: features.effective_depth,
+            samples,
+            cutoff: features.cutoff,
+        };
+        match self.precision {
+            Precision::F32 => single::frame(&values),
+            Precision::F64 => double::frame(&values),
         }
     }
 }

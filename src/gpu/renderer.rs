@@ -2,6 +2,7 @@
 //! schedule it renders with.
 
 use super::engine::{FrameOptions, FrameProfile, GpuEngine};
+use super::layout::Precision;
 use super::prepared::PreparedScene;
 use super::schedule::{pick, schedule, Schedule};
 use crate::image::Image;
@@ -58,6 +59,23 @@ impl GpuRenderer {
         self
     }
 
+    /// Computes in `precision` (default float32); scenes are prepared at it.
+    pub fn with_precision(mut self, precision: Precision) -> Self {
+        self.options.precision = precision;
+        self
+    }
+
+    /// Traces `samples` per pixel (default 1, the pixel's centre; `scene::pixel_sample`).
+    pub fn with_samples(mut self, samples: u32) -> Self {
+        self.options.samples = samples;
+        self
+    }
+
+    /// The frame options in force.
+    pub fn options(&self) -> &FrameOptions {
+        &self.options
+    }
+
     /// Renders with the numerical methods `numerics` (default: robust).
     pub fn with_numerics(mut self, numerics: crate::scene::Numerics) -> Self {
         self.options.numerics = numerics;
@@ -78,7 +96,7 @@ impl GpuRenderer {
         match &self.schedule {
             Some(s) => schedule(s.name()),
             None => {
-                let frame = prepared.frame(settings, self.options.cutoff);
+                let frame = prepared.frame(settings, self.options.cutoff, self.options.samples);
                 schedule(pick(&frame, self.engine.device().subgroup_arithmetic))
             }
         }
@@ -92,9 +110,10 @@ impl GpuRenderer {
         self.engine.validation_enabled()
     }
 
-    /// Uploads `scene` to the device once, for any number of frames.
+    /// Uploads `scene` to the device once, at the renderer's precision, for any number of
+    /// frames.
     pub fn prepare(&mut self, scene: &Scene) -> Result<PreparedScene> {
-        self.engine.prepare(scene)
+        self.engine.prepare(scene, self.options.precision)
     }
 
     /// One frame of a prepared scene.

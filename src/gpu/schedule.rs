@@ -6,7 +6,7 @@
 
 use super::constants::MAX_STREAM_DEPTH;
 use super::engine::FrameRecording;
-use super::layout::Binding;
+use super::layout::{Binding, Precision};
 use super::megakernel::MegakernelSchedule;
 use super::thesis::ThesisSchedule;
 use super::wavefront::WavefrontSchedule;
@@ -23,7 +23,8 @@ pub struct PlannedBuffer {
 }
 
 /// What one frame is asked to do: the settings, the effects its scene calls for at them
-/// (with the effective depth, which schedules trace to, and the cutoff), and the lights.
+/// (with the effective depth, which schedules trace to, and the cutoff), the lights, the
+/// precision the kernels compute in and the samples per pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameSpec {
     pub settings: RenderSettings,
@@ -31,6 +32,10 @@ pub struct FrameSpec {
     pub lights: u32,
     /// Spheres and triangles of the scene.
     pub objects: u32,
+    pub precision: Precision,
+    /// Samples per pixel: every schedule records each tile's work once per sample, and
+    /// the pixel's writer adds the sample in (`store_sample` in camera.glsl).
+    pub samples: u32,
 }
 
 impl FrameSpec {
@@ -53,7 +58,7 @@ pub struct FramePlan {
     pub tiles: u64,
     /// The per-tile buffers (stacks, queues, the tile's frame buffer).
     pub buffers: Vec<PlannedBuffer>,
-    /// Kernel launches the whole frame records (sizes its timestamp pool).
+    /// Kernel launches the whole frame records, every sample's (sizes its timestamp pool).
     pub launches: u64,
     /// Entries per pixel of the tile in each ray queue (0: the schedule has none).
     pub queue_rays_per_pixel: u64,
@@ -222,6 +227,8 @@ mod tests {
             },
             lights: 1,
             objects,
+            precision: Precision::F32,
+            samples: 1,
         }
     }
 

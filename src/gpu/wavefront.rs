@@ -22,7 +22,7 @@ use bytemuck::Zeroable;
 use super::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{
-    Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES, QUEUED_RAY_BYTES, SHADOW_RAY_BYTES,
+    Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES,
 };
 use super::schedule::{
     check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
@@ -76,8 +76,14 @@ impl WavefrontSchedule {
         }
         let shadows_per_pixel = rays_per_pixel * u64::from(frame.lights.max(1));
         let per_pixel = [
-            (Binding::RayQueues, 2 * rays_per_pixel * QUEUED_RAY_BYTES),
-            (Binding::ShadowQueue, shadows_per_pixel * SHADOW_RAY_BYTES),
+            (
+                Binding::RayQueues,
+                2 * rays_per_pixel * frame.precision.queued_ray_bytes(),
+            ),
+            (
+                Binding::ShadowQueue,
+                shadows_per_pixel * frame.precision.shadow_ray_bytes(),
+            ),
             (Binding::Accumulator, ACCUMULATOR_PIXEL_BYTES),
             (Binding::FrameBuffer, PIXEL_BYTES),
         ];
@@ -123,7 +129,7 @@ impl WavefrontSchedule {
             tile_pixels,
             tiles,
             buffers,
-            launches: tiles * (2 + levels + shadow_launches),
+            launches: tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
             queue_rays_per_pixel: rays_per_pixel,
         })
     }
@@ -187,13 +193,14 @@ impl Schedule for WavefrontSchedule {
             let tile_start = tile * plan.tile_pixels;
             let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
             let queue = tile_pixels * plan.queue_rays_per_pixel;
-            let push = |level: u32| -> Result<StepParams> {
+            let push = |level: u32, sample_index: u32| -> Result<StepParams> {
                 Ok(StepParams {
                     tile_start: tile_start as u32,
                     tile_pixels: tile_pixels as u32,
                     level,
                     queue_capacity: capacity(queue)?,
                     shadow_capacity: capacity(queue * u64::from(frame.lights.max(1)))?,
+                    sample_index,
                     ..StepParams::zeroed()
                 })
             };
@@ -205,31 +212,37 @@ impl Schedule for WavefrontSchedule {
                 r.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
                 r.barrier(Access::COMPUTE_READ_WRITE, Access::INDIRECT_READ)
             };
-            // `generate` zeroes the queue state, one invocation per word.
-            let generate = u64::from(QUEUE_STATE_WORDS);
-            recording.dispatch(GENERATE, &push(0)?, generate, label(0))?;
-            after_write(recording)?;
-            for level in 0..=frame.traced_depth() {
-                recording.dispatch_indirect(
-                    TRACE,
-                    &push(level)?,
-                    Binding::QueueState,
-                    4 * trace_args(level),
-                    label(level),
-                )?;
+            for sample in 0..frame.samples {
+                // `generate` zeroes the queue state, one invocation per word.
+                let generate = u64::from(QUEUE_STATE_WORDS);
+                recording.dispatch(GENERATE, &push(0, sample)?, generate, label(0))?;
                 after_write(recording)?;
-                if frame.features.shadows {
+                for level in 0..=frame.traced_depth() {
                     recording.dispatch_indirect(
-                        SHADOW,
-                        &push(level)?,
+                        TRACE,
+                        &push(level, sample)?,
                         Binding::QueueState,
-                        4 * shadow_args(level),
+                        4 * trace_args(level),
                         label(level),
                     )?;
                     after_write(recording)?;
+                    if frame.features.shadows {
+                        recording.dispatch_indirect(
+                            SHADOW,
+                            &push(level, sample)?,
+                            Binding::QueueState,
+                            4 * shadow_args(level),
+                            label(level),
+                        )?;
+                        after_write(recording)?;
+                    }
                 }
+                recording.dispatch(RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;
+                // The next sample's `generate` rewrites what this one's indirect
+                // dispatches read, and its `resolve` adds to this one's pixels.
+                recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+                recording.barrier(Access::INDIRECT_READ, Access::COMPUTE_READ_WRITE)?;
             }
-            recording.dispatch(RESOLVE, &push(0)?, tile_pixels, label(0))?;
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;
         }
         Ok(())

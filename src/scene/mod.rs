@@ -9,6 +9,7 @@ mod model;
 mod numerics;
 mod parse;
 mod pov;
+pub mod samples;
 mod settings;
 mod write;
 
@@ -20,5 +21,6 @@ pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{parse_file, parse_str, Parsed};
 pub use pov::write_pov;
+pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 pub use write::write_scene;

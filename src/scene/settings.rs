@@ -110,8 +110,14 @@ impl View {
     /// Unit direction of the primary ray through the centre of pixel `(x, y)`, row 0 at the
     /// top: `forward + right (x - w/2 + 0.5) + up (h/2 - y - 0.5)`.
     pub fn primary_direction(&self, x: u32, y: u32) -> DVec3 {
-        let dx = f64::from(x) - f64::from(self.width) / 2.0 + 0.5;
-        let dy = f64::from(self.height) / 2.0 - f64::from(y) - 0.5;
+        self.sample_direction(x, y, 0.5, 0.5)
+    }
+
+    /// Unit direction of the primary ray through the point (`sx`, `sy`) of pixel `(x, y)`,
+    /// each in [0, 1) from the pixel's top-left corner (`scene::pixel_sample`).
+    pub fn sample_direction(&self, x: u32, y: u32, sx: f64, sy: f64) -> DVec3 {
+        let dx = f64::from(x) - f64::from(self.width) / 2.0 + sx;
+        let dy = f64::from(self.height) / 2.0 - f64::from(y) - sy;
         (self.forward + self.right * dx + self.up * dy).normalize()
     }
 }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
-use crate::scene::{check_cutoff, traced_weight, DEFAULT_CUTOFF};
+use crate::scene::{check_cutoff, check_samples, pixel_sample, traced_weight, DEFAULT_CUTOFF};
 use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{
@@ -118,6 +118,8 @@ pub struct CpuReference {
     pub numerics: Numerics,
     /// Rays whose float32 path weight is below it are not traced ([`traced_weight`]).
     pub cutoff: f32,
+    /// Samples per pixel (`scene::pixel_sample`): 1 traces each pixel's centre.
+    pub samples: u32,
 }
 
 impl Default for CpuReference {
@@ -125,6 +127,7 @@ impl Default for CpuReference {
         CpuReference {
             numerics: Numerics::default(),
             cutoff: DEFAULT_CUTOFF,
+            samples: 1,
         }
     }
 }
@@ -140,6 +143,7 @@ impl Renderer for CpuReference {
     fn render(&mut self, scene: &Scene, settings: &RenderSettings) -> crate::Result<Rendered> {
         settings.check()?;
         check_cutoff(self.cutoff)?;
+        check_samples(self.samples)?;
         let (image, rays) = render_with(scene, settings, *self, &|| {});
         Ok(Rendered { image, rays })
     }
@@ -201,7 +205,7 @@ pub fn render_counted(scene: &Scene, settings: &RenderSettings) -> (Image, RaySt
     render_with(scene, settings, CpuReference::default(), &|| {})
 }
 
-/// Renders `scene` with the methods and cutoff of `reference`, calling `row_done` (from
+/// Renders `scene` with the methods, cutoff and samples of `reference`, calling `row_done` (from
 /// any thread) as each row is finished. The scene is rebased on its camera first (in
 /// f64), so that the picture does not depend on where the scene sits.
 pub fn render_with(
@@ -222,12 +226,17 @@ pub fn render_with(
         .map(|(y, row)| {
             let mut counts = RayStats::default();
             for (x, pixel) in row.iter_mut().enumerate() {
-                let ray = Ray {
-                    origin: view.origin,
-                    direction: view.primary_direction(x as u32, y as u32),
-                };
-                counts.level_mut(0).primary += 1;
-                let c = tracer.trace(&ray, 0, &mut counts);
+                let (x, y) = (x as u32, y as u32);
+                let mut c = DVec3::ZERO;
+                for index in 0..reference.samples {
+                    let sample = pixel_sample(reference.samples, index, x, y);
+                    let ray = Ray {
+                        origin: view.origin,
+                        direction: view.sample_direction(x, y, sample.x, sample.y),
+                    };
+                    counts.level_mut(0).primary += 1;
+                    c += sample.weight * tracer.trace(&ray, 0, &mut counts);
+                }
                 *pixel = [c.x as f32, c.y as f32, c.z as f32];
             }
             row_done();

@@ -55,6 +55,13 @@ pub struct ContextOptions {
     pub validation: bool,
     /// Optional features to enable; opening fails if the device lacks one.
     pub features: DeviceFeatures,
+    /// Optional features to enable where the device has them (`Context::enabled` says
+    /// which were).
+    pub where_present: DeviceFeatures,
+    /// Features treated as absent whatever the device has, so that tests can see how work
+    /// that needs them fails: `PAPRSEK_WITHHOLD=float64` (comma-separated names: float64,
+    /// int64, int64_atomics).
+    pub withhold: DeviceFeatures,
 }
 
 impl ContextOptions {
@@ -64,7 +71,20 @@ impl ContextOptions {
             device,
             validation: std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1"),
             features: DeviceFeatures::default(),
+            where_present: DeviceFeatures::default(),
+            withhold: withheld_from_env(),
         }
+    }
+}
+
+/// The features `PAPRSEK_WITHHOLD` names; unknown names are ignored.
+fn withheld_from_env() -> DeviceFeatures {
+    let names = std::env::var("PAPRSEK_WITHHOLD").unwrap_or_default();
+    let has = |name: &str| names.split(',').any(|n| n.trim() == name);
+    DeviceFeatures {
+        float64: has("float64"),
+        int64: has("int64"),
+        int64_atomics: has("int64_atomics"),
     }
 }
 
@@ -180,7 +200,8 @@ pub struct Context {
     pub info: DeviceInfo,
     pub(super) queue: vk::Queue,
     pub(super) queue_family: u32,
-    /// The optional features enabled on the device: exactly those asked for.
+    /// The optional features enabled on the device: those asked for, and those asked for
+    /// where present that the device has.
     pub enabled: DeviceFeatures,
 }
 
@@ -425,7 +446,13 @@ impl Context {
             .and_then(|d| choose(d, options.device.as_deref()))
             .map_err(|e| fail(&instance, e))?;
         let queue_family = info.queue_family.expect("chosen devices have compute");
-        let missing = options.features.missing_from(&info.features);
+        let withhold = &options.withhold;
+        let present = DeviceFeatures {
+            float64: info.features.float64 && !withhold.float64,
+            int64: info.features.int64 && !withhold.int64,
+            int64_atomics: info.features.int64_atomics && !withhold.int64_atomics,
+        };
+        let missing = options.features.missing_from(&present);
         if !missing.is_empty() {
             return Err(fail(
                 &instance,
@@ -473,7 +500,13 @@ impl Context {
         let queue_info = vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities);
-        let wanted = options.features;
+        let extra = &options.where_present;
+        let wanted = DeviceFeatures {
+            float64: options.features.float64 || (extra.float64 && present.float64),
+            int64: options.features.int64 || (extra.int64 && present.int64),
+            int64_atomics: options.features.int64_atomics
+                || (extra.int64_atomics && present.int64_atomics),
+        };
         let core = vk::PhysicalDeviceFeatures::default()
             .shader_float64(wanted.float64)
             .shader_int64(wanted.int64);

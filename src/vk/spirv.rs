@@ -531,9 +531,15 @@ impl HostStruct {
     pub fn differences(&self, reflected: &StructLayout) -> Vec<String> {
         let mut out = Vec::new();
         let name = self.glsl_name;
-        let n = self.members.len().max(reflected.members.len());
+        // Padding the host spells out (std430 and std140 pad implicitly) is not a member.
+        let members: Vec<&HostMember> = self
+            .members
+            .iter()
+            .filter(|m| !m.name.starts_with(HOST_PADDING_PREFIX))
+            .collect();
+        let n = members.len().max(reflected.members.len());
         for i in 0..n {
-            match (self.members.get(i), reflected.members.get(i)) {
+            match (members.get(i).copied(), reflected.members.get(i)) {
                 (Some(h), Some(r)) => {
                     if h.name != r.name {
                         out.push(format!(
@@ -564,7 +570,7 @@ impl HostStruct {
                 (None, Some(r)) => out.push(format!(
                     "{name}.{}: in the kernel only (the host struct has {} members)",
                     r.name,
-                    self.members.len()
+                    members.len()
                 )),
                 (None, None) => {}
             }
@@ -572,6 +578,11 @@ impl HostStruct {
         out
     }
 }
+
+/// Host struct members named with this prefix are padding that the kernels' layout rules
+/// add implicitly (a `dvec3` aligned to 32 bytes, a struct's size rounded up to its
+/// alignment): `differences` does not look for them in the kernel.
+pub const HOST_PADDING_PREFIX: &str = "_pad";
 
 /// A `#[repr(C)]` host type that a kernel reads or writes.
 pub trait ShaderStruct: Sized {

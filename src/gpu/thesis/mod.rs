@@ -55,7 +55,9 @@ impl Schedule for ThesisSchedule {
                 launches_per_tile(depth)
             )));
         }
-        plan_tiles(device, frame.pixels(), depth, budget)
+        let mut plan = plan_tiles(device, frame.pixels(), depth, frame.precision, budget)?;
+        plan.launches *= u64::from(frame.samples);
+        Ok(plan)
     }
 
     fn record(
@@ -69,24 +71,28 @@ impl Schedule for ThesisSchedule {
         for tile in 0..plan.tiles {
             let tile_start = tile * plan.tile_pixels;
             let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
-            for launch in &walk {
-                let push = StepParams {
-                    slot: launch.slot,
-                    color_pos: launch.color_pos,
-                    tile_start: tile_start as u32,
-                    tile_pixels: tile_pixels as u32,
-                    level: launch.level,
-                    ray_kind: launch.ray as u32,
-                    queue_capacity: 0,
-                    shadow_capacity: 0,
-                };
-                let label = LaunchLabel {
-                    level: launch.level,
-                    tile: tile as u32,
-                };
-                recording.dispatch(launch.kernel.name(), &push, tile_pixels, label)?;
-                // Every launch reads what the one before it wrote (stacks, frame buffer).
-                recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+            for sample_index in 0..frame.samples {
+                for launch in &walk {
+                    let push = StepParams {
+                        slot: launch.slot,
+                        color_pos: launch.color_pos,
+                        tile_start: tile_start as u32,
+                        tile_pixels: tile_pixels as u32,
+                        level: launch.level,
+                        ray_kind: launch.ray as u32,
+                        queue_capacity: 0,
+                        shadow_capacity: 0,
+                        sample_index,
+                    };
+                    let label = LaunchLabel {
+                        level: launch.level,
+                        tile: tile as u32,
+                    };
+                    recording.dispatch(launch.kernel.name(), &push, tile_pixels, label)?;
+                    // Every launch reads what the one before it wrote (stacks, frame
+                    // buffer), the next sample's too.
+                    recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+                }
             }
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;
         }

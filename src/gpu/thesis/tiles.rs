@@ -1,7 +1,7 @@
 //! Splitting a frame into tiles whose per-pixel stacks fit the device.
 
 use super::walk::{thesis_walk, ThesisKernel};
-use crate::gpu::layout::{Binding, COLOR_BYTES, NODE_BYTES, PIXEL_BYTES};
+use crate::gpu::layout::{Binding, Precision, PIXEL_BYTES};
 use crate::gpu::schedule::{tile_pixels, FramePlan, PlannedBuffer};
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
@@ -13,12 +13,13 @@ pub const MAX_THESIS_DEPTH: u32 = 12;
 /// Pixels handled by one invocation group; tiles are multiples of it.
 const GROUP: u64 = 64;
 
-/// Bytes of the hit stack, colour stack and tile frame buffer for one pixel at `depth`.
-pub fn bytes_per_pixel(depth: u32) -> [(Binding, u64); 3] {
+/// Bytes of the hit stack, colour stack and tile frame buffer for one pixel at `depth`,
+/// with the kernels computing in `precision`.
+pub fn bytes_per_pixel(depth: u32, precision: Precision) -> [(Binding, u64); 3] {
     let depth = u64::from(depth);
     [
-        (Binding::HitStack, (depth + 1) * NODE_BYTES),
-        (Binding::ColorStack, (2 * depth + 1) * COLOR_BYTES),
+        (Binding::HitStack, (depth + 1) * precision.node_bytes()),
+        (Binding::ColorStack, (2 * depth + 1) * precision.color_bytes()),
         (Binding::FrameBuffer, PIXEL_BYTES),
     ]
 }
@@ -30,9 +31,10 @@ pub fn plan_tiles(
     device: &DeviceInfo,
     pixels: u64,
     depth: u32,
+    precision: Precision,
     budget: Option<u64>,
 ) -> Result<FramePlan> {
-    let per_pixel = bytes_per_pixel(depth);
+    let per_pixel = bytes_per_pixel(depth, precision);
     let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
     let range = u64::from(device.max_storage_buffer_range);
     let budget = budget.unwrap_or(device.device_local_bytes() / 2);

@@ -6,6 +6,7 @@
 //! [`trace::CpuReference`], the GPU's [`gpu::GpuRenderer`]), so each can be held against
 //! the CPU reference.
 
+pub mod accuracy;
 pub mod bench;
 pub mod compare;
 pub mod error;

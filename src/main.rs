@@ -37,6 +37,9 @@ enum Command {
     /// Compare two images (PNG, EXR or PFM); the exit code says whether they are within
     /// the threshold (0) or not (1).
     Compare(CompareArgs),
+    /// Measure what each accuracy knob costs in GPU time and buys in error against a
+    /// converged reference (docs/ACCURACY.md).
+    Accuracy(AccuracyArgs),
     /// Redo the thesis's measurements on a device.
     Bench {
         #[command(subcommand)]
@@ -194,6 +197,38 @@ struct RenderArgs {
     sampling: SamplingArgs,
     #[command(flatten)]
     overrides: OverrideArgs,
+}
+
+#[derive(Args)]
+struct AccuracyArgs {
+    /// The scene files; each gets a folder of results under --output.
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// The folder for the results: SCENE/accuracy.{md,csv,json,svg,png} and summary.md.
+    #[arg(short, long, default_value = "accuracy")]
+    output: PathBuf,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    /// A reduced grid at 96 pixels wide (unless --width says otherwise), one timed
+    /// frame per setting, references up to 64 samples: seconds, for a first look and CI.
+    #[arg(long)]
+    quick: bool,
+    /// Image width (default: the scene's own, 96 with --quick); the height follows the
+    /// scene's aspect unless --height is given.
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Timed frames per setting (default 3, 1 with --quick); the median is reported.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: Option<u32>,
+    /// Where converged references are cached (default ~/.cache/paprsek/references).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    /// Build every reference afresh and cache nothing.
+    #[arg(long, conflicts_with = "cache")]
+    no_cache: bool,
 }
 
 /// Samples per pixel and the GPU's arithmetic precision (docs/ACCURACY.md).
@@ -398,6 +433,7 @@ fn main() -> ExitCode {
             suite: BenchCommand::Plot(args),
         } => bench_plot(&args),
         Command::Profile(args) => profile(&args, cli.quiet),
+        Command::Accuracy(args) => accuracy(&args, cli.quiet),
         Command::Check {
             scene,
             overrides,
@@ -712,6 +748,92 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
         let last = frames.last().expect("--repeat is at least 1");
         write_text(path, &paprsek::profile::chrome_trace(last))?;
     }
+    Ok(())
+}
+
+fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
+    use paprsek::accuracy::{self, report, Progress, SceneRun};
+    check_output_folder(&args.output)?;
+    // Every scene is read and sized before any work, so a bad one costs nothing.
+    let mut jobs = Vec::new();
+    for path in &args.scenes {
+        let scene = load(path)?;
+        let file = scene.settings();
+        let width = args.width.unwrap_or(if args.quick { 96.min(file.width) } else { file.width });
+        let height = args.height.unwrap_or_else(|| {
+            ((u64::from(width) * u64::from(file.height) + u64::from(file.width) / 2)
+                / u64::from(file.width))
+            .max(1) as u32
+        });
+        RenderSettings {
+            width,
+            height,
+            depth: file.depth,
+        }
+        .check()?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+        jobs.push((scene_label(path), stem, scene, width, height));
+    }
+    let cache = if args.no_cache {
+        None
+    } else {
+        Some(args.cache.clone().unwrap_or_else(accuracy::default_cache_dir))
+    };
+    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    let mut summary = format!(
+        "# What accuracy costs
+
+Device: {} ({} {}); {}.
+
+{}
+",
+        gpu.device().name,
+        gpu.device().driver_name,
+        gpu.device().driver_info,
+        std::env::args().collect::<Vec<_>>().join(" "),
+        report::SUMMARY_HEADER
+    );
+    for (label, stem, scene, width, height) in &jobs {
+        let run = SceneRun {
+            width: *width,
+            height: *height,
+            quick: args.quick,
+            repeat: args.repeat.unwrap_or(if args.quick { 1 } else { 3 }),
+            cache: cache.clone(),
+        };
+        let bar = progress_bar(0, "settings", quiet);
+        bar.set_message(format!("{stem}: reference"));
+        let result = accuracy::measure_scene(&mut gpu, scene, label, &run, &mut |p| match p {
+            Progress::Reference(what) => bar.set_message(format!("{stem}: {what}")),
+            Progress::ReferenceReady(info) => {
+                bar.suspend(|| println!("{stem}: {}", info.explain()));
+            }
+            Progress::Setting { done, all, label } => {
+                bar.set_length(all as u64);
+                bar.set_position(done as u64);
+                bar.set_message(format!("{stem}: {label}"));
+            }
+        })?;
+        bar.finish_and_clear();
+        let dir = args.output.join(stem);
+        let written = accuracy::write_outputs(&dir, &result)?;
+        for line in result.answer_lines() {
+            println!("{stem}: {line}");
+        }
+        let failed = result.rows.iter().filter(|r| r.measured().is_none()).count();
+        if failed > 0 {
+            println!("{stem}: {failed} setting(s) failed; the table says why");
+        }
+        for path in written {
+            println!("wrote {}", path.display());
+        }
+        summary.push_str(&result.summary_row());
+        summary.push('\n');
+    }
+    let path = args.output.join("summary.md");
+    write_text(&path, &summary)?;
     Ok(())
 }
 

@@ -38,7 +38,7 @@ const FONTS: [&str; 2] = [
 ];
 
 /// plotters draws text with a font it is given; registers DejaVu Sans once.
-fn register_font() -> Result<()> {
+pub(crate) fn register_font() -> Result<()> {
     static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
@@ -152,32 +152,45 @@ where
 /// Writes `stem.svg` and `stem.png` in `dir`; returns their paths.
 pub fn write_chart(dir: &Path, stem: &str, chart: &Chart) -> Result<Vec<PathBuf>> {
     register_font()?;
+    write_svg_and_png(
+        dir,
+        stem,
+        SIZE,
+        |area| draw(area, chart),
+        |area| draw(area, chart),
+    )
+}
+
+/// Draws a picture of `size` twice, with `svg` and `png` (the same drawing on either
+/// backend), and writes `stem.svg` and `stem.png` in `dir`, each atomically; returns their
+/// paths.
+pub(crate) fn write_svg_and_png(
+    dir: &Path,
+    stem: &str,
+    size: (u32, u32),
+    svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> std::result::Result<(), String>,
+    png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> std::result::Result<(), String>,
+) -> Result<Vec<PathBuf>> {
     let fail = |path: &Path, reason: String| Error::Write {
         path: path.to_owned(),
         reason,
     };
     let svg_path = dir.join(format!("{stem}.svg"));
-    let mut svg = String::new();
-    draw(
-        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
-        chart,
-    )
-    .map_err(|r| fail(&svg_path, r))?;
+    let mut text = String::new();
+    svg(SVGBackend::with_string(&mut text, size).into_drawing_area())
+        .map_err(|r| fail(&svg_path, r))?;
     write_atomically(&svg_path, |out| {
-        out.write_all(svg.as_bytes()).map_err(|e| e.to_string())
+        out.write_all(text.as_bytes()).map_err(|e| e.to_string())
     })?;
 
     let png_path = dir.join(format!("{stem}.png"));
-    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    draw(
-        BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area(),
-        chart,
-    )
-    .map_err(|r| fail(&png_path, r))?;
+    let mut pixels = vec![0u8; (size.0 * size.1 * 3) as usize];
+    png(BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area())
+        .map_err(|r| fail(&png_path, r))?;
     write_atomically(&png_path, |out| {
         use image::ImageEncoder;
         image::codecs::png::PngEncoder::new(out)
-            .write_image(&pixels, SIZE.0, SIZE.1, image::ExtendedColorType::Rgb8)
+            .write_image(&pixels, size.0, size.1, image::ExtendedColorType::Rgb8)
             .map_err(|e| e.to_string())
     })?;
     Ok(vec![svg_path, png_path])

@@ -42,7 +42,8 @@ macro_rules! shader_struct {
 /// The arithmetic precision of the kernels: GLSL's `real` (glsl/common/layout.glsl) is
 /// `float`, or `double` in every kernel's `f64` variant, and the host's buffers follow.
 /// Path weights and the frame buffer are float32 in both.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Precision {
     #[default]
     F32,

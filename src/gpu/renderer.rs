@@ -32,10 +32,7 @@ impl GpuRenderer {
     /// Renders with the schedule called `name` (see [`super::SCHEDULES`]; `auto` picks one
     /// for each frame).
     pub fn with_schedule(mut self, name: &str) -> Result<Self> {
-        self.schedule = match name {
-            "auto" => None,
-            _ => Some(schedule(name)?),
-        };
+        self.set_schedule(name)?;
         Ok(self)
     }
 
@@ -74,6 +71,21 @@ impl GpuRenderer {
     /// The frame options in force.
     pub fn options(&self) -> &FrameOptions {
         &self.options
+    }
+
+    /// The frame options, to change between frames (a scene must be prepared at the
+    /// precision it renders at).
+    pub fn options_mut(&mut self) -> &mut FrameOptions {
+        &mut self.options
+    }
+
+    /// Switches to the schedule called `name` (`auto` included) between frames.
+    pub fn set_schedule(&mut self, name: &str) -> Result<()> {
+        self.schedule = match name {
+            "auto" => None,
+            _ => Some(schedule(name)?),
+        };
+        Ok(())
     }
 
     /// Renders with the numerical methods `numerics` (default: robust).

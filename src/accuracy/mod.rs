@@ -1,0 +1,540 @@
+//! What accuracy costs in time: `paprsek accuracy`. A grid of settings of every accuracy
+//! knob (precision, samples per pixel, depth, cutoff, numerical methods, schedule) is
+//! rendered on one device, each timed by its GPU frame and measured against a converged
+//! reference (`reference`), and the answers are written as a table, CSV, JSON and a plot
+//! of time against error (`report`, `plot`).
+
+pub mod plot;
+pub mod reference;
+pub mod report;
+
+use serde::Serialize;
+
+use crate::compare::compare;
+use crate::gpu::{GpuRenderer, Precision, PreparedScene};
+use crate::image::{is_non_finite_bits, Image};
+use crate::scene::{
+    IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene, DEFAULT_CUTOFF,
+};
+use crate::Result;
+
+pub use reference::{converged_reference, default_cache_dir, Convergence, Reference, ReferenceInfo};
+
+/// The knobs of one render.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Knobs {
+    pub precision: Precision,
+    pub samples: u32,
+    pub depth: u32,
+    pub cutoff: f32,
+    #[serde(serialize_with = "numerics_names")]
+    pub numerics: Numerics,
+    pub schedule: &'static str,
+}
+
+fn numerics_names<S: serde::Serializer>(n: &Numerics, s: S) -> std::result::Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = s.serialize_map(Some(2))?;
+    map.serialize_entry("intersect", n.intersect.name())?;
+    map.serialize_entry("offset", n.offset.name())?;
+    map.end()
+}
+
+/// One point of the grid: its knobs, a label that names what differs from the default,
+/// and the knob it varies.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Setting {
+    pub label: String,
+    /// "default", "precision", "samples", "depth", "cutoff", "numerics", "schedule" or
+    /// "combined".
+    pub group: &'static str,
+    pub knobs: Knobs,
+    pub is_default: bool,
+}
+
+/// The settings a run renders. The default setting is what `paprsek render` does: f32,
+/// 1 sample, the scene's depth, the default cutoff, robust methods, `auto`. Each knob is
+/// varied alone around it; samples are also crossed with depth, where the cheapest good
+/// setting usually lies. `deepest` is the deepest depth worth trying.
+pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
+    let default = Knobs {
+        precision: Precision::F32,
+        samples: 1,
+        depth: scene_depth,
+        cutoff: DEFAULT_CUTOFF,
+        numerics: Numerics::default(),
+        schedule: "auto",
+    };
+    let mut out = vec![Setting {
+        label: "default".into(),
+        group: "default",
+        knobs: default,
+        is_default: true,
+    }];
+    let mut add = |group: &'static str, label: String, knobs: Knobs| {
+        if !out.iter().any(|s| s.knobs == knobs) {
+            out.push(Setting {
+                label,
+                group,
+                knobs,
+                is_default: false,
+            });
+        }
+    };
+    add(
+        "precision",
+        "f64".into(),
+        Knobs {
+            precision: Precision::F64,
+            ..default
+        },
+    );
+    let samples: &[u32] = if quick { &[4] } else { &[2, 4, 8, 16] };
+    for &n in samples {
+        add("samples", format!("spp {n}"), Knobs { samples: n, ..default });
+    }
+    if !quick {
+        add(
+            "combined",
+            "f64, spp 16".into(),
+            Knobs {
+                precision: Precision::F64,
+                samples: 16,
+                ..default
+            },
+        );
+    }
+    let deepest = deepest.max(scene_depth);
+    let mut depths: Vec<u32> = if quick {
+        vec![0, scene_depth.saturating_sub(1), deepest]
+    } else {
+        let mut d: Vec<u32> = (0..=deepest.min(8)).collect();
+        d.extend([12, 16, 24, 32, 48, 64].into_iter().filter(|&x| x <= deepest));
+        d.push(deepest);
+        d
+    };
+    depths.sort_unstable();
+    depths.dedup();
+    for &d in &depths {
+        add("depth", format!("depth {d}"), Knobs { depth: d, ..default });
+    }
+    let cutoffs: &[f32] = if quick {
+        &[0.0]
+    } else {
+        &[0.0, 1.0 / 64.0, 1.0 / 16.0]
+    };
+    for &c in cutoffs {
+        add("cutoff", format!("cutoff {c}"), Knobs { cutoff: c, ..default });
+    }
+    let thesis_numerics = [
+        (
+            "thesis intersect",
+            Numerics {
+                intersect: IntersectMethod::Thesis,
+                ..Numerics::default()
+            },
+        ),
+        (
+            "thesis offset",
+            Numerics {
+                offset: OffsetMethod::Thesis,
+                ..Numerics::default()
+            },
+        ),
+        (
+            "thesis numerics",
+            Numerics {
+                intersect: IntersectMethod::Thesis,
+                offset: OffsetMethod::Thesis,
+            },
+        ),
+    ];
+    for (label, numerics) in thesis_numerics.into_iter().skip(if quick { 2 } else { 0 }) {
+        add("numerics", label.into(), Knobs { numerics, ..default });
+    }
+    let schedules: &[&'static str] = if quick {
+        &["megakernel"]
+    } else {
+        &["megakernel", "wavefront", "thesis"]
+    };
+    for &s in schedules {
+        add("schedule", s.into(), Knobs { schedule: s, ..default });
+    }
+    if !quick {
+        let mut cross_depths = vec![scene_depth, deepest];
+        cross_depths.dedup();
+        for &d in &cross_depths {
+            for n in [2, 4, 8, 16] {
+                add(
+                    "combined",
+                    format!("depth {d}, spp {n}"),
+                    Knobs {
+                        depth: d,
+                        samples: n,
+                        ..default
+                    },
+                );
+            }
+        }
+        for n in [4, 16] {
+            add(
+                "combined",
+                format!("depth {scene_depth}, spp {n}, cutoff 1/64"),
+                Knobs {
+                    samples: n,
+                    cutoff: 1.0 / 64.0,
+                    ..default
+                },
+            );
+        }
+    }
+    out
+}
+
+/// What a setting measured: its time and its error against the reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Measured {
+    /// The schedule that ran (what `auto` picked).
+    pub schedule: &'static str,
+    /// Median GPU frame time over the timed frames, and each frame's.
+    pub frame_ms: f64,
+    pub frames_ms: Vec<f64>,
+    /// FLIP between the reference and this picture as a display shows them (LDR-FLIP on
+    /// the clamped 8-bit images): mean and 99th percentile.
+    pub flip_mean: f64,
+    pub flip_p99: f64,
+    /// Root mean square and largest channel difference on the linear float images,
+    /// unclamped.
+    pub rmse: f64,
+    pub max_difference: f64,
+    /// Share of pixels with a channel off by more than 1/255 (linear, unclamped).
+    pub share_over_1_255: f64,
+    /// Rays traced in the counted frame.
+    pub rays: u64,
+    /// For the default and the precision rows: the difference from the f64 CPU reference
+    /// rendered at the very same settings, which shows what the arithmetic alone costs.
+    pub against_cpu: Option<SameSettings>,
+}
+
+/// The GPU picture against the CPU reference's at the same settings (linear, unclamped).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SameSettings {
+    pub max_difference: f64,
+    pub rmse: f64,
+}
+
+/// One row of the result: the setting and what it measured, or why it failed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    pub setting: Setting,
+    #[serde(flatten)]
+    pub outcome: Outcome,
+    /// On the Pareto front: no other setting is both faster and closer (by FLIP mean).
+    pub pareto: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "lowercase")]
+pub enum Outcome {
+    Ok(Measured),
+    Failed { error: String },
+}
+
+impl Row {
+    pub fn measured(&self) -> Option<&Measured> {
+        match &self.outcome {
+            Outcome::Ok(m) => Some(m),
+            Outcome::Failed { .. } => None,
+        }
+    }
+}
+
+/// The errors of `image` against `reference`.
+pub struct Errors {
+    pub flip_mean: f64,
+    pub flip_p99: f64,
+    pub rmse: f64,
+    pub max_difference: f64,
+    pub share_over_1_255: f64,
+    pub non_finite: usize,
+}
+
+pub fn errors(reference: &Image, image: &Image) -> Result<Errors> {
+    let flip = compare(reference, image, 1)?;
+    let mut over = 0usize;
+    let mut non_finite = 0usize;
+    for (a, b) in reference.pixels.iter().zip(&image.pixels) {
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| f64::from(x - y).abs())
+            .fold(0.0, f64::max);
+        over += usize::from(worst > 1.0 / 255.0);
+        non_finite += b.iter().filter(|v| is_non_finite_bits(**v)).count();
+    }
+    Ok(Errors {
+        flip_mean: f64::from(flip.flip_mean),
+        flip_p99: f64::from(flip.flip_p99),
+        rmse: reference::rms_change(reference, image),
+        max_difference: reference::max_change(reference, image),
+        share_over_1_255: over as f64 / reference.pixels.len().max(1) as f64,
+        non_finite,
+    })
+}
+
+/// How a run measures.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Timed frames per setting (after one counted frame that warms up and counts rays).
+    pub repeat: u32,
+}
+
+/// Renders every setting on `gpu` and measures it against `reference`. `progress` hears
+/// (settings done, settings in all, the setting starting). A setting that fails (no
+/// float64 on the device, a depth beyond a schedule) becomes a failed row.
+pub fn run_grid(
+    gpu: &mut GpuRenderer,
+    scene: &Scene,
+    size: (u32, u32),
+    reference: &Image,
+    settings: &[Setting],
+    options: RunOptions,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Vec<Row> {
+    let mut prepared: Vec<(Precision, PreparedScene)> = Vec::new();
+    let mut rows = Vec::new();
+    for (i, setting) in settings.iter().enumerate() {
+        progress(i, settings.len(), &setting.label);
+        let against_cpu = matches!(setting.group, "default" | "precision");
+        let outcome = match measure(
+            gpu,
+            scene,
+            size,
+            reference,
+            &setting.knobs,
+            options,
+            &mut prepared,
+            against_cpu,
+        ) {
+            Ok(m) => Outcome::Ok(m),
+            Err(e) => Outcome::Failed {
+                error: e.to_string(),
+            },
+        };
+        rows.push(Row {
+            setting: setting.clone(),
+            outcome,
+            pareto: false,
+        });
+    }
+    progress(settings.len(), settings.len(), "done");
+    mark_pareto(&mut rows);
+    rows
+}
+
+fn measure(
+    gpu: &mut GpuRenderer,
+    scene: &Scene,
+    (width, height): (u32, u32),
+    reference: &Image,
+    knobs: &Knobs,
+    options: RunOptions,
+    prepared: &mut Vec<(Precision, PreparedScene)>,
+    against_cpu: bool,
+) -> Result<Measured> {
+    gpu.set_schedule(knobs.schedule)?;
+    {
+        let o = gpu.options_mut();
+        o.precision = knobs.precision;
+        o.samples = knobs.samples;
+        o.cutoff = knobs.cutoff;
+        o.numerics = knobs.numerics;
+        o.count_rays = true;
+    }
+    if !prepared.iter().any(|(p, _)| *p == knobs.precision) {
+        let scene_on_gpu = gpu.prepare(scene)?;
+        prepared.push((knobs.precision, scene_on_gpu));
+    }
+    let on_gpu = &prepared
+        .iter()
+        .find(|(p, _)| *p == knobs.precision)
+        .expect("prepared above")
+        .1;
+    let settings = RenderSettings {
+        width,
+        height,
+        depth: knobs.depth,
+    };
+    let (_, counted) = gpu.render_prepared(on_gpu, &settings)?;
+    gpu.options_mut().count_rays = false;
+    // One frame more before timing: the uncounted pipelines are new (lavapipe compiles
+    // shader code on first use).
+    gpu.render_prepared(on_gpu, &settings)?;
+    let mut frames = Vec::new();
+    let mut last = None;
+    for _ in 0..options.repeat.max(1) {
+        let (image, profile) = gpu.render_prepared(on_gpu, &settings)?;
+        frames.push(profile.frame_ms.unwrap_or(profile.host_ms));
+        last = Some(image);
+    }
+    let image = last.expect("at least one frame");
+    let e = errors(reference, &image)?;
+    if e.non_finite > 0 {
+        return Err(crate::Error::NonFinite {
+            count: e.non_finite,
+        });
+    }
+    let mut sorted = frames.clone();
+    sorted.sort_by(f64::total_cmp);
+    Ok(Measured {
+        schedule: counted.schedule,
+        frame_ms: sorted[sorted.len() / 2],
+        frames_ms: frames,
+        flip_mean: e.flip_mean,
+        flip_p99: e.flip_p99,
+        rmse: e.rmse,
+        max_difference: e.max_difference,
+        share_over_1_255: e.share_over_1_255,
+        rays: counted.rays.total().total(),
+        against_cpu: against_cpu.then(|| {
+            let cpu = crate::trace::CpuReference {
+                numerics: knobs.numerics,
+                cutoff: knobs.cutoff,
+                samples: knobs.samples,
+            };
+            let (same, _) = crate::trace::render_with(scene, &settings, cpu, &|| {});
+            SameSettings {
+                max_difference: reference::max_change(&same, &image),
+                rmse: reference::rms_change(&same, &image),
+            }
+        }),
+    })
+}
+
+/// Marks the rows no other row beats on both time and FLIP mean.
+pub fn mark_pareto(rows: &mut [Row]) {
+    let points: Vec<Option<(f64, f64)>> = rows
+        .iter()
+        .map(|r| r.measured().map(|m| (m.frame_ms, m.flip_mean)))
+        .collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        row.pareto = match points[i] {
+            Some((t, f)) => !points.iter().enumerate().any(|(j, p)| {
+                j != i
+                    && p.is_some_and(|(t2, f2)| t2 <= t && f2 <= f && (t2 < t || f2 < f))
+            }),
+            None => false,
+        };
+    }
+}
+
+/// How one scene's accuracy run is done.
+#[derive(Debug, Clone)]
+pub struct SceneRun {
+    /// The image size of the grid and the reference.
+    pub width: u32,
+    pub height: u32,
+    pub quick: bool,
+    pub repeat: u32,
+    /// Where converged references are cached (`None`: built every time).
+    pub cache: Option<std::path::PathBuf>,
+}
+
+/// What an accuracy run tells its watcher.
+pub enum Progress<'a> {
+    /// The reference is being built: what is rendering.
+    Reference(&'a str),
+    /// The reference is ready (built or read from the cache).
+    ReferenceReady(&'a ReferenceInfo),
+    /// Setting `done` of `all` starts (`label`), or all are done (`done == all`).
+    Setting { done: usize, all: usize, label: &'a str },
+}
+
+/// The whole run for one scene: its converged reference, the grid on `gpu`, the answers.
+pub fn measure_scene(
+    gpu: &mut GpuRenderer,
+    scene: &Scene,
+    name: &str,
+    run: &SceneRun,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<report::AccuracyReport> {
+    let convergence = if run.quick {
+        Convergence::QUICK
+    } else {
+        Convergence::FULL
+    };
+    let reference = converged_reference(
+        scene,
+        run.width,
+        run.height,
+        convergence,
+        run.cache.as_deref(),
+        &mut |what| progress(Progress::Reference(what)),
+    )?;
+    progress(Progress::ReferenceReady(&reference.info));
+    let scene_depth = scene.settings().depth;
+    // The deepest depth worth a row: past the default cutoff's effective depth, every
+    // depth renders the same rays.
+    let deepest = crate::scene::Features::of(
+        scene,
+        &RenderSettings {
+            width: run.width,
+            height: run.height,
+            depth: reference.info.depth,
+        },
+        DEFAULT_CUTOFF,
+    )
+    .effective_depth;
+    let settings = grid(scene_depth, deepest, run.quick);
+    let rows = run_grid(
+        gpu,
+        scene,
+        (run.width, run.height),
+        &reference.image,
+        &settings,
+        RunOptions { repeat: run.repeat },
+        &mut |done, all, label| progress(Progress::Setting { done, all, label }),
+    );
+    let answers = report::answers(&rows, &reference.info);
+    let d = gpu.device();
+    Ok(report::AccuracyReport {
+        version: report::JSON_VERSION,
+        scene: name.to_owned(),
+        device: d.name.clone(),
+        driver: format!("{} {}", d.driver_name, d.driver_info).trim().to_owned(),
+        width: run.width,
+        height: run.height,
+        repeat: run.repeat,
+        quick: run.quick,
+        reference: reference.info,
+        rows,
+        answers,
+    })
+}
+
+/// Writes accuracy.md, .csv, .json, .svg and .png into `dir` (made if missing); returns
+/// their paths. Each file is written whole or not at all.
+pub fn write_outputs(dir: &std::path::Path, report: &report::AccuracyReport) -> Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Write {
+        path: dir.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let mut written = Vec::new();
+    for (name, text) in [
+        ("accuracy.md", report.to_markdown()),
+        ("accuracy.csv", report.to_csv()),
+        ("accuracy.json", report.to_json()),
+    ] {
+        let path = dir.join(name);
+        crate::image::write_atomically(&path, |out| {
+            out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+        })?;
+        written.push(path);
+    }
+    let title = format!(
+        "{}: time against error on {} ({}x{})",
+        report.scene, report.device, report.width, report.height
+    );
+    written.extend(plot::write_plot(dir, "accuracy", &title, &report.rows)?);
+    Ok(written)
+}

@@ -229,6 +229,10 @@ struct AccuracyArgs {
     /// Build every reference afresh and cache nothing.
     #[arg(long, conflicts_with = "cache")]
     no_cache: bool,
+    /// Only build (or find) the converged references and cache them, with no device:
+    /// e.g. on a many-core machine before the grid runs elsewhere with --cache.
+    #[arg(long, conflicts_with = "no_cache")]
+    references_only: bool,
 }
 
 /// Samples per pixel and the GPU's arithmetic precision (docs/ACCURACY.md).
@@ -781,6 +785,27 @@ fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
     } else {
         Some(args.cache.clone().unwrap_or_else(accuracy::default_cache_dir))
     };
+    if args.references_only {
+        let convergence = if args.quick {
+            accuracy::Convergence::QUICK
+        } else {
+            accuracy::Convergence::FULL
+        };
+        for (_, stem, scene, width, height) in &jobs {
+            let bar = progress_bar(0, "steps", quiet);
+            let reference = accuracy::converged_reference(
+                scene,
+                *width,
+                *height,
+                convergence,
+                cache.as_deref(),
+                &mut |what| bar.set_message(format!("{stem}: {what}")),
+            )?;
+            bar.finish_and_clear();
+            println!("{stem}: {}", reference.info.explain());
+        }
+        return Ok(());
+    }
     let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
     let mut summary = format!(
         "# What accuracy costs

@@ -538,3 +538,97 @@ pub fn write_outputs(dir: &std::path::Path, report: &report::AccuracyReport) -> 
     written.extend(plot::write_plot(dir, "accuracy", &title, &report.rows)?);
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_starts_at_the_default_and_varies_one_knob_at_a_time() {
+        for quick in [false, true] {
+            let g = grid(4, 9, quick);
+            assert!(g[0].is_default && g[0].label == "default");
+            assert_eq!(g.iter().filter(|s| s.is_default).count(), 1);
+            let d = g[0].knobs;
+            assert_eq!(
+                (d.precision, d.samples, d.depth, d.cutoff, d.schedule),
+                (Precision::F32, 1, 4, DEFAULT_CUTOFF, "auto")
+            );
+            for (i, s) in g.iter().enumerate() {
+                assert!(
+                    g[..i].iter().all(|t| t.knobs != s.knobs),
+                    "{} repeats a setting",
+                    s.label
+                );
+                let k = s.knobs;
+                let differs = [
+                    k.precision != d.precision,
+                    k.samples != d.samples,
+                    k.depth != d.depth,
+                    k.cutoff != d.cutoff,
+                    k.numerics != d.numerics,
+                    k.schedule != d.schedule,
+                ]
+                .iter()
+                .filter(|&&x| x)
+                .count();
+                match s.group {
+                    "default" => assert_eq!(differs, 0),
+                    "combined" => assert!(differs >= 2, "{}", s.label),
+                    _ => assert_eq!(differs, 1, "{}", s.label),
+                }
+            }
+            for group in ["precision", "samples", "depth", "cutoff", "numerics", "schedule"] {
+                assert!(g.iter().any(|s| s.group == group), "{group} missing");
+            }
+            assert!(g.iter().any(|s| s.knobs.depth == 9), "the deepest depth is tried");
+        }
+        assert!(grid(4, 9, true).len() * 3 < grid(4, 9, false).len());
+    }
+
+    fn row(label: &str, ms: f64, flip: f64) -> Row {
+        let mut setting = grid(2, 2, true).remove(0);
+        setting.label = label.into();
+        setting.is_default = label == "default";
+        Row {
+            setting,
+            outcome: Outcome::Ok(Measured {
+                schedule: "megakernel",
+                frame_ms: ms,
+                frames_ms: vec![ms],
+                flip_mean: flip,
+                flip_p99: flip,
+                rmse: flip,
+                max_difference: flip,
+                share_over_1_255: 0.0,
+                rays: 1,
+                against_cpu: None,
+            }),
+            pareto: false,
+        }
+    }
+
+    #[test]
+    fn the_pareto_front_keeps_what_nothing_beats_on_both() {
+        let mut rows = vec![
+            row("default", 10.0, 0.05),
+            row("slow and bad", 20.0, 0.06),
+            row("fast", 5.0, 0.08),
+            row("good", 40.0, 0.01),
+            row("tied with default", 10.0, 0.05),
+        ];
+        rows.push(Row {
+            outcome: Outcome::Failed {
+                error: "no float64".into(),
+            },
+            ..row("failed", 1.0, 0.0)
+        });
+        mark_pareto(&mut rows);
+        let front: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.pareto)
+            .map(|r| r.setting.label.as_str())
+            .collect();
+        assert_eq!(front, ["default", "fast", "good", "tied with default"]);
+    }
+}

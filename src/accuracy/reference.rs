@@ -392,3 +392,90 @@ fn write_cached(dir: &Path, info: &ReferenceInfo, image: &Image) -> Result<()> {
         out.write_all(json.as_bytes()).map_err(|e| e.to_string())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::parse_str;
+
+    const MATTE: &str = "scenes/thesis/example.txt";
+
+    fn scene(path: &str) -> Scene {
+        let text = std::fs::read_to_string(path).unwrap();
+        parse_str(&text, path).unwrap().scene
+    }
+
+    #[test]
+    fn the_key_follows_the_content_not_the_spelling() {
+        let s = scene(MATTE);
+        let c = Convergence::QUICK;
+        let k = cache_key(&s, 8, 6, &c);
+        assert_eq!(k, cache_key(&s, 8, 6, &c));
+        assert_ne!(k, cache_key(&s, 8, 7, &c));
+        assert_ne!(k, cache_key(&s, 8, 6, &Convergence::FULL));
+        let mut moved = s.clone();
+        moved.lights[0].position.x += 1.0;
+        assert_ne!(k, cache_key(&moved, 8, 6, &c));
+        // Written out and read back, the same scene has the same key.
+        let again = parse_str(&write_scene(&s), "again.txt").unwrap().scene;
+        assert_eq!(k, cache_key(&again, 8, 6, &c));
+    }
+
+    #[test]
+    fn a_reference_is_built_once_then_read_back_bit_for_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = scene("scenes/thesis/test.txt");
+        let small = Convergence {
+            max_samples: 4,
+            ..Convergence::QUICK
+        };
+        let mut said = Vec::new();
+        let built = converged_reference(&s, 12, 10, small, Some(dir.path()), &mut |w| {
+            said.push(w.to_owned())
+        })
+        .unwrap();
+        assert!(!built.info.cached && !said.is_empty());
+        assert!(built.info.branching, "test.txt has glass");
+        assert_eq!(built.info.depth, MAX_DEPTH);
+        assert!(built.info.cutoff < 1.0 / 256.0, "the cutoff was lowered");
+        assert_eq!(built.info.samples, 4);
+        assert!(built.info.visible_depth <= built.info.depth);
+        let mut heard = 0;
+        let read = converged_reference(&s, 12, 10, small, Some(dir.path()), &mut |_| heard += 1)
+            .unwrap();
+        assert!(read.info.cached && heard == 0, "read from the cache");
+        let bits = |i: &Image| -> Vec<u32> { i.pixels.iter().flatten().map(|v| v.to_bits()).collect() };
+        assert_eq!(bits(&built.image), bits(&read.image));
+        assert_eq!(
+            ReferenceInfo {
+                cached: false,
+                ..read.info.clone()
+            },
+            built.info
+        );
+        // Built again without the cache: the same bits (the search is deterministic).
+        let fresh = converged_reference(&s, 12, 10, small, None, &mut |_| {}).unwrap();
+        assert_eq!(bits(&fresh.image), bits(&built.image));
+    }
+
+    #[test]
+    fn a_tree_that_never_branches_needs_no_cutoff() {
+        let s = scene("scenes/bench/time-matte.txt");
+        let r = converged_reference(
+            &s,
+            8,
+            8,
+            Convergence {
+                max_samples: 4,
+                ..Convergence::QUICK
+            },
+            None,
+            &mut |_| {},
+        )
+        .unwrap();
+        assert!(!r.info.branching && r.info.cutoff_converged);
+        assert_eq!(r.info.cutoff, 0.0);
+        assert!(r.info.cutoff_steps.is_empty());
+        assert_eq!(r.info.visible_depth, 0, "a matte scene is done at depth 0");
+    }
+}

@@ -347,3 +347,101 @@ fn csv_text(text: &str) -> String {
 
 /// The header of the summary table whose lines `summary_row` writes.
 pub const SUMMARY_HEADER: &str = "| scene | f64: time, FLIP f32 -> f64 | each doubling of spp: time x / FLIP | visible depth | cutoff (default against none) | robust methods: time x, FLIP (thesis) | cheapest within FLIP 0.01 |\n|---|---|---|---|---|---|---|";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accuracy::{grid, Measured, Outcome};
+
+    fn report() -> AccuracyReport {
+        let rows: Vec<Row> = grid(3, 5, true)
+            .into_iter()
+            .enumerate()
+            .map(|(i, setting)| {
+                let outcome = if setting.group == "precision" {
+                    Outcome::Failed {
+                        error: "no \"float64\", here".into(),
+                    }
+                } else {
+                    Outcome::Ok(Measured {
+                        schedule: "wavefront",
+                        frame_ms: 10.0 + i as f64,
+                        frames_ms: vec![10.0 + i as f64],
+                        flip_mean: 0.02 / (1.0 + i as f64),
+                        flip_p99: 0.1,
+                        rmse: 0.01,
+                        max_difference: 0.5,
+                        share_over_1_255: 0.1,
+                        rays: 100,
+                        against_cpu: None,
+                    })
+                };
+                Row {
+                    setting,
+                    outcome,
+                    pareto: false,
+                }
+            })
+            .collect();
+        let info: ReferenceInfo = serde_json::from_str(
+            r#"{"key":"k","width":4,"height":3,"depth":64,"cutoff":0.0,"samples":16,
+                "convergence":{"tree_max_change":0.0002,"rays_per_pixel":100.0,
+                "samples_rmse_change":0.0004,"max_samples":64},"branching":false,
+                "cutoff_steps":[],"cutoff_converged":true,"rays_per_pixel":2.0,
+                "visible_depth":2,"sample_steps":[{"value":1,"change_to_next":0.1}],
+                "samples_converged":true,"build_seconds":1.0}"#,
+        )
+        .unwrap();
+        let answers = answers(&rows, &info);
+        AccuracyReport {
+            version: JSON_VERSION,
+            scene: "s".into(),
+            device: "d".into(),
+            driver: "v".into(),
+            width: 4,
+            height: 3,
+            repeat: 1,
+            quick: true,
+            reference: info,
+            rows,
+            answers,
+        }
+    }
+
+    #[test]
+    fn every_output_has_a_row_per_setting_and_says_why_one_failed() {
+        let r = report();
+        let csv = r.to_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), r.rows.len() + 1);
+        let columns = lines[0].split(',').count();
+        for line in &lines[1..] {
+            // Quoted fields hold no commas except the error's, whose quotes are doubled.
+            let unquoted: String = line.split('"').step_by(2).collect();
+            assert_eq!(unquoted.split(',').count(), columns, "{line}");
+        }
+        assert!(csv.contains("failed") && csv.contains("no \"\"float64\"\", here"));
+        let md = r.to_markdown();
+        assert_eq!(md.matches("\n| ").count(), r.rows.len() + 1, "{md}");
+        assert!(md.contains("failed: no \"float64\", here"));
+        let json: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+        assert_eq!(json["version"], JSON_VERSION);
+        assert_eq!(json["rows"].as_array().unwrap().len(), r.rows.len());
+        assert_eq!(json["rows"][1]["status"], "failed");
+        assert_eq!(json["rows"][0]["status"], "ok");
+        assert_eq!(json["rows"][0]["setting"]["knobs"]["precision"], "f32");
+        assert_eq!(json["rows"][0]["setting"]["knobs"]["numerics"]["intersect"], "robust");
+        assert!(r.answers.float64.is_none(), "the f64 row failed");
+        // The cheapest row within FLIP 0.01: flip 0.02 / (1 + i) <= 0.01 from i = 1 on,
+        // and time grows with i; row 1 failed, so row 2.
+        assert_eq!(
+            r.answers.cheapest_within_flip_001.as_ref().map(|c| c.0.as_str()),
+            Some(r.rows[2].setting.label.as_str())
+        );
+        assert!(r.summary_row().starts_with("| s |"));
+        assert_eq!(
+            r.summary_row().matches('|').count(),
+            SUMMARY_HEADER.lines().next().unwrap().matches('|').count()
+        );
+    }
+}

@@ -40,7 +40,12 @@ fn differences(label: &str, reference: &Image, image: &Image) -> (f64, f64) {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn float64_kernels_match_the_reference_far_more_closely_than_float32() {
-    if !renderer().device().features.float64 {
+    // One renderer per schedule, its precision switched between frames: drivers need not
+    // like a test opening dozens of devices.
+    let mut gpus: Vec<_> = stream_schedules()
+        .map(|s| (s, renderer().with_schedule(s).unwrap()))
+        .collect();
+    if !gpus[0].1.device().features.float64 {
         eprintln!("this device has no shaderFloat64: nothing to compare");
         return;
     }
@@ -56,13 +61,10 @@ fn float64_kernels_match_the_reference_far_more_closely_than_float32() {
         settings.width = settings.width.min(96);
         settings.height = settings.height.min(96);
         let (reference, counts) = trace::render_counted(&scene, &settings);
-        for schedule in stream_schedules() {
+        for (schedule, gpu) in &mut gpus {
             let label = format!("{file}-{schedule}");
-            let at = |precision| {
-                let mut gpu = renderer()
-                    .with_schedule(schedule)
-                    .unwrap()
-                    .with_precision(precision);
+            let mut at = |precision| {
+                gpu.options_mut().precision = precision;
                 gpu.render_profiled(&scene, &settings).unwrap()
             };
             let (single, _) = at(Precision::F32);
@@ -72,8 +74,10 @@ fn float64_kernels_match_the_reference_far_more_closely_than_float32() {
             eprintln!("{label}: f32 max {max32:.2e} rms {rms32:.2e}; f64 max {max64:.2e} rms {rms64:.2e}");
             // A float32 image of values below 4 rounds by at most 2^-22.
             assert!(max64 <= 2f64.powi(-21), "{label}: f64 off by {max64:e}");
+            // Where float32 kernels are off by more than the image's own rounding, float64
+            // ones are off by a tenth of that at most.
             assert!(
-                rms64 * 10.0 <= rms32 || rms32 == 0.0,
+                rms64 * 10.0 <= rms32 || rms32 <= 1e-7,
                 "{label}: f64 rms {rms64:e} is not far below f32's {rms32:e}"
             );
             assert_eq!(profile.rays, counts, "{label}: f64 traces the reference's rays");
@@ -93,7 +97,10 @@ fn samples_per_pixel_match_the_reference_in_every_schedule() {
         height: 60,
         depth: 3,
     };
-    let float64 = renderer().device().features.float64;
+    let mut gpus: Vec<_> = stream_schedules()
+        .map(|s| (s, renderer().with_schedule(s).unwrap()))
+        .collect();
+    let float64 = gpus[0].1.device().features.float64;
     for samples in [3, 4] {
         let cpu = trace::CpuReference {
             samples,
@@ -104,17 +111,16 @@ fn samples_per_pixel_match_the_reference_in_every_schedule() {
         let (_, rms_moved) = differences("centre", &reference, &centre);
         assert!(rms_moved > 1e-3, "{samples} samples changed nothing: {rms_moved:e}");
         assert_eq!(counts.total().primary, samples as u64 * settings.pixel_count() as u64);
-        for schedule in stream_schedules() {
+        for (schedule, gpu) in &mut gpus {
             for precision in Precision::ALL {
                 if precision == Precision::F64 && !float64 {
                     continue;
                 }
                 let label = format!("spp{samples}-{schedule}-{precision}");
-                let mut gpu = renderer()
-                    .with_schedule(schedule)
-                    .unwrap()
-                    .with_precision(precision)
-                    .with_samples(samples);
+                let options = gpu.options_mut();
+                options.precision = precision;
+                options.samples = samples;
+                options.tile_budget = None;
                 let (image, profile) = gpu.render_profiled(&scene, &settings).unwrap();
                 assert_matches_reference(&label, &reference, &image);
                 if precision == Precision::F64 {
@@ -125,13 +131,8 @@ fn samples_per_pixel_match_the_reference_in_every_schedule() {
                 let (again, _) = gpu.render_profiled(&scene, &settings).unwrap();
                 assert_eq!(bits(&image), bits(&again), "{label}: not the same bits again");
                 // A third of the buffers: each tile takes all its samples before the next.
-                let mut tiled = renderer()
-                    .with_schedule(schedule)
-                    .unwrap()
-                    .with_precision(precision)
-                    .with_samples(samples)
-                    .with_stack_budget(profile.plan.tile_bytes() / 3);
-                let (split, tiled_profile) = tiled.render_profiled(&scene, &settings).unwrap();
+                gpu.options_mut().tile_budget = Some(profile.plan.tile_bytes() / 3);
+                let (split, tiled_profile) = gpu.render_profiled(&scene, &settings).unwrap();
                 assert!(tiled_profile.plan.tiles > 1, "{label}: one tile");
                 assert_eq!(bits(&image), bits(&split), "{label}: tiling changed the bits");
             }

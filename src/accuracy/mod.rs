@@ -285,13 +285,19 @@ pub fn errors(reference: &Image, image: &Image) -> Result<Errors> {
 /// How a run measures.
 #[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
-    /// Timed frames per setting (after one counted frame that warms up and counts rays).
+    /// Rounds of timed frames, one frame of every setting each (after the untimed frames
+    /// that count rays and make pipelines, and a warm-up).
     pub repeat: u32,
 }
 
 /// Renders every setting on `gpu` and measures it against `reference`. `progress` hears
-/// (settings done, settings in all, the setting starting). A setting that fails (no
-/// float64 on the device, a depth beyond a schedule) becomes a failed row.
+/// (steps done, steps in all, the setting at hand). A setting that fails (no float64 on
+/// the device, a depth beyond a schedule) becomes a failed row.
+///
+/// Timed frames are taken in rounds, one frame of every setting per round, after a
+/// warm-up: a GPU's clock follows its load, so settings timed one after another would each
+/// meet another clock (an idle H100 starts at a sixth of its boost clock). In rounds every
+/// setting meets the same drift, and the medians compare.
 pub fn run_grid(
     gpu: &mut GpuRenderer,
     scene: &Scene,
@@ -302,113 +308,179 @@ pub fn run_grid(
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Vec<Row> {
     let mut prepared: Vec<(Precision, PreparedScene)> = Vec::new();
-    let mut rows = Vec::new();
-    for (i, setting) in settings.iter().enumerate() {
-        progress(i, settings.len(), &setting.label);
+    let repeat = options.repeat.max(1) as usize;
+    let steps = settings.len() * (1 + repeat);
+    let mut done = 0;
+    // First the untimed frames: each setting's pipelines made, its rays counted, and the
+    // CPU reference at the same settings where the row reports it.
+    let mut states: Vec<std::result::Result<Pending, String>> = Vec::new();
+    for setting in settings {
+        progress(done, steps, &setting.label);
         let against_cpu = matches!(setting.group, "default" | "precision");
-        let outcome = match measure(
-            gpu,
-            scene,
-            size,
-            reference,
-            &setting.knobs,
-            options,
-            &mut prepared,
-            against_cpu,
-        ) {
-            Ok(m) => Outcome::Ok(m),
-            Err(e) => Outcome::Failed {
-                error: e.to_string(),
-            },
-        };
-        rows.push(Row {
-            setting: setting.clone(),
-            outcome,
-            pareto: false,
-        });
+        states.push(
+            prepare_setting(gpu, scene, size, &setting.knobs, &mut prepared, against_cpu)
+                .map_err(|e| e.to_string()),
+        );
+        done += 1;
     }
-    progress(settings.len(), settings.len(), "done");
+    // The warm-up: the default setting for a fifth of a second of frames, or 100 frames.
+    let start = std::time::Instant::now();
+    for _ in 0..100 {
+        if start.elapsed().as_secs_f64() > 0.2
+            || render_setting(gpu, size, &settings[0].knobs, &prepared).is_err()
+        {
+            break;
+        }
+    }
+    for _ in 0..repeat {
+        for (setting, state) in settings.iter().zip(states.iter_mut()) {
+            progress(done, steps, &setting.label);
+            done += 1;
+            let Ok(pending) = state else { continue };
+            match render_setting(gpu, size, &setting.knobs, &prepared) {
+                Ok((image, ms)) => {
+                    pending.frames.push(ms);
+                    pending.image = Some(image);
+                }
+                Err(e) => *state = Err(e.to_string()),
+            }
+        }
+    }
+    progress(steps, steps, "done");
+    let mut rows: Vec<Row> = settings
+        .iter()
+        .zip(states)
+        .map(|(setting, state)| {
+            let outcome = match state.and_then(|p| p.finish(reference).map_err(|e| e.to_string())) {
+                Ok(m) => Outcome::Ok(m),
+                Err(error) => Outcome::Failed { error },
+            };
+            Row {
+                setting: setting.clone(),
+                outcome,
+                pareto: false,
+            }
+        })
+        .collect();
     mark_pareto(&mut rows);
     rows
 }
 
-fn measure(
+/// A setting between its untimed and its timed frames.
+struct Pending {
+    schedule: &'static str,
+    rays: u64,
+    against_cpu: Option<SameSettings>,
+    frames: Vec<f64>,
+    image: Option<Image>,
+}
+
+impl Pending {
+    fn finish(self, reference: &Image) -> Result<Measured> {
+        let image = self.image.expect("every round renders every pending setting");
+        let e = errors(reference, &image)?;
+        if e.non_finite > 0 {
+            return Err(crate::Error::NonFinite {
+                count: e.non_finite,
+            });
+        }
+        let mut sorted = self.frames.clone();
+        sorted.sort_by(f64::total_cmp);
+        Ok(Measured {
+            schedule: self.schedule,
+            frame_ms: sorted[sorted.len() / 2],
+            frames_ms: self.frames,
+            flip_mean: e.flip_mean,
+            flip_p99: e.flip_p99,
+            rmse: e.rmse,
+            max_difference: e.max_difference,
+            share_over_1_255: e.share_over_1_255,
+            rays: self.rays,
+            against_cpu: self.against_cpu,
+        })
+    }
+}
+
+/// Sets `gpu` to `knobs` (without the ray counters); the scene at their precision is in
+/// `prepared`.
+fn apply(gpu: &mut GpuRenderer, knobs: &Knobs, count_rays: bool) -> Result<()> {
+    gpu.set_schedule(knobs.schedule)?;
+    let o = gpu.options_mut();
+    o.precision = knobs.precision;
+    o.samples = knobs.samples;
+    o.cutoff = knobs.cutoff;
+    o.numerics = knobs.numerics;
+    o.count_rays = count_rays;
+    Ok(())
+}
+
+fn settings_of((width, height): (u32, u32), knobs: &Knobs) -> RenderSettings {
+    RenderSettings {
+        width,
+        height,
+        depth: knobs.depth,
+    }
+}
+
+fn prepared_at(prepared: &[(Precision, PreparedScene)], precision: Precision) -> Result<&PreparedScene> {
+    prepared
+        .iter()
+        .find(|(p, _)| *p == precision)
+        .map(|(_, s)| s)
+        .ok_or_else(|| crate::Error::Gpu(format!("the scene was not prepared at {precision}")))
+}
+
+/// The untimed frames of a setting: one counting its rays, one more without the counters
+/// (their pipelines are new, and lavapipe compiles shader code on first use).
+fn prepare_setting(
     gpu: &mut GpuRenderer,
     scene: &Scene,
-    (width, height): (u32, u32),
-    reference: &Image,
+    size: (u32, u32),
     knobs: &Knobs,
-    options: RunOptions,
     prepared: &mut Vec<(Precision, PreparedScene)>,
     against_cpu: bool,
-) -> Result<Measured> {
-    gpu.set_schedule(knobs.schedule)?;
-    {
-        let o = gpu.options_mut();
-        o.precision = knobs.precision;
-        o.samples = knobs.samples;
-        o.cutoff = knobs.cutoff;
-        o.numerics = knobs.numerics;
-        o.count_rays = true;
-    }
+) -> Result<Pending> {
+    apply(gpu, knobs, true)?;
     if !prepared.iter().any(|(p, _)| *p == knobs.precision) {
         let scene_on_gpu = gpu.prepare(scene)?;
         prepared.push((knobs.precision, scene_on_gpu));
     }
-    let on_gpu = &prepared
-        .iter()
-        .find(|(p, _)| *p == knobs.precision)
-        .expect("prepared above")
-        .1;
-    let settings = RenderSettings {
-        width,
-        height,
-        depth: knobs.depth,
-    };
-    let (_, counted) = gpu.render_prepared(on_gpu, &settings)?;
-    gpu.options_mut().count_rays = false;
-    // One frame more before timing: the uncounted pipelines are new (lavapipe compiles
-    // shader code on first use).
-    gpu.render_prepared(on_gpu, &settings)?;
-    let mut frames = Vec::new();
-    let mut last = None;
-    for _ in 0..options.repeat.max(1) {
-        let (image, profile) = gpu.render_prepared(on_gpu, &settings)?;
-        frames.push(profile.frame_ms.unwrap_or(profile.host_ms));
-        last = Some(image);
-    }
-    let image = last.expect("at least one frame");
-    let e = errors(reference, &image)?;
-    if e.non_finite > 0 {
-        return Err(crate::Error::NonFinite {
-            count: e.non_finite,
-        });
-    }
-    let mut sorted = frames.clone();
-    sorted.sort_by(f64::total_cmp);
-    Ok(Measured {
+    let settings = settings_of(size, knobs);
+    let (image, counted) = gpu.render_prepared(prepared_at(prepared, knobs.precision)?, &settings)?;
+    render_setting(gpu, size, knobs, prepared)?;
+    let against_cpu = against_cpu.then(|| {
+        let cpu = crate::trace::CpuReference {
+            numerics: knobs.numerics,
+            cutoff: knobs.cutoff,
+            samples: knobs.samples,
+        };
+        let (same, _) = crate::trace::render_with(scene, &settings, cpu, &|| {});
+        SameSettings {
+            max_difference: reference::max_change(&same, &image),
+            rmse: reference::rms_change(&same, &image),
+        }
+    });
+    Ok(Pending {
         schedule: counted.schedule,
-        frame_ms: sorted[sorted.len() / 2],
-        frames_ms: frames,
-        flip_mean: e.flip_mean,
-        flip_p99: e.flip_p99,
-        rmse: e.rmse,
-        max_difference: e.max_difference,
-        share_over_1_255: e.share_over_1_255,
         rays: counted.rays.total().total(),
-        against_cpu: against_cpu.then(|| {
-            let cpu = crate::trace::CpuReference {
-                numerics: knobs.numerics,
-                cutoff: knobs.cutoff,
-                samples: knobs.samples,
-            };
-            let (same, _) = crate::trace::render_with(scene, &settings, cpu, &|| {});
-            SameSettings {
-                max_difference: reference::max_change(&same, &image),
-                rmse: reference::rms_change(&same, &image),
-            }
-        }),
+        against_cpu,
+        frames: Vec::new(),
+        image: None,
     })
+}
+
+/// One timed frame of a setting: the image and its GPU frame time (the host's time where
+/// the device has no timestamps).
+fn render_setting(
+    gpu: &mut GpuRenderer,
+    size: (u32, u32),
+    knobs: &Knobs,
+    prepared: &[(Precision, PreparedScene)],
+) -> Result<(Image, f64)> {
+    apply(gpu, knobs, false)?;
+    let (image, profile) =
+        gpu.render_prepared(prepared_at(prepared, knobs.precision)?, &settings_of(size, knobs))?;
+    Ok((image, profile.frame_ms.unwrap_or(profile.host_ms)))
 }
 
 /// Marks the rows no other row beats on both time and FLIP mean.

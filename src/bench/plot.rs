@@ -42,11 +42,13 @@ pub(crate) fn register_font() -> Result<()> {
     static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
-            let bytes = FONTS
-                .iter()
-                .find_map(|p| std::fs::read(p).ok())
+            // PAPRSEK_FONT names another TrueType font, for machines without DejaVu.
+            let bytes = std::env::var_os("PAPRSEK_FONT")
+                .and_then(|p| std::fs::read(p).ok())
+                .or_else(|| FONTS.iter().find_map(|p| std::fs::read(p).ok()))
                 .ok_or_else(|| {
-                    "plots need the DejaVu Sans font: `sudo apt-get install fonts-dejavu-core`"
+                    "plots need the DejaVu Sans font: `sudo apt-get install fonts-dejavu-core`, or \
+                     PAPRSEK_FONT=/path/to/a/font.ttf"
                         .to_owned()
                 })?;
             // The font lives as long as the program: plotters keeps a reference.

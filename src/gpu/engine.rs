@@ -81,6 +81,9 @@ pub struct FrameProfile {
     /// False when the frame ran with the counters specialized away (all counts 0).
     pub ray_counting: bool,
     pub numerics: Numerics,
+    /// The kernels' arithmetic and the samples per pixel.
+    pub precision: Precision,
+    pub samples: u32,
     /// The effects the frame ran with, its effective depth and cutoff.
     pub features: Features,
     /// Lights of the scene (for the full tree's shadow rays).
@@ -769,6 +772,8 @@ impl GpuEngine {
                 host_ms: ms(attempt.host_start),
                 ray_counting: options.count_rays,
                 numerics: options.numerics,
+                precision: frame_spec.precision,
+                samples: frame_spec.samples,
                 features: frame_spec.features,
                 lights: frame_spec.lights,
                 rays,

@@ -13,7 +13,7 @@ use crate::trace::{full_tree_rays, RayCounts, RayStats};
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 3;
+pub const PROFILE_VERSION: u32 = 4;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -122,6 +122,10 @@ pub struct Profile {
     /// The numerical methods (`--intersect`, `--offset`): "robust" or "thesis".
     pub intersect: &'static str,
     pub offset: &'static str,
+    /// The kernels' arithmetic (`--precision`): "f32" or "f64".
+    pub precision: crate::gpu::Precision,
+    /// Samples per pixel (`--spp`).
+    pub samples: u32,
     pub width: u32,
     pub height: u32,
     /// The depth asked for, and the deepest level a ray could reach under the cutoff and
@@ -291,6 +295,8 @@ pub fn aggregate(
         ray_counting: last.ray_counting,
         intersect: last.numerics.intersect.name(),
         offset: last.numerics.offset.name(),
+        precision: last.precision,
+        samples: last.samples,
         width: settings.width,
         height: settings.height,
         depth: settings.depth,
@@ -381,10 +387,16 @@ impl Profile {
         );
         let _ = writeln!(
             w,
-            "traced to depth {} of {} (cutoff {}); switched off: {}",
+            "traced to depth {} of {} (cutoff {}), {}, {} per pixel; switched off: {}",
             self.effective_depth,
             self.depth,
             self.cutoff,
+            self.precision,
+            if self.samples == 1 {
+                "1 sample".to_owned()
+            } else {
+                format!("{} samples", self.samples)
+            },
             if self.switched_off.is_empty() {
                 "nothing".to_owned()
             } else {

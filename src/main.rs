@@ -633,7 +633,11 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         settings.width,
         settings.height,
         settings.depth,
-        count(u64::from(args.sampling.spp), "sample per pixel", "samples per pixel")
+        count(
+            u64::from(args.sampling.spp),
+            "sample per pixel",
+            "samples per pixel"
+        )
     ));
     say(format!(
         "wrote {}",
@@ -763,7 +767,11 @@ fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
     for path in &args.scenes {
         let scene = load(path)?;
         let file = scene.settings();
-        let width = args.width.unwrap_or(if args.quick { 96.min(file.width) } else { file.width });
+        let width = args.width.unwrap_or(if args.quick {
+            96.min(file.width)
+        } else {
+            file.width
+        });
         let height = args.height.unwrap_or_else(|| {
             ((u64::from(width) * u64::from(file.height) + u64::from(file.width) / 2)
                 / u64::from(file.width))
@@ -783,7 +791,11 @@ fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
     let cache = if args.no_cache {
         None
     } else {
-        Some(args.cache.clone().unwrap_or_else(accuracy::default_cache_dir))
+        Some(
+            args.cache
+                .clone()
+                .unwrap_or_else(accuracy::default_cache_dir),
+        )
     };
     if args.references_only {
         let convergence = if args.quick {
@@ -847,7 +859,11 @@ Device: {} ({} {}); {}.
         for line in result.answer_lines() {
             println!("{stem}: {line}");
         }
-        let failed = result.rows.iter().filter(|r| r.measured().is_none()).count();
+        let failed = result
+            .rows
+            .iter()
+            .filter(|r| r.measured().is_none())
+            .count();
         if failed > 0 {
             println!("{stem}: {failed} setting(s) failed; the table says why");
         }
@@ -1234,7 +1250,10 @@ fn print_frame_cost(
         return;
     }
     let pixels = settings.pixel_count() as u64;
-    let per_pixel: u64 = bytes_per_pixel(settings.depth, paprsek::gpu::Precision::F32).iter().map(|(_, b)| b).sum();
+    let per_pixel: u64 = bytes_per_pixel(settings.depth, paprsek::gpu::Precision::F32)
+        .iter()
+        .map(|(_, b)| b)
+        .sum();
     let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
     println!(
         "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
@@ -1250,7 +1269,18 @@ fn print_frame_cost(
         ),
         human(r.total() as f64)
     );
-    match preferred.map(|d| (plan_tiles(d, pixels, settings.depth, paprsek::gpu::Precision::F32, None), d)) {
+    match preferred.map(|d| {
+        (
+            plan_tiles(
+                d,
+                pixels,
+                settings.depth,
+                paprsek::gpu::Precision::F32,
+                None,
+            ),
+            d,
+        )
+    }) {
         Some((Ok(plan), d)) => println!(
             "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
             d.name,

@@ -745,3 +745,79 @@ fn the_cpu_reference_prints_its_rays_by_level_and_honours_the_cutoff() {
         "{cut}"
     );
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn float64_without_the_feature_fails_at_run_time_and_writes_nothing() {
+    let dir = scratch();
+    let out = dir.path().join("f64.png");
+    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
+        .args([
+            "render",
+            "scenes/thesis/example.txt",
+            "--width",
+            "16",
+            "--precision",
+            "f64",
+        ])
+        .args(["-o", arg(&out)])
+        .env("PAPRSEK_VALIDATION", "1")
+        .env("PAPRSEK_WITHHOLD", "float64")
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+    assert!(stderr(&run).contains("shaderFloat64"), "{}", stderr(&run));
+    assert_only(dir.path(), &[]);
+    // With the feature, the same command renders and says so.
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--width",
+        "16",
+        "--precision",
+        "f64",
+        "--spp",
+        "4",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(stdout(&run).contains(", f64;") && stdout(&run).contains("4 samples per pixel"));
+}
+
+#[test]
+fn samples_and_precision_are_checked_before_any_work() {
+    let dir = scratch();
+    let out = dir.path().join("x.png");
+    for args in [
+        vec!["--spp", "0"],
+        vec!["--spp", "5000"],
+        vec!["--precision", "f16"],
+        vec!["--backend", "cpu", "--precision", "f64"],
+    ] {
+        let mut all = vec!["render", "scenes/thesis/example.txt", "-o", arg(&out)];
+        all.extend(args.iter().copied());
+        let run = paprsek(&all);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
+    }
+    assert_only(dir.path(), &[]);
+    // The CPU reference takes samples too.
+    let run = paprsek(&[
+        "render",
+        "scenes/thesis/example.txt",
+        "--backend",
+        "cpu",
+        "--width",
+        "16",
+        "--spp",
+        "3",
+        "-o",
+        arg(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(
+        stdout(&run).contains("3 samples per pixel"),
+        "{}",
+        stdout(&run)
+    );
+}

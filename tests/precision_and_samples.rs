@@ -22,7 +22,12 @@ fn stream_schedules() -> impl Iterator<Item = &'static str> {
 /// either image (by bit pattern).
 fn differences(label: &str, reference: &Image, image: &Image) -> (f64, f64) {
     let (mut max, mut squares) = (0f64, 0f64);
-    for (a, b) in reference.pixels.iter().flatten().zip(image.pixels.iter().flatten()) {
+    for (a, b) in reference
+        .pixels
+        .iter()
+        .flatten()
+        .zip(image.pixels.iter().flatten())
+    {
         assert!(
             a.to_bits() & 0x7f80_0000 != 0x7f80_0000 && b.to_bits() & 0x7f80_0000 != 0x7f80_0000,
             "{label}: a NaN or Inf value"
@@ -71,7 +76,9 @@ fn float64_kernels_match_the_reference_far_more_closely_than_float32() {
             let (double, profile) = at(Precision::F64);
             let (max32, rms32) = differences(&label, &reference, &single);
             let (max64, rms64) = differences(&label, &reference, &double);
-            eprintln!("{label}: f32 max {max32:.2e} rms {rms32:.2e}; f64 max {max64:.2e} rms {rms64:.2e}");
+            eprintln!(
+                "{label}: f32 max {max32:.2e} rms {rms32:.2e}; f64 max {max64:.2e} rms {rms64:.2e}"
+            );
             // A float32 image of values below 4 rounds by at most 2^-22.
             assert!(max64 <= 2f64.powi(-21), "{label}: f64 off by {max64:e}");
             // Where float32 kernels are off by more than the image's own rounding, float64
@@ -80,7 +87,10 @@ fn float64_kernels_match_the_reference_far_more_closely_than_float32() {
                 rms64 * 10.0 <= rms32 || rms32 <= 1e-7,
                 "{label}: f64 rms {rms64:e} is not far below f32's {rms32:e}"
             );
-            assert_eq!(profile.rays, counts, "{label}: f64 traces the reference's rays");
+            assert_eq!(
+                profile.rays, counts,
+                "{label}: f64 traces the reference's rays"
+            );
         }
     }
 }
@@ -109,8 +119,14 @@ fn samples_per_pixel_match_the_reference_in_every_schedule() {
         let (reference, counts) = trace::render_with(&scene, &settings, cpu, &|| {});
         let (centre, _) = trace::render_counted(&scene, &settings);
         let (_, rms_moved) = differences("centre", &reference, &centre);
-        assert!(rms_moved > 1e-3, "{samples} samples changed nothing: {rms_moved:e}");
-        assert_eq!(counts.total().primary, samples as u64 * settings.pixel_count() as u64);
+        assert!(
+            rms_moved > 1e-3,
+            "{samples} samples changed nothing: {rms_moved:e}"
+        );
+        assert_eq!(
+            counts.total().primary,
+            samples as u64 * settings.pixel_count() as u64
+        );
         for (schedule, gpu) in &mut gpus {
             for precision in Precision::ALL {
                 if precision == Precision::F64 && !float64 {
@@ -127,14 +143,26 @@ fn samples_per_pixel_match_the_reference_in_every_schedule() {
                     let (max, _) = differences(&label, &reference, &image);
                     assert!(max <= 2f64.powi(-20), "{label}: off by {max:e}");
                 }
-                assert_eq!(profile.rays.total().primary, counts.total().primary, "{label}");
+                assert_eq!(
+                    profile.rays.total().primary,
+                    counts.total().primary,
+                    "{label}"
+                );
                 let (again, _) = gpu.render_profiled(&scene, &settings).unwrap();
-                assert_eq!(bits(&image), bits(&again), "{label}: not the same bits again");
+                assert_eq!(
+                    bits(&image),
+                    bits(&again),
+                    "{label}: not the same bits again"
+                );
                 // A third of the buffers: each tile takes all its samples before the next.
                 gpu.options_mut().tile_budget = Some(profile.plan.tile_bytes() / 3);
                 let (split, tiled_profile) = gpu.render_profiled(&scene, &settings).unwrap();
                 assert!(tiled_profile.plan.tiles > 1, "{label}: one tile");
-                assert_eq!(bits(&image), bits(&split), "{label}: tiling changed the bits");
+                assert_eq!(
+                    bits(&image),
+                    bits(&split),
+                    "{label}: tiling changed the bits"
+                );
             }
         }
     }
@@ -167,7 +195,12 @@ fn the_knobs_refuse_what_cannot_be_done() {
     let mut gpu = paprsek::gpu::GpuRenderer::new(&options)
         .unwrap()
         .with_precision(Precision::F64);
-    let error = gpu.render_profiled(&scene, &settings).err().expect("f64 without the feature");
-    assert!(!error.is_bad_input(), "a device's limit is a runtime failure: {error}");
+    let error = gpu
+        .render_profiled(&scene, &settings)
+        .expect_err("f64 without the feature");
+    assert!(
+        !error.is_bad_input(),
+        "a device's limit is a runtime failure: {error}"
+    );
     assert!(error.to_string().contains("shaderFloat64"), "{error}");
 }

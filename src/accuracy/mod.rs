@@ -18,7 +18,9 @@ use crate::scene::{
 };
 use crate::Result;
 
-pub use reference::{converged_reference, default_cache_dir, Convergence, Reference, ReferenceInfo};
+pub use reference::{
+    converged_reference, default_cache_dir, Convergence, Reference, ReferenceInfo,
+};
 
 /// The knobs of one render.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -32,7 +34,10 @@ pub struct Knobs {
     pub schedule: &'static str,
 }
 
-fn numerics_names<S: serde::Serializer>(n: &Numerics, s: S) -> std::result::Result<S::Ok, S::Error> {
+fn numerics_names<S: serde::Serializer>(
+    n: &Numerics,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
     use serde::ser::SerializeMap;
     let mut map = s.serialize_map(Some(2))?;
     map.serialize_entry("intersect", n.intersect.name())?;
@@ -91,7 +96,14 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
     );
     let samples: &[u32] = if quick { &[4] } else { &[2, 4, 8, 16] };
     for &n in samples {
-        add("samples", format!("spp {n}"), Knobs { samples: n, ..default });
+        add(
+            "samples",
+            format!("spp {n}"),
+            Knobs {
+                samples: n,
+                ..default
+            },
+        );
     }
     if !quick {
         add(
@@ -109,14 +121,25 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
         vec![0, scene_depth.saturating_sub(1), deepest]
     } else {
         let mut d: Vec<u32> = (0..=deepest.min(8)).collect();
-        d.extend([12, 16, 24, 32, 48, 64].into_iter().filter(|&x| x <= deepest));
+        d.extend(
+            [12, 16, 24, 32, 48, 64]
+                .into_iter()
+                .filter(|&x| x <= deepest),
+        );
         d.push(deepest);
         d
     };
     depths.sort_unstable();
     depths.dedup();
     for &d in &depths {
-        add("depth", format!("depth {d}"), Knobs { depth: d, ..default });
+        add(
+            "depth",
+            format!("depth {d}"),
+            Knobs {
+                depth: d,
+                ..default
+            },
+        );
     }
     let cutoffs: &[f32] = if quick {
         &[0.0]
@@ -124,7 +147,14 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
         &[0.0, 1.0 / 64.0, 1.0 / 16.0]
     };
     for &c in cutoffs {
-        add("cutoff", format!("cutoff {c}"), Knobs { cutoff: c, ..default });
+        add(
+            "cutoff",
+            format!("cutoff {c}"),
+            Knobs {
+                cutoff: c,
+                ..default
+            },
+        );
     }
     let thesis_numerics = [
         (
@@ -150,7 +180,14 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
         ),
     ];
     for (label, numerics) in thesis_numerics.into_iter().skip(if quick { 2 } else { 0 }) {
-        add("numerics", label.into(), Knobs { numerics, ..default });
+        add(
+            "numerics",
+            label.into(),
+            Knobs {
+                numerics,
+                ..default
+            },
+        );
     }
     let schedules: &[&'static str] = if quick {
         &["megakernel"]
@@ -158,7 +195,14 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
         &["megakernel", "wavefront", "thesis"]
     };
     for &s in schedules {
-        add("schedule", s.into(), Knobs { schedule: s, ..default });
+        add(
+            "schedule",
+            s.into(),
+            Knobs {
+                schedule: s,
+                ..default
+            },
+        );
     }
     if !quick {
         let mut cross_depths = vec![scene_depth, deepest];
@@ -377,7 +421,9 @@ struct Pending {
 
 impl Pending {
     fn finish(self, reference: &Image) -> Result<Measured> {
-        let image = self.image.expect("every round renders every pending setting");
+        let image = self
+            .image
+            .expect("every round renders every pending setting");
         let e = errors(reference, &image)?;
         if e.non_finite > 0 {
             return Err(crate::Error::NonFinite {
@@ -422,7 +468,10 @@ fn settings_of((width, height): (u32, u32), knobs: &Knobs) -> RenderSettings {
     }
 }
 
-fn prepared_at(prepared: &[(Precision, PreparedScene)], precision: Precision) -> Result<&PreparedScene> {
+fn prepared_at(
+    prepared: &[(Precision, PreparedScene)],
+    precision: Precision,
+) -> Result<&PreparedScene> {
     prepared
         .iter()
         .find(|(p, _)| *p == precision)
@@ -446,7 +495,8 @@ fn prepare_setting(
         prepared.push((knobs.precision, scene_on_gpu));
     }
     let settings = settings_of(size, knobs);
-    let (image, counted) = gpu.render_prepared(prepared_at(prepared, knobs.precision)?, &settings)?;
+    let (image, counted) =
+        gpu.render_prepared(prepared_at(prepared, knobs.precision)?, &settings)?;
     render_setting(gpu, size, knobs, prepared)?;
     let against_cpu = against_cpu.then(|| {
         let cpu = crate::trace::CpuReference {
@@ -478,8 +528,10 @@ fn render_setting(
     prepared: &[(Precision, PreparedScene)],
 ) -> Result<(Image, f64)> {
     apply(gpu, knobs, false)?;
-    let (image, profile) =
-        gpu.render_prepared(prepared_at(prepared, knobs.precision)?, &settings_of(size, knobs))?;
+    let (image, profile) = gpu.render_prepared(
+        prepared_at(prepared, knobs.precision)?,
+        &settings_of(size, knobs),
+    )?;
     Ok((image, profile.frame_ms.unwrap_or(profile.host_ms)))
 }
 
@@ -492,8 +544,7 @@ pub fn mark_pareto(rows: &mut [Row]) {
     for (i, row) in rows.iter_mut().enumerate() {
         row.pareto = match points[i] {
             Some((t, f)) => !points.iter().enumerate().any(|(j, p)| {
-                j != i
-                    && p.is_some_and(|(t2, f2)| t2 <= t && f2 <= f && (t2 < t || f2 < f))
+                j != i && p.is_some_and(|(t2, f2)| t2 <= t && f2 <= f && (t2 < t || f2 < f))
             }),
             None => false,
         };
@@ -519,7 +570,11 @@ pub enum Progress<'a> {
     /// The reference is ready (built or read from the cache).
     ReferenceReady(&'a ReferenceInfo),
     /// Setting `done` of `all` starts (`label`), or all are done (`done == all`).
-    Setting { done: usize, all: usize, label: &'a str },
+    Setting {
+        done: usize,
+        all: usize,
+        label: &'a str,
+    },
 }
 
 /// The whole run for one scene: its converged reference, the grid on `gpu`, the answers.
@@ -573,7 +628,9 @@ pub fn measure_scene(
         version: report::JSON_VERSION,
         scene: name.to_owned(),
         device: d.name.clone(),
-        driver: format!("{} {}", d.driver_name, d.driver_info).trim().to_owned(),
+        driver: format!("{} {}", d.driver_name, d.driver_info)
+            .trim()
+            .to_owned(),
         width: run.width,
         height: run.height,
         repeat: run.repeat,
@@ -586,7 +643,10 @@ pub fn measure_scene(
 
 /// Writes accuracy.md, .csv, .json, .svg and .png into `dir` (made if missing); returns
 /// their paths. Each file is written whole or not at all.
-pub fn write_outputs(dir: &std::path::Path, report: &report::AccuracyReport) -> Result<Vec<std::path::PathBuf>> {
+pub fn write_outputs(
+    dir: &std::path::Path,
+    report: &report::AccuracyReport,
+) -> Result<Vec<std::path::PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::Write {
         path: dir.to_owned(),
         reason: e.to_string(),
@@ -650,10 +710,20 @@ mod tests {
                     _ => assert_eq!(differs, 1, "{}", s.label),
                 }
             }
-            for group in ["precision", "samples", "depth", "cutoff", "numerics", "schedule"] {
+            for group in [
+                "precision",
+                "samples",
+                "depth",
+                "cutoff",
+                "numerics",
+                "schedule",
+            ] {
                 assert!(g.iter().any(|s| s.group == group), "{group} missing");
             }
-            assert!(g.iter().any(|s| s.knobs.depth == 9), "the deepest depth is tried");
+            assert!(
+                g.iter().any(|s| s.knobs.depth == 9),
+                "the deepest depth is tried"
+            );
         }
         assert!(grid(4, 9, true).len() * 3 < grid(4, 9, false).len());
     }

@@ -90,10 +90,14 @@ where
         filled: true,
         stroke_width: 1,
     };
-    c.draw_series(points.iter().map(|p| Circle::new((p.1, p.2), 4, point_style)))
-        .map_err(e)?
-        .label("setting")
-        .legend(move |(x, y)| Circle::new((x + 10, y), 4, point_style));
+    c.draw_series(
+        points
+            .iter()
+            .map(|p| Circle::new((p.1, p.2), 4, point_style)),
+    )
+    .map_err(e)?
+    .label("setting")
+    .legend(move |(x, y)| Circle::new((x + 10, y), 4, point_style));
     let default_style = ShapeStyle {
         color: RGBColor(230, 140, 0).to_rgba(),
         filled: true,

@@ -113,7 +113,12 @@ impl ReferenceInfo {
             let steps = self
                 .cutoff_steps
                 .iter()
-                .map(|s| format!("{:e}: {:.1} rays/pixel, {:.2e}", s.cutoff, s.rays_per_pixel, s.change_to_next))
+                .map(|s| {
+                    format!(
+                        "{:e}: {:.1} rays/pixel, {:.2e}",
+                        s.cutoff, s.rays_per_pixel, s.change_to_next
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join("; ");
             format!(
@@ -273,17 +278,20 @@ pub fn converged_reference(
     let branching = Features::of(scene, &full, 0.0).branching;
     let budget = convergence.rays_per_pixel * full.pixel_count() as f64;
     let mut cutoff = if branching { 1.0 / 256.0 } else { 0.0 };
-    progress(&format!("reference: depth {depth}, cutoff {cutoff}, 1 sample"));
+    progress(&format!(
+        "reference: depth {depth}, cutoff {cutoff}, 1 sample"
+    ));
     let (mut image, mut rays) = render(depth, cutoff, 1);
     let mut cutoff_steps = Vec::new();
     let mut cutoff_converged = !branching;
-    while branching {
+    // A level holds at most 1/cutoff rays of weight at least the cutoff (their weights sum
+    // to 1 at most), so lowering it 16 times multiplies the rays by 16 at worst: the search
+    // stops before a step that could pass the budget.
+    while branching && rays as f64 * 16.0 <= budget {
         let finer = cutoff / 16.0;
-        // The rays of the next step, if they grow by the same factor as the last one did.
-        if rays as f64 * 16.0 > budget {
-            break;
-        }
-        progress(&format!("reference: depth {depth}, cutoff {finer:e}, 1 sample"));
+        progress(&format!(
+            "reference: depth {depth}, cutoff {finer:e}, 1 sample"
+        ));
         let (next, next_rays) = render(depth, finer, 1);
         let change = max_change(&image, &next);
         cutoff_steps.push(CutoffStep {
@@ -324,7 +332,9 @@ pub fn converged_reference(
         if rays_per_pixel * f64::from(next) > 4.0 * convergence.rays_per_pixel {
             break;
         }
-        progress(&format!("reference: depth {depth}, cutoff {cutoff:e}, {next} samples"));
+        progress(&format!(
+            "reference: depth {depth}, cutoff {cutoff:e}, {next} samples"
+        ));
         let (finer, _) = render(depth, cutoff, next);
         let change = rms_change(&image, &finer);
         sample_steps.push(Step {
@@ -441,10 +451,11 @@ mod tests {
         assert_eq!(built.info.samples, 4);
         assert!(built.info.visible_depth <= built.info.depth);
         let mut heard = 0;
-        let read = converged_reference(&s, 12, 10, small, Some(dir.path()), &mut |_| heard += 1)
-            .unwrap();
+        let read =
+            converged_reference(&s, 12, 10, small, Some(dir.path()), &mut |_| heard += 1).unwrap();
         assert!(read.info.cached && heard == 0, "read from the cache");
-        let bits = |i: &Image| -> Vec<u32> { i.pixels.iter().flatten().map(|v| v.to_bits()).collect() };
+        let bits =
+            |i: &Image| -> Vec<u32> { i.pixels.iter().flatten().map(|v| v.to_bits()).collect() };
         assert_eq!(bits(&built.image), bits(&read.image));
         assert_eq!(
             ReferenceInfo {

@@ -107,7 +107,8 @@ pub fn answers(rows: &[Row], reference: &ReferenceInfo) -> Answers {
     a.no_cutoff = find(&|r| only(r, "cutoff") && r.setting.knobs.cutoff == 0.0)
         .map(|m| Trade::between(base, m));
     a.thesis_numerics = find(&|r| {
-        only(r, "numerics") && r.setting.knobs.numerics.intersect != d.numerics.intersect
+        only(r, "numerics")
+            && r.setting.knobs.numerics.intersect != d.numerics.intersect
             && r.setting.knobs.numerics.offset != d.numerics.offset
     })
     .map(|m| Trade::between(base, m));
@@ -270,8 +271,7 @@ impl AccuracyReport {
         }
         out.push(format!(
             "the picture stops changing visibly (1/255) at depth {} (the scene asks for {})",
-            a.visible_depth,
-            self.rows[0].setting.knobs.depth
+            a.visible_depth, self.rows[0].setting.knobs.depth
         ));
         if let Some(t) = &a.no_cutoff {
             out.push(format!(
@@ -318,7 +318,11 @@ impl AccuracyReport {
             "| {} | {} | {} | {} of {} | {} | {} | {} |",
             self.scene,
             trade(&a.float64),
-            if doubling.is_empty() { "-".into() } else { doubling },
+            if doubling.is_empty() {
+                "-".into()
+            } else {
+                doubling
+            },
             a.visible_depth,
             self.rows[0].setting.knobs.depth,
             a.no_cutoff.map_or("-".into(), |t| format!(
@@ -335,7 +339,9 @@ impl AccuracyReport {
             )),
             a.cheapest_within_flip_001
                 .as_ref()
-                .map_or("none".into(), |(l, ms, f)| format!("{l} ({ms:.2} ms, {f:.4})"))
+                .map_or("none".into(), |(l, ms, f)| format!(
+                    "{l} ({ms:.2} ms, {f:.4})"
+                ))
         )
     }
 }
@@ -430,12 +436,18 @@ mod tests {
         assert_eq!(json["rows"][1]["status"], "failed");
         assert_eq!(json["rows"][0]["status"], "ok");
         assert_eq!(json["rows"][0]["setting"]["knobs"]["precision"], "f32");
-        assert_eq!(json["rows"][0]["setting"]["knobs"]["numerics"]["intersect"], "robust");
+        assert_eq!(
+            json["rows"][0]["setting"]["knobs"]["numerics"]["intersect"],
+            "robust"
+        );
         assert!(r.answers.float64.is_none(), "the f64 row failed");
         // The cheapest row within FLIP 0.01: flip 0.02 / (1 + i) <= 0.01 from i = 1 on,
         // and time grows with i; row 1 failed, so row 2.
         assert_eq!(
-            r.answers.cheapest_within_flip_001.as_ref().map(|c| c.0.as_str()),
+            r.answers
+                .cheapest_within_flip_001
+                .as_ref()
+                .map(|c| c.0.as_str()),
             Some(r.rows[2].setting.label.as_str())
         );
         assert!(r.summary_row().starts_with("| s |"));

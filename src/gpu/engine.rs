@@ -19,16 +19,16 @@ use std::time::Instant;
 use super::constants::{RAY_KINDS, RAY_LEVELS, STATUS_QUEUE_OVERFLOW, STATUS_WORD};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
-    Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS, SPEC_INTERSECT_ROBUST,
-    SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SPECULAR,
-    SPEC_STACK_SIZE,
+    Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS,
+    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
+    SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::image::Image;
 use crate::scene::{
-    check_cutoff, check_samples, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings, Scene,
-    DEFAULT_CUTOFF,
+    check_cutoff, check_samples, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings,
+    Scene, DEFAULT_CUTOFF,
 };
 use crate::trace::{RayCounts, RayStats};
 use crate::vk::{
@@ -310,12 +310,20 @@ static NEXT_CONTEXT: AtomicU64 = AtomicU64::new(1);
 
 type PipelineKey = (&'static str, &'static str, Vec<Specialization>);
 
+/// Pipelines kept at most. Every scene, depth, precision and switch makes its own
+/// specializations, and on a CPU driver each compiled pipeline holds tens of MiB of
+/// machine code: an accuracy grid over thirteen scenes once grew past 24 GiB. The least
+/// recently used go first; the driver's pipeline cache still makes their return cheap.
+const KEPT_PIPELINES: usize = 32;
+
 /// An open device with everything frames reuse.
 pub struct GpuEngine {
     // Declared in drop order: the recorder waits for any pending work first.
     recorder: Recorder,
     frames: Vec<FrameResources>,
-    pipelines: HashMap<PipelineKey, Arc<ComputePipeline>>,
+    /// Each with the frame count at its last use, for evicting the least recently used.
+    pipelines: HashMap<PipelineKey, (Arc<ComputePipeline>, u64)>,
+    uses: u64,
     layout: Arc<PipelineLayout>,
     cache: PipelineCache,
     ctx: Context,
@@ -335,6 +343,7 @@ impl GpuEngine {
             recorder: Recorder::new(&ctx)?,
             frames: Vec::new(),
             pipelines: HashMap::new(),
+            uses: 0,
             layout,
             cache: PipelineCache::new(&ctx)?,
             ctx,
@@ -388,7 +397,9 @@ impl GpuEngine {
         spec: &[Specialization],
     ) -> Result<Arc<ComputePipeline>> {
         let key = (compiled.name, compiled.variant, spec.to_vec());
-        if let Some(p) = self.pipelines.get(&key) {
+        self.uses += 1;
+        if let Some((p, used)) = self.pipelines.get_mut(&key) {
+            *used = self.uses;
             return Ok(p.clone());
         }
         // A frame's switches apply to every kernel; one that does not use a switch (the
@@ -412,7 +423,16 @@ impl GpuEngine {
             &used,
         )?;
         self.check_validation()?;
-        self.pipelines.insert(key, pipeline.clone());
+        while self.pipelines.len() >= KEPT_PIPELINES {
+            let oldest = self
+                .pipelines
+                .iter()
+                .min_by_key(|(_, (_, used))| *used)
+                .map(|(k, _)| k.clone())
+                .expect("the map is not empty");
+            self.pipelines.remove(&oldest);
+        }
+        self.pipelines.insert(key, (pipeline.clone(), self.uses));
         Ok(pipeline)
     }
 
@@ -675,8 +695,7 @@ impl GpuEngine {
                 set
             }
         };
-        let params =
-            prepared.frame_params(settings, &frame_spec.features, frame_spec.samples);
+        let params = prepared.frame_params(settings, &frame_spec.features, frame_spec.samples);
 
         let recorder = &mut self.recorder;
         recorder.begin()?;

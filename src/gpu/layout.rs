@@ -113,7 +113,7 @@ impl Precision {
         }
     }
 
-    /// The host's layout of the struct the kernels call `glsl_name`, at this precision.
+    /// The member tables of the structs with `real` members, at this precision.
     fn layouts(self) -> RealLayouts {
         match self {
             Precision::F32 => single::LAYOUTS,
@@ -618,7 +618,11 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 6, "only {checked} kernels checked");
-        assert_eq!(variants.len(), Precision::ALL.len(), "both precisions are checked");
+        assert_eq!(
+            variants.len(),
+            Precision::ALL.len(),
+            "both precisions are checked"
+        );
         // A binding the host declares that no kernel uses is a host-only addition.
         for b in Binding::ALL {
             if !bound.contains(&b) {

@@ -21,9 +21,7 @@ use bytemuck::Zeroable;
 
 use super::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
 use super::engine::{FrameRecording, LaunchLabel};
-use super::layout::{
-    Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES,
-};
+use super::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use super::schedule::{
     check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
 };

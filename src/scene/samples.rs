@@ -107,11 +107,19 @@ mod tests {
     #[test]
     fn every_cell_holds_one_sample_and_the_weights_are_the_areas() {
         for samples in [2, 3, 4, 5, 7, 8, 16, 17, 64, 99, 256] {
-            let all: Vec<PixelSample> = (0..samples).map(|s| pixel_sample(samples, s, 3, 4)).collect();
+            let all: Vec<PixelSample> = (0..samples)
+                .map(|s| pixel_sample(samples, s, 3, 4))
+                .collect();
             let total: f64 = all.iter().map(|s| s.weight).sum();
-            assert!((total - 1.0).abs() < 1e-12, "{samples}: weights sum to {total}");
+            assert!(
+                (total - 1.0).abs() < 1e-12,
+                "{samples}: weights sum to {total}"
+            );
             for s in &all {
-                assert!((0.0..1.0).contains(&s.x) && (0.0..1.0).contains(&s.y), "{s:?}");
+                assert!(
+                    (0.0..1.0).contains(&s.x) && (0.0..1.0).contains(&s.y),
+                    "{s:?}"
+                );
             }
             // Stratified: no two samples share a cell (cells are row by column, row
             // height 1 / rows, cell width = weight * rows).
@@ -126,7 +134,11 @@ mod tests {
                 .collect();
             cells.sort();
             cells.dedup();
-            assert_eq!(cells.len(), samples as usize, "{samples}: a cell holds two samples");
+            assert_eq!(
+                cells.len(),
+                samples as usize,
+                "{samples}: a cell holds two samples"
+            );
         }
     }
 

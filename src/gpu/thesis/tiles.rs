@@ -19,7 +19,10 @@ pub fn bytes_per_pixel(depth: u32, precision: Precision) -> [(Binding, u64); 3] 
     let depth = u64::from(depth);
     [
         (Binding::HitStack, (depth + 1) * precision.node_bytes()),
-        (Binding::ColorStack, (2 * depth + 1) * precision.color_bytes()),
+        (
+            Binding::ColorStack,
+            (2 * depth + 1) * precision.color_bytes(),
+        ),
         (Binding::FrameBuffer, PIXEL_BYTES),
     ]
 }

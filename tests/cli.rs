@@ -194,7 +194,7 @@ fn vulkan_is_the_default_backend_and_reports_frame_time_and_device() {
     assert!(run.status.success(), "{}", stderr(&run));
     let text = stdout(&run);
     assert!(
-        text.contains("backend: vulkan, wavefront schedule (auto); device "),
+        text.contains("backend: vulkan, wavefront schedule (auto), f32; device "),
         "{text}"
     );
     assert!(

@@ -120,13 +120,15 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 34] = [
+const FIELDS: [(&str, &str); 36] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
     ("ray_counting", "boolean"),
     ("intersect", "string"),
     ("offset", "string"),
+    ("precision", "string"),
+    ("samples", "integer"),
     ("width", "integer"),
     ("height", "integer"),
     ("depth", "integer"),

@@ -351,6 +351,9 @@ pub fn run_grid(
     options: RunOptions,
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Vec<Row> {
+    // Nothing of another scene's grid is of use here, and on lavapipe its pipelines take
+    // GiBs.
+    gpu.release_cached();
     let mut prepared: Vec<(Precision, PreparedScene)> = Vec::new();
     let repeat = options.repeat.max(1) as usize;
     let steps = settings.len() * (1 + repeat);
@@ -381,7 +384,12 @@ pub fn run_grid(
             progress(done, steps, &setting.label);
             done += 1;
             let Ok(pending) = state else { continue };
-            match render_setting(gpu, size, &setting.knobs, &prepared) {
+            // An untimed frame first: its pipelines may have been made again since the
+            // last round (the engine keeps a bounded number), and lavapipe compiles a
+            // pipeline's code in its first frame.
+            let timed = render_setting(gpu, size, &setting.knobs, &prepared)
+                .and_then(|_| render_setting(gpu, size, &setting.knobs, &prepared));
+            match timed {
                 Ok((image, ms)) => {
                     pending.frames.push(ms);
                     pending.image = Some(image);

@@ -310,10 +310,10 @@ static NEXT_CONTEXT: AtomicU64 = AtomicU64::new(1);
 
 type PipelineKey = (&'static str, &'static str, Vec<Specialization>);
 
-/// Pipelines kept at most. Every scene, depth, precision and switch makes its own
-/// specializations, and on a CPU driver each compiled pipeline holds tens of MiB of
-/// machine code: an accuracy grid over thirteen scenes once grew past 24 GiB. The least
-/// recently used go first; the driver's pipeline cache still makes their return cheap.
+/// Pipelines kept at most, the least recently used going first. Every scene, depth,
+/// precision and switch makes its own specializations, and on lavapipe compiled pipelines
+/// are large: an accuracy run over thirteen scenes that kept them all was killed for memory
+/// at 24 GiB; with this bound it stays under 4 GiB.
 const KEPT_PIPELINES: usize = 32;
 
 /// An open device with everything frames reuse.
@@ -324,6 +324,8 @@ pub struct GpuEngine {
     /// Each with the frame count at its last use, for evicting the least recently used.
     pipelines: HashMap<PipelineKey, (Arc<ComputePipeline>, u64)>,
     uses: u64,
+    /// The specialization-constant ids each kernel variant declares.
+    declared: HashMap<(&'static str, &'static str), Vec<u32>>,
     layout: Arc<PipelineLayout>,
     cache: PipelineCache,
     ctx: Context,
@@ -344,6 +346,7 @@ impl GpuEngine {
             frames: Vec::new(),
             pipelines: HashMap::new(),
             uses: 0,
+            declared: HashMap::new(),
             layout,
             cache: PipelineCache::new(&ctx)?,
             ctx,
@@ -368,6 +371,14 @@ impl GpuEngine {
         } else {
             Err(Error::Validation(errors))
         }
+    }
+
+    /// Lets go of every pipeline and frame buffer kept for later frames (they are made
+    /// again when needed): between pieces of work that share none, on a driver whose
+    /// pipelines are large.
+    pub fn release_cached(&mut self) {
+        self.pipelines.clear();
+        self.frames.clear();
     }
 
     /// Uploads `scene` once, for any number of frames computed in `precision`.
@@ -398,19 +409,30 @@ impl GpuEngine {
     ) -> Result<Arc<ComputePipeline>> {
         let key = (compiled.name, compiled.variant, spec.to_vec());
         self.uses += 1;
-        if let Some((p, used)) = self.pipelines.get_mut(&key) {
-            *used = self.uses;
+        if let Some((p, last)) = self.pipelines.get_mut(&key) {
+            *last = self.uses;
             return Ok(p.clone());
         }
         // A frame's switches apply to every kernel; one that does not use a switch (the
         // compiler removed it) is specialized by the others alone.
-        let declared = crate::vk::spirv::reflect(compiled.spirv)
-            .map_err(|e| Error::Gpu(format!("kernel {}: {e}", compiled.name)))?
-            .spec_constants;
+        let declared = match self.declared.get(&(compiled.name, compiled.variant)) {
+            Some(ids) => ids.clone(),
+            None => {
+                let ids: Vec<u32> = crate::vk::spirv::reflect(compiled.spirv)
+                    .map_err(|e| Error::Gpu(format!("kernel {}: {e}", compiled.name)))?
+                    .spec_constants
+                    .iter()
+                    .map(|d| d.id)
+                    .collect();
+                self.declared
+                    .insert((compiled.name, compiled.variant), ids.clone());
+                ids
+            }
+        };
         let used: Vec<Specialization> = spec
             .iter()
             .copied()
-            .filter(|s| declared.iter().any(|d| d.id == s.id))
+            .filter(|s| declared.contains(&s.id))
             .collect();
         let pipeline = ComputePipeline::new(
             &self.ctx,

@@ -79,6 +79,12 @@ impl GpuRenderer {
         &mut self.options
     }
 
+    /// Lets go of the pipelines and frame buffers kept for later frames
+    /// (`GpuEngine::release_cached`).
+    pub fn release_cached(&mut self) {
+        self.engine.release_cached();
+    }
+
     /// Switches to the schedule called `name` (`auto` included) between frames.
     pub fn set_schedule(&mut self, name: &str) -> Result<()> {
         self.schedule = match name {

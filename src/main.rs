@@ -798,11 +798,7 @@ fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
         )
     };
     if args.references_only {
-        let convergence = if args.quick {
-            accuracy::Convergence::QUICK
-        } else {
-            accuracy::Convergence::FULL
-        };
+        let convergence = accuracy::Convergence::of_run(args.quick);
         for (_, stem, scene, width, height) in &jobs {
             let bar = progress_bar(0, "steps", quiet);
             let reference = accuracy::converged_reference(

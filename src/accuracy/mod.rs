@@ -593,11 +593,7 @@ pub fn measure_scene(
     run: &SceneRun,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<report::AccuracyReport> {
-    let convergence = if run.quick {
-        Convergence::QUICK
-    } else {
-        Convergence::FULL
-    };
+    let convergence = Convergence::of_run(run.quick);
     let reference = converged_reference(
         scene,
         run.width,

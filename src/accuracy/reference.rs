@@ -45,6 +45,15 @@ impl Convergence {
         max_samples: 64,
         ..Convergence::FULL
     };
+
+    /// The rule of a full run, or of a `--quick` one.
+    pub fn of_run(quick: bool) -> Convergence {
+        if quick {
+            Convergence::QUICK
+        } else {
+            Convergence::FULL
+        }
+    }
 }
 
 /// One step of the search: the value tried and how much the next step changed the picture
@@ -309,19 +318,15 @@ pub fn converged_reference(
     }
     let rays_per_pixel = rays as f64 / full.pixel_count() as f64;
 
-    // The first depth whose picture is within an 8-bit step of the deepest everywhere.
-    let mut visible_depth = depth;
+    // The first depth whose picture is within an 8-bit step of the deepest everywhere;
+    // past the effective depth every picture is the deepest one.
     let deepest_traced = Features::of(scene, &full, cutoff).effective_depth;
-    for d in 0..deepest_traced {
-        progress(&format!("reference: depth {d} for the visible depth"));
-        if max_change(&render(d, cutoff, 1).0, &image) <= 1.0 / 255.0 {
-            visible_depth = d;
-            break;
-        }
-    }
-    if visible_depth > deepest_traced {
-        visible_depth = deepest_traced;
-    }
+    let visible_depth = (0..deepest_traced)
+        .find(|&d| {
+            progress(&format!("reference: depth {d} for the visible depth"));
+            max_change(&render(d, cutoff, 1).0, &image) <= 1.0 / 255.0
+        })
+        .unwrap_or(deepest_traced);
 
     let mut samples = 1;
     let mut sample_steps = Vec::new();

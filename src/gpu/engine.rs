@@ -585,12 +585,12 @@ impl GpuEngine {
         settings.check()?;
         check_cutoff(options.cutoff)?;
         check_samples(options.samples)?;
-        self.check_precision(options.precision)?;
         if prepared.context_id != self.id {
             return Err(Error::Gpu(
                 "the scene was prepared on another engine; prepare it on this one".into(),
             ));
         }
+        // `prepare` checked that the device computes in the scene's precision.
         if prepared.precision != options.precision {
             return Err(Error::Gpu(format!(
                 "the scene was prepared at {} and the frame asks for {}; prepare it at {}",

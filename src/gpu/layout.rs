@@ -61,10 +61,6 @@ impl Precision {
         }
     }
 
-    pub fn parse(text: &str) -> Option<Precision> {
-        Precision::ALL.into_iter().find(|p| p.name() == text)
-    }
-
     /// The kernel variant compiled for it (`// variant f64: PRECISION_F64`).
     pub fn variant(self) -> &'static str {
         match self {

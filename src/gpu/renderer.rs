@@ -68,11 +68,6 @@ impl GpuRenderer {
         self
     }
 
-    /// The frame options in force.
-    pub fn options(&self) -> &FrameOptions {
-        &self.options
-    }
-
     /// The frame options, to change between frames (a scene must be prepared at the
     /// precision it renders at).
     pub fn options_mut(&mut self) -> &mut FrameOptions {

@@ -8,6 +8,7 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod bvh;
 pub mod compare;
 pub mod error;
 pub mod gpu;

@@ -135,6 +135,8 @@ struct BenchArgs {
     schedule: ScheduleArg,
     #[command(flatten)]
     numerics: NumericsArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
     /// Folder holding the appendix scenes (house0..3, test, time); default: the copies
     /// built into paprsek, so the bench runs from any folder.
     #[arg(long)]
@@ -193,6 +195,8 @@ struct RenderArgs {
     schedule: ScheduleArg,
     #[command(flatten)]
     numerics: NumericsArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
     #[command(flatten)]
     sampling: SamplingArgs,
     #[command(flatten)]
@@ -259,6 +263,31 @@ impl SamplingArgs {
         match self.precision {
             Some(PrecisionArg::F64) => paprsek::gpu::Precision::F64,
             _ => paprsek::gpu::Precision::F32,
+        }
+    }
+}
+
+/// How rays find what they meet, in every renderer (docs/bvh.md).
+#[derive(Args)]
+struct AccelArgs {
+    /// bvh: the bounding volume hierarchy, built on the host and shared by the CPU
+    /// reference and every GPU schedule; none: every object for every ray, as the thesis
+    /// does (kept for comparison).
+    #[arg(long, value_enum, default_value_t = AccelArg::Bvh)]
+    accel: AccelArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AccelArg {
+    Bvh,
+    None,
+}
+
+impl AccelArgs {
+    fn get(&self) -> paprsek::bvh::Accel {
+        match self.accel {
+            AccelArg::Bvh => paprsek::bvh::Accel::Bvh,
+            AccelArg::None => paprsek::bvh::Accel::None,
         }
     }
 }
@@ -354,6 +383,8 @@ struct ProfileArgs {
     schedule: ScheduleArg,
     #[command(flatten)]
     numerics: NumericsArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
     #[command(flatten)]
     sampling: SamplingArgs,
     /// Run the kernels specialized without the ray counters (pure timing).
@@ -569,6 +600,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 numerics,
                 cutoff,
                 samples: args.sampling.spp,
+                accel: args.accel.get(),
             };
             let (image, rays) =
                 paprsek::trace::render_with(&scene, &settings, reference, &|| bar.inc(1));

@@ -511,6 +511,7 @@ fn prepare_setting(
             numerics: knobs.numerics,
             cutoff: knobs.cutoff,
             samples: knobs.samples,
+            ..Default::default()
         };
         let (same, _) = crate::trace::render_with(scene, &settings, cpu, &|| {});
         SameSettings {

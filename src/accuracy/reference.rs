@@ -258,6 +258,7 @@ pub fn converged_reference(
         numerics: Numerics::default(),
         cutoff: 0.0,
         samples: 1,
+        accel: crate::bvh::Accel::Bvh,
     };
     let render = |depth: u32, cutoff: f32, samples: u32| -> (Image, u64) {
         let settings = RenderSettings {

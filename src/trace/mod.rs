@@ -9,6 +9,7 @@ pub mod optics;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::bvh::{Accel, BoxRay, Bvh};
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
 use crate::scene::{check_cutoff, check_samples, pixel_sample, traced_weight, DEFAULT_CUTOFF};
@@ -120,6 +121,8 @@ pub struct CpuReference {
     pub cutoff: f32,
     /// Samples per pixel (`scene::pixel_sample`): 1 traces each pixel's centre.
     pub samples: u32,
+    /// The bounding volume hierarchy (the default), or brute force.
+    pub accel: Accel,
 }
 
 impl Default for CpuReference {
@@ -128,6 +131,7 @@ impl Default for CpuReference {
             numerics: Numerics::default(),
             cutoff: DEFAULT_CUTOFF,
             samples: 1,
+            accel: Accel::Bvh,
         }
     }
 }
@@ -215,8 +219,9 @@ pub fn render_with(
     row_done: &(dyn Fn() + Sync),
 ) -> (Image, RayStats) {
     let rebased = scene.camera_relative();
-    let tracer =
-        Tracer::new(&rebased, settings.depth, reference.numerics).with_cutoff(reference.cutoff);
+    let tracer = Tracer::new(&rebased, settings.depth, reference.numerics)
+        .with_cutoff(reference.cutoff)
+        .with_accel(reference.accel);
     let view = rebased.view(settings);
     let mut image = Image::new(settings.width, settings.height);
     let counts = image
@@ -263,13 +268,15 @@ struct Hit {
     material: Material,
 }
 
-/// The scene prepared for tracing: triangle planes computed once, degenerate ones dropped.
+/// The scene prepared for tracing: triangle planes computed once, degenerate ones dropped,
+/// and the bounding volume hierarchy over the objects when one is asked for.
 pub struct Tracer<'a> {
     scene: &'a Scene,
     triangles: Vec<(PlaneTriangle, usize)>,
     depth: u32,
     numerics: Numerics,
     cutoff: f32,
+    bvh: Option<Bvh>,
 }
 
 impl<'a> Tracer<'a> {
@@ -286,7 +293,38 @@ impl<'a> Tracer<'a> {
             depth,
             numerics,
             cutoff: 0.0,
+            bvh: None,
         }
+    }
+
+    /// Finds hits with `accel`: the tree is built here, over the scene the tracer traces
+    /// (default: brute force, every object for every ray).
+    pub fn with_accel(mut self, accel: Accel) -> Self {
+        self.bvh = match accel {
+            Accel::Bvh => Some(Bvh::of_scene(self.scene)),
+            Accel::None => None,
+        };
+        self
+    }
+
+    /// The tracer's tree, when it has one.
+    pub fn bvh(&self) -> Option<&Bvh> {
+        self.bvh.as_ref()
+    }
+
+    /// The object numbered `o` (spheres, then the triangles that can be hit).
+    fn object(&self, o: u32) -> Object {
+        let spheres = self.scene.spheres.len();
+        let o = o as usize;
+        if o < spheres {
+            Object::Sphere(o)
+        } else {
+            Object::Triangle(o - spheres)
+        }
+    }
+
+    fn object_count(&self) -> u32 {
+        (self.scene.spheres.len() + self.triangles.len()) as u32
     }
 
     /// Traces no ray whose float32 path weight is below `cutoff` (default 0: every ray).
@@ -431,47 +469,101 @@ impl<'a> Tracer<'a> {
     }
 
     /// Share of light that travels along `ray` for `reach` units: each surface crossed
-    /// keeps the refracted weight of its material, so opaque surfaces stop it.
+    /// keeps the refracted weight of its material, so opaque surfaces stop it. The
+    /// crossings are multiplied in object order whatever order the tree finds them in, so
+    /// the product is the same bits as brute force's; an opaque crossing ends the query.
     fn transmission(&self, ray: &Ray, reach: f64, leaving: Option<Object>) -> f64 {
-        let materials = &self.scene.materials;
-        let mut kept = 1.0;
-        let robust = self.numerics.intersect == IntersectMethod::Robust;
-        for (i, s) in self.scene.spheres.iter().enumerate() {
-            let crossings = if robust && leaving == Some(Object::Sphere(i)) {
-                // Leaving a sphere outwards crosses it no more; inwards, once, at the far
-                // side (convexity, not arithmetic, decides).
-                match sphere_roots(ray, s.center, s.radius) {
-                    Some((_, far)) if !leaves_outward(ray, s.center) => {
-                        u32::from(far > 0.0 && far < reach)
+        let shear = RayShear::new(ray);
+        let Some(bvh) = &self.bvh else {
+            let mut kept = 1.0;
+            for o in 0..self.object_count() {
+                let factor = self.crossing_factor(ray, &shear, o, reach, leaving);
+                if factor != 1.0 {
+                    kept *= factor;
+                    if kept == 0.0 {
+                        return 0.0;
                     }
-                    _ => 0,
-                }
-            } else if robust {
-                sphere_crossings_robust(ray, s.center, s.radius, reach)
-            } else {
-                sphere_crossings(ray, s.center, s.radius, reach)
-            };
-            if crossings > 0 {
-                kept *= materials[s.material]
-                    .refracted_weight()
-                    .powi(crossings as i32);
-                if kept == 0.0 {
-                    return 0.0;
                 }
             }
-        }
-        let shear = RayShear::new(ray);
-        for (slot, (plane, index)) in self.triangles.iter().enumerate() {
-            let t = self.triangle_t(ray, &shear, slot, plane, leaving);
-            if t.is_some_and(|t| t < reach) {
-                let material = self.scene.triangles[*index].material;
-                kept *= materials[material].refracted_weight();
-                if kept == 0.0 {
-                    return 0.0;
+            return kept;
+        };
+        let mut crossed: Vec<(u32, f64)> = Vec::new();
+        let mut opaque = false;
+        bvh.traverse(
+            &BoxRay::new(ray.origin, ray.direction),
+            reach,
+            |o, limit| {
+                let factor = self.crossing_factor(ray, &shear, o, reach, leaving);
+                if factor == 0.0 {
+                    opaque = true;
+                    // Nothing more can change the answer: end the traversal.
+                    *limit = -1.0;
+                } else if factor != 1.0 {
+                    crossed.push((o, factor));
                 }
+            },
+        );
+        if opaque {
+            return 0.0;
+        }
+        crossed.sort_unstable_by_key(|&(o, _)| o);
+        let mut kept = 1.0;
+        for (_, factor) in crossed {
+            kept *= factor;
+            if kept == 0.0 {
+                return 0.0;
             }
         }
         kept
+    }
+
+    /// What crossing object `o` leaves of a shadow ray's light within `reach`: its
+    /// material's refracted weight once per crossing (1 when it is not crossed).
+    fn crossing_factor(
+        &self,
+        ray: &Ray,
+        shear: &RayShear,
+        o: u32,
+        reach: f64,
+        leaving: Option<Object>,
+    ) -> f64 {
+        let materials = &self.scene.materials;
+        let robust = self.numerics.intersect == IntersectMethod::Robust;
+        match self.object(o) {
+            Object::Sphere(i) => {
+                let s = &self.scene.spheres[i];
+                let crossings = if robust && leaving == Some(Object::Sphere(i)) {
+                    // Leaving a sphere outwards crosses it no more; inwards, once, at the
+                    // far side (convexity, not arithmetic, decides).
+                    match sphere_roots(ray, s.center, s.radius) {
+                        Some((_, far)) if !leaves_outward(ray, s.center) => {
+                            u32::from(far > 0.0 && far < reach)
+                        }
+                        _ => 0,
+                    }
+                } else if robust {
+                    sphere_crossings_robust(ray, s.center, s.radius, reach)
+                } else {
+                    sphere_crossings(ray, s.center, s.radius, reach)
+                };
+                if crossings == 0 {
+                    1.0
+                } else {
+                    materials[s.material]
+                        .refracted_weight()
+                        .powi(crossings as i32)
+                }
+            }
+            Object::Triangle(slot) => {
+                let (plane, index) = &self.triangles[slot];
+                let t = self.triangle_t(ray, shear, slot, plane, leaving);
+                if t.is_some_and(|t| t < reach) {
+                    materials[self.scene.triangles[*index].material].refracted_weight()
+                } else {
+                    1.0
+                }
+            }
+        }
     }
 
     /// Where `ray` meets the triangle in `slot`, by the render's method: with the robust
@@ -497,6 +589,33 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// Where `ray` first meets object `o` at t > 0, by the render's method (see
+    /// [`Tracer::nearest`] for what the robust methods do with the object left).
+    fn object_t(&self, ray: &Ray, shear: &RayShear, o: u32, leaving: Option<Object>) -> Option<f64> {
+        let robust = self.numerics.intersect == IntersectMethod::Robust;
+        match self.object(o) {
+            Object::Sphere(i) => {
+                let s = &self.scene.spheres[i];
+                if robust && leaving == Some(Object::Sphere(i)) {
+                    match sphere_roots(ray, s.center, s.radius) {
+                        Some((_, far)) if !leaves_outward(ray, s.center) && far > 0.0 => {
+                            Some(far)
+                        }
+                        _ => None,
+                    }
+                } else if robust {
+                    sphere_nearest_robust(ray, s.center, s.radius)
+                } else {
+                    sphere_nearest(ray, s.center, s.radius)
+                }
+            }
+            Object::Triangle(slot) => {
+                let (plane, _) = &self.triangles[slot];
+                self.triangle_t(ray, shear, slot, plane, leaving)
+            }
+        }
+    }
+
     /// The nearest hit along `ray` at t > 0; on equal t the object listed first wins
     /// (spheres before triangles, each in file order).
     ///
@@ -507,33 +626,36 @@ impl<'a> Tracer<'a> {
     fn nearest(&self, ray: &Ray, leaving: Option<Object>) -> Option<Hit> {
         let scene = self.scene;
         let robust = self.numerics.intersect == IntersectMethod::Robust;
-        let mut best: Option<(f64, usize, bool)> = None;
-        for (i, s) in scene.spheres.iter().enumerate() {
-            let t = if robust && leaving == Some(Object::Sphere(i)) {
-                match sphere_roots(ray, s.center, s.radius) {
-                    Some((_, far)) if !leaves_outward(ray, s.center) && far > 0.0 => Some(far),
-                    _ => None,
-                }
-            } else if robust {
-                sphere_nearest_robust(ray, s.center, s.radius)
-            } else {
-                sphere_nearest(ray, s.center, s.radius)
-            };
-            if let Some(t) = t {
-                if best.is_none_or(|(bt, _, _)| t < bt) {
-                    best = Some((t, i, true));
-                }
-            }
-        }
         let shear = RayShear::new(ray);
-        for (slot, (plane, _)) in self.triangles.iter().enumerate() {
-            if let Some(t) = self.triangle_t(ray, &shear, slot, plane, leaving) {
-                if best.is_none_or(|(bt, _, _)| t < bt) {
-                    best = Some((t, slot, false));
+        // (t, object number): the lower number wins at equal t, whatever order the tree
+        // visits objects in.
+        let mut best: Option<(f64, u32)> = None;
+        let mut consider = |o: u32, limit: &mut f64| {
+            if let Some(t) = self.object_t(ray, &shear, o, leaving) {
+                if best.is_none_or(|(bt, bo)| t < bt || (t == bt && o < bo)) {
+                    best = Some((t, o));
+                    *limit = t;
+                }
+            }
+        };
+        match &self.bvh {
+            Some(bvh) => bvh.traverse(
+                &BoxRay::new(ray.origin, ray.direction),
+                f64::INFINITY,
+                consider,
+            ),
+            None => {
+                let mut limit = f64::INFINITY;
+                for o in 0..self.object_count() {
+                    consider(o, &mut limit);
                 }
             }
         }
-        let (t, index, is_sphere) = best?;
+        let (t, o) = best?;
+        let (index, is_sphere) = match self.object(o) {
+            Object::Sphere(i) => (i, true),
+            Object::Triangle(slot) => (slot, false),
+        };
         Some(if is_sphere {
             let s = &scene.spheres[index];
             // The robust point lies on the sphere; the thesis's is where the ray says.

@@ -519,7 +519,10 @@ fn load(path: &Path) -> Result<paprsek::Scene> {
                 source,
             }
         })?;
-        scene::parse_str(&text, "<stdin>")?
+        // A mesh's OBJ is then found relative to the current folder.
+        let mut parsed = scene::parse_str(&text, "<stdin>")?;
+        scene::resolve_meshes(&mut parsed, Path::new(""))?;
+        parsed
     } else {
         scene::parse_file(path)?
     };
@@ -1198,6 +1201,7 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
             objects: scene.object_count() as u32,
             precision: paprsek::gpu::Precision::F32,
             samples: 1,
+            accel: paprsek::bvh::Accel::Bvh,
         };
         println!(
             "schedule: auto picks the {} on {} (docs/gpu.md gives the rule)",

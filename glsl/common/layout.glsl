@@ -120,6 +120,24 @@ layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE
 // fraction bits), then 2 unused words. Integer sums do not depend on the order of adding.
 layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
 
+// The flattened BVH (src/bvh/mod.rs, docs/bvh.md): each node holds both children's boxes
+// (float32 in both precisions, rounded outward on the host). A child with count > 0 is a
+// leaf of `count` entries of bvh_objects from `child`; with count 0 it is node `child`, or
+// no child at all when `child` is 0 (the root is nobody's child).
+struct BvhNode {
+    vec3 lo_a;
+    uint child_a;
+    vec3 hi_a;
+    uint count_a;
+    vec3 lo_b;
+    uint child_b;
+    vec3 hi_b;
+    uint count_b;
+};
+layout(std430, set = 0, binding = 13) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
+// Object numbers (spheres, then triangles) in leaf order.
+layout(std430, set = 0, binding = 14) readonly buffer BvhObjects { uint bvh_objects[]; };
+
 const uint RAY_PRIMARY = 0u;
 const uint RAY_SHADOW = 1u;
 const uint RAY_REFLECTED = 2u;
@@ -138,6 +156,9 @@ layout(constant_id = 3) const bool REFLECTION = true;
 layout(constant_id = 4) const bool REFRACTION = true;
 layout(constant_id = 5) const bool SHADOWS = true;
 layout(constant_id = 6) const bool SPECULAR = true;
+// SPEC_ACCEL_BVH: rays traverse the BVH; false tests every object (the thesis's brute
+// force).
+layout(constant_id = 8) const bool ACCEL_BVH = true;
 
 // Adds n rays of a kind at a tree level, carrying into the high word when the low one
 // wraps.

@@ -5,6 +5,7 @@
 #define PAPRSEK_SHADING_GLSL
 
 #include "intersect.glsl"
+#include "bvh.glsl"
 
 // The thesis's offset: distance a ray starts off the surface at p, 1e-4 max(1, |p|_inf).
 real ray_offset(real3 p) {
@@ -70,37 +71,6 @@ Surface surface_of(int object) {
     }
     Triangle tri = triangles[uint(object) - sphere_count];
     return Surface(tri.color, tri.material);
-}
-
-// Share of light that travels `reach` along the ray: every surface crossed keeps its
-// material's refracted weight.
-// `leaving`: the object the shadow ray starts on; with the robust methods it is crossed
-// only where geometry allows (once, for a ray leaving a sphere inwards).
-real transmission(real3 origin, real3 direction, real reach, int leaving) {
-    real kept = 1.0;
-    for (uint s = 0u; s < frame.size.z; ++s) {
-        int crossings;
-        if (INTERSECT_ROBUST && int(s) == leaving) {
-            real t = sphere_left_again(origin, direction, spheres[s].center_radius);
-            crossings = int(t > 0.0 && t < reach);
-        } else {
-            crossings = sphere_crossings_any(origin, direction, spheres[s].center_radius, reach);
-        }
-        if (crossings > 0) {
-            real wt = materials[spheres[s].material].weights.z;
-            kept *= crossings == 2 ? wt * wt : wt;
-            if (kept == 0.0) return 0.0;
-        }
-    }
-    for (uint k = 0u; k < frame.size.w; ++k) {
-        if (INTERSECT_ROBUST && int(frame.size.z + k) == leaving) continue;
-        real t = triangle_any(origin, direction, triangles[k]);
-        if (t > 0.0 && t < reach) {
-            kept *= materials[triangles[k].material].weights.z;
-            if (kept == 0.0) return 0.0;
-        }
-    }
-    return kept;
 }
 
 // x^n for the highlight, n the shininess (0 or more). GLSL has no float64 pow: the f64

@@ -17,28 +17,12 @@ struct Hit {
 };
 
 // The nearest hit along the ray at t > 0; on equal t the first object wins (spheres, then
-// triangles, in file order). `leaving`: the object the ray starts on, which the robust
-// methods never find again where geometry says it cannot be.
+// triangles, in file order), through the BVH or by brute force (bvh.glsl). `leaving`: the
+// object the ray starts on, which the robust methods never find again where geometry says
+// it cannot be.
 Hit nearest_hit(real3 origin, real3 direction, int leaving) {
     Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
-    for (uint s = 0u; s < frame.size.z; ++s) {
-        real t = INTERSECT_ROBUST && int(s) == leaving
-            ? sphere_left_again(origin, direction, spheres[s].center_radius)
-            : sphere_nearest_any(origin, direction, spheres[s].center_radius);
-        if (t > 0.0 && t < hit.t) {
-            hit.t = t;
-            hit.object = int(s);
-        }
-    }
-    for (uint j = 0u; j < frame.size.w; ++j) {
-        // A ray never meets the plane it leaves again.
-        if (INTERSECT_ROBUST && int(frame.size.z + j) == leaving) continue;
-        real t = triangle_any(origin, direction, triangles[j]);
-        if (t > 0.0 && t < hit.t) {
-            hit.t = t;
-            hit.object = int(frame.size.z + j);
-        }
-    }
+    hit.object = nearest_object(origin, direction, leaving, hit.t);
     if (hit.object < 0) return hit;
     real3 p = origin + hit.t * direction;
     if (uint(hit.object) < frame.size.z) {

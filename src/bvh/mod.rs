@@ -19,9 +19,8 @@ use crate::scene::Scene;
 
 pub use build::{MAX_LEAF, MEDIAN_FROM_DEPTH};
 
-/// Entries of the traversal stack, on the CPU and in the kernels (`BVH_STACK_SIZE`): one
-/// per level below the root is enough, and the builder keeps every path shorter.
-pub const STACK_SIZE: usize = 64;
+/// Entries of the traversal stack, on the CPU and in the kernels.
+pub const STACK_SIZE: usize = crate::gpu::constants::BVH_STACK_SIZE as usize;
 
 /// How a renderer finds what a ray meets.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]

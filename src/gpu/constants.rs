@@ -26,8 +26,18 @@ pub const MAX_STREAM_DEPTH: u32 = RAY_LEVELS - 1;
 /// (glsl/wavefront/wavefront.glsl).
 pub const QUEUE_STATE_WORDS: u32 = 8 * RAY_LEVELS;
 
+/// Entries of the BVH traversal stack, in the kernels and on the CPU (`bvh::STACK_SIZE`):
+/// one per level below the root is enough, and the builder keeps every path shorter.
+pub const BVH_STACK_SIZE: u32 = 64;
+/// Transparent crossings a shadow ray keeps in object order before it multiplies them
+/// (glsl/common/shading.glsl): up to this many, its product is the same bits as brute
+/// force's; past it, later crossings are multiplied in the order the tree finds them.
+pub const MAX_SORTED_CROSSINGS: u32 = 8;
+
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 7] = [
+pub const GLSL_DEFINES: [(&str, u32); 9] = [
+    ("BVH_STACK_SIZE", BVH_STACK_SIZE),
+    ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),
     ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),
     ("RAY_LEVELS", RAY_LEVELS),
     ("RAY_KINDS", RAY_KINDS),

@@ -21,10 +21,11 @@ use super::kernels::{kernel, Kernel};
 use super::layout::{
     Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS,
     SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
-    SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_SPECULAR, SPEC_STACK_SIZE, SPEC_ACCEL_BVH,
 };
 use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, FrameSpec, Schedule};
+use crate::bvh::Accel;
 use crate::image::Image;
 use crate::scene::{
     check_cutoff, check_samples, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings,
@@ -84,6 +85,9 @@ pub struct FrameProfile {
     /// The kernels' arithmetic and the samples per pixel.
     pub precision: Precision,
     pub samples: u32,
+    /// How rays found what they met, and what the scene's tree is (built at prepare).
+    pub accel: Accel,
+    pub bvh: Option<crate::bvh::BvhStats>,
     /// The effects the frame ran with, its effective depth and cutoff.
     pub features: Features,
     /// Lights of the scene (for the full tree's shadow rays).
@@ -128,6 +132,8 @@ pub struct FrameOptions {
     pub precision: Precision,
     /// Samples per pixel (`scene::pixel_sample`).
     pub samples: u32,
+    /// How rays find what they meet; scenes are prepared with it.
+    pub accel: Accel,
 }
 
 impl Default for FrameOptions {
@@ -139,6 +145,7 @@ impl Default for FrameOptions {
             cutoff: DEFAULT_CUTOFF,
             precision: Precision::F32,
             samples: 1,
+            accel: Accel::Bvh,
         }
     }
 }
@@ -381,11 +388,23 @@ impl GpuEngine {
         self.frames.clear();
     }
 
-    /// Uploads `scene` once, for any number of frames computed in `precision`.
-    pub fn prepare(&mut self, scene: &Scene, precision: Precision) -> Result<PreparedScene> {
+    /// Uploads `scene` once, for any number of frames computed in `precision`, with its
+    /// BVH built and uploaded when `accel` asks for one.
+    pub fn prepare(
+        &mut self,
+        scene: &Scene,
+        precision: Precision,
+        accel: Accel,
+    ) -> Result<PreparedScene> {
         self.check_precision(precision)?;
-        let prepared =
-            PreparedScene::upload(&self.ctx, self.id, &mut self.recorder, scene, precision)?;
+        let prepared = PreparedScene::upload(
+            &self.ctx,
+            self.id,
+            &mut self.recorder,
+            scene,
+            precision,
+            accel,
+        )?;
         self.check_validation()?;
         Ok(prepared)
     }
@@ -634,7 +653,7 @@ impl GpuEngine {
     }
 
     /// The specialization of every kernel for `frame` and `options`.
-    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 8] {
+    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 9] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -658,6 +677,7 @@ impl GpuEngine {
                 id: SPEC_STACK_SIZE,
                 value: frame.traced_depth() + 1,
             },
+            flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
         ]
     }
 
@@ -706,6 +726,8 @@ impl GpuEngine {
                     (Binding::Triangles, &prepared.triangles),
                     (Binding::Materials, &prepared.materials),
                     (Binding::Lights, &prepared.lights),
+                    (Binding::BvhNodes, &prepared.bvh_nodes),
+                    (Binding::BvhObjects, &prepared.bvh_objects),
                 ];
                 let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers
                     .iter()
@@ -814,6 +836,8 @@ impl GpuEngine {
                 ray_counting: options.count_rays,
                 numerics: options.numerics,
                 precision: frame_spec.precision,
+                accel: frame_spec.accel,
+                bvh: prepared.bvh,
                 samples: frame_spec.samples,
                 features: frame_spec.features,
                 lights: frame_spec.lights,
@@ -837,7 +861,12 @@ struct Attempt<'a> {
 fn is_scene_binding(b: Binding) -> bool {
     matches!(
         b,
-        Binding::Spheres | Binding::Triangles | Binding::Materials | Binding::Lights
+        Binding::Spheres
+            | Binding::Triangles
+            | Binding::Materials
+            | Binding::Lights
+            | Binding::BvhNodes
+            | Binding::BvhObjects
     )
 }
 

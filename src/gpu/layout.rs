@@ -39,6 +39,36 @@ macro_rules! shader_struct {
     };
 }
 
+/// The member table of a `#[repr(C)]` struct declared elsewhere (its fields' types are
+/// given again here, and the sizes checked against them by the compiler's offsets).
+macro_rules! shader_layout {
+    ($ty:ty as $glsl:literal { $($field:ident : $fty:ty,)* }) => {
+        impl ShaderStruct for $ty {
+            const LAYOUT: HostStruct = HostStruct {
+                glsl_name: $glsl,
+                members: &[$(HostMember {
+                    name: stringify!($field),
+                    offset: std::mem::offset_of!($ty, $field) as u32,
+                    size: std::mem::size_of::<$fty>() as u32,
+                },)*],
+                size: std::mem::size_of::<$ty>() as u32,
+            };
+        }
+    };
+}
+
+// The flattened BVH's node (`BvhNode`): float32 bounds in both precisions.
+shader_layout!(crate::bvh::Node as "BvhNode" {
+    lo_a: [f32; 3],
+    child_a: u32,
+    hi_a: [f32; 3],
+    count_a: u32,
+    lo_b: [f32; 3],
+    child_b: u32,
+    hi_b: [f32; 3],
+    count_b: u32,
+});
+
 /// The arithmetic precision of the kernels: GLSL's `real` (glsl/common/layout.glsl) is
 /// `float`, or `double` in every kernel's `f64` variant, and the host's buffers follow.
 /// Path weights and the frame buffer are float32 in both.
@@ -324,9 +354,13 @@ pub const SPEC_SPECULAR: u32 = 6;
 /// Specialization constant `STACK_SIZE` (uint): entries of the megakernel's per-invocation
 /// ray stack, the effective depth + 1.
 pub const SPEC_STACK_SIZE: u32 = 7;
+/// Specialization constant `ACCEL_BVH` (bool): rays traverse the BVH, or test every
+/// object when false (`bvh::Accel`).
+pub const SPEC_ACCEL_BVH: u32 = 8;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 8] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 9] = [
+    ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
@@ -374,11 +408,13 @@ pub enum Binding {
     ShadowQueue = 10,
     QueueState = 11,
     Accumulator = 12,
+    BvhNodes = 13,
+    BvhObjects = 14,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 13] = [
+    pub const ALL: [Binding; 15] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -392,6 +428,8 @@ impl Binding {
         Binding::ShadowQueue,
         Binding::QueueState,
         Binding::Accumulator,
+        Binding::BvhNodes,
+        Binding::BvhObjects,
     ];
 
     pub fn number(self) -> u32 {
@@ -421,6 +459,8 @@ impl Binding {
             Binding::ShadowQueue => "ShadowQueue",
             Binding::QueueState => "QueueState",
             Binding::Accumulator => "Accumulator",
+            Binding::BvhNodes => "BvhNodes",
+            Binding::BvhObjects => "BvhObjects",
         }
     }
 
@@ -459,6 +499,11 @@ impl Binding {
                 length: Some(QUEUE_STATE_WORDS),
             },
             Binding::Accumulator => array("sums", Element::Plain { bytes: 4 }),
+            Binding::BvhNodes => array(
+                "bvh_nodes",
+                Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT),
+            ),
+            Binding::BvhObjects => array("bvh_objects", Element::Plain { bytes: 4 }),
         }
     }
 

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::Precision;
+use crate::bvh::{Accel, Bvh, BvhStats};
 use super::schedule::FrameSpec;
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
@@ -29,7 +30,15 @@ pub struct PreparedScene {
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
     pub(super) lights: Arc<Buffer>,
-    /// Host wall time of the upload, staging included.
+    /// The flattened BVH (`bvh::Node`s and object numbers); minimal buffers that no kernel
+    /// reads when the scene is prepared for brute force.
+    pub(super) bvh_nodes: Arc<Buffer>,
+    pub(super) bvh_objects: Arc<Buffer>,
+    /// How frames of this scene find hits.
+    pub accel: Accel,
+    /// The tree's size and build time, when it has one.
+    pub bvh: Option<BvhStats>,
+    /// Host wall time of the upload, staging included (the BVH's build is not).
     pub upload_ms: f64,
 }
 
@@ -186,14 +195,40 @@ impl PreparedScene {
         recorder: &mut Recorder,
         scene: &Scene,
         precision: Precision,
+        accel: Accel,
     ) -> Result<PreparedScene> {
-        let start = Instant::now();
         let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
+        // Over the rebased scene, as the CPU reference builds it: the same tree.
+        let bvh = (accel == Accel::Bvh).then(|| Bvh::of_scene(scene));
+        let start = Instant::now();
         let gpu = match precision {
             Precision::F32 => single::scene(scene),
             Precision::F64 => double::scene(scene),
         };
+        let (bvh_nodes, bvh_objects): (&[u8], &[u8]) = match &bvh {
+            Some(b) => (
+                bytemuck::cast_slice(&b.nodes),
+                bytemuck::cast_slice(&b.objects),
+            ),
+            None => (&[], &[]),
+        };
+        let range = u64::from(ctx.info.max_storage_buffer_range);
+        for (what, bytes) in [
+            ("spheres", gpu.spheres.len()),
+            ("triangles", gpu.triangles.len()),
+            ("BVH nodes", bvh_nodes.len()),
+        ] {
+            if bytes as u64 > range {
+                return Err(crate::Error::Invalid(format!(
+                    "the scene's {what} take {bytes} bytes at {precision}, more than one \
+                     storage buffer holds on {} (maxStorageBufferRange {range} bytes); \
+                     use fewer objects{}",
+                    ctx.info.name,
+                    if precision == Precision::F64 { " or --precision f32" } else { "" }
+                )));
+            }
+        }
         let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
             let size = data.len() as u64;
             let mut staging = Buffer::new(
@@ -223,6 +258,8 @@ impl PreparedScene {
             upload("triangles", &gpu.triangles)?,
             upload("materials", &gpu.materials)?,
             upload("lights", &gpu.lights)?,
+            upload("BVH nodes", bvh_nodes)?,
+            upload("BVH objects", bvh_objects)?,
         ];
         recorder.begin()?;
         for (staging, device) in &uploads {
@@ -231,7 +268,8 @@ impl PreparedScene {
             recorder.copy(staging, 0, device, 0, size)?;
         }
         recorder.submit_and_wait()?;
-        let [spheres, triangles, materials, lights] = uploads.map(|(_, device)| device);
+        let [spheres, triangles, materials, lights, bvh_nodes, bvh_objects] =
+            uploads.map(|(_, device)| device);
         Ok(PreparedScene {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             context_id,
@@ -244,6 +282,10 @@ impl PreparedScene {
             triangles,
             materials,
             lights,
+            bvh_nodes,
+            bvh_objects,
+            accel,
+            bvh: bvh.map(|b| b.stats),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
         })
     }
@@ -264,6 +306,7 @@ impl PreparedScene {
             objects: self.counts.spheres + self.counts.triangles,
             precision: self.precision,
             samples,
+            accel: self.accel,
         }
     }
 

@@ -62,6 +62,12 @@ impl GpuRenderer {
         self
     }
 
+    /// Finds hits with `accel` (default the BVH); scenes are prepared with it.
+    pub fn with_accel(mut self, accel: crate::bvh::Accel) -> Self {
+        self.options.accel = accel;
+        self
+    }
+
     /// Traces `samples` per pixel (default 1, the pixel's centre; `scene::pixel_sample`).
     pub fn with_samples(mut self, samples: u32) -> Self {
         self.options.samples = samples;
@@ -126,7 +132,8 @@ impl GpuRenderer {
     /// Uploads `scene` to the device once, at the renderer's precision, for any number of
     /// frames.
     pub fn prepare(&mut self, scene: &Scene) -> Result<PreparedScene> {
-        self.engine.prepare(scene, self.options.precision)
+        self.engine
+            .prepare(scene, self.options.precision, self.options.accel)
     }
 
     /// One frame of a prepared scene.

@@ -36,6 +36,8 @@ pub struct FrameSpec {
     /// Samples per pixel: every schedule records each tile's work once per sample, and
     /// the pixel's writer adds the sample in (`store_sample` in camera.glsl).
     pub samples: u32,
+    /// How rays find what they meet: the scene was prepared with it.
+    pub accel: crate::bvh::Accel,
 }
 
 impl FrameSpec {
@@ -227,6 +229,7 @@ mod tests {
             },
             lights: 1,
             objects,
+            accel: crate::bvh::Accel::Bvh,
             precision: Precision::F32,
             samples: 1,
         }

@@ -86,6 +86,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
         spheres: Vec::new(),
         triangles: Vec::new(),
         materials: palette(),
+        meshes: Vec::new(),
     };
 
     // The floor takes one sphere or two triangles of the object budget, when it allows.

@@ -4,6 +4,7 @@
 pub mod builtin;
 mod error;
 mod features;
+mod mesh;
 pub mod generate;
 mod model;
 mod numerics;
@@ -17,6 +18,7 @@ pub use error::{Diagnostic, SceneError};
 pub use features::{
     check_cutoff, thesis_stack_bytes, traced_weight, Features, SceneEffects, DEFAULT_CUTOFF,
 };
+pub use mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{parse_file, parse_str, Parsed};

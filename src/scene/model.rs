@@ -16,6 +16,9 @@ pub struct Scene {
     pub triangles: Vec<Triangle>,
     /// Numbered from 1 in the file; stored from 0 here.
     pub materials: Vec<Material>,
+    /// The `<Mesh>` items (our extension): their triangles are in `triangles`, after the
+    /// file's own, once their OBJ files are read (`scene::resolve_meshes`).
+    pub meshes: Vec<super::mesh::Mesh>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,9 +136,15 @@ impl Scene {
         self.screen.unwrap_or(Screen::DEFAULT)
     }
 
-    /// Spheres plus triangles: what the header's "Number of objects" counts.
+    /// Spheres plus triangles, the meshes' included: what the tracers see.
     pub fn object_count(&self) -> usize {
         self.spheres.len() + self.triangles.len()
+    }
+
+    /// Spheres plus the file's own triangles: what the header's "Number of objects"
+    /// counts (a mesh's triangles come from its OBJ file).
+    pub fn file_object_count(&self) -> usize {
+        self.spheres.len() + self.file_triangles().len()
     }
 
     /// The settings the file itself asks for.

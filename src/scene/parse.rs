@@ -8,6 +8,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::error::{Diagnostic, SceneError};
+use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
 use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 use crate::{Error, Result};
@@ -24,6 +25,8 @@ pub const CAMERA_COSINE_TOLERANCE: f64 = 1e-3;
 pub struct Parsed {
     pub scene: Scene,
     pub warnings: Vec<Diagnostic>,
+    /// Where each of the scene's meshes stands in the file, for messages about its OBJ.
+    pub mesh_sites: Vec<MeshSite>,
 }
 
 /// Reads and parses a scene file; the file name in diagnostics is `path` as given.
@@ -47,10 +50,14 @@ pub fn parse_file(path: &Path) -> Result<Parsed> {
             hint: String::new(),
         }))
     })?;
-    Ok(parse_str(&text, &label)?)
+    let mut parsed = parse_str(&text, &label)?;
+    let folder = path.parent().unwrap_or(Path::new(""));
+    resolve_meshes(&mut parsed, folder)?;
+    Ok(parsed)
 }
 
-/// Parses scene text; `file` names it in diagnostics.
+/// Parses scene text; `file` names it in diagnostics. The meshes' OBJ files are not read
+/// (their `triangles` are 0): [`resolve_meshes`] does that, as [`parse_file`] does.
 pub fn parse_str(text: &str, file: &str) -> Result<Parsed, SceneError> {
     Parser::new(text, file).parse()
 }
@@ -107,10 +114,15 @@ enum BlockKind {
     Material,
     Screen,
     Camera,
+    Mesh,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum ValueKind {
+    /// The rest of the line, e.g. a file name.
+    Text,
+    /// `name; r, g, b; material`
+    Group,
     /// `x, y, z`
     Vector,
     /// `x, y, z; x, y, z; x, y, z`
@@ -121,13 +133,14 @@ enum ValueKind {
     Integer,
 }
 
-const ALL_BLOCKS: [BlockKind; 6] = [
+const ALL_BLOCKS: [BlockKind; 7] = [
     BlockKind::Light,
     BlockKind::Sphere,
     BlockKind::Triangle,
     BlockKind::Material,
     BlockKind::Screen,
     BlockKind::Camera,
+    BlockKind::Mesh,
 ];
 
 impl BlockKind {
@@ -139,6 +152,7 @@ impl BlockKind {
             BlockKind::Material => "Material",
             BlockKind::Screen => "Screen",
             BlockKind::Camera => "Camera",
+            BlockKind::Mesh => "Mesh",
         }
     }
 
@@ -150,6 +164,7 @@ impl BlockKind {
             BlockKind::Material => "material",
             BlockKind::Screen => "screen",
             BlockKind::Camera => "camera",
+            BlockKind::Mesh => "mesh",
         }
     }
 
@@ -196,7 +211,21 @@ impl BlockKind {
                 ("up", Vector),
                 ("field of view", Number),
             ],
+            BlockKind::Mesh => &[
+                ("file", Text),
+                ("scale", Vector),
+                ("rotation", Vector),
+                ("translation", Vector),
+                ("color", Vector),
+                ("material", Integer),
+                ("group", Group),
+            ],
         }
+    }
+
+    /// Properties an item may give more than once.
+    fn repeatable(self, name: &str) -> bool {
+        self == BlockKind::Mesh && name == "group"
     }
 
     /// The properties an item of this kind must have, given the ones it has: a camera is
@@ -205,6 +234,7 @@ impl BlockKind {
         match self {
             BlockKind::Camera if camera_form(props) == CameraForm::LookAt => LOOK_AT_FORM.to_vec(),
             BlockKind::Camera => THESIS_CAMERA_FORM.to_vec(),
+            BlockKind::Mesh => MESH_REQUIRED.to_vec(),
             _ => self.properties().iter().map(|(name, _)| *name).collect(),
         }
     }
@@ -226,6 +256,9 @@ const THESIS_CAMERA_FORM: [&str; 5] = [
     "right direction",
     "zoom",
 ];
+/// What a mesh must give; its transform defaults to none, and its groups to the mesh's look.
+const MESH_REQUIRED: [&str; 3] = ["file", "color", "material"];
+
 /// The optional look-at camera: a point to look at, an approximate up and a horizontal
 /// field of view in degrees.
 const LOOK_AT_FORM: [&str; 4] = ["position", "look at", "up", "field of view"];
@@ -260,6 +293,8 @@ struct Prop {
     numbers: Vec<f64>,
     /// Whole-number properties keep their exact value.
     integer: u64,
+    /// A text value (a file name, a group's name).
+    text: String,
     positions: Vec<Pos>,
     /// Position of the value as a whole.
     at: Pos,
@@ -326,6 +361,8 @@ struct Contents {
     spheres: Vec<(Sphere, MaterialRef)>,
     triangles: Vec<(Triangle, MaterialRef)>,
     materials: Vec<Material>,
+    /// Each mesh with its material references (the mesh's, then its groups') and site.
+    meshes: Vec<(Mesh, Vec<MaterialRef>, MeshSite)>,
 }
 
 struct Parser<'a> {
@@ -436,10 +473,11 @@ impl<'a> Parser<'a> {
             "materials",
             "materials",
         )?;
-        let scene = self.assemble(contents)?;
+        let (scene, mesh_sites) = self.assemble(contents)?;
         Ok(Parsed {
             scene,
             warnings: self.warnings,
+            mesh_sites,
         })
     }
 
@@ -600,7 +638,11 @@ impl<'a> Parser<'a> {
                 }
                 None => {
                     let prop = self.property(line, kind)?;
-                    if let Some(first) = item.props.iter().find(|p| p.name == prop.name) {
+                    let again = item
+                        .props
+                        .iter()
+                        .find(|p| p.name == prop.name && !kind.repeatable(p.name));
+                    if let Some(first) = again {
                         return Err(self.error(
                             line.start(),
                             format!(
@@ -693,10 +735,31 @@ impl<'a> Parser<'a> {
             name,
             numbers: Vec::new(),
             integer: 0,
+            text: String::new(),
             positions: Vec::new(),
             at,
         };
         match value_kind {
+            ValueKind::Text => prop.text = whole.0.to_owned(),
+            ValueKind::Group => {
+                let parts = split(line.text, value_start, line.text.len(), ';');
+                let [name_part, color_part, material_part] = parts[..] else {
+                    return Err(self.error(
+                        at,
+                        format!("{} part(s) separated by `;`", parts.len()),
+                        "a group `name; r, g, b; material`",
+                    ));
+                };
+                let (group_name, name_at) = trimmed(line.text, name_part.0, name_part.1);
+                if group_name.is_empty() {
+                    return Err(self.error(line.pos(name_at), "nothing", "an OBJ group's name"));
+                }
+                prop.text = group_name.to_owned();
+                self.vector(line, color_part.0, color_part.1, &mut prop)?;
+                let (token, token_at) = trimmed(line.text, material_part.0, material_part.1);
+                prop.integer = self.integer(token, line.pos(token_at), "a material number")?;
+                prop.positions.push(line.pos(token_at));
+            }
             ValueKind::Number => {
                 let (token, token_at) = whole;
                 prop.numbers.push(self.number(token, line.pos(token_at))?);
@@ -890,6 +953,7 @@ impl<'a> Parser<'a> {
                 contents.triangles.push((triangle, material_ref(&item)));
             }
             BlockKind::Material => contents.materials.push(self.material(&item)?),
+            BlockKind::Mesh => contents.meshes.push(self.mesh(&item)?),
             BlockKind::Screen => {
                 let screen = self.screen(&item)?;
                 contents.screen = Some(Single {
@@ -906,6 +970,63 @@ impl<'a> Parser<'a> {
             }
         }
         Ok(())
+    }
+
+    /// A mesh item, its material references (the mesh's, then each group's) and site.
+    fn mesh(&self, item: &Item) -> Result<(Mesh, Vec<MaterialRef>, MeshSite), SceneError> {
+        let file = item.get("file");
+        let vector_or = |name: &str, default: DVec3| {
+            item.props
+                .iter()
+                .find(|p| p.name == name)
+                .map_or(default, Prop::vector)
+        };
+        let scale = vector_or("scale", DVec3::ONE);
+        if let Some(s) = item.props.iter().find(|p| p.name == "scale") {
+            if let Some((_, &at)) = s.numbers.iter().zip(&s.positions).find(|(v, _)| **v == 0.0) {
+                return Err(self.error(at, "a scale of 0", "a non-zero scale on every axis"));
+            }
+        }
+        let mut refs = vec![material_ref(item)];
+        let mut groups = Vec::new();
+        let mut group_sites = Vec::new();
+        for g in item.props.iter().filter(|p| p.name == "group") {
+            self.check_components(g, 0.0, 1.0, "colour components from 0 to 1")?;
+            if let Some(first) = groups.iter().find(|l: &&GroupLook| l.name == g.text) {
+                return Err(self.error(
+                    g.at,
+                    format!("group `{}` a second time", first.name),
+                    "each group once per mesh",
+                ));
+            }
+            groups.push(GroupLook {
+                name: g.text.clone(),
+                color: g.vector(),
+                material: 0,
+            });
+            group_sites.push((g.at.line, g.at.column));
+            refs.push(MaterialRef {
+                number: g.integer,
+                at: g.positions[3],
+            });
+        }
+        let mesh = Mesh {
+            file: file.text.clone(),
+            scale,
+            rotation: vector_or("rotation", DVec3::ZERO),
+            translation: vector_or("translation", DVec3::ZERO),
+            color: self.object_color(item)?,
+            material: 0,
+            groups,
+            triangles: 0,
+        };
+        let site = MeshSite {
+            scene_file: self.file.to_owned(),
+            line: file.at.line,
+            column: file.at.column,
+            groups: group_sites,
+        };
+        Ok((mesh, refs, site))
     }
 
     fn check_components(
@@ -1089,7 +1210,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Resolves material numbers (now that every material is known) and builds the scene.
-    fn assemble(&self, contents: Contents) -> Result<Scene, SceneError> {
+    fn assemble(&self, contents: Contents) -> Result<(Scene, Vec<MeshSite>), SceneError> {
         let Some(camera) = contents.camera else {
             return Err(self.error(self.end, "end of file", "a <Camera> block"));
         };
@@ -1121,6 +1242,16 @@ impl<'a> Parser<'a> {
             triangle.material = resolve(&r)?;
             triangles.push(triangle);
         }
+        let mut meshes = Vec::new();
+        let mut mesh_sites = Vec::new();
+        for (mut mesh, refs, site) in contents.meshes {
+            mesh.material = resolve(&refs[0])?;
+            for (look, r) in mesh.groups.iter_mut().zip(&refs[1..]) {
+                look.material = resolve(r)?;
+            }
+            meshes.push(mesh);
+            mesh_sites.push(site);
+        }
         let screen = contents.screen.map(|s| s.value);
         let camera = match camera.value {
             CameraSpec::Thesis(camera) => camera,
@@ -1145,14 +1276,15 @@ impl<'a> Parser<'a> {
                 }
             }
         };
-        Ok(Scene {
+        Ok((Scene {
             camera,
             screen,
             lights: contents.lights,
             spheres,
             triangles,
             materials: contents.materials,
-        })
+            meshes,
+        }, mesh_sites))
     }
 }
 

@@ -9,15 +9,16 @@ use glam::DVec3;
 
 use super::model::Scene;
 
-/// The scene as version 1.0 text: header, then Camera, Screen, Material, Light, Sphere and
-/// Triangle blocks (empty lists are left out: a block holds at least one item).
+/// The scene as version 1.0 text: header, then Camera, Screen, Material, Light, Sphere,
+/// Triangle and Mesh blocks (empty lists are left out: a block holds at least one item).
+/// A mesh is written as its block, never as the triangles its OBJ made.
 pub fn write_scene(scene: &Scene) -> String {
     let mut out = String::new();
     let w = &mut out;
     // Writing into a String cannot fail.
     let _ = writeln!(w, "scene file version 1.0");
     let _ = writeln!(w, "Number of lights: {}", scene.lights.len());
-    let _ = writeln!(w, "Number of objects: {}", scene.object_count());
+    let _ = writeln!(w, "Number of objects: {}", scene.file_object_count());
     let _ = writeln!(w, "Number of materials: {}", scene.materials.len());
 
     let c = &scene.camera;
@@ -52,11 +53,26 @@ pub fn write_scene(scene: &Scene) -> String {
         prop(w, "color", vec(s.color));
         prop(w, "material", (s.material + 1).to_string());
     });
-    block(w, "Triangle", &scene.triangles, |w, t| {
+    block(w, "Triangle", scene.file_triangles(), |w, t| {
         let [a, b, c] = t.vertices;
         prop(w, "vertices", format!("{}; {}; {}", vec(a), vec(b), vec(c)));
         prop(w, "color", vec(t.color));
         prop(w, "material", (t.material + 1).to_string());
+    });
+    block(w, "Mesh", &scene.meshes, |w, m| {
+        prop(w, "file", m.file.clone());
+        prop(w, "scale", vec(m.scale));
+        prop(w, "rotation", vec(m.rotation));
+        prop(w, "translation", vec(m.translation));
+        prop(w, "color", vec(m.color));
+        prop(w, "material", (m.material + 1).to_string());
+        for g in &m.groups {
+            prop(
+                w,
+                "group",
+                format!("{}; {}; {}", g.name, vec(g.color), g.material + 1),
+            );
+        }
     });
     out
 }

@@ -1,0 +1,327 @@
+//! The BVH against brute force: the same picture and the same ray counts, bit for bit, on
+//! every committed scene and on random scenes full of ties (coincident objects) and
+//! transparent crossings; on the CPU reference and on the GPU under every schedule, with
+//! the validation layer on.
+
+mod common;
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+
+use common::{bits, renderer};
+use paprsek::bvh::Accel;
+use paprsek::gpu::{Precision, SCHEDULES};
+use paprsek::scene::{parse_file, IntersectMethod, Numerics, OffsetMethod};
+use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
+use paprsek::trace::{self, CpuReference};
+
+/// Every scene under scenes/ (the meshes' OBJ files resolved).
+fn committed_scenes() -> Vec<(String, Scene)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut paths = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "txt") {
+                paths.push(path);
+            }
+        }
+    }
+    paths.sort();
+    assert!(paths.len() >= 20, "only {} scenes found", paths.len());
+    paths
+        .into_iter()
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, parse_file(&p).unwrap().scene)
+        })
+        .collect()
+}
+
+fn small(scene: &Scene, width: u32) -> RenderSettings {
+    let file = scene.settings();
+    RenderSettings {
+        width,
+        height: (width * file.height / file.width).max(1),
+        depth: file.depth,
+    }
+}
+
+const METHODS: [Numerics; 2] = [
+    Numerics {
+        intersect: IntersectMethod::Robust,
+        offset: OffsetMethod::Robust,
+    },
+    Numerics {
+        intersect: IntersectMethod::Thesis,
+        offset: OffsetMethod::Thesis,
+    },
+];
+
+/// A scene of `spheres` spheres and `triangles` triangles scattered in a box in front of
+/// the camera, a fifth of them exact copies of another (equal t, other object number), in
+/// opaque, mirror and glass materials, with three lights.
+fn random_scene(seed: u64, spheres: usize, triangles: usize) -> Scene {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut point = |rng: &mut rand_chacha::ChaCha8Rng| {
+        DVec3::new(
+            rng.random_range(-4.0..4.0),
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-8.0..0.0),
+        )
+    };
+    let materials = vec![
+        Material {
+            shininess: 20,
+            specular: 40,
+            reflection: 0.0,
+            refraction: 1.0,
+            transparency: 0.0,
+        },
+        Material {
+            shininess: 50,
+            specular: 80,
+            reflection: 0.6,
+            refraction: 1.0,
+            transparency: 0.0,
+        },
+        Material {
+            shininess: 10,
+            specular: 30,
+            reflection: 0.1,
+            refraction: 1.4,
+            transparency: 0.8,
+        },
+        Material {
+            shininess: 0,
+            specular: 0,
+            reflection: 0.0,
+            refraction: 1.0,
+            transparency: 0.5,
+        },
+    ];
+    let mut scene = Scene {
+        camera: Camera {
+            position: DVec3::new(0.0, 0.0, 6.0),
+            direction: DVec3::new(0.0, 0.0, -1.0),
+            up: DVec3::Y,
+            right: DVec3::X,
+            zoom: 40.0,
+        },
+        screen: Some(Screen {
+            width: 64,
+            height: 48,
+            depth: 4,
+        }),
+        lights: vec![
+            Light {
+                position: DVec3::new(5.0, 6.0, 4.0),
+                color: DVec3::new(0.8, 0.8, 0.8),
+            },
+            Light {
+                position: DVec3::new(-6.0, 2.0, 1.0),
+                color: DVec3::new(0.4, 0.3, 0.5),
+            },
+            // Inside the cloud: shadow rays cross objects on both sides.
+            Light {
+                position: DVec3::new(0.0, 0.0, -4.0),
+                color: DVec3::new(0.3, 0.3, 0.3),
+            },
+        ],
+        spheres: Vec::new(),
+        triangles: Vec::new(),
+        materials,
+        meshes: Vec::new(),
+    };
+    for _ in 0..spheres {
+        let s = if !scene.spheres.is_empty() && rng.random_bool(0.2) {
+            scene.spheres[rng.random_range(0..scene.spheres.len())]
+        } else {
+            common::sphere(
+                point(&mut rng),
+                rng.random_range(0.05..1.0),
+                DVec3::new(rng.random(), rng.random(), rng.random()),
+                rng.random_range(0..4),
+            )
+        };
+        scene.spheres.push(s);
+    }
+    for _ in 0..triangles {
+        let t = if !scene.triangles.is_empty() && rng.random_bool(0.2) {
+            scene.triangles[rng.random_range(0..scene.triangles.len())]
+        } else {
+            let a = point(&mut rng);
+            let e = |rng: &mut rand_chacha::ChaCha8Rng| {
+                DVec3::new(
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                )
+            };
+            common::triangle(
+                a,
+                a + e(&mut rng),
+                a + e(&mut rng),
+                DVec3::new(rng.random(), rng.random(), rng.random()),
+                rng.random_range(0..4),
+            )
+        };
+        scene.triangles.push(t);
+    }
+    scene
+}
+
+fn cpu_pair(scene: &Scene, settings: &RenderSettings, numerics: Numerics, label: &str) {
+    let run = |accel| {
+        let reference = CpuReference {
+            numerics,
+            accel,
+            ..Default::default()
+        };
+        trace::render_with(scene, settings, reference, &|| {})
+    };
+    let (brute, brute_rays) = run(Accel::None);
+    let (tree, tree_rays) = run(Accel::Bvh);
+    assert!(bits(&brute) == bits(&tree), "{label}: the BVH changed the picture");
+    assert_eq!(brute_rays, tree_rays, "{label}: the BVH changed the rays");
+}
+
+#[test]
+fn the_cpu_bvh_matches_brute_force_on_every_committed_scene() {
+    for (name, scene) in committed_scenes() {
+        let settings = small(&scene, 96);
+        for numerics in METHODS {
+            cpu_pair(&scene, &settings, numerics, &format!("{name} {numerics:?}"));
+        }
+    }
+}
+
+#[test]
+fn the_cpu_bvh_matches_brute_force_on_random_scenes() {
+    for seed in 0..24 {
+        let scene = random_scene(seed, 5 + seed as usize * 7, 3 + seed as usize * 11);
+        let settings = scene.settings();
+        for numerics in METHODS {
+            cpu_pair(&scene, &settings, numerics, &format!("seed {seed} {numerics:?}"));
+        }
+    }
+}
+
+/// A glass stack: twelve transparent panes between a floor and the light, more crossings
+/// than the GPU sorts (MAX_SORTED_CROSSINGS); the CPU still matches bit for bit.
+fn glass_stack() -> Scene {
+    let mut scene = random_scene(99, 1, 0);
+    scene.spheres[0] = common::sphere(DVec3::new(0.0, -2.0, -4.0), 1.0, DVec3::ONE, 0);
+    scene.lights = vec![Light {
+        position: DVec3::new(0.3, 8.0, -4.0),
+        color: DVec3::ONE,
+    }];
+    for k in 0..12 {
+        let y = -0.5 + 0.5 * f64::from(k);
+        let (a, b, c, d) = (
+            DVec3::new(-5.0, y, 0.0),
+            DVec3::new(5.0, y, 0.0),
+            DVec3::new(5.0, y, -9.0),
+            DVec3::new(-5.0, y, -9.0),
+        );
+        let glass = 3;
+        scene
+            .triangles
+            .push(common::triangle(a, b, c, DVec3::splat(0.9), glass));
+        scene
+            .triangles
+            .push(common::triangle(a, c, d, DVec3::splat(0.9), glass));
+    }
+    scene
+}
+
+#[test]
+fn the_cpu_bvh_multiplies_many_crossings_in_object_order() {
+    let scene = glass_stack();
+    cpu_pair(&scene, &scene.settings(), METHODS[0], "glass stack");
+}
+
+fn gpu_schedules() -> impl Iterator<Item = &'static str> {
+    SCHEDULES.iter().copied().filter(|&s| s != "auto")
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
+    let mut scenes: Vec<(String, Scene, RenderSettings)> = committed_scenes()
+        .into_iter()
+        .map(|(name, scene)| {
+            let settings = small(&scene, 48);
+            (name, scene, settings)
+        })
+        .collect();
+    for seed in [3, 11, 17] {
+        let scene = random_scene(seed, 30, 60);
+        let settings = scene.settings();
+        scenes.push((format!("random {seed}"), scene, settings));
+    }
+    for schedule in gpu_schedules() {
+        let mut gpu = renderer().with_schedule(schedule).unwrap();
+        let float64 = gpu.device().features.float64;
+        for (name, scene, settings) in &scenes {
+            for precision in Precision::ALL {
+                // float64 on the random scenes and one thesis scene: enough to cover the
+                // variant without doubling the suite's time.
+                if precision == Precision::F64
+                    && !(float64 && (name.starts_with("random") || name == "test.txt"))
+                {
+                    continue;
+                }
+                for numerics in METHODS {
+                    let label = format!("{name} {schedule} {precision} {numerics:?}");
+                    // The thesis's schedule walks the full tree: it stops at depth 12.
+                    let mut settings = *settings;
+                    if schedule == "thesis" {
+                        settings.depth = settings.depth.min(6);
+                    }
+                    let mut run = |accel| {
+                        let options = gpu.options_mut();
+                        options.accel = accel;
+                        options.precision = precision;
+                        options.numerics = numerics;
+                        gpu.render_profiled(scene, &settings).unwrap()
+                    };
+                    let (brute, brute_profile) = run(Accel::None);
+                    let (tree, tree_profile) = run(Accel::Bvh);
+                    assert!(
+                        bits(&brute) == bits(&tree),
+                        "{label}: the BVH changed the picture"
+                    );
+                    assert_eq!(brute_profile.rays, tree_profile.rays, "{label}: rays");
+                    assert!(tree_profile.bvh.is_some() && brute_profile.bvh.is_none());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_gpu_bvh_keeps_many_crossings_to_rounding() {
+    let scene = glass_stack();
+    let settings = scene.settings();
+    let mut gpu = renderer().with_schedule("megakernel").unwrap();
+    gpu.options_mut().accel = Accel::None;
+    let (brute, _) = gpu.render_profiled(&scene, &settings).unwrap();
+    gpu.options_mut().accel = Accel::Bvh;
+    let (tree, _) = gpu.render_profiled(&scene, &settings).unwrap();
+    let worst = brute
+        .pixels
+        .iter()
+        .flatten()
+        .zip(tree.pixels.iter().flatten())
+        .map(|(a, b)| (a - b).abs() / a.abs().max(1e-6))
+        .fold(0.0f32, f32::max);
+    // Past MAX_SORTED_CROSSINGS the product's order differs: a few float32 units at most.
+    assert!(worst <= 1e-5, "relative difference {worst:e}");
+    let lit = brute.pixels.iter().flatten().filter(|&&v| v > 0.0).count();
+    assert!(lit > 0, "the stack lets light through");
+}

@@ -438,9 +438,24 @@ struct GenerateArgs {
     /// Seed of the deterministic generator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Make a procedural mesh instead: a scene with one <Mesh> item, and its OBJ file
+    /// beside the scene (same name, .obj). Needs --output.
+    #[arg(long, value_enum, requires = "output")]
+    mesh: Option<MeshShapeArg>,
+    /// Triangles of the --mesh (the nearest the shape allows).
+    #[arg(long, default_value_t = 10_000, requires = "mesh")]
+    triangles: u32,
     /// Where to write the scene; standard output when left out.
     #[arg(short, long)]
     output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MeshShapeArg {
+    /// A displaced grid seen from above: fills the view at any size.
+    Terrain,
+    /// A latitude-longitude sphere.
+    Sphere,
 }
 
 /// Rust ignores SIGPIPE, so a closed pipe (`paprsek devices | head -1`) makes the next
@@ -490,6 +505,21 @@ fn main() -> ExitCode {
 /// `n` with the noun in the number it needs: "1 launch", "31 launches".
 fn count(n: u64, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// One line on how the frame found its hits: the BVH's size and build time, or brute force.
+fn print_accel(bvh: Option<&paprsek::bvh::BvhStats>, say: &dyn Fn(String)) {
+    match bvh {
+        Some(b) => say(format!(
+            "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
+            b.objects,
+            b.nodes,
+            b.depth,
+            b.bytes as f64 / (1024.0 * 1024.0),
+            b.build_ms
+        )),
+        None => say("accel: none (every object for every ray)".to_owned()),
+    }
 }
 
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.
@@ -622,7 +652,8 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 .with_numerics(numerics)
                 .with_cutoff(cutoff)
                 .with_precision(args.sampling.precision())
-                .with_samples(args.sampling.spp);
+                .with_samples(args.sampling.spp)
+                .with_accel(args.accel.get());
             let prepared = renderer.prepare(&scene)?;
             let chosen = renderer.schedule_for(&prepared, &settings)?.name();
             let d = renderer.device();
@@ -650,6 +681,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 },
             )?;
             bar.finish_and_clear();
+            print_accel(prepared.bvh.as_ref(), &say);
             print_gpu_frame(&profile, &say);
             if profile.ray_counting {
                 print_rays(&profile.rays, &settings, lights, &say);
@@ -761,6 +793,7 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
         .with_cutoff(args.numerics.cutoff()?)
         .with_precision(args.sampling.precision())
         .with_samples(args.sampling.spp)
+        .with_accel(args.accel.get())
         .with_ray_counting(!args.no_ray_counts);
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
@@ -1030,11 +1063,13 @@ fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
             .repeat
             .map_or(if args.quick { 1 } else { 3 }, |r| r as usize),
         numerics: args.numerics.get(),
+        accel: args.accel.get(),
     };
     // Timing runs: the kernels are specialized without the ray counters.
     let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
+        .with_accel(args.accel.get())
         .with_ray_counting(false);
     let device = gpu.device().clone();
     let bar = progress_bar(bench::point_count(&config) as u64, "points", quiet);
@@ -1358,6 +1393,29 @@ fn generate_scene(args: &GenerateArgs) -> Result<()> {
         },
         seed: args.seed,
     };
+    if let (Some(shape), Some(path)) = (args.mesh, &args.output) {
+        use paprsek::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
+        let shape = match shape {
+            MeshShapeArg::Terrain => MeshShape::Terrain,
+            MeshShapeArg::Sphere => MeshShape::Sphere,
+        };
+        let mesh = generate_mesh(shape, args.triangles)?;
+        let obj_path = path.with_extension("obj");
+        let obj_name = obj_path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let scene = mesh_scene(shape, &mesh, &obj_name, &options.settings)?;
+        let comment = format!(
+            "paprsek scene generate --mesh {} --triangles {}: {} triangles",
+            shape.name(),
+            args.triangles,
+            mesh.faces.len()
+        );
+        // The OBJ first: a scene is never written without the file it names.
+        write_text(&obj_path, &mesh.to_obj(&comment))?;
+        return write_text(path, &scene::write_scene(&scene));
+    }
     let text = scene::write_scene(&generate(&options)?);
     match &args.output {
         Some(path) => write_text(path, &text)?,

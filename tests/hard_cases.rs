@@ -62,6 +62,7 @@ fn scene(camera: Camera, size: u32, depth: u32, materials: Vec<Material>) -> Sce
         spheres: Vec::new(),
         triangles: Vec::new(),
         materials,
+        meshes: Vec::new(),
     }
 }
 

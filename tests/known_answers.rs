@@ -128,6 +128,7 @@ fn scene(camera: Camera, materials: Vec<Material>) -> Scene {
         spheres: Vec::new(),
         triangles: Vec::new(),
         materials,
+        meshes: Vec::new(),
     }
 }
 

@@ -4,7 +4,8 @@ use glam::DVec3;
 use proptest::prelude::*;
 
 use paprsek::scene::{
-    parse_str, write_scene, Camera, Light, Material, Scene, Screen, Sphere, Triangle,
+    parse_str, write_scene, Camera, GroupLook, Light, Material, Mesh, Scene, Screen, Sphere,
+    Triangle,
 };
 
 fn number() -> impl Strategy<Value = f64> {
@@ -72,6 +73,10 @@ prop_compose! {
         lights in prop::collection::vec((vector(), (0.0..1e3f64, 0.0..1e3f64, 0.0..1e3f64)), 0..4),
         spheres in prop::collection::vec((vector(), 1e-300..1e30f64, unit_color(), 0..materials.len()), 0..4),
         triangles in prop::collection::vec((vector(), vector(), vector(), unit_color(), 0..materials.len()), 0..4),
+        meshes in prop::collection::vec((
+            "[a-zA-Z0-9_./ -]{0,12}[a-zA-Z0-9_.]", vector(), vector(), vector(), unit_color(), 0..materials.len(),
+            prop::collection::vec(("[a-zA-Z0-9_-]{1,8}", unit_color(), 0..materials.len()), 0..3),
+        ), 0..3),
         materials in Just(materials),
     ) -> Scene {
         Scene {
@@ -81,6 +86,17 @@ prop_compose! {
             spheres: spheres.into_iter().map(|(center, radius, color, material)| Sphere { center, radius, color, material }).collect(),
             triangles: triangles.into_iter().map(|(a, b, c, color, material)| Triangle { vertices: [a, b, c], color, material }).collect(),
             materials,
+            meshes: meshes.into_iter().map(|(file, scale, rotation, translation, color, material, groups)| {
+                // Each group once per mesh; a scale never 0 on an axis.
+                let mut looks: Vec<GroupLook> = Vec::new();
+                for (name, color, material) in groups {
+                    if !looks.iter().any(|l| l.name == name) {
+                        looks.push(GroupLook { name, color, material });
+                    }
+                }
+                let scale = DVec3::select(scale.cmpeq(DVec3::ZERO), DVec3::ONE, scale);
+                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0 }
+            }).collect(),
         }
     }
 }
@@ -137,6 +153,12 @@ fn fragment() -> impl Strategy<Value = &'static str> {
         "<Light>\n",
         "<Material>\n",
         "<Screen>\n",
+        "<Mesh>\n",
+        "file: a.obj\n",
+        "group: g; 1, 1, 1; 1\n",
+        "group: ; 1, 1\n",
+        "scale: 0, 1, 1\n",
+        "rotation: 0, 90, 0\n",
         "<next>\n",
         "<end>\n",
         "<",

@@ -106,6 +106,8 @@ pub struct BenchConfig {
     pub repeat: usize,
     /// The numerical methods of both the CPU reference and the GPU.
     pub numerics: crate::scene::Numerics,
+    /// How the CPU reference finds hits (the GPU renderer is given its own).
+    pub accel: crate::bvh::Accel,
 }
 
 /// One point to measure, before it is measured.
@@ -202,6 +204,7 @@ fn time_cpu(
     settings: &RenderSettings,
     repeat: usize,
     numerics: crate::scene::Numerics,
+    accel: crate::bvh::Accel,
 ) -> f64 {
     median(
         (0..repeat)
@@ -209,6 +212,7 @@ fn time_cpu(
                 let start = Instant::now();
                 let reference = trace::CpuReference {
                     numerics,
+                    accel,
                     ..trace::CpuReference::default()
                 };
                 let _ = trace::render_with(scene, settings, reference, &|| {});
@@ -257,7 +261,7 @@ pub fn run(
         })?;
         let ms = match p.backend {
             Backend::Gpu => time_gpu(gpu, &scene, &settings, repeat)?,
-            Backend::Cpu => time_cpu(&scene, &settings, repeat, config.numerics),
+            Backend::Cpu => time_cpu(&scene, &settings, repeat, config.numerics, config.accel),
         };
         let m = Measurement {
             series: p.series,

@@ -95,6 +95,7 @@ struct Obj {
 }
 
 /// A mistake in an OBJ file: where and what.
+#[derive(Debug)]
 struct ObjError {
     line: usize,
     column: usize,

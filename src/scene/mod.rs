@@ -10,6 +10,7 @@ mod model;
 mod numerics;
 mod parse;
 mod pov;
+pub mod procedural;
 pub mod samples;
 mod settings;
 mod write;

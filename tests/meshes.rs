@@ -1,0 +1,194 @@
+//! The `<Mesh>` block: OBJ files read, placed and shaded; the writer's round trip with the
+//! files read; every mistake in the block or its OBJ named with file, line and column (and
+//! the scene line), exit code 2; `scene generate --mesh`.
+
+mod common;
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use common::{arg, paprsek, stderr};
+use paprsek::scene::{parse_file, write_scene};
+use paprsek::trace;
+
+const HEADER: &str = "scene file version 1.0\nNumber of lights: 1\nNumber of objects: 0\n\
+    Number of materials: 2\n\
+    <Camera>\n position: 0, 0, 5\n look at: 0, 0, 0\n up: 0, 1, 0\n field of view: 40\n<end>\n\
+    <Screen>\n width: 40\n height: 30\n depth: 2\n<end>\n\
+    <Material>\n shininess: 10\n specular: 20\n reflection: 0\n refraction: 1\n transparency: 0\n<end>\n\
+    <Material>\n shininess: 10\n specular: 20\n reflection: 0.5\n refraction: 1\n transparency: 0\n<end>\n\
+    <Light>\n position: 3, 4, 5\n color: 1, 1, 1\n<end>\n";
+
+/// A unit square in z = 0 split into two faces (one a quad's fan), in two groups.
+const SQUARE: &str = "# a square\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvn 0 0 1\n\
+    g left\nf 1 2 3\ng right\nf 1/1/1 3//1 -1\n";
+
+fn folder_with(obj: &str, mesh: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("square.obj"), obj).unwrap();
+    std::fs::write(
+        dir.path().join("scene.txt"),
+        format!("{HEADER}<Mesh>\n{mesh}<end>\n"),
+    )
+    .unwrap();
+    dir
+}
+
+const MESH: &str = " file: square.obj\n scale: 2, 1, 1\n rotation: 0, 0, 90\n\
+    translation: 0, 0, -1\n color: 0.8, 0.2, 0.2\n material: 1\n\
+    group: right; 0.1, 0.9, 0.1; 2\n";
+
+#[test]
+fn a_mesh_is_read_placed_and_given_its_groups_looks() {
+    let dir = folder_with(SQUARE, MESH);
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    assert_eq!(scene.triangles.len(), 2);
+    assert_eq!(scene.meshes[0].triangles, 2);
+    assert_eq!(scene.file_triangles().len(), 0);
+    // Scaled 2 in x, turned 90 degrees about z, moved 1 back: (-1, -1, 0) -> (1, -2, -1).
+    let a = scene.triangles[0].vertices[0];
+    assert!((a - DVec3::new(1.0, -2.0, -1.0)).length() < 1e-12, "{a}");
+    assert_eq!(scene.triangles[0].material, 0);
+    assert_eq!(scene.triangles[1].material, 1);
+    assert_eq!(scene.triangles[1].color, DVec3::new(0.1, 0.9, 0.1));
+    // Seen from the camera at +z, the square faces it: the winding survives the transform.
+    let n = scene.triangles[0].cross();
+    assert!(n.z > 0.0, "{n}");
+    let image = trace::render(&scene, &scene.settings());
+    let lit = image.pixels.iter().filter(|p| p[0] > 0.0).count();
+    assert!(lit > 100, "the mesh is seen: {lit} pixels");
+}
+
+#[test]
+fn the_writer_round_trips_a_mesh_with_its_file_read() {
+    let dir = folder_with(SQUARE, MESH);
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let text = write_scene(&scene);
+    assert!(text.contains("<Mesh>") && text.contains("group: right;"), "{text}");
+    assert!(!text.contains("<Triangle>"), "mesh triangles are not written out");
+    std::fs::write(dir.path().join("again.txt"), &text).unwrap();
+    let again = parse_file(&dir.path().join("again.txt")).unwrap().scene;
+    assert_eq!(again, scene);
+    // A mirroring scale keeps the faces facing out.
+    let mirrored = folder_with(SQUARE, &MESH.replace("scale: 2, 1, 1", "scale: -2, 1, 1"));
+    let m = parse_file(&mirrored.path().join("scene.txt")).unwrap().scene;
+    assert!(m.triangles[0].cross().z > 0.0);
+}
+
+#[test]
+fn the_committed_knot_renders_the_same_with_and_without_the_tree() {
+    let scene = parse_file(Path::new("scenes/meshes/knot.txt")).unwrap().scene;
+    assert!(scene.triangles.len() > 4000, "{}", scene.triangles.len());
+    let settings = paprsek::RenderSettings {
+        width: 64,
+        height: 48,
+        depth: 3,
+    };
+    let run = |accel| {
+        let r = trace::CpuReference {
+            accel,
+            ..Default::default()
+        };
+        trace::render_with(&scene, &settings, r, &|| {})
+    };
+    let (tree, _) = run(paprsek::bvh::Accel::Bvh);
+    let (brute, _) = run(paprsek::bvh::Accel::None);
+    assert_eq!(common::bits(&tree), common::bits(&brute));
+}
+
+/// The message of a failed parse of `mesh` over `obj`, with the folder's path removed.
+fn error(obj: &str, mesh: &str) -> String {
+    let dir = folder_with(obj, mesh);
+    let e = parse_file(&dir.path().join("scene.txt")).unwrap_err();
+    e.to_string()
+        .replace(&format!("{}/", dir.path().display()), "")
+}
+
+#[test]
+fn mistakes_in_the_obj_name_its_line_and_the_scene_line() {
+    let line = HEADER.lines().count() + 2;
+    let e = error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", MESH);
+    assert_eq!(
+        e,
+        format!(
+            "square.obj:4:7: expected a vertex number from 1 to 3 (or -1 to -3) of the vertices \
+             defined above, found `9`; in the mesh of scene.txt:{line}"
+        )
+    );
+    let e = error("v 0 0 abc\n", MESH);
+    assert!(e.starts_with("square.obj:1:7: expected a finite coordinate"), "{e}");
+    let e = error("v 0 0 0\nf 1 1\n", MESH);
+    assert!(e.contains("square.obj:2:1:") && e.contains("at least 3 corners"), "{e}");
+    let e = error("v 0 0 0\n", MESH);
+    assert!(e.contains(&format!("scene.txt:{line}:8:")) && e.contains("without faces"), "{e}");
+}
+
+#[test]
+fn mistakes_in_the_block_name_their_place() {
+    let line = HEADER.lines().count() + 2;
+    let e = error(SQUARE, &MESH.replace("group: right", "group: middle"));
+    assert!(
+        e.contains(&format!("scene.txt:{}:", line + 6)) && e.contains("`left`, `right`"),
+        "{e}"
+    );
+    let e = error(SQUARE, &MESH.replace("square.obj", "missing.obj"));
+    assert!(
+        e.contains(&format!("scene.txt:{line}:8:")) && e.contains("cannot be read"),
+        "{e}"
+    );
+    let e = error(SQUARE, &MESH.replace("scale: 2, 1, 1", "scale: 2, 0, 1"));
+    assert!(e.contains("a non-zero scale"), "{e}");
+    let e = error(SQUARE, &MESH.replace(" material: 1\n", ""));
+    assert!(e.contains("property `material` in the mesh"), "{e}");
+    let e = error(SQUARE, &MESH.replace("; 2\n", "; 7\n"));
+    assert!(e.contains("a material number from 1 to 2"), "{e}");
+    let e = error(SQUARE, &format!("{MESH} group: right; 1, 1, 1; 1\n"));
+    assert!(e.contains("each group once per mesh"), "{e}");
+}
+
+#[test]
+fn the_cli_exits_2_for_a_bad_obj_and_writes_nothing() {
+    let dir = folder_with("v 0 0 0\nf 1 2 3\n", MESH);
+    let out = dir.path().join("out.png");
+    let run = paprsek(&[
+        "render",
+        arg(&dir.path().join("scene.txt")),
+        "--backend",
+        "cpu",
+        "-o",
+        arg(&out),
+    ]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(stderr(&run).contains("square.obj:2:5:"), "{}", stderr(&run));
+    assert!(!out.exists());
+}
+
+#[test]
+fn scene_generate_writes_a_mesh_and_its_obj() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("terrain.txt");
+    let run = paprsek(&[
+        "scene",
+        "generate",
+        "--mesh",
+        "terrain",
+        "--triangles",
+        "5000",
+        "--width",
+        "48",
+        "--height",
+        "36",
+        "-o",
+        arg(&scene_path),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(dir.path().join("terrain.obj").exists());
+    let scene = parse_file(&scene_path).unwrap().scene;
+    assert!((4900..=5100).contains(&scene.triangles.len()), "{}", scene.triangles.len());
+    let image = trace::render(&scene, &scene.settings());
+    assert!(image.pixels.iter().flatten().all(|v| v.is_finite()));
+    // Without an output there is nowhere to put the OBJ.
+    let run = paprsek(&["scene", "generate", "--mesh", "sphere"]);
+    assert_eq!(run.status.code(), Some(2));
+}

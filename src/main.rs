@@ -103,9 +103,43 @@ enum BenchCommand {
     /// Tables 6.2 and 6.3, Figures 6.1 and 6.3 to 6.5 and the appendix renders, with the
     /// thesis's numbers beside ours: markdown, CSV and plots (SVG and PNG).
     Thesis(BenchArgs),
+    /// The BVH against brute force: a procedural terrain from 10^2 to 10^6 triangles
+    /// (rays per second, build time and memory), then time.txt and the knot with and
+    /// without the tree: markdown, CSV and a log-log plot.
+    Meshes(MeshBenchArgs),
     /// Redraw the figures of a `bench thesis` run from its measurements.csv (for a run made
     /// on a machine that could not draw them, or to restyle old runs).
     Plot(PlotArgs),
+}
+
+#[derive(Args)]
+struct MeshBenchArgs {
+    /// Folder for meshes.md, meshes.csv and meshes.svg/png.
+    #[arg(long, default_value = "bench-meshes")]
+    out: PathBuf,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    #[command(flatten)]
+    schedule: ScheduleArg,
+    /// The terrain's frames.
+    #[arg(long, default_value_t = 1024)]
+    width: u32,
+    #[arg(long, default_value_t = 768)]
+    height: u32,
+    /// The largest terrain (half-decades from 100 up to it).
+    #[arg(long, default_value_t = 1_000_000)]
+    max_triangles: u32,
+    /// Brute force is timed up to this many triangles.
+    #[arg(long, default_value_t = 10_000)]
+    brute_max: u32,
+    /// Timed frames per point after one warm-up; the median counts.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
+    /// Time the scene files too (the built-in time.txt and scenes/meshes/knot.txt when it
+    /// is found); off, only the terrain.
+    #[arg(long)]
+    no_scenes: bool,
 }
 
 #[derive(Args)]
@@ -479,6 +513,9 @@ fn main() -> ExitCode {
         Command::Bench {
             suite: BenchCommand::Thesis(args),
         } => bench_thesis(&args, cli.quiet),
+        Command::Bench {
+            suite: BenchCommand::Meshes(args),
+        } => bench_meshes(&args, cli.quiet),
         Command::Bench {
             suite: BenchCommand::Plot(args),
         } => bench_plot(&args),
@@ -1099,6 +1136,59 @@ fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
     }
     println!("{} points measured on {}", measurements.len(), device.name);
     for path in written {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
+    use paprsek::bench::meshes::{self, MeshBenchConfig, MeshContext};
+    args.schedule.check()?;
+    check_output_folder(&args.out)?;
+    let settings = RenderSettings {
+        width: args.width,
+        height: args.height,
+        depth: 0,
+    };
+    settings.check()?;
+    let mut scenes = Vec::new();
+    if !args.no_scenes {
+        let text = paprsek::scene::builtin::thesis_scene("time")
+            .ok_or_else(|| Error::Invalid("time.txt is not built in".into()))?;
+        let time = scene::parse_str(text, "scenes/thesis/time.txt (built in)")?.scene;
+        scenes.push(("time.txt".to_owned(), time));
+        let knot = Path::new("scenes/meshes/knot.txt");
+        if knot.exists() {
+            scenes.push(("knot.txt".to_owned(), load(knot)?));
+        }
+    }
+    let config = MeshBenchConfig {
+        sizes: MeshBenchConfig::sizes_up_to(args.max_triangles),
+        brute_max: args.brute_max,
+        settings,
+        repeat: args.repeat as usize,
+        scenes,
+    };
+    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+        .with_schedule(args.schedule.name())?;
+    let device = gpu.device().clone();
+    let bar = progress_bar(0, "steps", quiet);
+    let bench = meshes::run(&mut gpu, &config, |step| {
+        bar.set_message(step.to_owned());
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let driver = format!("{} {}", device.driver_name, device.driver_info);
+    let date = paprsek::bench::today();
+    let context = MeshContext {
+        device: &device.name,
+        driver: driver.trim(),
+        date: &date,
+        command: &command,
+        settings,
+    };
+    for path in meshes::write_report(&args.out, &bench, &context)? {
         println!("wrote {}", path.display());
     }
     Ok(())

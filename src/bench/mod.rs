@@ -2,6 +2,7 @@
 //! hardware, from generated scenes, with the thesis's numbers beside ours.
 
 pub mod csv;
+pub mod meshes;
 pub(crate) mod plot;
 mod report;
 pub mod thesis_numbers;

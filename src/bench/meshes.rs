@@ -1,0 +1,378 @@
+//! `paprsek bench meshes`: what the BVH buys. The procedural terrain from 10^2 to 10^6
+//! triangles (it fills the view at every size, so only the triangle count changes), timed
+//! on the GPU with the tree and, as far as it is bearable, by brute force; primary and
+//! shadow rays per second; the tree's build time and memory. Then the thesis's time.txt
+//! and the committed knot with and without the tree. Markdown, CSV and a log-log plot.
+
+use std::path::{Path, PathBuf};
+
+use super::plot::{write_chart, Chart, Line};
+use crate::bvh::{Accel, BvhStats};
+use crate::gpu::{GpuRenderer, Precision};
+use crate::image::write_atomically;
+use crate::profile::median;
+use crate::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
+use crate::scene::{RenderSettings, Scene};
+use crate::Result;
+
+/// What to measure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshBenchConfig {
+    /// Triangle counts of the terrain, smallest first.
+    pub sizes: Vec<u32>,
+    /// Brute force is timed up to this many triangles.
+    pub brute_max: u32,
+    /// The terrain's frames (depth 0: primary rays and one shadow ray per lit hit).
+    pub settings: RenderSettings,
+    /// Timed frames per point after one warm-up; the median counts.
+    pub repeat: usize,
+    /// Scene files timed with and without the tree at their own settings (time.txt, knot).
+    pub scenes: Vec<(String, Scene)>,
+}
+
+impl MeshBenchConfig {
+    /// Half-decades from 10^2 to `max` (10^6 by default).
+    pub fn sizes_up_to(max: u32) -> Vec<u32> {
+        (4..=12)
+            .map(|k| 10f64.powf(f64::from(k) / 2.0).round() as u32)
+            .filter(|&n| n <= max)
+            .collect()
+    }
+}
+
+/// One terrain size with one way of finding hits.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MeshPoint {
+    pub triangles: u64,
+    pub accel: Accel,
+    pub schedule: String,
+    /// Median GPU frame time with the light: primary and shadow rays.
+    pub lit_ms: f64,
+    /// Median GPU frame time without lights: primary rays only.
+    pub unlit_ms: f64,
+    pub primary_rays: u64,
+    pub shadow_rays: u64,
+    /// Primary rays per second of the unlit frame.
+    pub primary_per_s: f64,
+    /// Shadow rays per second of what the light adds (lit minus unlit time).
+    pub shadow_per_s: Option<f64>,
+    /// The tree's build (None for brute force).
+    pub bvh: Option<BvhStats>,
+    /// Bytes of the uploaded triangles (float32).
+    pub triangle_bytes: u64,
+}
+
+/// A scene file with and without the tree.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ScenePoint {
+    pub name: String,
+    pub objects: u64,
+    pub bvh_ms: f64,
+    pub none_ms: f64,
+    pub build_ms: f64,
+}
+
+pub struct MeshBench {
+    pub points: Vec<MeshPoint>,
+    pub scenes: Vec<ScenePoint>,
+}
+
+/// Median frame time of `repeat` frames after one warm-up, without the ray counters.
+fn time_frames(
+    gpu: &mut GpuRenderer,
+    prepared: &crate::gpu::PreparedScene,
+    settings: &RenderSettings,
+    repeat: usize,
+) -> Result<f64> {
+    gpu.options_mut().count_rays = false;
+    gpu.render_prepared(prepared, settings)?;
+    let mut times = Vec::with_capacity(repeat);
+    for _ in 0..repeat {
+        let (_, profile) = gpu.render_prepared(prepared, settings)?;
+        times.push(profile.frame_ms.unwrap_or(f64::NAN));
+    }
+    Ok(median(times))
+}
+
+/// Runs the benchmark on `gpu` (its schedule and numerics as set), telling `progress` the
+/// name of each step as it starts.
+pub fn run(
+    gpu: &mut GpuRenderer,
+    config: &MeshBenchConfig,
+    mut progress: impl FnMut(&str),
+) -> Result<MeshBench> {
+    gpu.options_mut().precision = Precision::F32;
+    gpu.options_mut().samples = 1;
+    let mut points = Vec::new();
+    for &size in &config.sizes {
+        let mesh = generate_mesh(MeshShape::Terrain, size)?;
+        let lit = mesh_scene(MeshShape::Terrain, &mesh, "terrain.obj", &config.settings)?;
+        let mut unlit = lit.clone();
+        unlit.lights.clear();
+        for accel in [Accel::Bvh, Accel::None] {
+            if accel == Accel::None && size > config.brute_max {
+                continue;
+            }
+            progress(&format!("{} triangles, {accel}", mesh.faces.len()));
+            gpu.options_mut().accel = accel;
+            let prepared_lit = gpu.prepare(&lit)?;
+            let schedule = gpu.schedule_for(&prepared_lit, &config.settings)?.name();
+            gpu.options_mut().count_rays = true;
+            let (_, counted) = gpu.render_prepared(&prepared_lit, &config.settings)?;
+            let rays = counted.rays.total();
+            let lit_ms = time_frames(gpu, &prepared_lit, &config.settings, config.repeat)?;
+            drop(prepared_lit);
+            let prepared_unlit = gpu.prepare(&unlit)?;
+            let unlit_ms = time_frames(gpu, &prepared_unlit, &config.settings, config.repeat)?;
+            let bvh = prepared_unlit.bvh;
+            drop(prepared_unlit);
+            let extra_s = (lit_ms - unlit_ms) / 1e3;
+            points.push(MeshPoint {
+                triangles: mesh.faces.len() as u64,
+                accel,
+                schedule: schedule.to_owned(),
+                lit_ms,
+                unlit_ms,
+                primary_rays: rays.primary,
+                shadow_rays: rays.shadow,
+                primary_per_s: rays.primary as f64 / (unlit_ms / 1e3),
+                shadow_per_s: (extra_s > 0.0).then(|| rays.shadow as f64 / extra_s),
+                bvh,
+                triangle_bytes: lit.triangles.len() as u64
+                    * std::mem::size_of::<crate::gpu::layout::single::GpuTriangle>() as u64,
+            });
+            gpu.release_cached();
+        }
+    }
+    let mut scenes = Vec::new();
+    for (name, scene) in &config.scenes {
+        progress(name);
+        let settings = scene.settings();
+        let mut ms = [0.0; 2];
+        let mut build_ms = 0.0;
+        for (k, accel) in [Accel::Bvh, Accel::None].into_iter().enumerate() {
+            gpu.options_mut().accel = accel;
+            let prepared = gpu.prepare(scene)?;
+            if let Some(b) = prepared.bvh {
+                build_ms = b.build_ms;
+            }
+            ms[k] = time_frames(gpu, &prepared, &settings, config.repeat)?;
+        }
+        scenes.push(ScenePoint {
+            name: name.clone(),
+            objects: scene.object_count() as u64,
+            bvh_ms: ms[0],
+            none_ms: ms[1],
+            build_ms,
+        });
+        gpu.release_cached();
+    }
+    gpu.options_mut().accel = Accel::Bvh;
+    Ok(MeshBench { points, scenes })
+}
+
+/// The exponent of a power law fitted (least squares, log-log) to the BVH's lit times past
+/// 10^4 triangles: 1 is linear growth, 0 constant; log n growth shows as a small one.
+pub fn growth_exponent(points: &[MeshPoint]) -> Option<f64> {
+    let xy: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.accel == Accel::Bvh && p.triangles >= 10_000 && p.lit_ms > 0.0)
+        .map(|p| ((p.triangles as f64).ln(), p.lit_ms.ln()))
+        .collect();
+    if xy.len() < 2 {
+        return None;
+    }
+    let n = xy.len() as f64;
+    let (mx, my) = xy
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let (sxy, sxx) = xy.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p.0 - mx) * (p.1 - my), b + (p.0 - mx) * (p.0 - mx))
+    });
+    Some(sxy / sxx)
+}
+
+/// Where the run was made, for the report's head.
+pub struct MeshContext<'a> {
+    pub device: &'a str,
+    pub driver: &'a str,
+    pub date: &'a str,
+    pub command: &'a str,
+    pub settings: RenderSettings,
+}
+
+fn mib(bytes: u64) -> f64 {
+    bytes as f64 / (1024.0 * 1024.0)
+}
+
+fn rate(r: f64) -> String {
+    if r >= 1e9 {
+        format!("{:.2} G", r / 1e9)
+    } else if r >= 1e6 {
+        format!("{:.1} M", r / 1e6)
+    } else {
+        format!("{:.0} k", r / 1e3)
+    }
+}
+
+pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let w = &mut out;
+    let s = ctx.settings;
+    let _ = writeln!(w, "# The BVH against brute force: {}\n", ctx.device);
+    let _ = writeln!(
+        w,
+        "Driver {}, {}. Command: `{}`.\n\nThe procedural terrain (`paprsek scene generate --mesh \
+         terrain`) at {}x{}, depth 0, one light: every primary ray meets the mesh, and every \
+         lit hit sends one shadow ray. Frame times are GPU timestamps (median), ray counters \
+         off; the rays are counted in a separate frame. Primary rays/s is of a frame without \
+         the light; shadow rays/s of the time the light adds.\n",
+        ctx.driver, ctx.date, ctx.command, s.width, s.height
+    );
+    let _ = writeln!(
+        w,
+        "| triangles | accel | schedule | lit ms | unlit ms | primary rays/s | shadow rays/s | \
+         build ms | BVH MiB | nodes | depth | SAH cost | triangles MiB |"
+    );
+    let _ = writeln!(w, "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for p in &bench.points {
+        let (build, bytes, nodes, depth, sah) = match &p.bvh {
+            Some(b) => (
+                format!("{:.1}", b.build_ms),
+                format!("{:.2}", mib(b.bytes)),
+                b.nodes.to_string(),
+                b.depth.to_string(),
+                format!("{:.1}", b.sah_cost),
+            ),
+            None => Default::default(),
+        };
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {:.3} | {:.3} | {} | {} | {build} | {bytes} | {nodes} | {depth} | {sah} | {:.2} |",
+            p.triangles,
+            p.accel,
+            p.schedule,
+            p.lit_ms,
+            p.unlit_ms,
+            rate(p.primary_per_s),
+            p.shadow_per_s.map_or("-".to_owned(), rate),
+            mib(p.triangle_bytes),
+        );
+    }
+    if let Some(e) = growth_exponent(&bench.points) {
+        let _ = writeln!(
+            w,
+            "\nPast 10^4 triangles the BVH's lit frame time grows as n^{e:.3} (least squares, \
+             log-log): 1 would be linear, as brute force is."
+        );
+    }
+    let pairs: Vec<String> = bench
+        .points
+        .iter()
+        .filter(|p| p.accel == Accel::None)
+        .filter_map(|none| {
+            let tree = bench
+                .points
+                .iter()
+                .find(|p| p.accel == Accel::Bvh && p.triangles == none.triangles)?;
+            Some(format!(
+                "{} triangles {:.1}x",
+                none.triangles,
+                none.lit_ms / tree.lit_ms
+            ))
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let _ = writeln!(w, "\nBrute force's time over the BVH's: {}.", pairs.join(", "));
+    }
+    if !bench.scenes.is_empty() {
+        let _ = writeln!(
+            w,
+            "\n## Scene files at their own settings\n\n| scene | objects | BVH ms | none ms | \
+             none / BVH | build ms |\n|---|---:|---:|---:|---:|---:|"
+        );
+        for p in &bench.scenes {
+            let _ = writeln!(
+                w,
+                "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2} |",
+                p.name,
+                p.objects,
+                p.bvh_ms,
+                p.none_ms,
+                p.none_ms / p.bvh_ms,
+                p.build_ms
+            );
+        }
+    }
+    out
+}
+
+pub fn csv(bench: &MeshBench) -> String {
+    let mut out = String::from(
+        "triangles,accel,schedule,lit_ms,unlit_ms,primary_rays,shadow_rays,primary_per_s,\
+         shadow_per_s,build_ms,bvh_bytes,nodes,depth,sah_cost,triangle_bytes\n",
+    );
+    for p in &bench.points {
+        let b = p.bvh;
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            p.triangles,
+            p.accel,
+            p.schedule,
+            p.lit_ms,
+            p.unlit_ms,
+            p.primary_rays,
+            p.shadow_rays,
+            p.primary_per_s,
+            p.shadow_per_s.map_or(String::new(), |r| r.to_string()),
+            b.map_or(String::new(), |b| b.build_ms.to_string()),
+            b.map_or(String::new(), |b| b.bytes.to_string()),
+            b.map_or(String::new(), |b| b.nodes.to_string()),
+            b.map_or(String::new(), |b| b.depth.to_string()),
+            b.map_or(String::new(), |b| b.sah_cost.to_string()),
+            p.triangle_bytes
+        ));
+    }
+    out
+}
+
+/// meshes.md, meshes.csv and meshes.svg/png in `dir`; returns the paths written.
+pub fn write_report(dir: &Path, bench: &MeshBench, ctx: &MeshContext<'_>) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Write {
+        path: dir.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let mut written = Vec::new();
+    for (name, text) in [("meshes.md", markdown(bench, ctx)), ("meshes.csv", csv(bench))] {
+        let path = dir.join(name);
+        write_atomically(&path, |out| {
+            out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+        })?;
+        written.push(path);
+    }
+    let line = |name: &str, accel: Accel, color: usize, pick: fn(&MeshPoint) -> f64| Line {
+        name: name.to_owned(),
+        points: bench
+            .points
+            .iter()
+            .filter(|p| p.accel == accel)
+            .map(|p| ((p.triangles as f64).log10(), pick(p)))
+            .collect(),
+        dashed: accel == Accel::None,
+        color,
+    };
+    let chart = Chart {
+        title: format!("Frame time against triangles, {}", ctx.device),
+        x_label: "triangles (log10)".into(),
+        y_label: "GPU frame time, ms (log)".into(),
+        lines: vec![
+            line("BVH, lit", Accel::Bvh, 0, |p| p.lit_ms),
+            line("BVH, primary only", Accel::Bvh, 1, |p| p.unlit_ms),
+            line("none, lit", Accel::None, 0, |p| p.lit_ms),
+            line("none, primary only", Accel::None, 1, |p| p.unlit_ms),
+        ],
+    };
+    written.extend(write_chart(dir, "meshes", &chart)?);
+    Ok(written)
+}

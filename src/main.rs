@@ -1284,6 +1284,14 @@ fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<()> {
         scene.lights.len(),
         scene.materials.len()
     );
+    if !scene.meshes.is_empty() {
+        println!(
+            "meshes: {}, {} triangles from their OBJ files ({} of the file's own)",
+            scene.meshes.len(),
+            scene.mesh_triangle_count(),
+            scene.file_triangles().len()
+        );
+    }
     let source = if scene.screen.is_some() {
         "the Screen block"
     } else {

@@ -66,7 +66,7 @@ const METHODS: [Numerics; 2] = [
 /// opaque, mirror and glass materials, with three lights.
 fn random_scene(seed: u64, spheres: usize, triangles: usize) -> Scene {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut point = |rng: &mut rand_chacha::ChaCha8Rng| {
+    let point = |rng: &mut rand_chacha::ChaCha8Rng| {
         DVec3::new(
             rng.random_range(-4.0..4.0),
             rng.random_range(-3.0..3.0),
@@ -185,7 +185,10 @@ fn cpu_pair(scene: &Scene, settings: &RenderSettings, numerics: Numerics, label:
     };
     let (brute, brute_rays) = run(Accel::None);
     let (tree, tree_rays) = run(Accel::Bvh);
-    assert!(bits(&brute) == bits(&tree), "{label}: the BVH changed the picture");
+    assert!(
+        bits(&brute) == bits(&tree),
+        "{label}: the BVH changed the picture"
+    );
     assert_eq!(brute_rays, tree_rays, "{label}: the BVH changed the rays");
 }
 
@@ -205,7 +208,12 @@ fn the_cpu_bvh_matches_brute_force_on_random_scenes() {
         let scene = random_scene(seed, 5 + seed as usize * 7, 3 + seed as usize * 11);
         let settings = scene.settings();
         for numerics in METHODS {
-            cpu_pair(&scene, &settings, numerics, &format!("seed {seed} {numerics:?}"));
+            cpu_pair(
+                &scene,
+                &settings,
+                numerics,
+                &format!("seed {seed} {numerics:?}"),
+            );
         }
     }
 }

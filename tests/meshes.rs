@@ -65,20 +65,30 @@ fn the_writer_round_trips_a_mesh_with_its_file_read() {
     let dir = folder_with(SQUARE, MESH);
     let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
     let text = write_scene(&scene);
-    assert!(text.contains("<Mesh>") && text.contains("group: right;"), "{text}");
-    assert!(!text.contains("<Triangle>"), "mesh triangles are not written out");
+    assert!(
+        text.contains("<Mesh>") && text.contains("group: right;"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("<Triangle>"),
+        "mesh triangles are not written out"
+    );
     std::fs::write(dir.path().join("again.txt"), &text).unwrap();
     let again = parse_file(&dir.path().join("again.txt")).unwrap().scene;
     assert_eq!(again, scene);
     // A mirroring scale keeps the faces facing out.
     let mirrored = folder_with(SQUARE, &MESH.replace("scale: 2, 1, 1", "scale: -2, 1, 1"));
-    let m = parse_file(&mirrored.path().join("scene.txt")).unwrap().scene;
+    let m = parse_file(&mirrored.path().join("scene.txt"))
+        .unwrap()
+        .scene;
     assert!(m.triangles[0].cross().z > 0.0);
 }
 
 #[test]
 fn the_committed_knot_renders_the_same_with_and_without_the_tree() {
-    let scene = parse_file(Path::new("scenes/meshes/knot.txt")).unwrap().scene;
+    let scene = parse_file(Path::new("scenes/meshes/knot.txt"))
+        .unwrap()
+        .scene;
     assert!(scene.triangles.len() > 4000, "{}", scene.triangles.len());
     let settings = paprsek::RenderSettings {
         width: 64,
@@ -117,11 +127,20 @@ fn mistakes_in_the_obj_name_its_line_and_the_scene_line() {
         )
     );
     let e = error("v 0 0 abc\n", MESH);
-    assert!(e.starts_with("square.obj:1:7: expected a finite coordinate"), "{e}");
+    assert!(
+        e.starts_with("square.obj:1:7: expected a finite coordinate"),
+        "{e}"
+    );
     let e = error("v 0 0 0\nf 1 1\n", MESH);
-    assert!(e.contains("square.obj:2:1:") && e.contains("at least 3 corners"), "{e}");
+    assert!(
+        e.contains("square.obj:2:1:") && e.contains("at least 3 corners"),
+        "{e}"
+    );
     let e = error("v 0 0 0\n", MESH);
-    assert!(e.contains(&format!("scene.txt:{line}:8:")) && e.contains("without faces"), "{e}");
+    assert!(
+        e.contains(&format!("scene.txt:{line}:8:")) && e.contains("without faces"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -185,10 +204,52 @@ fn scene_generate_writes_a_mesh_and_its_obj() {
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(dir.path().join("terrain.obj").exists());
     let scene = parse_file(&scene_path).unwrap().scene;
-    assert!((4900..=5100).contains(&scene.triangles.len()), "{}", scene.triangles.len());
+    assert!(
+        (4900..=5100).contains(&scene.triangles.len()),
+        "{}",
+        scene.triangles.len()
+    );
     let image = trace::render(&scene, &scene.settings());
     assert!(image.pixels.iter().flatten().all(|v| v.is_finite()));
     // Without an output there is nowhere to put the OBJ.
     let run = paprsek(&["scene", "generate", "--mesh", "sphere"]);
     assert_eq!(run.status.code(), Some(2));
+}
+
+/// A scene whose triangles need more than one storage buffer is refused before any upload,
+/// with the numbers; at float32 the same scene fits.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_scene_past_one_storage_buffer_is_refused_with_the_limit() {
+    use paprsek::gpu::Precision;
+    use paprsek::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
+    let mut gpu = common::renderer();
+    let range = u64::from(gpu.device().max_storage_buffer_range);
+    let float64 = gpu.device().features.float64;
+    // f64 triangles take 160 bytes: this many overflow the range by a tenth.
+    let triangles = range * 11 / 10 / 160;
+    if !float64 || triangles > 4_000_000 {
+        eprintln!("skipped: the device's range ({range} bytes) needs too big a scene");
+        return;
+    }
+    let settings = paprsek::RenderSettings {
+        width: 16,
+        height: 12,
+        depth: 0,
+    };
+    let mesh = generate_mesh(MeshShape::Terrain, triangles as u32).unwrap();
+    let scene = mesh_scene(MeshShape::Terrain, &mesh, "terrain.obj", &settings).unwrap();
+    gpu.options_mut().precision = Precision::F64;
+    let e = gpu.prepare(&scene).err().expect("refused");
+    let message = e.to_string();
+    assert!(e.is_bad_input(), "{message}");
+    assert!(
+        message.contains("triangles")
+            && message.contains(&format!("maxStorageBufferRange {range} bytes"))
+            && message.contains("--precision f32"),
+        "{message}"
+    );
+    gpu.options_mut().precision = Precision::F32;
+    let (image, _) = gpu.render_profiled(&scene, &settings).unwrap();
+    assert!(image.pixels.iter().flatten().all(|v| v.is_finite()));
 }

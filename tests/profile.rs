@@ -120,7 +120,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 36] = [
+const FIELDS: [(&str, &str); 38] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -129,6 +129,8 @@ const FIELDS: [(&str, &str); 36] = [
     ("offset", "string"),
     ("precision", "string"),
     ("samples", "integer"),
+    ("accel", "string"),
+    ("bvh", "object"),
     ("width", "integer"),
     ("height", "integer"),
     ("depth", "integer"),

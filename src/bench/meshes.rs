@@ -46,15 +46,19 @@ pub struct MeshPoint {
     pub triangles: u64,
     pub accel: Accel,
     pub schedule: String,
-    /// Median GPU frame time with the light: primary and shadow rays.
+    /// Median GPU frame time with the light: primary and shadow rays (the frame buffer's
+    /// copy to the host included).
     pub lit_ms: f64,
     /// Median GPU frame time without lights: primary rays only.
     pub unlit_ms: f64,
+    /// The kernels' own time in the same frames (no copy): what rays per second are of.
+    pub lit_kernels_ms: f64,
+    pub unlit_kernels_ms: f64,
     pub primary_rays: u64,
     pub shadow_rays: u64,
-    /// Primary rays per second of the unlit frame.
+    /// Primary rays per second of the unlit frame's kernels.
     pub primary_per_s: f64,
-    /// Shadow rays per second of what the light adds (lit minus unlit time).
+    /// Shadow rays per second of the kernel time the light adds (lit minus unlit).
     pub shadow_per_s: Option<f64>,
     /// The tree's build (None for brute force).
     pub bvh: Option<BvhStats>,
@@ -77,21 +81,34 @@ pub struct MeshBench {
     pub scenes: Vec<ScenePoint>,
 }
 
-/// Median frame time of `repeat` frames after one warm-up, without the ray counters.
+/// A point's times: medians over the timed frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Timed {
+    /// Before the first kernel to the frame buffer on the host (its copy included).
+    frame_ms: f64,
+    /// The kernels' own time, launch by launch: what the rays cost.
+    kernels_ms: f64,
+}
+
+/// Median times of `repeat` frames after one warm-up, without the ray counters.
 fn time_frames(
     gpu: &mut GpuRenderer,
     prepared: &crate::gpu::PreparedScene,
     settings: &RenderSettings,
     repeat: usize,
-) -> Result<f64> {
+) -> Result<Timed> {
     gpu.options_mut().count_rays = false;
     gpu.render_prepared(prepared, settings)?;
-    let mut times = Vec::with_capacity(repeat);
+    let (mut frames, mut kernels) = (Vec::with_capacity(repeat), Vec::with_capacity(repeat));
     for _ in 0..repeat {
         let (_, profile) = gpu.render_prepared(prepared, settings)?;
-        times.push(profile.frame_ms.unwrap_or(f64::NAN));
+        frames.push(profile.frame_ms.unwrap_or(f64::NAN));
+        kernels.push(profile.kernel_totals().iter().map(|k| k.1).sum());
     }
-    Ok(median(times))
+    Ok(Timed {
+        frame_ms: median(frames),
+        kernels_ms: median(kernels),
+    })
 }
 
 /// Runs the benchmark on `gpu` (its schedule and numerics as set), telling `progress` the
@@ -126,16 +143,18 @@ pub fn run(
             let unlit_ms = time_frames(gpu, &prepared_unlit, &config.settings, config.repeat)?;
             let bvh = prepared_unlit.bvh;
             drop(prepared_unlit);
-            let extra_s = (lit_ms - unlit_ms) / 1e3;
+            let extra_s = (lit_ms.kernels_ms - unlit_ms.kernels_ms) / 1e3;
             points.push(MeshPoint {
                 triangles: mesh.faces.len() as u64,
                 accel,
                 schedule: schedule.to_owned(),
-                lit_ms,
-                unlit_ms,
+                lit_ms: lit_ms.frame_ms,
+                unlit_ms: unlit_ms.frame_ms,
+                lit_kernels_ms: lit_ms.kernels_ms,
+                unlit_kernels_ms: unlit_ms.kernels_ms,
                 primary_rays: rays.primary,
                 shadow_rays: rays.shadow,
-                primary_per_s: rays.primary as f64 / (unlit_ms / 1e3),
+                primary_per_s: rays.primary as f64 / (unlit_ms.kernels_ms / 1e3),
                 shadow_per_s: (extra_s > 0.0).then(|| rays.shadow as f64 / extra_s),
                 bvh,
                 triangle_bytes: lit.triangles.len() as u64
@@ -156,7 +175,7 @@ pub fn run(
             if let Some(b) = prepared.bvh {
                 build_ms = b.build_ms;
             }
-            ms[k] = time_frames(gpu, &prepared, &settings, config.repeat)?;
+            ms[k] = time_frames(gpu, &prepared, &settings, config.repeat)?.frame_ms;
         }
         scenes.push(ScenePoint {
             name: name.clone(),
@@ -176,8 +195,8 @@ pub fn run(
 pub fn growth_exponent(points: &[MeshPoint]) -> Option<f64> {
     let xy: Vec<(f64, f64)> = points
         .iter()
-        .filter(|p| p.accel == Accel::Bvh && p.triangles >= 10_000 && p.lit_ms > 0.0)
-        .map(|p| ((p.triangles as f64).ln(), p.lit_ms.ln()))
+        .filter(|p| p.accel == Accel::Bvh && p.triangles >= 10_000 && p.lit_kernels_ms > 0.0)
+        .map(|p| ((p.triangles as f64).ln(), p.lit_kernels_ms.ln()))
         .collect();
     if xy.len() < 2 {
         return None;
@@ -225,17 +244,23 @@ pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
         w,
         "Driver {}, {}. Command: `{}`.\n\nThe procedural terrain (`paprsek scene generate --mesh \
          terrain`) at {}x{}, depth 0, one light: every primary ray meets the mesh, and every \
-         lit hit sends one shadow ray. Frame times are GPU timestamps (median), ray counters \
-         off; the rays are counted in a separate frame. Primary rays/s is of a frame without \
-         the light; shadow rays/s of the time the light adds.\n",
+         lit hit sends one shadow ray. Times are GPU timestamps (medians), ray counters off; \
+         the rays are counted in a separate frame. A frame's time runs from its first kernel \
+         to the frame buffer on the host (the copy included); the kernels' time is theirs \
+         alone. Primary rays/s is of the kernels of a frame without the light; shadow rays/s \
+         of the kernel time the light adds.\n",
         ctx.driver, ctx.date, ctx.command, s.width, s.height
     );
     let _ = writeln!(
         w,
-        "| triangles | accel | schedule | lit ms | unlit ms | primary rays/s | shadow rays/s | \
-         build ms | BVH MiB | nodes | depth | SAH cost | triangles MiB |"
+        "| triangles | accel | schedule | lit frame ms | lit kernels ms | unlit kernels ms | \
+         primary rays/s | shadow rays/s | build ms | BVH MiB | nodes | depth | SAH cost | \
+         triangles MiB |"
     );
-    let _ = writeln!(w, "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        w,
+        "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for p in &bench.points {
         let (build, bytes, nodes, depth, sah) = match &p.bvh {
             Some(b) => (
@@ -249,12 +274,13 @@ pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
         };
         let _ = writeln!(
             w,
-            "| {} | {} | {} | {:.3} | {:.3} | {} | {} | {build} | {bytes} | {nodes} | {depth} | {sah} | {:.2} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {build} | {bytes} | {nodes} | {depth} | {sah} | {:.2} |",
             p.triangles,
             p.accel,
             p.schedule,
             p.lit_ms,
-            p.unlit_ms,
+            p.lit_kernels_ms,
+            p.unlit_kernels_ms,
             rate(p.primary_per_s),
             p.shadow_per_s.map_or("-".to_owned(), rate),
             mib(p.triangle_bytes),
@@ -263,7 +289,7 @@ pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
     if let Some(e) = growth_exponent(&bench.points) {
         let _ = writeln!(
             w,
-            "\nPast 10^4 triangles the BVH's lit frame time grows as n^{e:.3} (least squares, \
+            "\nPast 10^4 triangles the BVH's lit kernel time grows as n^{e:.3} (least squares, \
              log-log): 1 would be linear, as brute force is."
         );
     }
@@ -279,12 +305,16 @@ pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
             Some(format!(
                 "{} triangles {:.1}x",
                 none.triangles,
-                none.lit_ms / tree.lit_ms
+                none.lit_kernels_ms / tree.lit_kernels_ms
             ))
         })
         .collect();
     if !pairs.is_empty() {
-        let _ = writeln!(w, "\nBrute force's time over the BVH's: {}.", pairs.join(", "));
+        let _ = writeln!(
+            w,
+            "\nBrute force's lit kernel time over the BVH's: {}.",
+            pairs.join(", ")
+        );
     }
     if !bench.scenes.is_empty() {
         let _ = writeln!(
@@ -310,18 +340,21 @@ pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
 
 pub fn csv(bench: &MeshBench) -> String {
     let mut out = String::from(
-        "triangles,accel,schedule,lit_ms,unlit_ms,primary_rays,shadow_rays,primary_per_s,\
-         shadow_per_s,build_ms,bvh_bytes,nodes,depth,sah_cost,triangle_bytes\n",
+        "triangles,accel,schedule,lit_ms,unlit_ms,lit_kernels_ms,unlit_kernels_ms,\
+         primary_rays,shadow_rays,primary_per_s,shadow_per_s,build_ms,bvh_bytes,nodes,depth,\
+         sah_cost,triangle_bytes\n",
     );
     for p in &bench.points {
         let b = p.bvh;
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.triangles,
             p.accel,
             p.schedule,
             p.lit_ms,
             p.unlit_ms,
+            p.lit_kernels_ms,
+            p.unlit_kernels_ms,
             p.primary_rays,
             p.shadow_rays,
             p.primary_per_s,
@@ -344,7 +377,10 @@ pub fn write_report(dir: &Path, bench: &MeshBench, ctx: &MeshContext<'_>) -> Res
         reason: e.to_string(),
     })?;
     let mut written = Vec::new();
-    for (name, text) in [("meshes.md", markdown(bench, ctx)), ("meshes.csv", csv(bench))] {
+    for (name, text) in [
+        ("meshes.md", markdown(bench, ctx)),
+        ("meshes.csv", csv(bench)),
+    ] {
         let path = dir.join(name);
         write_atomically(&path, |out| {
             out.write_all(text.as_bytes()).map_err(|e| e.to_string())
@@ -363,14 +399,14 @@ pub fn write_report(dir: &Path, bench: &MeshBench, ctx: &MeshContext<'_>) -> Res
         color,
     };
     let chart = Chart {
-        title: format!("Frame time against triangles, {}", ctx.device),
+        title: format!("Kernel time against triangles, {}", ctx.device),
         x_label: "triangles (log10)".into(),
-        y_label: "GPU frame time, ms (log)".into(),
+        y_label: "GPU kernel time per frame, ms (log)".into(),
         lines: vec![
-            line("BVH, lit", Accel::Bvh, 0, |p| p.lit_ms),
-            line("BVH, primary only", Accel::Bvh, 1, |p| p.unlit_ms),
-            line("none, lit", Accel::None, 0, |p| p.lit_ms),
-            line("none, primary only", Accel::None, 1, |p| p.unlit_ms),
+            line("BVH, lit", Accel::Bvh, 0, |p| p.lit_kernels_ms),
+            line("BVH, primary only", Accel::Bvh, 1, |p| p.unlit_kernels_ms),
+            line("none, lit", Accel::None, 0, |p| p.lit_kernels_ms),
+            line("none, primary only", Accel::None, 1, |p| p.unlit_kernels_ms),
         ],
     };
     written.extend(write_chart(dir, "meshes", &chart)?);

@@ -24,8 +24,15 @@ pub const MEDIAN_FROM_DEPTH: u32 = 32;
 #[derive(Debug, Clone, Copy)]
 pub(super) enum BuildNode {
     /// `count` objects from `first` in the build's order.
-    Leaf { bounds: Aabb, first: u32, count: u32 },
-    Interior { bounds: Aabb, children: [u32; 2] },
+    Leaf {
+        bounds: Aabb,
+        first: u32,
+        count: u32,
+    },
+    Interior {
+        bounds: Aabb,
+        children: [u32; 2],
+    },
 }
 
 impl BuildNode {
@@ -183,11 +190,7 @@ impl Builder<'_> {
                         * (acc.half_area() * n as f64 + right_area[b] * right_count[b] as f64)
                         / parent_area.max(f64::MIN_POSITIVE);
                 if best.is_none_or(|s| cost < s.cost) {
-                    best = Some(Split {
-                        axis,
-                        bin: b,
-                        cost,
-                    });
+                    best = Some(Split { axis, bin: b, cost });
                 }
             }
         }

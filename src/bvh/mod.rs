@@ -389,11 +389,7 @@ pub struct BoxRay {
 impl BoxRay {
     pub fn new(origin: DVec3, direction: DVec3) -> BoxRay {
         let still = direction.to_array().map(|d| d == 0.0);
-        let safe = DVec3::from_array(
-            direction
-                .to_array()
-                .map(|d| if d == 0.0 { 1.0 } else { d }),
-        );
+        let safe = DVec3::from_array(direction.to_array().map(|d| if d == 0.0 { 1.0 } else { d }));
         BoxRay {
             origin,
             inverse: safe.recip(),

@@ -19,9 +19,9 @@ use std::time::Instant;
 use super::constants::{RAY_KINDS, RAY_LEVELS, STATUS_QUEUE_OVERFLOW, STATUS_WORD};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
-    Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_COUNT_RAYS,
+    Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
     SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
-    SPEC_SPECULAR, SPEC_STACK_SIZE, SPEC_ACCEL_BVH,
+    SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use super::prepared::PreparedScene;
 use super::schedule::{FramePlan, FrameSpec, Schedule};

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::Precision;
-use crate::bvh::{Accel, Bvh, BvhStats};
 use super::schedule::FrameSpec;
+use crate::bvh::{Accel, Bvh, BvhStats};
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
 use crate::Result;
@@ -199,13 +199,32 @@ impl PreparedScene {
     ) -> Result<PreparedScene> {
         let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
-        // Over the rebased scene, as the CPU reference builds it: the same tree.
-        let bvh = (accel == Accel::Bvh).then(|| Bvh::of_scene(scene));
         let start = Instant::now();
         let gpu = match precision {
             Precision::F32 => single::scene(scene),
             Precision::F64 => double::scene(scene),
         };
+        let range = u64::from(ctx.info.max_storage_buffer_range);
+        let fits = |what: &str, bytes: usize| -> Result<()> {
+            if bytes as u64 > range {
+                return Err(crate::Error::Invalid(format!(
+                    "the scene's {what} take {bytes} bytes at {precision}, more than one \
+                     storage buffer holds on {} (maxStorageBufferRange {range} bytes); \
+                     use fewer objects{}",
+                    ctx.info.name,
+                    if precision == Precision::F64 {
+                        " or --precision f32"
+                    } else {
+                        ""
+                    }
+                )));
+            }
+            Ok(())
+        };
+        fits("spheres", gpu.spheres.len())?;
+        fits("triangles", gpu.triangles.len())?;
+        // Over the rebased scene, as the CPU reference builds it: the same tree.
+        let bvh = (accel == Accel::Bvh).then(|| Bvh::of_scene(scene));
         let (bvh_nodes, bvh_objects): (&[u8], &[u8]) = match &bvh {
             Some(b) => (
                 bytemuck::cast_slice(&b.nodes),
@@ -213,22 +232,7 @@ impl PreparedScene {
             ),
             None => (&[], &[]),
         };
-        let range = u64::from(ctx.info.max_storage_buffer_range);
-        for (what, bytes) in [
-            ("spheres", gpu.spheres.len()),
-            ("triangles", gpu.triangles.len()),
-            ("BVH nodes", bvh_nodes.len()),
-        ] {
-            if bytes as u64 > range {
-                return Err(crate::Error::Invalid(format!(
-                    "the scene's {what} take {bytes} bytes at {precision}, more than one \
-                     storage buffer holds on {} (maxStorageBufferRange {range} bytes); \
-                     use fewer objects{}",
-                    ctx.info.name,
-                    if precision == Precision::F64 { " or --precision f32" } else { "" }
-                )));
-            }
-        }
+        fits("BVH nodes", bvh_nodes.len())?;
         let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
             let size = data.len() as u64;
             let mut staging = Buffer::new(

@@ -13,7 +13,7 @@ use crate::trace::{full_tree_rays, RayCounts, RayStats};
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 4;
+pub const PROFILE_VERSION: u32 = 5;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -126,6 +126,11 @@ pub struct Profile {
     pub precision: crate::gpu::Precision,
     /// Samples per pixel (`--spp`).
     pub samples: u32,
+    /// How rays found what they met (`--accel`): "bvh" or "none".
+    pub accel: crate::bvh::Accel,
+    /// The scene's tree, built once on the host before the frames: its objects, nodes,
+    /// depth, bytes, build time and SAH cost. Null with `--accel none`.
+    pub bvh: Option<crate::bvh::BvhStats>,
     pub width: u32,
     pub height: u32,
     /// The depth asked for, and the deepest level a ray could reach under the cutoff and
@@ -297,6 +302,8 @@ pub fn aggregate(
         offset: last.numerics.offset.name(),
         precision: last.precision,
         samples: last.samples,
+        accel: last.accel,
+        bvh: last.bvh,
         width: settings.width,
         height: settings.height,
         depth: settings.depth,
@@ -474,6 +481,22 @@ impl Profile {
                     w,
                     "frame time unavailable: the device's queue has no timestamps"
                 );
+            }
+        }
+        match &self.bvh {
+            Some(b) => {
+                let _ = writeln!(
+                    w,
+                    "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
+                    b.objects,
+                    b.nodes,
+                    b.depth,
+                    b.bytes as f64 / (1024.0 * 1024.0),
+                    b.build_ms
+                );
+            }
+            None => {
+                let _ = writeln!(w, "accel: none (every object for every ray)");
             }
         }
         let _ = writeln!(

@@ -4,8 +4,8 @@
 pub mod builtin;
 mod error;
 mod features;
-mod mesh;
 pub mod generate;
+mod mesh;
 mod model;
 mod numerics;
 mod parse;

@@ -1276,15 +1276,18 @@ impl<'a> Parser<'a> {
                 }
             }
         };
-        Ok((Scene {
-            camera,
-            screen,
-            lights: contents.lights,
-            spheres,
-            triangles,
-            materials: contents.materials,
-            meshes,
-        }, mesh_sites))
+        Ok((
+            Scene {
+                camera,
+                screen,
+                lights: contents.lights,
+                spheres,
+                triangles,
+                materials: contents.materials,
+                meshes,
+            },
+            mesh_sites,
+        ))
     }
 }
 

@@ -232,6 +232,9 @@ mod tests {
                 *edges.entry((x.min(y), x.max(y))).or_insert(0) += 1;
             }
         }
-        assert!(edges.values().all(|&n| n == 2), "every edge shared by two faces");
+        assert!(
+            edges.values().all(|&n| n == 2),
+            "every edge shared by two faces"
+        );
     }
 }

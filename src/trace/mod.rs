@@ -591,16 +591,20 @@ impl<'a> Tracer<'a> {
 
     /// Where `ray` first meets object `o` at t > 0, by the render's method (see
     /// [`Tracer::nearest`] for what the robust methods do with the object left).
-    fn object_t(&self, ray: &Ray, shear: &RayShear, o: u32, leaving: Option<Object>) -> Option<f64> {
+    fn object_t(
+        &self,
+        ray: &Ray,
+        shear: &RayShear,
+        o: u32,
+        leaving: Option<Object>,
+    ) -> Option<f64> {
         let robust = self.numerics.intersect == IntersectMethod::Robust;
         match self.object(o) {
             Object::Sphere(i) => {
                 let s = &self.scene.spheres[i];
                 if robust && leaving == Some(Object::Sphere(i)) {
                     match sphere_roots(ray, s.center, s.radius) {
-                        Some((_, far)) if !leaves_outward(ray, s.center) && far > 0.0 => {
-                            Some(far)
-                        }
+                        Some((_, far)) if !leaves_outward(ray, s.center) && far > 0.0 => Some(far),
                         _ => None,
                     }
                 } else if robust {

@@ -174,15 +174,27 @@ pub struct BvhStats {
     pub sah_cost: f64,
 }
 
+/// The next float32 above finite `f` (`f32::next_up`, which the crate's minimum Rust
+/// lacks).
+fn f32_above(f: f32) -> f32 {
+    if f == 0.0 {
+        f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
+    }
+}
+
 /// Rounds `x` down (`up = false`) or up to a float32, so that the float32 box holds the
 /// f64 one.
 fn round_f32(x: f64, up: bool) -> f32 {
     let f = x as f32;
     let back = f64::from(f);
     if up && back < x {
-        f.next_up()
+        f32_above(f)
     } else if !up && back > x {
-        f.next_down()
+        -f32_above(-f)
     } else {
         f
     }
@@ -523,9 +535,17 @@ mod tests {
 
     #[test]
     fn outward_rounding_holds_the_f64_box() {
-        for x in [0.1, -0.1, 1e-30, -3.3e20, 1.0 / 3.0, 0.0] {
-            assert!(f64::from(round_f32(x, false)) <= x);
-            assert!(f64::from(round_f32(x, true)) >= x);
+        for x in [0.1, -0.1, 1e-30, -1e-50, 1e-50, -3.3e20, 1.0 / 3.0, 0.0] {
+            let (down, up) = (
+                f64::from(round_f32(x, false)),
+                f64::from(round_f32(x, true)),
+            );
+            assert!(down <= x && x <= up, "{x}: {down} {up}");
+            // One float32 apart at most.
+            assert!(
+                round_f32(x, false) == round_f32(x, true)
+                    || f32_above(round_f32(x, false)) == round_f32(x, true)
+            );
         }
     }
 

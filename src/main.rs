@@ -544,21 +544,6 @@ fn count(n: u64, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
-/// One line on how the frame found its hits: the BVH's size and build time, or brute force.
-fn print_accel(bvh: Option<&paprsek::bvh::BvhStats>, say: &dyn Fn(String)) {
-    match bvh {
-        Some(b) => say(format!(
-            "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
-            b.objects,
-            b.nodes,
-            b.depth,
-            b.bytes as f64 / (1024.0 * 1024.0),
-            b.build_ms
-        )),
-        None => say("accel: none (every object for every ray)".to_owned()),
-    }
-}
-
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.
 fn failure(error: &Error) -> ExitCode {
     eprintln!("error: {error}");
@@ -718,7 +703,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 },
             )?;
             bar.finish_and_clear();
-            print_accel(prepared.bvh.as_ref(), &say);
+            say(paprsek::bvh::describe(prepared.bvh.as_ref()));
             print_gpu_frame(&profile, &say);
             if profile.ray_counting {
                 print_rays(&profile.rays, &settings, lights, &say);
@@ -1142,7 +1127,7 @@ fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
 }
 
 fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
-    use paprsek::bench::meshes::{self, MeshBenchConfig, MeshContext};
+    use paprsek::bench::meshes::{self, MeshBenchConfig};
     args.schedule.check()?;
     check_output_folder(&args.out)?;
     let settings = RenderSettings {
@@ -1181,14 +1166,14 @@ fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let driver = format!("{} {}", device.driver_name, device.driver_info);
     let date = paprsek::bench::today();
-    let context = MeshContext {
+    let context = paprsek::bench::Context {
         device: &device.name,
         driver: driver.trim(),
         date: &date,
         command: &command,
-        settings,
+        quick: false,
     };
-    for path in meshes::write_report(&args.out, &bench, &context)? {
+    for path in meshes::write_report(&args.out, &bench, &context, settings)? {
         println!("wrote {}", path.display());
     }
     Ok(())

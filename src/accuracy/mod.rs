@@ -652,22 +652,14 @@ pub fn write_outputs(
     dir: &std::path::Path,
     report: &report::AccuracyReport,
 ) -> Result<Vec<std::path::PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Write {
-        path: dir.to_owned(),
-        reason: e.to_string(),
-    })?;
-    let mut written = Vec::new();
-    for (name, text) in [
-        ("accuracy.md", report.to_markdown()),
-        ("accuracy.csv", report.to_csv()),
-        ("accuracy.json", report.to_json()),
-    ] {
-        let path = dir.join(name);
-        crate::image::write_atomically(&path, |out| {
-            out.write_all(text.as_bytes()).map_err(|e| e.to_string())
-        })?;
-        written.push(path);
-    }
+    let mut written = crate::bench::write_texts(
+        dir,
+        &[
+            ("accuracy.md", report.to_markdown()),
+            ("accuracy.csv", report.to_csv()),
+            ("accuracy.json", report.to_json()),
+        ],
+    )?;
     let title = format!(
         "{}: time against error on {} ({}x{})",
         report.scene, report.device, report.width, report.height

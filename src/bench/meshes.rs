@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 
 use super::plot::{write_chart, Chart, Line};
+use super::Context;
 use crate::bvh::{Accel, BvhStats};
 use crate::gpu::{GpuRenderer, Precision};
-use crate::image::write_atomically;
 use crate::profile::median;
 use crate::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
 use crate::scene::{RenderSettings, Scene};
@@ -211,15 +211,6 @@ pub fn growth_exponent(points: &[MeshPoint]) -> Option<f64> {
     Some(sxy / sxx)
 }
 
-/// Where the run was made, for the report's head.
-pub struct MeshContext<'a> {
-    pub device: &'a str,
-    pub driver: &'a str,
-    pub date: &'a str,
-    pub command: &'a str,
-    pub settings: RenderSettings,
-}
-
 fn mib(bytes: u64) -> f64 {
     bytes as f64 / (1024.0 * 1024.0)
 }
@@ -234,11 +225,11 @@ fn rate(r: f64) -> String {
     }
 }
 
-pub fn markdown(bench: &MeshBench, ctx: &MeshContext<'_>) -> String {
+pub fn markdown(bench: &MeshBench, ctx: &Context<'_>, settings: RenderSettings) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let w = &mut out;
-    let s = ctx.settings;
+    let s = settings;
     let _ = writeln!(w, "# The BVH against brute force: {}\n", ctx.device);
     let _ = writeln!(
         w,
@@ -371,22 +362,19 @@ pub fn csv(bench: &MeshBench) -> String {
 }
 
 /// meshes.md, meshes.csv and meshes.svg/png in `dir`; returns the paths written.
-pub fn write_report(dir: &Path, bench: &MeshBench, ctx: &MeshContext<'_>) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Write {
-        path: dir.to_owned(),
-        reason: e.to_string(),
-    })?;
-    let mut written = Vec::new();
-    for (name, text) in [
-        ("meshes.md", markdown(bench, ctx)),
-        ("meshes.csv", csv(bench)),
-    ] {
-        let path = dir.join(name);
-        write_atomically(&path, |out| {
-            out.write_all(text.as_bytes()).map_err(|e| e.to_string())
-        })?;
-        written.push(path);
-    }
+pub fn write_report(
+    dir: &Path,
+    bench: &MeshBench,
+    ctx: &Context<'_>,
+    settings: RenderSettings,
+) -> Result<Vec<PathBuf>> {
+    let mut written = super::write_texts(
+        dir,
+        &[
+            ("meshes.md", markdown(bench, ctx, settings)),
+            ("meshes.csv", csv(bench)),
+        ],
+    )?;
     let line = |name: &str, accel: Accel, color: usize, pick: fn(&MeshPoint) -> f64| Line {
         name: name.to_owned(),
         points: bench

@@ -61,6 +61,24 @@ impl Backend {
 }
 
 /// Today's date (UTC) as YYYY-MM-DD, for report headers.
+/// Writes each `(name, text)` into `dir` (made if missing), each file whole or not at all;
+/// returns the paths written.
+pub fn write_texts(dir: &Path, files: &[(&str, String)]) -> Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Write {
+        path: dir.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let mut written = Vec::new();
+    for (name, text) in files {
+        let path = dir.join(name);
+        crate::image::write_atomically(&path, |out| {
+            out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+        })?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
 pub fn today() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

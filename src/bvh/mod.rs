@@ -174,6 +174,22 @@ pub struct BvhStats {
     pub sah_cost: f64,
 }
 
+/// One line on how a frame finds its hits: the tree's size and build time, or brute force
+/// when there is no tree.
+pub fn describe(bvh: Option<&BvhStats>) -> String {
+    match bvh {
+        Some(b) => format!(
+            "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
+            b.objects,
+            b.nodes,
+            b.depth,
+            b.bytes as f64 / (1024.0 * 1024.0),
+            b.build_ms
+        ),
+        None => "accel: none (every object for every ray)".to_owned(),
+    }
+}
+
 /// The next float32 above finite `f` (`f32::next_up`, which the crate's minimum Rust
 /// lacks).
 fn f32_above(f: f32) -> f32 {

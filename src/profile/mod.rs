@@ -483,22 +483,7 @@ impl Profile {
                 );
             }
         }
-        match &self.bvh {
-            Some(b) => {
-                let _ = writeln!(
-                    w,
-                    "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
-                    b.objects,
-                    b.nodes,
-                    b.depth,
-                    b.bytes as f64 / (1024.0 * 1024.0),
-                    b.build_ms
-                );
-            }
-            None => {
-                let _ = writeln!(w, "accel: none (every object for every ray)");
-            }
-        }
+        let _ = writeln!(w, "{}", crate::bvh::describe(self.bvh.as_ref()));
         let _ = writeln!(
             w,
             "scene upload {:.3} ms, once for all {} frames",

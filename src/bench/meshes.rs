@@ -24,7 +24,7 @@ pub struct MeshBenchConfig {
     pub brute_max: u32,
     /// The terrain's frames (depth 0: primary rays and one shadow ray per lit hit).
     pub settings: RenderSettings,
-    /// Timed frames per point after one warm-up; the median counts.
+    /// Timed frames per point after the warm-up; the median counts.
     pub repeat: usize,
     /// Scene files timed with and without the tree at their own settings (time.txt, knot).
     pub scenes: Vec<(String, Scene)>,
@@ -90,7 +90,14 @@ struct Timed {
     kernels_ms: f64,
 }
 
-/// Median times of `repeat` frames after one warm-up, without the ray counters.
+/// How long frames are rendered untimed before a point is timed. The host's work between
+/// points (making the mesh, building the tree: 1.5 s at 10^6 triangles) leaves the GPU
+/// idle, and an idle H100 drops its clock to 345 MHz; one warm-up frame of a millisecond
+/// does not bring it back to 1980 MHz, half a second of frames does.
+const WARM_UP: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Median times of `repeat` frames after [`WARM_UP`] of untimed ones (at least one),
+/// without the ray counters.
 fn time_frames(
     gpu: &mut GpuRenderer,
     prepared: &crate::gpu::PreparedScene,
@@ -98,7 +105,13 @@ fn time_frames(
     repeat: usize,
 ) -> Result<Timed> {
     gpu.options_mut().count_rays = false;
-    gpu.render_prepared(prepared, settings)?;
+    let start = std::time::Instant::now();
+    loop {
+        gpu.render_prepared(prepared, settings)?;
+        if start.elapsed() >= WARM_UP {
+            break;
+        }
+    }
     let (mut frames, mut kernels) = (Vec::with_capacity(repeat), Vec::with_capacity(repeat));
     for _ in 0..repeat {
         let (_, profile) = gpu.render_prepared(prepared, settings)?;
@@ -235,7 +248,8 @@ pub fn markdown(bench: &MeshBench, ctx: &Context<'_>, settings: RenderSettings) 
         w,
         "Driver {}, {}. Command: `{}`.\n\nThe procedural terrain (`paprsek scene generate --mesh \
          terrain`) at {}x{}, depth 0, one light: every primary ray meets the mesh, and every \
-         lit hit sends one shadow ray. Times are GPU timestamps (medians), ray counters off; \
+         lit hit sends one shadow ray. Times are GPU timestamps (medians, after half a \
+         second of untimed frames that bring an idle GPU's clock back up), ray counters off; \
          the rays are counted in a separate frame. A frame's time runs from its first kernel \
          to the frame buffer on the host (the copy included); the kernels' time is theirs \
          alone. Primary rays/s is of the kernels of a frame without the light; shadow rays/s \

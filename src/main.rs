@@ -657,9 +657,10 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
                 samples: args.sampling.spp,
                 accel: args.accel.get(),
             };
-            let (image, rays) =
-                paprsek::trace::render_with(&scene, &settings, reference, &|| bar.inc(1));
+            let (image, rays, bvh) =
+                paprsek::trace::render_reporting(&scene, &settings, reference, &|| bar.inc(1));
             bar.finish_and_clear();
+            say(paprsek::bvh::describe(bvh.as_ref()));
             say(format!(
                 "render time {:.3} s",
                 start.elapsed().as_secs_f64()

@@ -253,3 +253,30 @@ fn a_scene_past_one_storage_buffer_is_refused_with_the_limit() {
     let (image, _) = gpu.render_profiled(&scene, &settings).unwrap();
     assert!(image.pixels.iter().flatten().all(|v| v.is_finite()));
 }
+
+/// `render` says how hits were found, with either backend: the tree's size and build time,
+/// or brute force.
+#[test]
+fn render_reports_the_tree_or_brute_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("knot.png");
+    for (accel, says) in [("bvh", "bvh: 4355 objects"), ("none", "accel: none")] {
+        let run = paprsek(&[
+            "render",
+            "scenes/meshes/knot.txt",
+            "--backend",
+            "cpu",
+            "--accel",
+            accel,
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "-o",
+            arg(&out),
+        ]);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let text = format!("{}{}", common::stdout(&run), stderr(&run));
+        assert!(text.contains(says), "{accel}: {text}");
+    }
+}

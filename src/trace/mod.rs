@@ -218,6 +218,18 @@ pub fn render_with(
     reference: CpuReference,
     row_done: &(dyn Fn() + Sync),
 ) -> (Image, RayStats) {
+    let (image, rays, _) = render_reporting(scene, settings, reference, row_done);
+    (image, rays)
+}
+
+/// As [`render_with`], also returning what the tracer's BVH is and cost to build (`None`
+/// for brute force), for a report.
+pub fn render_reporting(
+    scene: &Scene,
+    settings: &RenderSettings,
+    reference: CpuReference,
+    row_done: &(dyn Fn() + Sync),
+) -> (Image, RayStats, Option<crate::bvh::BvhStats>) {
     let rebased = scene.camera_relative();
     let tracer = Tracer::new(&rebased, settings.depth, reference.numerics)
         .with_cutoff(reference.cutoff)
@@ -248,7 +260,7 @@ pub fn render_with(
             counts
         })
         .reduce(RayStats::default, RayStats::merge);
-    (image, counts.trimmed())
+    (image, counts.trimmed(), tracer.bvh().map(|b| b.stats))
 }
 
 /// An object of the scene: a sphere by index, or a triangle by its slot in the tracer.

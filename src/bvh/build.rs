@@ -21,7 +21,7 @@ const MAX_EQUAL_LEAF: usize = 16;
 pub const MEDIAN_FROM_DEPTH: u32 = 32;
 
 /// A node of the tree under construction.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum BuildNode {
     /// `count` objects from `first` in the build's order.
     Leaf {
@@ -50,30 +50,31 @@ pub(super) struct Built {
     pub depth: u32,
 }
 
+/// Subtrees over more objects than this are built on two threads (rayon); the result is
+/// the same tree as one thread builds, node for node.
+const PARALLEL_FROM: usize = 8192;
+
 struct Builder<'a> {
     boxes: &'a [Aabb],
     centroids: Vec<DVec3>,
-    order: Vec<u32>,
-    nodes: Vec<BuildNode>,
-    depth: u32,
 }
 
 /// Builds the tree over `boxes` (one per object, in object order).
 pub(super) fn build(boxes: &[Aabb]) -> Built {
-    let mut builder = Builder {
+    let builder = Builder {
         boxes,
         centroids: boxes.iter().map(Aabb::centroid).collect(),
-        order: (0..boxes.len() as u32).collect(),
-        nodes: Vec::with_capacity(boxes.len().max(1) * 2 / MAX_LEAF.max(1) + 1),
-        depth: 0,
     };
-    if !boxes.is_empty() {
-        builder.node(0, boxes.len(), 1);
-    }
+    let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
+    let (nodes, depth) = if boxes.is_empty() {
+        (Vec::new(), 0)
+    } else {
+        builder.subtree(&mut order, 0, 1)
+    };
     Built {
-        nodes: builder.nodes,
-        order: builder.order,
-        depth: builder.depth,
+        nodes,
+        order,
+        depth,
     }
 }
 
@@ -87,73 +88,127 @@ struct Split {
 }
 
 impl Builder<'_> {
-    fn bounds(&self, start: usize, end: usize) -> Aabb {
-        self.order[start..end]
+    fn bounds(&self, order: &[u32]) -> Aabb {
+        order
             .iter()
             .map(|&i| self.boxes[i as usize])
             .fold(Aabb::EMPTY, Aabb::union)
     }
 
-    fn centroid_bounds(&self, start: usize, end: usize) -> Aabb {
-        self.order[start..end]
+    fn centroid_bounds(&self, order: &[u32]) -> Aabb {
+        order
             .iter()
             .map(|&i| self.centroids[i as usize])
             .fold(Aabb::EMPTY, |b, c| b.union(Aabb { lo: c, hi: c }))
     }
 
-    /// Builds the node over `order[start..end]` at `depth` (the root is 1); returns its
-    /// index.
-    fn node(&mut self, start: usize, end: usize, depth: u32) -> u32 {
-        self.depth = self.depth.max(depth);
-        let bounds = self.bounds(start, end);
-        let index = self.nodes.len() as u32;
-        let count = end - start;
-        let leaf = BuildNode::Leaf {
-            bounds,
-            first: start as u32,
-            count: count as u32,
-        };
-        self.nodes.push(leaf);
-        if count == 1 {
-            return index;
+    /// The subtree over `order` (whose first object stands at `base` in the whole order)
+    /// at `depth` (the root is 1), its root first and its nodes in preorder, and its
+    /// depth. Large subtrees build their two halves in parallel and are joined here.
+    fn subtree(&self, order: &mut [u32], base: usize, depth: u32) -> (Vec<BuildNode>, u32) {
+        if order.len() < PARALLEL_FROM {
+            let mut nodes = Vec::with_capacity(order.len() / 2 + 1);
+            let deepest = self.fill(order, base, depth, &mut nodes);
+            return (nodes, deepest);
         }
-        let centroids = self.centroid_bounds(start, end);
+        let Some((bounds, mid)) = self.split(order, depth) else {
+            let mut nodes = Vec::new();
+            let deepest = self.fill(order, base, depth, &mut nodes);
+            return (nodes, deepest);
+        };
+        let (left, right) = order.split_at_mut(mid);
+        let ((left, left_depth), (right, right_depth)) = rayon::join(
+            || self.subtree(left, base, depth + 1),
+            || self.subtree(right, base + mid, depth + 1),
+        );
+        // Preorder: the root, the left subtree, the right one; child numbers shift with
+        // where each subtree lands.
+        let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
+        let right_at = 1 + left.len() as u32;
+        nodes.push(BuildNode::Interior {
+            bounds,
+            children: [1, right_at],
+        });
+        let shifted = |n: BuildNode, by: u32| match n {
+            BuildNode::Interior { bounds, children } => BuildNode::Interior {
+                bounds,
+                children: children.map(|c| c + by),
+            },
+            leaf => leaf,
+        };
+        nodes.extend(left.into_iter().map(|n| shifted(n, 1)));
+        nodes.extend(right.into_iter().map(|n| shifted(n, right_at)));
+        (nodes, left_depth.max(right_depth))
+    }
+
+    /// Builds the subtree over `order` into `nodes` on this thread (preorder); returns its
+    /// depth.
+    fn fill(&self, order: &mut [u32], base: usize, depth: u32, nodes: &mut Vec<BuildNode>) -> u32 {
+        let index = nodes.len();
+        let Some((bounds, mid)) = self.split(order, depth) else {
+            nodes.push(BuildNode::Leaf {
+                bounds: self.bounds(order),
+                first: base as u32,
+                count: order.len() as u32,
+            });
+            return depth;
+        };
+        nodes.push(BuildNode::Interior {
+            bounds,
+            children: [0, 0],
+        });
+        let (left, right) = order.split_at_mut(mid);
+        let left_at = nodes.len() as u32;
+        let left_depth = self.fill(left, base, depth + 1, nodes);
+        let right_at = nodes.len() as u32;
+        let right_depth = self.fill(right, base + mid, depth + 1, nodes);
+        nodes[index] = BuildNode::Interior {
+            bounds,
+            children: [left_at, right_at],
+        };
+        left_depth.max(right_depth)
+    }
+
+    /// Whether and where the node over `order` at `depth` splits: its bounds and the
+    /// number of objects that go left (`order` is reordered to match), or `None` for a
+    /// leaf.
+    fn split(&self, order: &mut [u32], depth: u32) -> Option<(Aabb, usize)> {
+        let count = order.len();
+        if count == 1 {
+            return None;
+        }
+        let bounds = self.bounds(order);
+        let centroids = self.centroid_bounds(order);
         let extent = centroids.hi - centroids.lo;
         let mid = if depth >= MEDIAN_FROM_DEPTH || !(extent.max_element() > 0.0) {
             if !(extent.max_element() > 0.0) && count <= MAX_EQUAL_LEAF {
-                return index;
+                return None;
             }
-            self.median(start, end, extent)
+            self.median(order, extent)
         } else {
-            let split = self.best_split(start, end, &centroids);
+            let split = self.best_split(order, &bounds, &centroids);
             let leaf_cost = count as f64 * INTERSECT_COST;
             match split {
                 Some(s) if count > MAX_LEAF || s.cost < leaf_cost => {
-                    let mid = self.partition(start, end, &centroids, s);
+                    let mid = self.partition(order, &centroids, s);
                     // Binning can put every object in one side when centroids crowd a
                     // bin's edge; the median always divides.
-                    if mid == start || mid == end {
-                        self.median(start, end, extent)
+                    if mid == 0 || mid == count {
+                        self.median(order, extent)
                     } else {
                         mid
                     }
                 }
-                _ if count <= MAX_LEAF => return index,
-                _ => self.median(start, end, extent),
+                _ if count <= MAX_LEAF => return None,
+                _ => self.median(order, extent),
             }
         };
-        let left = self.node(start, mid, depth + 1);
-        let right = self.node(mid, end, depth + 1);
-        self.nodes[index as usize] = BuildNode::Interior {
-            bounds,
-            children: [left, right],
-        };
-        index
+        Some((bounds, mid))
     }
 
-    /// The cheapest binned split of `order[start..end]`, if any axis has extent.
-    fn best_split(&self, start: usize, end: usize, centroids: &Aabb) -> Option<Split> {
-        let parent_area = self.bounds(start, end).half_area();
+    /// The cheapest binned split of `order`, if any axis has extent.
+    fn best_split(&self, order: &[u32], bounds: &Aabb, centroids: &Aabb) -> Option<Split> {
+        let parent_area = bounds.half_area();
         let mut best: Option<Split> = None;
         for axis in 0..3 {
             let lo = centroids.lo[axis];
@@ -163,7 +218,7 @@ impl Builder<'_> {
             }
             let mut counts = [0usize; BINS];
             let mut boxes = [Aabb::EMPTY; BINS];
-            for &i in &self.order[start..end] {
+            for &i in order {
                 let b = bin_of(self.centroids[i as usize][axis], lo, extent);
                 counts[b] += 1;
                 boxes[b] = boxes[b].union(self.boxes[i as usize]);
@@ -197,19 +252,18 @@ impl Builder<'_> {
         best
     }
 
-    /// Moves the objects left of the split to the front; returns where the right side
-    /// starts.
-    fn partition(&mut self, start: usize, end: usize, centroids: &Aabb, split: Split) -> usize {
+    /// Moves the objects left of the split to the front; returns how many there are.
+    fn partition(&self, order: &mut [u32], centroids: &Aabb, split: Split) -> usize {
         let lo = centroids.lo[split.axis];
         let extent = centroids.hi[split.axis] - lo;
-        let (mut i, mut j) = (start, end);
+        let (mut i, mut j) = (0, order.len());
         while i < j {
-            let c = self.centroids[self.order[i] as usize][split.axis];
+            let c = self.centroids[order[i] as usize][split.axis];
             if bin_of(c, lo, extent) < split.bin {
                 i += 1;
             } else {
                 j -= 1;
-                self.order.swap(i, j);
+                order.swap(i, j);
             }
         }
         i
@@ -217,7 +271,7 @@ impl Builder<'_> {
 
     /// Splits at the median object along the widest centroid axis (object index breaks
     /// ties, so the order is total and the result the same everywhere).
-    fn median(&mut self, start: usize, end: usize, extent: DVec3) -> usize {
+    fn median(&self, order: &mut [u32], extent: DVec3) -> usize {
         let axis = if extent.x >= extent.y && extent.x >= extent.z {
             0
         } else if extent.y >= extent.z {
@@ -225,9 +279,9 @@ impl Builder<'_> {
         } else {
             2
         };
-        let mid = start + (end - start) / 2;
+        let mid = order.len() / 2;
         let centroids = &self.centroids;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+        order.select_nth_unstable_by(mid, |&a, &b| {
             let (ca, cb) = (centroids[a as usize][axis], centroids[b as usize][axis]);
             ca.total_cmp(&cb).then(a.cmp(&b))
         });
@@ -238,4 +292,40 @@ impl Builder<'_> {
 fn bin_of(c: f64, lo: f64, extent: f64) -> usize {
     let b = ((c - lo) / extent * BINS as f64) as usize;
     b.min(BINS - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two threads build the very tree one thread builds: the same nodes in the same
+    /// order, the same object order.
+    #[test]
+    fn the_parallel_build_is_the_sequential_one() {
+        let boxes: Vec<Aabb> = (0..3 * PARALLEL_FROM)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                let c = DVec3::new(
+                    t.sin() * 40.0,
+                    (t * 1.7).cos() * 25.0,
+                    (t * 0.13).sin() * 9.0,
+                );
+                Aabb {
+                    lo: c - DVec3::splat(0.2),
+                    hi: c + DVec3::splat(0.3 + (i % 7) as f64 * 0.1),
+                }
+            })
+            .collect();
+        let parallel = build(&boxes);
+        let builder = Builder {
+            boxes: &boxes,
+            centroids: boxes.iter().map(Aabb::centroid).collect(),
+        };
+        let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
+        let mut nodes = Vec::new();
+        let depth = builder.fill(&mut order, 0, 1, &mut nodes);
+        assert_eq!(parallel.order, order);
+        assert_eq!(parallel.depth, depth);
+        assert!(parallel.nodes == nodes, "the trees differ");
+    }
 }

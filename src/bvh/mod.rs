@@ -344,11 +344,14 @@ impl Bvh {
     }
 }
 
-fn empty_child() -> ([f32; 3], [f32; 3], u32, u32) {
+/// A child as it is stored: low and high corner, `child`, `count` (see [`Node`]).
+type FlatChild = ([f32; 3], [f32; 3], u32, u32);
+
+fn empty_child() -> FlatChild {
     ([0.0; 3], [0.0; 3], 0, 0)
 }
 
-fn set_children(node: &mut Node, c: [([f32; 3], [f32; 3], u32, u32); 2]) {
+fn set_children(node: &mut Node, c: [FlatChild; 2]) {
     (node.lo_a, node.hi_a, node.child_a, node.count_a) = c[0];
     (node.lo_b, node.hi_b, node.child_b, node.count_b) = c[1];
 }
@@ -360,7 +363,7 @@ fn flatten_child(
     index: u32,
     nodes: &mut Vec<Node>,
     leaves: &mut u64,
-) -> ([f32; 3], [f32; 3], u32, u32) {
+) -> FlatChild {
     let node = built[index as usize];
     let (lo, hi) = outward(node.bounds());
     match node {
@@ -396,13 +399,14 @@ fn sah_cost(nodes: &[build::BuildNode]) -> f64 {
         .sum()
 }
 
-/// Relative error bound of three roundings (Pharr, Jakob, Humphreys: gamma(3)), by which a
-/// box's far distance is grown so that no rounding of the slab test loses a box the
-/// segment touches (Ize, "Robust BVH Ray Traversal", 2013).
-pub fn far_scale_f64() -> f64 {
+/// 1 + 2 gamma(3), gamma the relative error bound of three roundings (Pharr, Jakob,
+/// Humphreys): a box's far distance is grown by it so that no rounding of the slab test
+/// loses a box the segment touches (Ize, "Robust BVH Ray Traversal", 2013). The kernels
+/// have their own for each precision (`FAR_SCALE` in glsl/common/bvh.glsl).
+const FAR_SCALE: f64 = {
     let e = f64::EPSILON / 2.0;
     1.0 + 2.0 * (3.0 * e) / (1.0 - 3.0 * e)
-}
+};
 
 /// A ray prepared for box tests: its origin, reciprocal direction, and which axes it does
 /// not move along (a zero component, where the slab test would form 0 * inf).
@@ -411,7 +415,6 @@ pub struct BoxRay {
     origin: DVec3,
     inverse: DVec3,
     still: [bool; 3],
-    far_scale: f64,
 }
 
 impl BoxRay {
@@ -422,7 +425,6 @@ impl BoxRay {
             origin,
             inverse: safe.recip(),
             still,
-            far_scale: far_scale_f64(),
         }
     }
 
@@ -444,7 +446,7 @@ impl BoxRay {
             near = near.max(t0.min(t1));
             far = far.min(t0.max(t1));
         }
-        (near <= far.min(limit) * self.far_scale).then_some(near)
+        (near <= far.min(limit) * FAR_SCALE).then_some(near)
     }
 }
 

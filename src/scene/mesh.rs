@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::{DMat3, DVec3};
 
 use super::error::{Diagnostic, SceneError};
-use super::model::{Scene, Triangle};
+use super::model::Triangle;
 use super::parse::{Parsed, MAX_MAGNITUDE};
 use crate::{Error, Result};
 
@@ -349,19 +349,6 @@ pub fn resolve_meshes(parsed: &mut Parsed, folder: &Path) -> Result<()> {
         mesh.triangles = scene.triangles.len() - before;
     }
     Ok(())
-}
-
-impl Scene {
-    /// Triangles from the meshes' OBJ files (they follow the file's own).
-    pub fn mesh_triangle_count(&self) -> usize {
-        self.meshes.iter().map(|m| m.triangles).sum()
-    }
-
-    /// The triangles the scene file itself defines, without the meshes'.
-    pub fn file_triangles(&self) -> &[Triangle] {
-        let own = self.triangles.len() - self.mesh_triangle_count().min(self.triangles.len());
-        &self.triangles[..own]
-    }
 }
 
 #[cfg(test)]

@@ -147,6 +147,17 @@ impl Scene {
         self.spheres.len() + self.file_triangles().len()
     }
 
+    /// Triangles from the meshes' OBJ files (they follow the file's own).
+    pub fn mesh_triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.triangles).sum()
+    }
+
+    /// The triangles the scene file itself defines, without the meshes'.
+    pub fn file_triangles(&self) -> &[Triangle] {
+        let own = self.triangles.len() - self.mesh_triangle_count().min(self.triangles.len());
+        &self.triangles[..own]
+    }
+
     /// The settings the file itself asks for.
     pub fn settings(&self) -> RenderSettings {
         let screen = self.screen();

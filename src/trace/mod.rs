@@ -486,35 +486,32 @@ impl<'a> Tracer<'a> {
     /// the product is the same bits as brute force's; an opaque crossing ends the query.
     fn transmission(&self, ray: &Ray, reach: f64, leaving: Option<Object>) -> f64 {
         let shear = RayShear::new(ray);
-        let Some(bvh) = &self.bvh else {
-            let mut kept = 1.0;
-            for o in 0..self.object_count() {
-                let factor = self.crossing_factor(ray, &shear, o, reach, leaving);
-                if factor != 1.0 {
-                    kept *= factor;
-                    if kept == 0.0 {
-                        return 0.0;
+        // The transparent crossings, (object, factor); brute force finds them in object
+        // order, the tree in its own, which the sort below undoes.
+        let mut crossed: Vec<(u32, f64)> = Vec::new();
+        let mut opaque = false;
+        let mut visit = |o: u32, limit: &mut f64| {
+            let factor = self.crossing_factor(ray, &shear, o, reach, leaving);
+            if factor == 0.0 {
+                opaque = true;
+                // Nothing more can change the answer: end the search.
+                *limit = -1.0;
+            } else if factor != 1.0 {
+                crossed.push((o, factor));
+            }
+        };
+        match &self.bvh {
+            Some(bvh) => bvh.traverse(&BoxRay::new(ray.origin, ray.direction), reach, visit),
+            None => {
+                let mut limit = reach;
+                for o in 0..self.object_count() {
+                    visit(o, &mut limit);
+                    if limit < 0.0 {
+                        break;
                     }
                 }
             }
-            return kept;
-        };
-        let mut crossed: Vec<(u32, f64)> = Vec::new();
-        let mut opaque = false;
-        bvh.traverse(
-            &BoxRay::new(ray.origin, ray.direction),
-            reach,
-            |o, limit| {
-                let factor = self.crossing_factor(ray, &shear, o, reach, leaving);
-                if factor == 0.0 {
-                    opaque = true;
-                    // Nothing more can change the answer: end the traversal.
-                    *limit = -1.0;
-                } else if factor != 1.0 {
-                    crossed.push((o, factor));
-                }
-            },
-        );
+        }
         if opaque {
             return 0.0;
         }

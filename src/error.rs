@@ -47,6 +47,11 @@ pub enum Error {
     #[error("the Vulkan validation layer reported {} error(s):\n{}", .0.len(), .0.join("\n"))]
     Validation(Vec<String>),
 
+    /// A window cannot be opened: no display, or one that cannot be reached. The message
+    /// says what to do instead.
+    #[error("{0}")]
+    NoDisplay(String),
+
     /// A request the caller made that cannot be honoured (a bad option value, an output
     /// format that does not exist, a backend that is not available).
     #[error("{0}")]

@@ -17,6 +17,7 @@ pub mod profile;
 pub mod render;
 pub mod scene;
 pub mod trace;
+pub mod view;
 pub mod vk;
 
 pub use crate::error::{Error, Result};

@@ -62,6 +62,44 @@ enum Command {
         #[command(subcommand)]
         action: SceneCommand,
     },
+    /// Show a scene in a window, rendered again whenever the file is saved, the window
+    /// resized, a key pressed or the camera dragged (docs/view.md; press H for the keys).
+    View(ViewArgs),
+}
+
+#[derive(Args)]
+struct ViewArgs {
+    /// The scene file; it is watched, and read again whenever it is saved.
+    scene: PathBuf,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    #[command(flatten)]
+    schedule: ScheduleArg,
+    #[command(flatten)]
+    accel: AccelArgs,
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    /// The window's first inner width in pixels (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    width: Option<u32>,
+    /// The window's first inner height in pixels (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    height: Option<u32>,
+    /// Ray-tracing depth (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(paprsek::scene::MAX_DEPTH)))]
+    depth: Option<u32>,
+    /// Render frame after frame, and end after this many are presented (for tests and
+    /// timing; without it a frame is rendered only when something changes).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    frames: Option<u64>,
+    /// When the view ends, write the last frame presented, as read back from the window's
+    /// swapchain image (.png, .exr or .pfm).
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// A line on stderr for every frame presented, with its size, settings and GPU time.
+    #[arg(long)]
+    verbose: bool,
 }
 
 #[derive(Args)]
@@ -532,6 +570,7 @@ fn main() -> ExitCode {
         Command::Scene {
             action: SceneCommand::Export(args),
         } => export_scene(&args),
+        Command::View(args) => view(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -542,6 +581,36 @@ fn main() -> ExitCode {
 /// `n` with the noun in the number it needs: "1 launch", "31 launches".
 fn count(n: u64, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// `paprsek view`: the window, until it is closed.
+fn view(args: ViewArgs) -> Result<()> {
+    args.schedule.check()?;
+    let scene_screen = match (args.width, args.height) {
+        (None, None) => None,
+        (w, h) => {
+            // One side given: the other keeps the Screen block's aspect.
+            let screen = scene::parse_file(&args.scene)?.scene.screen();
+            let aspect = f64::from(screen.height) / f64::from(screen.width);
+            let width =
+                w.unwrap_or_else(|| (f64::from(h.unwrap_or(1)) / aspect).round().max(1.0) as u32);
+            let height = h.unwrap_or_else(|| (f64::from(width) * aspect).round().max(1.0) as u32);
+            Some((width, height))
+        }
+    };
+    paprsek::view::run(paprsek::view::ViewOptions {
+        scene: args.scene,
+        context: ContextOptions::from_env(args.device),
+        schedule: args.schedule.name().to_owned(),
+        precision: args.sampling.precision(),
+        accel: args.accel.get(),
+        samples: args.sampling.spp,
+        depth: args.depth,
+        size: scene_screen,
+        frames: args.frames,
+        screenshot: args.screenshot,
+        verbose: args.verbose,
+    })
 }
 
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.

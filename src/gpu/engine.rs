@@ -303,6 +303,9 @@ struct FrameResources {
     key: FrameKey,
     buffers: HashMap<Binding, Arc<Buffer>>,
     readback: Arc<Buffer>,
+    /// The whole frame in device memory, for frames that stay on the device (made on the
+    /// first such frame).
+    device_frame: Option<Arc<Buffer>>,
     counters_readback: Arc<Buffer>,
     timestamps: Option<Arc<TimestampPool>>,
     /// The descriptor set for the last scene rendered with these resources.
@@ -365,6 +368,11 @@ impl GpuEngine {
 
     pub fn device(&self) -> &DeviceInfo {
         &self.ctx.info
+    }
+
+    /// The open device, for work beside the frames that shares it (a window's swapchain).
+    pub fn context(&self) -> &Context {
+        &self.ctx
     }
 
     pub fn validation_enabled(&self) -> bool {
@@ -579,6 +587,7 @@ impl GpuEngine {
             key,
             buffers,
             readback,
+            device_frame: None,
             counters_readback,
             timestamps,
             set: None,
@@ -599,8 +608,76 @@ impl GpuEngine {
         settings: &RenderSettings,
         schedule: &dyn Schedule,
         options: FrameOptions,
-        mut progress: Option<&mut dyn FnMut(u64, u64)>,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
     ) -> Result<(Image, FrameProfile)> {
+        let (frame, profile) = self.render_to(
+            prepared,
+            settings,
+            schedule,
+            options,
+            progress,
+            Destination::Host,
+        )?;
+        match frame {
+            Rendered::Host(image) => Ok((image, profile)),
+            Rendered::Device(_) => Err(Error::Gpu("a host frame stayed on the device".into())),
+        }
+    }
+
+    /// As [`GpuEngine::render`], leaving the frame in device memory for more GPU work (a
+    /// window's present) instead of reading it back; `download` reads it when wanted.
+    pub fn render_on_device(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+    ) -> Result<(DeviceFrame, FrameProfile)> {
+        let (frame, profile) = self.render_to(
+            prepared,
+            settings,
+            schedule,
+            options,
+            None,
+            Destination::Device,
+        )?;
+        match frame {
+            Rendered::Device(frame) => Ok((frame, profile)),
+            Rendered::Host(_) => Err(Error::Gpu("a device frame was read back".into())),
+        }
+    }
+
+    /// Reads a frame left on the device back to the host.
+    pub fn download(&mut self, frame: &DeviceFrame) -> Result<Image> {
+        let bytes = u64::from(frame.width) * u64::from(frame.height) * PIXEL_BYTES;
+        self.recorder.begin()?;
+        self.recorder
+            .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::TRANSFER_READ)?;
+        self.recorder
+            .copy(&frame.buffer, 0, &frame.readback, 0, bytes)?;
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        self.recorder.submit_and_wait()?;
+        self.check_validation()?;
+        let settings = RenderSettings {
+            width: frame.width,
+            height: frame.height,
+            depth: 0,
+        };
+        read_image(&frame.readback, &settings)
+    }
+
+    fn render_to(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        mut progress: Option<&mut dyn FnMut(u64, u64)>,
+        destination: Destination,
+    ) -> Result<(Rendered, FrameProfile)> {
         settings.check()?;
         check_cutoff(options.cutoff)?;
         check_samples(options.samples)?;
@@ -633,6 +710,7 @@ impl GpuEngine {
                 attempt,
                 options,
                 progress.as_deref_mut(),
+                destination,
             )?;
             if status & STATUS_QUEUE_OVERFLOW == 0 {
                 return Ok((image, profile));
@@ -691,7 +769,8 @@ impl GpuEngine {
         attempt: Attempt<'_>,
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
-    ) -> Result<(Image, FrameProfile, u32)> {
+        destination: Destination,
+    ) -> Result<(Rendered, FrameProfile, u32)> {
         let plan = attempt.plan;
         let settings = &frame_spec.settings;
         let spec = Self::specialization(frame_spec, &options);
@@ -717,7 +796,26 @@ impl GpuEngine {
             Err(e) => return Err(e),
         };
 
+        if destination == Destination::Device && self.frames[index].device_frame.is_none() {
+            let buffer = self.buffer(
+                "device frame",
+                pixels * PIXEL_BYTES,
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_DST
+                    | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?;
+            self.frames[index].device_frame = Some(buffer);
+        }
         let frame = &mut self.frames[index];
+        // Where the schedule's copies put the finished pixels.
+        let target = match destination {
+            Destination::Host => frame.readback.clone(),
+            Destination::Device => frame
+                .device_frame
+                .clone()
+                .expect("made above for device frames"),
+        };
         let set = match &frame.set {
             Some((id, set)) if *id == prepared.id => set.clone(),
             _ => {
@@ -759,7 +857,7 @@ impl GpuEngine {
             timestamps: frame.timestamps.as_ref(),
             marks: Vec::new(),
             buffers: &frame.buffers,
-            readback: &frame.readback,
+            readback: &target,
         };
         let frame_start = recording.stamp()?;
         schedule.record(&mut recording, frame_spec, plan)?;
@@ -807,7 +905,15 @@ impl GpuEngine {
             None => (None, Vec::new()),
         };
         let download_start = Instant::now();
-        let image = read_image(&frame.readback, settings)?;
+        let image = match destination {
+            Destination::Host => Rendered::Host(read_image(&frame.readback, settings)?),
+            Destination::Device => Rendered::Device(DeviceFrame {
+                buffer: target,
+                readback: frame.readback.clone(),
+                width: settings.width,
+                height: settings.height,
+            }),
+        };
         let download_ms = ms(download_start);
         let (rays, status) = read_counters(&frame.counters_readback)?;
         let names: Vec<&'static str> = pipelines.iter().map(|(name, _)| *name).collect();
@@ -847,6 +953,30 @@ impl GpuEngine {
             status,
         ))
     }
+}
+
+/// Where a frame's pixels end up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Destination {
+    /// Read back into an `Image`.
+    Host,
+    /// Left in device memory (`DeviceFrame`).
+    Device,
+}
+
+enum Rendered {
+    Host(Image),
+    Device(DeviceFrame),
+}
+
+/// A frame left in device memory by `render_on_device`: `width * height` pixels of three
+/// float32 channels (linear), row 0 at the top, in `buffer` (a storage buffer). The next
+/// frame of the same plan reuses the buffer, so it holds this frame until then.
+pub struct DeviceFrame {
+    pub buffer: Arc<Buffer>,
+    readback: Arc<Buffer>,
+    pub width: u32,
+    pub height: u32,
 }
 
 /// One try at rendering a frame: the plan, how many larger plans came before it, and when

@@ -519,9 +519,12 @@ mod tests {
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 
-    /// The kernels that use the common layout (all but the vk layer's own test kernels).
+    /// The kernels that use the common layout: all but the vk layer's own test kernels
+    /// and the window's present kernel (src/view/present.rs checks its own).
     fn render_kernels() -> impl Iterator<Item = &'static crate::gpu::kernels::Kernel> {
-        KERNELS.iter().filter(|k| !k.name.starts_with("test/"))
+        KERNELS
+            .iter()
+            .filter(|k| !k.name.starts_with("test/") && !k.name.starts_with("view/"))
     }
 
     fn struct_differences(host: &HostStruct, reflected: &StructLayout) -> Vec<String> {

@@ -14,7 +14,7 @@ pub mod thesis;
 mod wavefront;
 
 pub use engine::{
-    DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
+    DeviceFrame, DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
 };
 pub use layout::Precision;
 pub use megakernel::MegakernelSchedule;

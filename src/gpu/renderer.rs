@@ -1,7 +1,7 @@
 //! The GPU renderer as the library's users see it: an engine on one device and the
 //! schedule it renders with.
 
-use super::engine::{FrameOptions, FrameProfile, GpuEngine};
+use super::engine::{DeviceFrame, FrameOptions, FrameProfile, GpuEngine};
 use super::layout::Precision;
 use super::prepared::PreparedScene;
 use super::schedule::{pick, schedule, Schedule};
@@ -123,6 +123,32 @@ impl GpuRenderer {
 
     pub fn device(&self) -> &DeviceInfo {
         self.engine.device()
+    }
+
+    /// The open device (`GpuEngine::context`).
+    pub fn context(&self) -> &crate::vk::Context {
+        self.engine.context()
+    }
+
+    /// The frame options in force.
+    pub fn options(&self) -> &FrameOptions {
+        &self.options
+    }
+
+    /// One frame of a prepared scene, left in device memory (`GpuEngine::render_on_device`).
+    pub fn render_on_device(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+    ) -> Result<(DeviceFrame, FrameProfile)> {
+        let schedule = self.schedule_for(prepared, settings)?;
+        self.engine
+            .render_on_device(prepared, settings, schedule.as_ref(), self.options)
+    }
+
+    /// Reads a frame left on the device back to the host.
+    pub fn download(&mut self, frame: &DeviceFrame) -> Result<Image> {
+        self.engine.download(frame)
     }
 
     pub fn validation_enabled(&self) -> bool {

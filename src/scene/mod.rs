@@ -26,4 +26,4 @@ pub use parse::{parse_file, parse_str, Parsed};
 pub use pov::write_pov;
 pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
-pub use write::write_scene;
+pub use write::{replace_camera, write_scene};

@@ -412,11 +412,38 @@ impl Recorder {
     pub fn submit_and_poll(
         &mut self,
         every: std::time::Duration,
+        poll: impl FnMut(),
+    ) -> Result<()> {
+        self.submit(&[], &[], every, poll)
+    }
+
+    /// As [`Recorder::submit_and_wait`], the work waiting at each stage given for its
+    /// semaphore and signalling `signals` when done: how work is ordered with a swapchain's
+    /// acquire and present, which the host does not wait on.
+    pub(super) fn submit_with_semaphores(
+        &mut self,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> Result<()> {
+        self.submit(waits, signals, std::time::Duration::MAX, || {})
+    }
+
+    fn submit(
+        &mut self,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+        every: std::time::Duration,
         mut poll: impl FnMut(),
     ) -> Result<()> {
         self.ensure_recording("a submission")?;
         let buffers = [self.cmd];
-        let submit = vk::SubmitInfo::default().command_buffers(&buffers);
+        let wait_semaphores: Vec<vk::Semaphore> = waits.iter().map(|w| w.0).collect();
+        let wait_stages: Vec<vk::PipelineStageFlags> = waits.iter().map(|w| w.1).collect();
+        let submit = vk::SubmitInfo::default()
+            .command_buffers(&buffers)
+            .wait_semaphores(&wait_semaphores)
+            .wait_dst_stage_mask(&wait_stages)
+            .signal_semaphores(signals);
         // SAFETY: the buffer was recorded by `begin` and the calls above; the fence is
         // unsignalled (it is reset after every wait).
         unsafe {
@@ -441,6 +468,18 @@ impl Recorder {
         self.state = State::Idle;
         self.held.clear();
         Ok(())
+    }
+
+    /// The command buffer being recorded, for the recording helpers of this module's
+    /// siblings (swapchain images); fails outside a recording.
+    pub(super) fn recording(&mut self, what: &str) -> Result<(&ash::Device, vk::CommandBuffer)> {
+        self.ensure_recording(what)?;
+        Ok((&self.shared.device, self.cmd))
+    }
+
+    /// Keeps `buffer` alive until the submission completes.
+    pub(super) fn hold_buffer(&mut self, buffer: &Arc<Buffer>) {
+        self.hold(buffer.clone());
     }
 }
 

@@ -62,6 +62,12 @@ pub struct ContextOptions {
     /// that needs them fails: `PAPRSEK_WITHHOLD=float64` (comma-separated names: float64,
     /// int64, int64_atomics).
     pub withhold: DeviceFeatures,
+    /// Instance extensions a window surface needs (`Surface::required_extensions`); with
+    /// any, the device is opened with `VK_KHR_swapchain` too, to present to it.
+    pub surface_extensions: Vec<&'static CStr>,
+    /// With validation on, the layer's synchronization validation too: it reports the
+    /// read-after-write and layout hazards that plain validation cannot see.
+    pub sync_validation: bool,
 }
 
 impl ContextOptions {
@@ -73,6 +79,8 @@ impl ContextOptions {
             features: DeviceFeatures::default(),
             where_present: DeviceFeatures::default(),
             withhold: withheld_from_env(),
+            surface_extensions: Vec::new(),
+            sync_validation: false,
         }
     }
 }
@@ -161,8 +169,9 @@ struct ValidationLog {
 /// What every Vulkan object needs to destroy itself: shared by the context and the
 /// objects made from it, destroyed when the last of them is gone.
 pub(super) struct Shared {
-    _entry: ash::Entry,
-    instance: ash::Instance,
+    pub(super) entry: ash::Entry,
+    pub(super) instance: ash::Instance,
+    pub(super) physical: vk::PhysicalDevice,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub(super) device: ash::Device,
     pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
@@ -241,12 +250,18 @@ fn load_entry() -> Result<ash::Entry> {
     })
 }
 
-fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance> {
+fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+    sync_validation: bool,
+    surface_extensions: &[&'static CStr],
+) -> Result<ash::Instance> {
     let app = vk::ApplicationInfo::default()
         .application_name(c"paprsek")
         .api_version(vk::API_VERSION_1_2);
     let mut layers = Vec::new();
-    let mut extensions = Vec::new();
+    let mut extensions: Vec<*const std::ffi::c_char> =
+        surface_extensions.iter().map(|e| e.as_ptr()).collect();
     if validation {
         // SAFETY: a plain query of the loader.
         let available = check(
@@ -265,11 +280,20 @@ fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance
         }
         layers.push(VALIDATION_LAYER.as_ptr());
         extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        if sync_validation {
+            extensions.push(ash::ext::validation_features::NAME.as_ptr());
+        }
     }
-    let info = vk::InstanceCreateInfo::default()
+    let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
+    let mut info = vk::InstanceCreateInfo::default()
         .application_info(&app)
         .enabled_layer_names(&layers)
         .enabled_extension_names(&extensions);
+    // The layer implements VK_EXT_validation_features, which it was checked for above.
+    if validation && sync_validation {
+        info = info.push_next(&mut features);
+    }
     // SAFETY: `info` and everything it points to live until the call returns.
     unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
         vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
@@ -384,7 +408,7 @@ fn enumerate(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, Device
 /// Every Vulkan device on this machine.
 pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     let entry = load_entry()?;
-    let instance = create_instance(&entry, false)?;
+    let instance = create_instance(&entry, false, false, &[])?;
     let devices = enumerate(&instance);
     // SAFETY: nothing was created from the instance.
     unsafe { instance.destroy_instance(None) };
@@ -434,7 +458,12 @@ fn choose(
 impl Context {
     pub fn new(options: &ContextOptions) -> Result<Context> {
         let entry = load_entry()?;
-        let instance = create_instance(&entry, options.validation)?;
+        let instance = create_instance(
+            &entry,
+            options.validation,
+            options.sync_validation,
+            &options.surface_extensions,
+        )?;
         // From here on, `Shared` is built step by step; on an error the partly made
         // objects are destroyed by hand.
         let fail = |instance: &ash::Instance, e: Error| {
@@ -512,9 +541,12 @@ impl Context {
             .shader_int64(wanted.int64);
         let mut v12 =
             vk::PhysicalDeviceVulkan12Features::default().shader_buffer_int64_atomics(true);
+        let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
+        let presents = !options.surface_extensions.is_empty();
         let mut device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(std::slice::from_ref(&queue_info))
-            .enabled_features(&core);
+            .enabled_features(&core)
+            .enabled_extension_names(if presents { &device_extensions } else { &[] });
         // Only chained when asked for: a Vulkan 1.1 device does not know the struct.
         if wanted.int64_atomics {
             device_info = device_info.push_next(&mut v12);
@@ -562,8 +594,9 @@ impl Context {
             }
         };
         let shared = Shared {
-            _entry: entry,
+            entry,
             instance,
+            physical,
             debug,
             device,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),

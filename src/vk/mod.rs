@@ -1,7 +1,7 @@
 //! A thin layer over ash and gpu-allocator: instance and device choice with optional
 //! features, buffers, compute pipelines (specialized, cached, checked against their
 //! reflected SPIR-V), command recording with explicit barriers that keeps alive what it
-//! references, timestamp queries, and SPIR-V reflection. It knows nothing of ray tracing,
+//! references, timestamp queries, SPIR-V reflection, and a window's surface and swapchain. It knows nothing of ray tracing,
 //! and no raw Vulkan handle leaves it.
 
 mod buffer;
@@ -9,6 +9,7 @@ mod commands;
 mod context;
 mod pipeline;
 pub mod spirv;
+mod swapchain;
 mod timestamps;
 
 pub use buffer::{Buffer, BufferDesc};
@@ -18,6 +19,7 @@ pub use pipeline::{
     ComputePipeline, DescriptorSet, KernelCode, PipelineCache, PipelineLayout, Specialization,
 };
 pub use spirv::DescriptorKind;
+pub use swapchain::{Acquired, ByteOrder, Presented, Surface, Swapchain, TEXEL_BYTES};
 pub use timestamps::TimestampPool;
 
 pub use ash::vk;

@@ -1,0 +1,519 @@
+//! A window's surface and the swapchain that presents to it, on the context's one queue.
+//!
+//! The swapchain's images are filled by a transfer from a buffer that compute work wrote
+//! in the image's own byte order, so no format needs to be a storage format and nothing
+//! passes through the host. One frame is in flight at a time: every submission is waited
+//! on, so the one acquire semaphore is free again when the next image is acquired, and each
+//! image has its own "ready to present" semaphore, free again once that image is acquired
+//! again (the presentation engine may hold it until then).
+
+use std::ffi::CStr;
+use std::sync::Arc;
+
+use ash::vk;
+use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
+
+use super::check;
+use super::commands::{Access, Recorder};
+use super::context::{Context, Shared};
+use super::Buffer;
+use crate::{Error, Result};
+
+/// The order of a swapchain texel's four bytes in memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ByteOrder {
+    Rgba,
+    Bgra,
+}
+
+/// The formats a swapchain may take, best first, with their byte order. Each is 8 bits a
+/// channel; the UNORM ones show the bytes as they are, like a PNG viewer, and the sRGB ones
+/// do too, since bytes copied into an image are not converted.
+const FORMATS: [(vk::Format, ByteOrder); 4] = [
+    (vk::Format::B8G8R8A8_UNORM, ByteOrder::Bgra),
+    (vk::Format::R8G8B8A8_UNORM, ByteOrder::Rgba),
+    (vk::Format::B8G8R8A8_SRGB, ByteOrder::Bgra),
+    (vk::Format::R8G8B8A8_SRGB, ByteOrder::Rgba),
+];
+
+/// Bytes of one swapchain texel.
+pub const TEXEL_BYTES: u64 = 4;
+
+/// A window system's surface on the context's instance.
+pub struct Surface {
+    shared: Arc<Shared>,
+    loader: ash::khr::surface::Instance,
+    raw: vk::SurfaceKHR,
+}
+
+impl Surface {
+    /// The instance extensions a surface on `display` needs (`ContextOptions::
+    /// surface_extensions`).
+    pub fn required_extensions(display: RawDisplayHandle) -> Result<Vec<&'static CStr>> {
+        let names =
+            ash_window::enumerate_required_extensions(display).map_err(|result| Error::Vulkan {
+                doing: "finding the extensions a window surface needs".into(),
+                result,
+            })?;
+        // SAFETY: ash-window returns pointers to its own static, NUL-terminated names.
+        Ok(names
+            .iter()
+            .map(|&p| unsafe { CStr::from_ptr(p) })
+            .collect())
+    }
+
+    /// The surface of `window` on `display`, checked to be one the context's queue can
+    /// present to.
+    ///
+    /// # Safety
+    /// The handles must be valid, and the window must outlive the surface.
+    pub unsafe fn new(
+        ctx: &Context,
+        display: RawDisplayHandle,
+        window: RawWindowHandle,
+    ) -> Result<Surface> {
+        let shared = ctx.shared.clone();
+        // SAFETY: the caller vouches for the handles; the instance was made with the
+        // extensions `required_extensions` names (Context::new checks they were enabled).
+        let raw = check(
+            unsafe {
+                ash_window::create_surface(&shared.entry, &shared.instance, display, window, None)
+            },
+            "creating the window's surface",
+        )?;
+        let loader = ash::khr::surface::Instance::new(&shared.entry, &shared.instance);
+        let surface = Surface {
+            shared,
+            loader,
+            raw,
+        };
+        // SAFETY: a plain query of this instance's physical device and surface.
+        let supported = check(
+            unsafe {
+                surface.loader.get_physical_device_surface_support(
+                    surface.shared.physical,
+                    ctx.queue_family,
+                    surface.raw,
+                )
+            },
+            "asking whether the device can present to the window",
+        )?;
+        if !supported {
+            return Err(Error::Gpu(format!(
+                "{} cannot present to this window from its compute queue; choose another \
+                 device with --device",
+                ctx.info.name
+            )));
+        }
+        Ok(surface)
+    }
+}
+
+impl Drop for Surface {
+    fn drop(&mut self) {
+        // SAFETY: swapchains made from the surface hold an Arc to it, so none is left.
+        unsafe { self.loader.destroy_surface(self.raw, None) };
+    }
+}
+
+/// What acquiring an image gave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Acquired {
+    /// The image to fill and present; `suboptimal`: it still presents, but the swapchain
+    /// should be made again for the surface as it now is.
+    Image { index: u32, suboptimal: bool },
+    /// The surface changed (a resize): make the swapchain again before presenting.
+    OutOfDate,
+}
+
+/// What presenting an image gave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Presented {
+    Done,
+    /// Presented, or not, but the swapchain should be made again.
+    Stale,
+}
+
+/// A swapchain with its images, and the semaphores that order them with the queue.
+pub struct Swapchain {
+    shared: Arc<Shared>,
+    _surface: Arc<Surface>,
+    loader: ash::khr::swapchain::Device,
+    raw: vk::SwapchainKHR,
+    images: Vec<vk::Image>,
+    pub format: vk::Format,
+    pub byte_order: ByteOrder,
+    pub extent: (u32, u32),
+    pub present_mode: vk::PresentModeKHR,
+    /// Whether images can be read back (TRANSFER_SRC usage), for screenshots.
+    pub readable: bool,
+    acquire: vk::Semaphore,
+    /// One per image: signalled when the image's contents are written.
+    ready: Vec<vk::Semaphore>,
+    queue: vk::Queue,
+}
+
+impl Swapchain {
+    /// A swapchain on `surface` for a window of `size` pixels (used where the surface
+    /// leaves the size to the swapchain), replacing `old` if given. `None` when the surface
+    /// has no area (a minimised window): there is nothing to present to until it has.
+    ///
+    /// FIFO presentation: it never tears, every driver has it, and since a frame is drawn
+    /// only when something changed, it costs no busy loop.
+    pub fn new(
+        ctx: &Context,
+        surface: &Arc<Surface>,
+        size: (u32, u32),
+        old: Option<Swapchain>,
+    ) -> Result<Option<Swapchain>> {
+        let pd = ctx.shared.physical;
+        let s = surface.raw;
+        let l = &surface.loader;
+        // SAFETY: plain queries of this instance's physical device and surface.
+        let (caps, formats) = unsafe {
+            (
+                check(
+                    l.get_physical_device_surface_capabilities(pd, s),
+                    "reading the surface's capabilities",
+                )?,
+                check(
+                    l.get_physical_device_surface_formats(pd, s),
+                    "listing the surface's formats",
+                )?,
+            )
+        };
+        let extent = if caps.current_extent.width == u32::MAX {
+            vk::Extent2D {
+                width: size
+                    .0
+                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+                height: size
+                    .1
+                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+            }
+        } else {
+            caps.current_extent
+        };
+        // The old swapchain goes once the new one exists (or the window has no area).
+        let old_raw = old.as_ref().map_or(vk::SwapchainKHR::null(), |o| o.raw);
+        if extent.width == 0 || extent.height == 0 {
+            return Ok(None);
+        }
+        let (format, byte_order) = FORMATS
+            .iter()
+            .copied()
+            .find(|(f, _)| {
+                formats.iter().any(|sf| {
+                    sf.format == *f && sf.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
+                })
+            })
+            .ok_or_else(|| {
+                Error::Gpu(format!(
+                    "the window offers none of the 8-bit RGBA formats paprsek presents in \
+                     (it offers {:?})",
+                    formats.iter().map(|f| f.format).collect::<Vec<_>>()
+                ))
+            })?;
+        if !caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::TRANSFER_DST)
+        {
+            return Err(Error::Gpu(
+                "the window's images cannot be written by a transfer (TRANSFER_DST usage)".into(),
+            ));
+        }
+        let readable = caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::TRANSFER_SRC);
+        let mut usage = vk::ImageUsageFlags::TRANSFER_DST;
+        if readable {
+            usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+        }
+        let mut count = caps.min_image_count + 1;
+        if caps.max_image_count > 0 {
+            count = count.min(caps.max_image_count);
+        }
+        let alpha = [
+            vk::CompositeAlphaFlagsKHR::OPAQUE,
+            vk::CompositeAlphaFlagsKHR::INHERIT,
+            vk::CompositeAlphaFlagsKHR::PRE_MULTIPLIED,
+            vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED,
+        ]
+        .into_iter()
+        .find(|a| caps.supported_composite_alpha.contains(*a))
+        .unwrap_or(vk::CompositeAlphaFlagsKHR::OPAQUE);
+        let info = vk::SwapchainCreateInfoKHR::default()
+            .surface(s)
+            .min_image_count(count)
+            .image_format(format)
+            .image_color_space(vk::ColorSpaceKHR::SRGB_NONLINEAR)
+            .image_extent(extent)
+            .image_array_layers(1)
+            .image_usage(usage)
+            .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .pre_transform(caps.current_transform)
+            .composite_alpha(alpha)
+            .present_mode(vk::PresentModeKHR::FIFO)
+            .clipped(true)
+            .old_swapchain(old_raw);
+        let loader = ash::khr::swapchain::Device::new(&ctx.shared.instance, &ctx.shared.device);
+        // SAFETY: valid create info; the old swapchain (if any) is retired by this call
+        // and destroyed below, after the device is idle.
+        let raw = check(
+            unsafe { loader.create_swapchain(&info, None) },
+            "creating the swapchain",
+        )?;
+        drop(old);
+        let mut chain = Swapchain {
+            shared: ctx.shared.clone(),
+            _surface: surface.clone(),
+            loader,
+            raw,
+            images: Vec::new(),
+            format,
+            byte_order,
+            extent: (extent.width, extent.height),
+            present_mode: vk::PresentModeKHR::FIFO,
+            readable,
+            acquire: vk::Semaphore::null(),
+            ready: Vec::new(),
+            queue: ctx.queue,
+        };
+        // SAFETY: plain calls on the new swapchain and device; what is made is destroyed
+        // by `chain`'s drop if a later step fails.
+        unsafe {
+            chain.images = check(
+                chain.loader.get_swapchain_images(raw),
+                "listing the swapchain's images",
+            )?;
+            let d = &chain.shared.device;
+            let info = vk::SemaphoreCreateInfo::default();
+            chain.acquire = check(d.create_semaphore(&info, None), "creating a semaphore")?;
+            for _ in 0..chain.images.len() {
+                let s = check(d.create_semaphore(&info, None), "creating a semaphore")?;
+                chain.ready.push(s);
+            }
+        }
+        Ok(Some(chain))
+    }
+
+    /// Bytes of a buffer that holds one whole image.
+    pub fn image_bytes(&self) -> u64 {
+        u64::from(self.extent.0) * u64::from(self.extent.1) * TEXEL_BYTES
+    }
+
+    /// The next image to fill. Waits (on the host) until one is free.
+    pub fn acquire(&self) -> Result<Acquired> {
+        // SAFETY: the acquire semaphore is unsignalled: the submission that waited on it
+        // last has completed (every submission is waited on).
+        let result = unsafe {
+            self.loader
+                .acquire_next_image(self.raw, u64::MAX, self.acquire, vk::Fence::null())
+        };
+        match result {
+            Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::OutOfDate),
+            Err(e) => check(Err(e), "acquiring a swapchain image"),
+        }
+    }
+
+    /// Records into `recorder` the copy of `texels` (`image_bytes` of them, in the image's
+    /// byte order, written by work before this that did `written_by`) into image `index`,
+    /// and then, with `keep`, the copy of the image into `keep` for the host to read. The
+    /// image ends ready to present.
+    pub fn record_fill(
+        &self,
+        recorder: &mut Recorder,
+        index: u32,
+        texels: &Arc<Buffer>,
+        written_by: Access,
+        keep: Option<&Arc<Buffer>>,
+    ) -> Result<()> {
+        let bytes = self.image_bytes();
+        texels.check_range(0, bytes)?;
+        if let Some(k) = keep {
+            if !self.readable {
+                return Err(Error::Gpu(
+                    "the window's images cannot be read back (no TRANSFER_SRC usage)".into(),
+                ));
+            }
+            k.check_range(0, bytes)?;
+        }
+        let image = *self
+            .images
+            .get(index as usize)
+            .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
+        recorder.barrier(written_by, Access::TRANSFER_READ)?;
+        let (d, cmd) = recorder.recording("a swapchain copy")?;
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let transition = |from: (vk::ImageLayout, vk::AccessFlags),
+                          to: (vk::ImageLayout, vk::AccessFlags)| {
+            vk::ImageMemoryBarrier::default()
+                .old_layout(from.0)
+                .src_access_mask(from.1)
+                .new_layout(to.0)
+                .dst_access_mask(to.1)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image)
+                .subresource_range(range)
+        };
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = vk::BufferImageCopy::default()
+            .buffer_offset(0)
+            .buffer_row_length(0)
+            .buffer_image_height(0)
+            .image_subresource(layers)
+            .image_extent(vk::Extent3D {
+                width: self.extent.0,
+                height: self.extent.1,
+                depth: 1,
+            });
+        let transfer = vk::PipelineStageFlags::TRANSFER;
+        // SAFETY: the command buffer is recording; the image belongs to this live
+        // swapchain and the buffers are large enough (checked above) and held below.
+        unsafe {
+            // The transition waits for the acquire semaphore, which the submission waits
+            // on at the transfer stage; the old contents are not needed.
+            d.cmd_pipeline_barrier(
+                cmd,
+                transfer,
+                transfer,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[transition(
+                    (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty()),
+                    (
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        vk::AccessFlags::TRANSFER_WRITE,
+                    ),
+                )],
+            );
+            d.cmd_copy_buffer_to_image(
+                cmd,
+                texels.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            );
+            let mut last = (
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::AccessFlags::TRANSFER_WRITE,
+            );
+            if let Some(k) = keep {
+                let readable = (
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::TRANSFER_READ,
+                );
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    transfer,
+                    transfer,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[transition(last, readable)],
+                );
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    image,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    k.raw,
+                    &[region],
+                );
+                let to_host = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ);
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    transfer,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[to_host],
+                    &[],
+                    &[],
+                );
+                // The transition to present only has to follow the read.
+                last = (
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::empty(),
+                );
+            }
+            // Presentation waits on the semaphore, which makes the writes visible to it.
+            d.cmd_pipeline_barrier(
+                cmd,
+                transfer,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[transition(
+                    last,
+                    (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty()),
+                )],
+            );
+        }
+        recorder.hold_buffer(texels);
+        if let Some(k) = keep {
+            recorder.hold_buffer(k);
+        }
+        Ok(())
+    }
+
+    /// Submits `recorder`'s recording (which filled image `index`), waits for it, and
+    /// presents the image.
+    pub fn submit_and_present(&self, recorder: &mut Recorder, index: u32) -> Result<Presented> {
+        let ready = *self
+            .ready
+            .get(index as usize)
+            .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
+        recorder.submit_with_semaphores(
+            &[(self.acquire, vk::PipelineStageFlags::TRANSFER)],
+            &[ready],
+        )?;
+        let swapchains = [self.raw];
+        let indices = [index];
+        let waits = [ready];
+        let info = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
+        // SAFETY: the image was acquired and filled by the submission that signals `ready`.
+        match unsafe { self.loader.queue_present(self.queue, &info) } {
+            Ok(false) => Ok(Presented::Done),
+            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Presented::Stale),
+            Err(e) => check(Err(e), "presenting a frame"),
+        }
+    }
+}
+
+impl Drop for Swapchain {
+    fn drop(&mut self) {
+        // SAFETY: the queue is idle once the wait returns, so nothing uses the swapchain's
+        // images or semaphores; presentation of its last image has been queued and the
+        // queue's idleness covers the present's semaphore wait.
+        unsafe {
+            let d = &self.shared.device;
+            let _ = d.queue_wait_idle(self.queue);
+            for &s in &self.ready {
+                d.destroy_semaphore(s, None);
+            }
+            if self.acquire != vk::Semaphore::null() {
+                d.destroy_semaphore(self.acquire, None);
+            }
+            self.loader.destroy_swapchain(self.raw, None);
+        }
+    }
+}

@@ -19,6 +19,7 @@ fn options(features: DeviceFeatures) -> ContextOptions {
         features,
         where_present: DeviceFeatures::default(),
         withhold: DeviceFeatures::default(),
+        ..ContextOptions::default()
     }
 }
 
@@ -355,4 +356,64 @@ fn misuse_is_an_error_not_undefined_behaviour() {
         "{e}"
     );
     p.assert_valid();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn synchronization_validation_reports_a_missing_barrier() {
+    // What `paprsek view` turns on for its swapchain: a copy that reads what the copy
+    // before it wrote, with no barrier between, is a read-after-write hazard.
+    let ctx = Context::new(&ContextOptions {
+        sync_validation: true,
+        ..options(DeviceFeatures::default())
+    })
+    .expect("a device with the validation layer");
+    let buffer = |name: &str| {
+        Arc::new(
+            Buffer::new(
+                &ctx,
+                &BufferDesc {
+                    name,
+                    size: 256,
+                    usage: vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST,
+                    location: MemoryLocation::GpuOnly,
+                },
+            )
+            .unwrap(),
+        )
+    };
+    let (a, b, c) = (buffer("a"), buffer("b"), buffer("c"));
+    let mut recorder = Recorder::new(&ctx).unwrap();
+    for with_barrier in [false, true] {
+        recorder.begin().unwrap();
+        recorder.fill(&a, 7).unwrap();
+        recorder
+            .barrier(Access::TRANSFER_WRITE, Access::TRANSFER_READ)
+            .unwrap();
+        recorder.copy(&a, 0, &b, 0, 256).unwrap();
+        if with_barrier {
+            recorder
+                .barrier(Access::TRANSFER_WRITE, Access::TRANSFER_READ)
+                .unwrap();
+        }
+        recorder.copy(&b, 0, &c, 0, 256).unwrap();
+        recorder.submit_and_wait().unwrap();
+        // The next round's first write must wait for this round's reads and writes.
+        recorder.begin().unwrap();
+        recorder
+            .barrier(Access::TRANSFER_WRITE, Access::TRANSFER_WRITE)
+            .unwrap();
+        recorder.submit_and_wait().unwrap();
+        let errors = ctx.take_validation_errors();
+        if with_barrier {
+            assert!(errors.is_empty(), "{errors:?}");
+        } else {
+            assert!(
+                errors
+                    .iter()
+                    .any(|e| e.contains("SYNC-HAZARD-READ-AFTER-WRITE")),
+                "no hazard reported: {errors:?}"
+            );
+        }
+    }
 }

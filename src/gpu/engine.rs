@@ -702,6 +702,7 @@ impl GpuEngine {
                 plan: &plan,
                 regrown,
                 host_start,
+                destination,
             };
             let (image, profile, status) = self.run_frame(
                 prepared,
@@ -710,7 +711,6 @@ impl GpuEngine {
                 attempt,
                 options,
                 progress.as_deref_mut(),
-                destination,
             )?;
             if status & STATUS_QUEUE_OVERFLOW == 0 {
                 return Ok((image, profile));
@@ -769,9 +769,9 @@ impl GpuEngine {
         attempt: Attempt<'_>,
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
-        destination: Destination,
     ) -> Result<(Rendered, FrameProfile, u32)> {
         let plan = attempt.plan;
+        let destination = attempt.destination;
         let settings = &frame_spec.settings;
         let spec = Self::specialization(frame_spec, &options);
         let folder = schedule.kernel_folder();
@@ -985,6 +985,7 @@ struct Attempt<'a> {
     plan: &'a FramePlan,
     regrown: u32,
     host_start: Instant,
+    destination: Destination,
 }
 
 /// The bindings a prepared scene provides.

@@ -210,6 +210,8 @@ struct App {
     text: String,
     orbit: Orbit,
     settings: Settings,
+    /// The settings of the frame on screen: where a refused change goes back to.
+    shown_settings: Settings,
     /// Why the shown frame is not of the file as it is now.
     scene_error: Option<String>,
     /// A passing remark for the title (a file written, a setting refused).
@@ -250,6 +252,7 @@ impl App {
             scene,
             text,
             settings,
+            shown_settings: settings,
             options,
             scene_error: None,
             note: None,
@@ -327,8 +330,39 @@ impl App {
         Ok(())
     }
 
-    /// Renders if anything changed, and presents.
+    /// Renders if anything changed, and presents. Settings the renderer refuses (bad input,
+    /// such as the thesis schedule past its depth) are undone with a note, and the frame
+    /// of the settings before them is rendered again; any other failure ends the view.
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        match self.render_and_present(event_loop) {
+            Err(e) if e.is_bad_input() && self.settings != self.shown_settings => {
+                self.note(format!("refused: {e}"));
+                self.settings = self.shown_settings;
+                self.apply_settings()?;
+                // The frame on screen is of these settings; the upload may have gone.
+                self.dirty = false;
+                self.stale_upload = true;
+                self.update_title();
+                Ok(())
+            }
+            other => other,
+        }
+    }
+
+    /// Gives the renderer the settings in force.
+    fn apply_settings(&mut self) -> Result<()> {
+        let s = self.settings;
+        if let Some(r) = &mut self.renderer {
+            r.set_schedule(SCHEDULES[s.schedule])?;
+            let o = r.options_mut();
+            o.precision = s.precision;
+            o.samples = s.samples;
+            o.accel = s.accel;
+        }
+        Ok(())
+    }
+
+    fn render_and_present(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
         let (Some(renderer), Some(presenter), Some(window)) =
             (&mut self.renderer, &mut self.presenter, &self.window)
         else {
@@ -364,6 +398,7 @@ impl App {
             self.frame = Some(frame);
             self.profile = Some(profile);
             self.dirty = false;
+            self.shown_settings = self.settings;
         }
         let frame = self.frame.as_ref().expect("rendered above");
         match presenter.present(renderer.context(), frame)? {

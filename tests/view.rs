@@ -168,6 +168,26 @@ impl View {
         assert!(out.status.success(), "xdotool {args:?}: {}", stderr(&out));
     }
 
+    /// The window's title once `wanted` accepts it (the X server may see it a moment after
+    /// the view's line on stderr); fails the test after a few seconds.
+    #[track_caller]
+    fn title(&self, wanted: impl Fn(&str) -> bool) -> String {
+        let end = Instant::now() + Duration::from_secs(10);
+        loop {
+            let out = Command::new("xdotool")
+                .args(["search", "--name", "paprsek view", "getwindowname"])
+                .env("DISPLAY", &self.display)
+                .output()
+                .expect("the view tests need xdotool (.ci/setup)");
+            let title = String::from_utf8(out.stdout).unwrap().trim().to_owned();
+            if wanted(&title) {
+                return title;
+            }
+            assert!(Instant::now() < end, "the title stayed `{title}`");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     /// Ends the view as Ctrl-C does, and waits for it: it must exit cleanly.
     #[track_caller]
     fn stop(self) -> Vec<String> {
@@ -359,6 +379,8 @@ fn saving_the_scene_shows_it_and_a_broken_file_keeps_the_last_frame() {
         !after_error.iter().any(|l| l.contains(" presented: ")),
         "{after_error:?}"
     );
+    // The title says what is wrong.
+    view.title(|t| t.contains("ERROR: knot.txt:") && t.contains(&place));
 
     // Fixed, and changed: the new scene is shown.
     let second = first.replace("field of view: 50", "field of view: 30");
@@ -424,6 +446,12 @@ fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
     view.xdotool(&["windowfocus", "--sync", &id]);
     view.xdotool(&["key", "Down"]);
     assert!(view.frame(3).contains("depth 3"));
+    // The title: the scene, size, settings and the GPU's frame time.
+    view.title(|t| {
+        t.starts_with("paprsek view — knot.txt — 200x150 · depth 3 · auto: ")
+            && t.contains(" · f32 · 1 spp · bvh — ")
+            && t.ends_with(" ms GPU")
+    });
 
     // Drag to orbit: one frame from a new place.
     view.xdotool(&["mousemove", "--window", &id, "50", "50", "mousedown", "1"]);

@@ -404,6 +404,7 @@ impl App {
         match presenter.present(renderer.context(), frame)? {
             Outcome::Presented => {
                 self.presented += 1;
+                self.update_title();
                 if self.options.verbose {
                     eprintln!(
                         "paprsek view: frame {} presented: {}",

@@ -215,7 +215,9 @@ mod camera_tests {
             " look at: 0, 0, 0\n up: 0, 1, 0\n field of view: 60\n",
         );
         let mut camera = parse_str(&text, "t").unwrap().scene.camera;
-        camera.position = DVec3::new(0.0, 10.0, 0.0001);
+        camera.position = DVec3::new(3.0, 0.0, 4.0);
+        camera.direction = -camera.position;
+        camera.right = camera.direction.cross(camera.up).normalize();
         let out = replace_camera(&text, &camera, DVec3::ZERO, 800).unwrap();
         assert!(out.contains("  look at: 0, 0, 0\n"), "{out}");
         assert!(out.contains("  field of view: 60\n"), "{out}");

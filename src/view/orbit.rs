@@ -8,8 +8,9 @@ use crate::scene::{Camera, Scene};
 
 /// Closest the camera may come to the point it orbits, as a share of the first distance.
 const NEAREST: f64 = 1e-3;
-/// How near to straight up or down the view may turn (cosine to the orbit's up).
-const STEEPEST: f64 = 0.995;
+/// How near to straight up or down the view may turn: the least cosine between the
+/// camera's up and the orbit's (about 84 degrees).
+const LEAST_UPRIGHT: f64 = 0.1;
 
 /// A camera that orbits `target`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,14 +49,14 @@ impl Orbit {
     }
 
     /// Turns the camera `yaw` radians round the orbit's up and `pitch` radians round its
-    /// own right, about the target. A pitch that would look (nearly) straight along the up
-    /// is left out.
+    /// own right, about the target. A pitch that would look (nearly) straight along the up,
+    /// or past it (the picture upside down), is left out.
     pub fn rotate(&mut self, yaw: f64, pitch: f64) {
         self.turn(DQuat::from_axis_angle(self.up, yaw));
         let right = self.camera.right.normalize();
         let before = *self;
         self.turn(DQuat::from_axis_angle(right, pitch));
-        if self.camera.direction.normalize().dot(self.up).abs() > STEEPEST {
+        if self.camera.up.normalize().dot(self.up) < LEAST_UPRIGHT {
             *self = before;
         }
     }
@@ -141,6 +142,10 @@ mod tests {
         assert!(o.camera.direction.normalize().y.abs() > 0.4);
         o.rotate(0.0, 1.2);
         assert_eq!(o, after_first, "a turn past the pole is left out");
+        o.rotate(0.0, 1.0);
+        assert_eq!(o, after_first, "so is one to within 6 degrees of it");
+        o.rotate(0.0, 0.9);
+        assert_ne!(o, after_first, "one short of that is made");
     }
 
     #[test]

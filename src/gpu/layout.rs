@@ -6,8 +6,6 @@
 //! and struct names, member names, offsets, sizes and array strides), so a field added on
 //! one side only fails `cargo test`.
 
-use bytemuck::{Pod, Zeroable};
-
 use super::constants::{COUNTER_WORDS, QUEUE_STATE_WORDS};
 use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
 use crate::vk::DescriptorKind;
@@ -20,15 +18,15 @@ macro_rules! shader_struct {
     }) => {
         $(#[$meta])*
         #[repr(C)]
-        #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+        #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable, PartialEq)]
         pub struct $name {
             $($(#[$field_meta])* pub $field: $ty,)*
         }
 
-        impl ShaderStruct for $name {
-            const LAYOUT: HostStruct = HostStruct {
+        impl $crate::vk::spirv::ShaderStruct for $name {
+            const LAYOUT: $crate::vk::spirv::HostStruct = $crate::vk::spirv::HostStruct {
                 glsl_name: $glsl,
-                members: &[$(HostMember {
+                members: &[$($crate::vk::spirv::HostMember {
                     name: stringify!($field),
                     offset: std::mem::offset_of!($name, $field) as u32,
                     size: std::mem::size_of::<$ty>() as u32,
@@ -38,6 +36,9 @@ macro_rules! shader_struct {
         }
     };
 }
+
+/// For other kernels' interfaces (the window's present kernel).
+pub(crate) use shader_struct;
 
 /// The member table of a `#[repr(C)]` struct declared elsewhere (its fields' types are
 /// given again here, and the sizes checked against them by the compiler's offsets).

@@ -9,9 +9,10 @@ use std::sync::Arc;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
 use crate::gpu::kernels::kernel;
+use crate::gpu::layout::shader_struct;
 use crate::gpu::DeviceFrame;
 use crate::image::Image;
-use crate::vk::spirv::{HostMember, HostStruct};
+use crate::vk::spirv::ShaderStruct;
 use crate::vk::{
     vk, Access, Acquired, Buffer, BufferDesc, ByteOrder, ComputePipeline, Context, DescriptorKind,
     DescriptorSet, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Presented, Recorder,
@@ -21,43 +22,15 @@ use crate::{Error, Result};
 
 const KERNEL: &str = "view/to_swapchain";
 
-/// The kernel's push constants (`Present` in the GLSL).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct PresentParams {
-    width: u32,
-    height: u32,
-    bgra: u32,
-    unused: u32,
+shader_struct! {
+    /// The kernel's push constants (`Present` in the GLSL).
+    pub struct PresentParams as "Present" {
+        pub width: u32,
+        pub height: u32,
+        pub bgra: u32,
+        pub unused: u32,
+    }
 }
-
-/// `PresentParams` as the kernel must lay it out (checked against its SPIR-V in a test).
-const PRESENT_PARAMS: HostStruct = HostStruct {
-    glsl_name: "Present",
-    members: &[
-        HostMember {
-            name: "width",
-            offset: 0,
-            size: 4,
-        },
-        HostMember {
-            name: "height",
-            offset: 4,
-            size: 4,
-        },
-        HostMember {
-            name: "bgra",
-            offset: 8,
-            size: 4,
-        },
-        HostMember {
-            name: "unused",
-            offset: 12,
-            size: 4,
-        },
-    ],
-    size: std::mem::size_of::<PresentParams>() as u32,
-};
 
 /// Threads per workgroup along x, as the kernel declares.
 const GROUP_WIDTH: u32 = 64;
@@ -110,7 +83,7 @@ impl Presenter {
         let layout = PipelineLayout::new(
             ctx,
             &[DescriptorKind::StorageBuffer, DescriptorKind::StorageBuffer],
-            PRESENT_PARAMS.size,
+            PresentParams::LAYOUT.size,
         )?;
         let cache = PipelineCache::new(ctx)?;
         let pipeline = ComputePipeline::new(
@@ -304,8 +277,9 @@ mod tests {
         let k = kernel(KERNEL, "").expect("the present kernel is built");
         let r = reflect(k.spirv).unwrap();
         let push = r.push_constants.expect("push constants");
-        assert_eq!(PRESENT_PARAMS.differences(&push), Vec::<String>::new());
-        assert_eq!(push.name, PRESENT_PARAMS.glsl_name);
+        let host = PresentParams::LAYOUT;
+        assert_eq!(host.differences(&push), Vec::<String>::new());
+        assert_eq!(push.name, host.glsl_name);
         assert_eq!(k.workgroup_size, [GROUP_WIDTH, 1, 1]);
         let kinds: Vec<_> = r.bindings.iter().map(|b| (b.binding, b.kind)).collect();
         assert_eq!(

@@ -381,90 +381,89 @@ impl Swapchain {
                 depth: 1,
             });
         let transfer = vk::PipelineStageFlags::TRANSFER;
-        // SAFETY: the command buffer is recording; the image belongs to this live
-        // swapchain and the buffers are large enough (checked above) and held below.
+        let barrier = |from: vk::PipelineStageFlags,
+                       to: vk::PipelineStageFlags,
+                       memory: &[vk::MemoryBarrier],
+                       image: &[vk::ImageMemoryBarrier]| {
+            // SAFETY: the command buffer is recording; the image belongs to this live
+            // swapchain.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    from,
+                    to,
+                    vk::DependencyFlags::empty(),
+                    memory,
+                    &[],
+                    image,
+                )
+            }
+        };
+        // The transition waits for the acquire semaphore, which the submission waits on at
+        // the transfer stage; the old contents are not needed.
+        barrier(
+            transfer,
+            transfer,
+            &[],
+            &[transition(
+                (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty()),
+                (
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                ),
+            )],
+        );
+        // SAFETY: recording; the image is in TRANSFER_DST_OPTIMAL (just above) and the
+        // buffer is large enough (checked above) and held below.
         unsafe {
-            // The transition waits for the acquire semaphore, which the submission waits
-            // on at the transfer stage; the old contents are not needed.
-            d.cmd_pipeline_barrier(
-                cmd,
-                transfer,
-                transfer,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[transition(
-                    (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty()),
-                    (
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        vk::AccessFlags::TRANSFER_WRITE,
-                    ),
-                )],
-            );
             d.cmd_copy_buffer_to_image(
                 cmd,
                 texels.raw,
                 image,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 &[region],
+            )
+        };
+        let mut last = (
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
+        if let Some(k) = keep {
+            let readable = (
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                vk::AccessFlags::TRANSFER_READ,
             );
-            let mut last = (
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::AccessFlags::TRANSFER_WRITE,
-            );
-            if let Some(k) = keep {
-                let readable = (
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_READ,
-                );
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    transfer,
-                    transfer,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[transition(last, readable)],
-                );
+            barrier(transfer, transfer, &[], &[transition(last, readable)]);
+            // SAFETY: as the copy in; the image is now in TRANSFER_SRC_OPTIMAL.
+            unsafe {
                 d.cmd_copy_image_to_buffer(
                     cmd,
                     image,
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     k.raw,
                     &[region],
-                );
-                let to_host = vk::MemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::HOST_READ);
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    transfer,
-                    vk::PipelineStageFlags::HOST,
-                    vk::DependencyFlags::empty(),
-                    &[to_host],
-                    &[],
-                    &[],
-                );
-                // The transition to present only has to follow the read.
-                last = (
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                );
-            }
-            // Presentation waits on the semaphore, which makes the writes visible to it.
-            d.cmd_pipeline_barrier(
-                cmd,
-                transfer,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[transition(
-                    last,
-                    (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty()),
-                )],
+                )
+            };
+            let to_host = vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ);
+            barrier(transfer, vk::PipelineStageFlags::HOST, &[to_host], &[]);
+            // The transition to present only has to follow the read.
+            last = (
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                vk::AccessFlags::empty(),
             );
         }
+        // Presentation waits on the semaphore, which makes the writes visible to it.
+        barrier(
+            transfer,
+            vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+            &[],
+            &[transition(
+                last,
+                (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty()),
+            )],
+        );
         recorder.hold_buffer(texels);
         if let Some(k) = keep {
             recorder.hold_buffer(k);

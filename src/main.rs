@@ -586,18 +586,6 @@ fn count(n: u64, one: &str, many: &str) -> String {
 /// `paprsek view`: the window, until it is closed.
 fn view(args: ViewArgs) -> Result<()> {
     args.schedule.check()?;
-    let scene_screen = match (args.width, args.height) {
-        (None, None) => None,
-        (w, h) => {
-            // One side given: the other keeps the Screen block's aspect.
-            let screen = scene::parse_file(&args.scene)?.scene.screen();
-            let aspect = f64::from(screen.height) / f64::from(screen.width);
-            let width =
-                w.unwrap_or_else(|| (f64::from(h.unwrap_or(1)) / aspect).round().max(1.0) as u32);
-            let height = h.unwrap_or_else(|| (f64::from(width) * aspect).round().max(1.0) as u32);
-            Some((width, height))
-        }
-    };
     paprsek::view::run(paprsek::view::ViewOptions {
         scene: args.scene,
         context: ContextOptions::from_env(args.device),
@@ -606,7 +594,8 @@ fn view(args: ViewArgs) -> Result<()> {
         accel: args.accel.get(),
         samples: args.sampling.spp,
         depth: args.depth,
-        size: scene_screen,
+        width: args.width,
+        height: args.height,
         frames: args.frames,
         screenshot: args.screenshot,
         verbose: args.verbose,

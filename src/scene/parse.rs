@@ -35,9 +35,15 @@ pub fn parse_file(path: &Path) -> Result<Parsed> {
         path: path.to_owned(),
         source,
     })?;
+    parse_file_bytes(path, &bytes)
+}
+
+/// As [`parse_file`], for the file's contents already read (by a caller that keeps them,
+/// such as the view, which compares them with the next save's).
+pub fn parse_file_bytes(path: &Path, bytes: &[u8]) -> Result<Parsed> {
     let label = path.display().to_string();
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let valid = &bytes[..e.valid_up_to()];
         let text = String::from_utf8_lossy(valid);
         let line = text.matches('\n').count() + 1;
         let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
@@ -50,7 +56,7 @@ pub fn parse_file(path: &Path) -> Result<Parsed> {
             hint: String::new(),
         }))
     })?;
-    let mut parsed = parse_str(&text, &label)?;
+    let mut parsed = parse_str(text, &label)?;
     let folder = path.parent().unwrap_or(Path::new(""));
     resolve_meshes(&mut parsed, folder)?;
     Ok(parsed)

@@ -42,8 +42,10 @@ pub struct ViewOptions {
     pub samples: u32,
     /// Replaces the Screen block's depth.
     pub depth: Option<u32>,
-    /// The window's first inner size in pixels (default the Screen block's resolution).
-    pub size: Option<(u32, u32)>,
+    /// The window's first inner width and height in pixels (default the Screen block's;
+    /// one of them alone keeps the block's aspect).
+    pub width: Option<u32>,
+    pub height: Option<u32>,
     /// Render continuously and end after this many presented frames.
     pub frames: Option<u64>,
     /// When the view ends, write the last presented frame, read back from the swapchain.
@@ -85,17 +87,16 @@ enum Wake {
 /// Opens the view and runs it until the window closes (or `frames` are presented); then
 /// writes the screenshot if one was asked for.
 pub fn run(options: ViewOptions) -> Result<()> {
-    let parsed = scene::parse_file(&options.scene)?;
+    let bytes = read_scene(&options.scene)?;
+    let parsed = scene::parse_file_bytes(&options.scene, &bytes)?;
     for warning in &parsed.warnings {
         eprintln!("warning: {warning}");
     }
     if let Some(path) = &options.screenshot {
         crate::image::check_output_path(path)?;
     }
-    let text = std::fs::read_to_string(&options.scene).map_err(|source| Error::Read {
-        path: options.scene.clone(),
-        source,
-    })?;
+    // It parsed, so it is UTF-8.
+    let text = String::from_utf8_lossy(&bytes).into_owned();
     let event_loop = open_event_loop()?;
     let proxy = event_loop.create_proxy();
     let _watcher = watch(&options.scene, proxy.clone())?;
@@ -105,6 +106,25 @@ pub fn run(options: ViewOptions) -> Result<()> {
         .run_app(&mut app)
         .map_err(|e| Error::Gpu(format!("the window's event loop failed: {e}")))?;
     app.finish()
+}
+
+fn read_scene(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// The window's first size: as given, with a missing side in the Screen block's aspect.
+fn window_size(width: Option<u32>, height: Option<u32>, screen: scene::Screen) -> (u32, u32) {
+    let aspect = f64::from(screen.height) / f64::from(screen.width);
+    let side = |v: f64| v.round().max(1.0) as u32;
+    match (width, height) {
+        (Some(w), Some(h)) => (w, h),
+        (Some(w), None) => (w, side(f64::from(w) * aspect)),
+        (None, Some(h)) => (side(f64::from(h) / aspect), h),
+        (None, None) => (screen.width, screen.height),
+    }
 }
 
 /// The event loop, or a clear error where there is no display to open a window on.
@@ -277,8 +297,7 @@ impl App {
 
     /// Opens the window, the device with a surface on it, and the swapchain.
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
-        let screen = self.scene.screen();
-        let (w, h) = self.options.size.unwrap_or((screen.width, screen.height));
+        let (w, h) = window_size(self.options.width, self.options.height, self.scene.screen());
         let attributes = Window::default_attributes()
             .with_title(format!("paprsek view — {}", self.name()))
             .with_inner_size(PhysicalSize::new(w, h));
@@ -484,20 +503,17 @@ impl App {
     /// Reads the scene file again; a file that no longer parses leaves the last good scene
     /// on screen and says why.
     fn reload(&mut self) {
-        let text = match std::fs::read_to_string(&self.options.scene) {
-            Ok(t) => t,
+        let bytes = match read_scene(&self.options.scene) {
+            Ok(b) => b,
             Err(e) => {
-                self.report_scene_error(format!(
-                    "cannot read {}: {e}",
-                    self.options.scene.display()
-                ));
+                self.report_scene_error(e.to_string());
                 return;
             }
         };
-        if text == self.text && self.scene_error.is_none() {
+        if bytes == self.text.as_bytes() && self.scene_error.is_none() {
             return;
         }
-        match scene::parse_file(&self.options.scene) {
+        match scene::parse_file_bytes(&self.options.scene, &bytes) {
             Ok(parsed) => {
                 for warning in &parsed.warnings {
                     eprintln!("warning: {warning}");
@@ -505,7 +521,7 @@ impl App {
                 let camera_changed = parsed.scene.camera != self.scene.camera;
                 let screen_changed = parsed.scene.screen() != self.scene.screen();
                 self.scene = parsed.scene;
-                self.text = text;
+                self.text = String::from_utf8_lossy(&bytes).into_owned();
                 if camera_changed {
                     self.orbit = Orbit::of_scene(self.scene.camera, &self.scene);
                 }
@@ -809,5 +825,24 @@ impl ApplicationHandler<Wake> for App {
             Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
             None => event_loop.set_control_flow(ControlFlow::Wait),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_side_given_keeps_the_screen_blocks_aspect() {
+        let screen = scene::Screen {
+            width: 640,
+            height: 480,
+            depth: 3,
+        };
+        assert_eq!(window_size(None, None, screen), (640, 480));
+        assert_eq!(window_size(Some(160), None, screen), (160, 120));
+        assert_eq!(window_size(None, Some(120), screen), (160, 120));
+        assert_eq!(window_size(Some(100), Some(50), screen), (100, 50));
+        assert_eq!(window_size(Some(1), None, screen), (1, 1));
     }
 }

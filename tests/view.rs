@@ -236,6 +236,27 @@ fn knot_folder() -> tempfile::TempDir {
     dir
 }
 
+/// A view of the knot scene in a folder of its own, 160 pixels wide, rendering on change,
+/// a line per frame, its screenshot to be `shot.png` there.
+fn knot_view() -> (Xvfb, tempfile::TempDir, View) {
+    let x = Xvfb::start();
+    let dir = knot_folder();
+    let shot = dir.path().join("shot.png");
+    let view = View::start(
+        &x,
+        dir.path(),
+        &[
+            "knot.txt",
+            "--width",
+            "160",
+            "--verbose",
+            "--screenshot",
+            arg(&shot),
+        ],
+    );
+    (x, dir, view)
+}
+
 /// `paprsek render` of `scene` at `size` and `depth` (None: the file's), to `output`.
 fn render(scene: &Path, size: (u32, u32), depth: Option<u32>, output: &Path) -> Image {
     let (w, h) = (size.0.to_string(), size.1.to_string());
@@ -327,23 +348,10 @@ fn the_screenshot_read_back_from_the_swapchain_is_the_rendered_frame() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn saving_the_scene_shows_it_and_a_broken_file_keeps_the_last_frame() {
-    let x = Xvfb::start();
-    let dir = knot_folder();
+    let (_x, dir, mut view) = knot_view();
     let scene = dir.path().join("knot.txt");
     let shot = dir.path().join("shot.png");
     let first = std::fs::read_to_string(&scene).unwrap();
-    let mut view = View::start(
-        &x,
-        dir.path(),
-        &[
-            "knot.txt",
-            "--width",
-            "160",
-            "--verbose",
-            "--screenshot",
-            arg(&shot),
-        ],
-    );
     view.frame(1);
 
     // Nothing changes: the view sleeps, rendering nothing and spinning no loop.
@@ -406,23 +414,10 @@ fn saving_the_scene_shows_it_and_a_broken_file_keeps_the_last_frame() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
-    let x = Xvfb::start();
-    let dir = knot_folder();
+    let (_x, dir, mut view) = knot_view();
     let scene = dir.path().join("knot.txt");
     let shot = dir.path().join("shot.png");
     let first = std::fs::read_to_string(&scene).unwrap();
-    let mut view = View::start(
-        &x,
-        dir.path(),
-        &[
-            "knot.txt",
-            "--width",
-            "160",
-            "--verbose",
-            "--screenshot",
-            arg(&shot),
-        ],
-    );
     assert_eq!(frame_size(&view.frame(1)), "160x120");
     let window = |v: &View| {
         let out = Command::new("xdotool")
@@ -509,24 +504,7 @@ fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
     );
     // The written frame is the orbited one: the EXR holds render's linear values exactly.
     let exr = Image::load(&dir.path().join("knot-1.exr")).unwrap();
-    let linear = {
-        let out = dir.path().join("render.exr");
-        let (w, h) = ("200", "150");
-        let r = paprsek(&[
-            "render",
-            arg(&scene),
-            "--width",
-            w,
-            "--height",
-            h,
-            "--depth",
-            "3",
-            "-o",
-            arg(&out),
-        ]);
-        assert!(r.status.success(), "{}", stderr(&r));
-        Image::load(&out).unwrap()
-    };
+    let linear = render(&scene, (200, 150), Some(3), &dir.path().join("render.exr"));
     // The rewritten camera is rounded to 6 decimals, which moves every ray a little: the
     // linear values agree to the GPU tests' tolerance, and the 8-bit ones exactly.
     let c = compare_floats(&linear, &exr, common::GPU_TOLERANCE).unwrap();

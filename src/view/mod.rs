@@ -355,7 +355,7 @@ impl App {
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
         match self.render_and_present(event_loop) {
             Err(e) if e.is_bad_input() && self.settings != self.shown_settings => {
-                self.note(format!("refused: {e}"));
+                self.say(format!("refused: {e}"));
                 self.settings = self.shown_settings;
                 self.apply_settings()?;
                 // The frame on screen is of these settings; the upload may have gone.
@@ -407,11 +407,14 @@ impl App {
             if self.stale_upload || self.prepared.is_none() {
                 let mut scene = self.scene.clone();
                 scene.camera = self.orbit.camera;
+                // The old upload's memory goes before the new one is made.
                 self.prepared = None;
                 self.prepared = Some(renderer.prepare(&scene)?);
                 self.stale_upload = false;
             }
             let prepared = self.prepared.as_ref().expect("prepared above");
+            // Let go of the last frame, which may sit in buffers of another plan that the
+            // engine frees for this one.
             self.frame = None;
             let (frame, profile) = renderer.render_on_device(prepared, &settings)?;
             self.frame = Some(frame);
@@ -547,7 +550,8 @@ impl App {
         self.update_title();
     }
 
-    fn note(&mut self, note: String) {
+    /// Says `note` on stderr and in the title.
+    fn say(&mut self, note: String) {
         eprintln!("paprsek view: {note}");
         self.note = Some(note);
         self.update_title();
@@ -594,7 +598,7 @@ impl App {
                     .as_ref()
                     .is_some_and(|r| r.context().enabled.float64);
                 if next == Precision::F64 && !has_f64 {
-                    self.note("this device has no shaderFloat64: f64 is not available".into());
+                    self.say("this device has no shaderFloat64: f64 is not available".into());
                 } else {
                     s.precision = next;
                     self.with_renderer(|r| r.options_mut().precision = next);
@@ -645,15 +649,15 @@ impl App {
                 && !Path::new(&format!("{base}.exr")).exists()
         });
         let Some(base) = free else {
-            self.note(format!("no free name {stem}-N.png is left in this folder"));
+            self.say(format!("no free name {stem}-N.png is left in this folder"));
             return Ok(());
         };
         let written = image
             .save(Path::new(&format!("{base}.png")))
             .and_then(|()| image.save(Path::new(&format!("{base}.exr"))));
         match written {
-            Ok(()) => self.note(format!("wrote {base}.png and {base}.exr")),
-            Err(e) => self.note(format!("{e}")),
+            Ok(()) => self.say(format!("wrote {base}.png and {base}.exr")),
+            Err(e) => self.say(format!("{e}")),
         }
         Ok(())
     }
@@ -669,7 +673,7 @@ impl App {
             self.orbit.target,
             self.scene.screen().width,
         ) else {
-            self.note(format!(
+            self.say(format!(
                 "{} has no <Camera> block to write into",
                 path.display()
             ));
@@ -677,7 +681,7 @@ impl App {
         };
         // The new text must read back as this camera, before anything is written.
         if let Err(e) = scene::parse_str(&text, &path.display().to_string()) {
-            self.note(format!(
+            self.say(format!(
                 "the camera was not written: the file would not parse ({e})"
             ));
             return;
@@ -686,8 +690,8 @@ impl App {
             out.write_all(text.as_bytes()).map_err(|e| e.to_string())
         });
         match written {
-            Ok(()) => self.note(format!("wrote the camera into {}", path.display())),
-            Err(e) => self.note(format!("{e}")),
+            Ok(()) => self.say(format!("wrote the camera into {}", path.display())),
+            Err(e) => self.say(format!("{e}")),
         }
     }
 

@@ -341,3 +341,35 @@ fn every_schedule_is_deterministic() {
         assert_eq!(bits(&first), bits(&second), "{schedule}");
     }
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_frame_left_on_the_device_is_the_rendered_one() {
+    // What `paprsek view` presents: the frame kept in device memory, tiles and all, read
+    // back on request, is render's frame bit for bit, and so matches the CPU reference.
+    let scene = load("scenes/thesis/time.txt");
+    let settings = RenderSettings {
+        width: 150,
+        height: 150,
+        depth: 4,
+    };
+    let (reference, _) = trace::render_with(&scene, &settings, Default::default(), &|| {});
+    for schedule in schedules() {
+        // The thesis schedule in nine tiles (a_small_memory_budget_... above), the others
+        // in one.
+        let mut gpu = renderer().with_schedule(schedule).unwrap();
+        if schedule == "thesis" {
+            gpu = gpu.with_stack_budget(1 << 20);
+        }
+        let prepared = gpu.prepare(&scene).unwrap();
+        let (host, _) = gpu.render_prepared(&prepared, &settings).unwrap();
+        let (frame, profile) = gpu.render_on_device(&prepared, &settings).unwrap();
+        assert_eq!((frame.width, frame.height), (150, 150));
+        let downloaded = gpu.download(&frame).unwrap();
+        assert_eq!(bits(&host), bits(&downloaded), "{schedule}");
+        assert_matches_reference(&format!("device-frame-{schedule}"), &reference, &downloaded);
+        if schedule == "thesis" {
+            assert_eq!(profile.plan.tiles, 9);
+        }
+    }
+}

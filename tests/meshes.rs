@@ -109,6 +109,7 @@ fn the_committed_knot_renders_the_same_with_and_without_the_tree() {
 
 /// The message of a failed parse of `mesh` over `obj`, with the folder's path removed.
 fn error(obj: &str, mesh: &str) -> String {
+    common::record_seed("obj", obj.as_bytes());
     let dir = folder_with(obj, mesh);
     let e = parse_file(&dir.path().join("scene.txt")).unwrap_err();
     e.to_string()

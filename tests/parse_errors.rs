@@ -3,6 +3,8 @@
 
 use paprsek::scene::{parse_str, Diagnostic};
 
+mod common;
+
 /// A valid scene; the tests below break one thing in it at a time.
 const VALID: &str = "\
 scene file version 1.0
@@ -46,6 +48,7 @@ Number of materials: 1
 ";
 
 fn error_of(text: &str) -> Diagnostic {
+    common::record_seed("scene", text.as_bytes());
     match parse_str(text, "bad.txt") {
         Ok(_) => panic!("accepted:\n{text}"),
         Err(e) => {

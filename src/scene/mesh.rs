@@ -228,6 +228,16 @@ fn obj_number(word: &str) -> Option<f64> {
 /// scene's, mesh after mesh. Errors name the OBJ file, its line and column, and the scene
 /// line of the mesh; a triangle that is placed outside the format's range is one too.
 pub fn resolve_meshes(parsed: &mut Parsed, folder: &Path) -> Result<()> {
+    resolve_meshes_with(parsed, folder, |path| std::fs::read(path))
+}
+
+/// As [`resolve_meshes`], with each OBJ's bytes from `read` (given the OBJ's path): how
+/// the fuzzer and the tests hand over files that are not on disk.
+pub fn resolve_meshes_with(
+    parsed: &mut Parsed,
+    folder: &Path,
+    mut read: impl FnMut(&Path) -> std::io::Result<Vec<u8>>,
+) -> Result<()> {
     let Parsed {
         scene,
         mesh_sites,
@@ -246,7 +256,7 @@ pub fn resolve_meshes(parsed: &mut Parsed, folder: &Path) -> Result<()> {
                 hint,
             })))
         };
-        let bytes = std::fs::read(&path).map_err(|e| {
+        let bytes = read(&path).map_err(|e| {
             scene_error(
                 format!("`{}`, which cannot be read: {e}", mesh.file),
                 "an OBJ file, relative to the scene's folder".into(),

@@ -11,6 +11,7 @@ mod numerics;
 mod parse;
 mod pov;
 pub mod procedural;
+pub mod robustness;
 pub mod samples;
 mod settings;
 mod write;
@@ -19,10 +20,10 @@ pub use error::{Diagnostic, SceneError};
 pub use features::{
     check_cutoff, thesis_stack_bytes, traced_weight, Features, SceneEffects, DEFAULT_CUTOFF,
 };
-pub use mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
+pub use mesh::{resolve_meshes, resolve_meshes_with, GroupLook, Mesh, MeshSite};
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
-pub use parse::{parse_file, parse_file_bytes, parse_str, Parsed};
+pub use parse::{parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed};
 pub use pov::write_pov;
 pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};

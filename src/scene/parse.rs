@@ -41,14 +41,22 @@ pub fn parse_file(path: &Path) -> Result<Parsed> {
 /// As [`parse_file`], for the file's contents already read (by a caller that keeps them,
 /// such as the view, which compares them with the next save's).
 pub fn parse_file_bytes(path: &Path, bytes: &[u8]) -> Result<Parsed> {
-    let label = path.display().to_string();
+    let mut parsed = parse_bytes(bytes, &path.display().to_string())?;
+    let folder = path.parent().unwrap_or(Path::new(""));
+    resolve_meshes(&mut parsed, folder)?;
+    Ok(parsed)
+}
+
+/// As [`parse_str`], for bytes that may not be UTF-8: the first byte that is not is an
+/// error at its line and column. The meshes' OBJ files are not read.
+pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Parsed, SceneError> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let valid = &bytes[..e.valid_up_to()];
         let text = String::from_utf8_lossy(valid);
         let line = text.matches('\n').count() + 1;
         let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
         SceneError(Box::new(Diagnostic {
-            file: label.clone(),
+            file: file.to_owned(),
             line,
             column,
             found: "a byte that is not UTF-8".into(),
@@ -56,10 +64,7 @@ pub fn parse_file_bytes(path: &Path, bytes: &[u8]) -> Result<Parsed> {
             hint: String::new(),
         }))
     })?;
-    let mut parsed = parse_str(text, &label)?;
-    let folder = path.parent().unwrap_or(Path::new(""));
-    resolve_meshes(&mut parsed, folder)?;
-    Ok(parsed)
+    parse_str(text, file)
 }
 
 /// Parses scene text; `file` names it in diagnostics. The meshes' OBJ files are not read

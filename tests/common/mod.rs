@@ -176,3 +176,19 @@ pub fn triangle(
         material,
     }
 }
+
+/// With `PAPRSEK_SEED_CORPUS=FOLDER` set, keeps `input` as a fuzzing seed in
+/// `FOLDER/TARGET/` (named by its hash): how `fuzz/seed` turns every malformed input the
+/// tests try into the fuzzer's starting corpus. Does nothing otherwise.
+pub fn record_seed(target: &str, input: &[u8]) {
+    use std::hash::{Hash, Hasher};
+    let Some(root) = std::env::var_os("PAPRSEK_SEED_CORPUS") else {
+        return;
+    };
+    let dir = Path::new(&root).join(target);
+    std::fs::create_dir_all(&dir).expect("making the seed folder");
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    input.hash(&mut hasher);
+    std::fs::write(dir.join(format!("test-{:016x}", hasher.finish())), input)
+        .expect("writing a seed");
+}

@@ -1,0 +1,177 @@
+//! What every input to the scene reader must give, whatever its bytes: a scene that
+//! round-trips through the writer, or an error that points at a real line and column; never
+//! a panic. One source of truth for the fuzz targets (`fuzz/`), which run these checks on
+//! millions of generated inputs, and for `tests/robustness.rs`, which runs them on the seed
+//! corpus and on every input the fuzzer ever failed on.
+
+use std::path::Path;
+
+use super::error::Diagnostic;
+use super::parse::{parse_bytes, parse_str, Parsed, MAX_MAGNITUDE};
+use super::write::write_scene;
+use super::{resolve_meshes_with, SceneError};
+use crate::Error;
+
+/// The name the checked scene text goes by in its diagnostics.
+pub const SCENE_LABEL: &str = "fuzz.txt";
+/// The OBJ name that [`MESH_SCENE`] refers to and [`check_obj_bytes`] answers with.
+pub const OBJ_NAME: &str = "fuzz.obj";
+
+/// The scene whose one mesh reads the OBJ under test: placed with a transform that
+/// mirrors it (so the corner order is swapped too), one plain look.
+pub const MESH_SCENE: &str = "scene file version 1.0
+Number of lights: 1
+Number of objects: 0
+Number of materials: 1
+<Camera>
+  position: 0, 0, 5
+  look at: 0, 0, 0
+  up: 0, 1, 0
+  field of view: 40
+<end>
+<Material>
+  shininess: 1
+  specular: 0
+  reflection: 0
+  refraction: 1
+  transparency: 0
+<end>
+<Light>
+  position: 0, 5, 5
+  color: 1, 1, 1
+<end>
+<Mesh>
+  file: fuzz.obj
+  scale: -2, 1, 1
+  rotation: 10, 20, 30
+  translation: 0, 0, -1
+  color: 0.5, 0.5, 0.5
+  material: 1
+<end>
+";
+
+/// The OBJ every mesh of a checked scene gets: one triangle in group `a`.
+const SMALL_OBJ: &[u8] = b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng a\nf 1 2 3\n";
+
+/// Checks `bytes` as a scene file: it parses and round-trips through the writer (every
+/// mesh then reading a one-triangle OBJ), or it is refused with a diagnostic at a place
+/// inside `bytes`. The error says which promise was broken.
+pub fn check_scene_bytes(bytes: &[u8]) -> Result<(), String> {
+    let parsed = match parse_bytes(bytes, SCENE_LABEL) {
+        Ok(parsed) => parsed,
+        Err(e) => return check_diagnostic(&e.0, SCENE_LABEL, bytes),
+    };
+    check_warnings(&parsed, bytes)?;
+    check_round_trip(&parsed)?;
+    let mut resolved = parsed;
+    match resolve_meshes_with(&mut resolved, Path::new(""), |_| Ok(SMALL_OBJ.to_vec())) {
+        Ok(()) => check_resolved(&resolved),
+        Err(Error::Scene(e)) => check_diagnostic(&e.0, SCENE_LABEL, bytes),
+        Err(other) => Err(format!("a mesh failed with a non-scene error: {other}")),
+    }
+}
+
+/// Checks `bytes` as the OBJ file of [`MESH_SCENE`]'s mesh: its triangles are placed,
+/// finite and within range, or it is refused with a diagnostic inside the OBJ (or at the
+/// scene's `<Mesh>` block, for a mistake of the whole file such as no faces).
+pub fn check_obj_bytes(bytes: &[u8]) -> Result<(), String> {
+    let mut parsed = parse_str(MESH_SCENE, SCENE_LABEL)
+        .map_err(|e| format!("the mesh scene does not parse: {e}"))?;
+    let before = parsed.scene.triangles.len();
+    match resolve_meshes_with(&mut parsed, Path::new(""), |_| Ok(bytes.to_vec())) {
+        Ok(()) => {
+            let added = parsed.scene.triangles.len() - before;
+            if added == 0 || added != parsed.scene.meshes[0].triangles {
+                return Err(format!(
+                    "the mesh added {added} triangles but counts {}",
+                    parsed.scene.meshes[0].triangles
+                ));
+            }
+            check_warnings_in(&parsed.warnings, OBJ_NAME, bytes)?;
+            check_resolved(&parsed)
+        }
+        Err(Error::Scene(SceneError(d))) if d.file == OBJ_NAME => {
+            check_diagnostic(&d, OBJ_NAME, bytes)
+        }
+        Err(Error::Scene(SceneError(d))) => {
+            check_diagnostic(&d, SCENE_LABEL, MESH_SCENE.as_bytes())
+        }
+        Err(other) => Err(format!("the OBJ failed with a non-scene error: {other}")),
+    }
+}
+
+/// `parse(write(scene)) == scene`, and writing that again gives the same text.
+fn check_round_trip(parsed: &Parsed) -> Result<(), String> {
+    let written = write_scene(&parsed.scene);
+    let reread = parse_str(&written, "written.txt")
+        .map_err(|e| format!("the written scene does not parse: {e}\n{written}"))?;
+    if reread.scene != parsed.scene {
+        return Err(format!(
+            "the written scene reads back differently:\n{:?}\nagainst\n{:?}",
+            reread.scene, parsed.scene
+        ));
+    }
+    if write_scene(&reread.scene) != written {
+        return Err("writing the scene again changes the text".into());
+    }
+    Ok(())
+}
+
+/// Every triangle of a resolved scene is finite and within the format's range.
+fn check_resolved(parsed: &Parsed) -> Result<(), String> {
+    for t in &parsed.scene.triangles {
+        if !t
+            .vertices
+            .iter()
+            .all(|v| v.abs().max_element() <= MAX_MAGNITUDE)
+        {
+            return Err(format!("a triangle out of range: {:?}", t.vertices));
+        }
+    }
+    Ok(())
+}
+
+fn check_warnings(parsed: &Parsed, bytes: &[u8]) -> Result<(), String> {
+    check_warnings_in(&parsed.warnings, SCENE_LABEL, bytes)
+}
+
+/// Each warning about `file` points inside `bytes`.
+fn check_warnings_in(warnings: &[Diagnostic], file: &str, bytes: &[u8]) -> Result<(), String> {
+    warnings
+        .iter()
+        .filter(|w| w.file == file)
+        .try_for_each(|w| check_diagnostic(w, file, bytes))
+}
+
+/// A diagnostic names `file`, says what it expected and found, and points at a line of
+/// `bytes` (or the line just after the last, for "the file ended") and a column of that
+/// line or just after its end.
+fn check_diagnostic(d: &Diagnostic, file: &str, bytes: &[u8]) -> Result<(), String> {
+    let fail = |why: &str| Err(format!("{why}: {d}"));
+    if d.file != file {
+        return fail(&format!(
+            "the diagnostic names {} instead of {file}",
+            d.file
+        ));
+    }
+    if d.expected.is_empty() || d.found.is_empty() {
+        return fail("the diagnostic does not say what was expected and found");
+    }
+    let text = String::from_utf8_lossy(bytes);
+    let lines: Vec<&str> = text.split('\n').collect();
+    if d.line == 0 || d.line > lines.len() + 1 {
+        return fail(&format!(
+            "line {} is not in the file of {} lines",
+            d.line,
+            lines.len()
+        ));
+    }
+    let length = lines.get(d.line - 1).map_or(0, |l| l.chars().count());
+    if d.column == 0 || d.column > length + 1 {
+        return fail(&format!(
+            "column {} is not in line {} of {length} characters",
+            d.column, d.line
+        ));
+    }
+    Ok(())
+}

@@ -39,6 +39,31 @@ pub enum Error {
         result: ash::vk::Result,
     },
 
+    /// The device stopped working (a driver reset after a hang, a removed or crashed GPU):
+    /// nothing it was doing can be finished.
+    #[error(
+        "the GPU device was lost while {doing} (a driver reset, a hang, or a removed device); \
+         nothing was written. Run it again; if it happens again, try a smaller frame or depth, \
+         or another device (--device, `paprsek devices`)"
+    )]
+    DeviceLost { doing: String },
+
+    /// An allocation failed for want of memory, on the device or on the host.
+    #[error(
+        "out of {memory} memory while {doing}; nothing was written. Try smaller tiles \
+         (--tile-budget MIB), a smaller frame, or another device (--device)"
+    )]
+    OutOfMemory { memory: Memory, doing: String },
+
+    /// The work ran past its time limit and was stopped.
+    #[error("stopped while {doing}: {limit}; nothing was written")]
+    Timeout { doing: String, limit: TimeLimit },
+
+    /// The frame asks for more memory than the device has or may use, even in the smallest
+    /// tile: refused before any work, with the numbers.
+    #[error("{0}")]
+    TooLarge(String),
+
     /// The GPU work could not be done (memory, limits, an internal inconsistency).
     #[error("GPU: {0}")]
     Gpu(String),
@@ -64,8 +89,65 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::Scene(_) | Error::Read { .. } | Error::Invalid(_)
+            Error::Scene(_) | Error::Read { .. } | Error::Invalid(_) | Error::TooLarge(_)
         )
+    }
+}
+
+/// Which memory ran out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Memory {
+    /// The GPU's own memory (device-local heaps).
+    Device,
+    /// Memory the host and the device share (staging and readback buffers).
+    HostVisible,
+    /// The host's memory.
+    Host,
+}
+
+impl std::fmt::Display for Memory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Memory::Device => "device",
+            Memory::HostVisible => "host-visible device",
+            Memory::Host => "host",
+        })
+    }
+}
+
+/// The limit that stopped work that took too long.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeLimit {
+    /// The caller's limit on the whole command (`--timeout SECONDS`).
+    Deadline { seconds: f64 },
+    /// The longest one GPU submission may take (`PAPRSEK_SUBMISSION_LIMIT`, default
+    /// [`crate::vk::DEFAULT_SUBMISSION_LIMIT`]): a driver that never finishes is reported
+    /// instead of waited on forever.
+    Submission { seconds: f64 },
+}
+
+impl std::fmt::Display for TimeLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TimeLimit::Deadline { seconds } => {
+                write!(f, "the time limit of {seconds} s (--timeout) ran out")
+            }
+            TimeLimit::Submission { seconds } => write!(
+                f,
+                "the GPU did not finish one submission in {seconds} s (a hung driver, or \
+                 work too long for one submission: set PAPRSEK_SUBMISSION_LIMIT=SECONDS \
+                 higher, or try a smaller frame or depth)"
+            ),
+        }
+    }
+}
+
+impl Error {
+    /// True for a failure that ends the whole command, not just the piece of work it came
+    /// from: its time limit ran out, or the device is gone. Reports that record a failed
+    /// setting as a row and go on (`paprsek accuracy`) stop on these instead.
+    pub fn ends_the_run(&self) -> bool {
+        matches!(self, Error::Timeout { .. } | Error::DeviceLost { .. })
     }
 }
 

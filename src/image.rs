@@ -105,6 +105,9 @@ impl Image {
             reason,
         };
         self.encode(ImageFormat::Png, &mut bytes).map_err(fail)?;
+        let _writing = WRITING
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         let mut stdout = std::io::stdout().lock();
         stdout
             .write_all(&bytes)
@@ -257,12 +260,28 @@ pub fn check_output_path(path: &Path) -> Result<()> {
     }
 }
 
+/// Held through every [`write_atomically`], and forever by [`forbid_writes`].
+static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Waits for a file being written to be complete, then keeps any other from starting: a
+/// process about to end abruptly (at its `--timeout`) calls it so that it leaves every
+/// output whole or untouched, and no temporary file behind.
+pub fn forbid_writes() {
+    let guard = WRITING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    std::mem::forget(guard);
+}
+
 /// Runs `fill` on a temporary file in `path`'s folder, then renames it to `path`. On any
 /// failure the temporary file is removed and `path` is untouched.
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::result::Result<(), String>,
 ) -> Result<()> {
+    let _writing = WRITING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let fail = |reason: String| Error::Write {
         path: path.to_owned(),
         reason,

@@ -10,6 +10,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod bvh;
 pub mod compare;
+pub mod deadline;
 pub mod error;
 pub mod gpu;
 pub mod image;
@@ -20,7 +21,7 @@ pub mod trace;
 pub mod view;
 pub mod vk;
 
-pub use crate::error::{Error, Result};
+pub use crate::error::{Error, Memory, Result, TimeLimit};
 pub use crate::image::Image;
 pub use crate::render::{Rendered, Renderer};
 pub use crate::scene::{RenderSettings, Scene};

@@ -178,6 +178,8 @@ struct MeshBenchArgs {
     /// is found); off, only the terrain.
     #[arg(long)]
     no_scenes: bool,
+    #[command(flatten)]
+    limit: TimeoutArg,
 }
 
 #[derive(Args)]
@@ -213,6 +215,8 @@ struct BenchArgs {
     /// built into paprsek, so the bench runs from any folder.
     #[arg(long)]
     scenes: Option<PathBuf>,
+    #[command(flatten)]
+    limit: TimeoutArg,
 }
 
 #[derive(Subcommand)]
@@ -273,6 +277,10 @@ struct RenderArgs {
     sampling: SamplingArgs,
     #[command(flatten)]
     overrides: OverrideArgs,
+    #[command(flatten)]
+    limit: TimeoutArg,
+    #[command(flatten)]
+    tiles: TileBudgetArg,
 }
 
 #[derive(Args)]
@@ -309,6 +317,8 @@ struct AccuracyArgs {
     /// e.g. on a many-core machine before the grid runs elsewhere with --cache.
     #[arg(long, conflicts_with = "no_cache")]
     references_only: bool,
+    #[command(flatten)]
+    limit: TimeoutArg,
 }
 
 /// Samples per pixel and the GPU's arithmetic precision (docs/ACCURACY.md).
@@ -464,6 +474,61 @@ struct ProfileArgs {
     no_ray_counts: bool,
     #[command(flatten)]
     overrides: OverrideArgs,
+    #[command(flatten)]
+    limit: TimeoutArg,
+    #[command(flatten)]
+    tiles: TileBudgetArg,
+}
+
+/// A time limit on the whole command.
+#[derive(Args)]
+struct TimeoutArg {
+    /// Stop after this many seconds with exit code 1 and nothing written: every wait for
+    /// the GPU gives up at the limit, and the CPU's work stops at its next row or frame.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    timeout: Option<std::time::Duration>,
+}
+
+/// A positive, finite number of seconds.
+fn parse_seconds(text: &str) -> std::result::Result<std::time::Duration, String> {
+    let seconds: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if !(seconds > 0.0) {
+        return Err(format!("{text}: the limit must be more than 0 seconds"));
+    }
+    std::time::Duration::try_from_secs_f64(seconds).map_err(|_| format!("{text}: too large"))
+}
+
+/// The per-tile memory the GPU may plan for.
+#[derive(Args)]
+struct TileBudgetArg {
+    /// Cap the memory of one tile's stacks and queues at MIB mebibytes: smaller tiles,
+    /// more of them. Default: half of what the device may use (its VK_EXT_memory_budget
+    /// budget where the driver reports one, else its largest device-local heap).
+    #[arg(long, value_name = "MIB", value_parser = parse_mebibytes)]
+    tile_budget: Option<u64>,
+}
+
+impl TileBudgetArg {
+    fn apply(&self, renderer: GpuRenderer) -> GpuRenderer {
+        match self.tile_budget {
+            Some(bytes) => renderer.with_stack_budget(bytes),
+            None => renderer,
+        }
+    }
+}
+
+/// A positive number of mebibytes (fractions too: 0.5 is 512 KiB), as bytes.
+fn parse_mebibytes(text: &str) -> std::result::Result<u64, String> {
+    let mib: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of mebibytes"))?;
+    let bytes = mib * (1u64 << 20) as f64;
+    if !(bytes >= 1.0 && bytes <= (1u64 << 50) as f64) {
+        return Err(format!("{text}: from 1 byte to 2^30 MiB"));
+    }
+    Ok(bytes as u64)
 }
 
 /// Values that replace the Screen block's.
@@ -544,6 +609,21 @@ fn end_quietly_on_closed_pipes() {
 fn main() -> ExitCode {
     end_quietly_on_closed_pipes();
     let cli = Cli::parse();
+    let timeout = match &cli.command {
+        Command::Render(a) => a.limit.timeout,
+        Command::Profile(a) => a.limit.timeout,
+        Command::Accuracy(a) => a.limit.timeout,
+        Command::Bench {
+            suite: BenchCommand::Thesis(a),
+        } => a.limit.timeout,
+        Command::Bench {
+            suite: BenchCommand::Meshes(a),
+        } => a.limit.timeout,
+        _ => None,
+    };
+    if let Some(limit) = timeout {
+        start_the_clock(limit);
+    }
     let result = match cli.command {
         Command::Render(args) => render(&args, cli.quiet),
         Command::Devices => devices(),
@@ -576,6 +656,34 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => failure(&error),
     }
+}
+
+/// How long past its `--timeout` a command may take to stop on its own (the GPU's waits
+/// and the CPU's loops notice the deadline) before the watchdog ends the process.
+const TIMEOUT_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Sets the process's deadline `limit` from now, which every GPU context made from then on
+/// and the CPU's loops obey; and a watchdog for work that does not look at it (a BVH
+/// build, say), which ends the process with exit 1 once the grace period is over too.
+fn start_the_clock(limit: std::time::Duration) {
+    let deadline = paprsek::deadline::Deadline::after(limit);
+    paprsek::deadline::set_for_process(deadline);
+    let _ = std::thread::Builder::new()
+        .name("timeout watchdog".into())
+        .spawn(move || {
+            let end = deadline.at() + TIMEOUT_GRACE;
+            while std::time::Instant::now() < end {
+                std::thread::sleep(end - std::time::Instant::now());
+            }
+            paprsek::image::forbid_writes();
+            eprintln!(
+                "error: {} (the work in progress did not stop by itself within {} s of the \
+                 limit, so the process was ended)",
+                deadline.error("working"),
+                TIMEOUT_GRACE.as_secs()
+            );
+            std::process::exit(1);
+        });
 }
 
 /// `n` with the noun in the number it needs: "1 launch", "31 launches".
@@ -718,6 +826,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             let (image, rays, bvh) =
                 paprsek::trace::render_reporting(&scene, &settings, reference, &|| bar.inc(1));
             bar.finish_and_clear();
+            paprsek::deadline::check("rendering on the CPU")?;
             say(paprsek::bvh::describe(bvh.as_ref()));
             say(format!(
                 "render time {:.3} s",
@@ -728,13 +837,14 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
         }
         Backend::Vulkan => {
             let options = ContextOptions::from_env(args.device.clone());
-            let mut renderer = GpuRenderer::new(&options)?
+            let renderer = GpuRenderer::new(&options)?
                 .with_schedule(args.schedule.name())?
                 .with_numerics(numerics)
                 .with_cutoff(cutoff)
                 .with_precision(args.sampling.precision())
                 .with_samples(args.sampling.spp)
                 .with_accel(args.accel.get());
+            let mut renderer = args.tiles.apply(renderer);
             let prepared = renderer.prepare(&scene)?;
             let chosen = renderer.schedule_for(&prepared, &settings)?.name();
             let d = renderer.device();
@@ -868,7 +978,7 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
-    let mut renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+    let renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
         .with_cutoff(args.numerics.cutoff()?)
@@ -876,6 +986,7 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
         .with_samples(args.sampling.spp)
         .with_accel(args.accel.get())
         .with_ray_counting(!args.no_ray_counts);
+    let mut renderer = args.tiles.apply(renderer);
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
     let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames", quiet);
@@ -1301,6 +1412,16 @@ fn devices() -> Result<()> {
                 if *local { ", device-local" } else { "" }
             );
         }
+        println!(
+            "   memory budget: {}",
+            match d.memory_budget {
+                Some(bytes) => format!(
+                    "{:.1} MiB free in the largest device-local heap (VK_EXT_memory_budget)",
+                    bytes as f64 / (1024.0 * 1024.0)
+                ),
+                None => "not reported; tiles are planned from the heap size".into(),
+            }
+        );
     }
     Ok(())
 }

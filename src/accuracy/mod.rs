@@ -350,7 +350,7 @@ pub fn run_grid(
     settings: &[Setting],
     options: RunOptions,
     progress: &mut dyn FnMut(usize, usize, &str),
-) -> Vec<Row> {
+) -> Result<Vec<Row>> {
     // Nothing of another scene's grid is of use here, and on lavapipe its pipelines take
     // GiBs.
     gpu.release_cached();
@@ -365,8 +365,10 @@ pub fn run_grid(
         progress(done, steps, &setting.label);
         let against_cpu = matches!(setting.group, "default" | "precision");
         states.push(
-            prepare_setting(gpu, scene, size, &setting.knobs, &mut prepared, against_cpu)
-                .map_err(|e| e.to_string()),
+            match prepare_setting(gpu, scene, size, &setting.knobs, &mut prepared, against_cpu) {
+                Err(e) if e.ends_the_run() => return Err(e),
+                other => other.map_err(|e| e.to_string()),
+            },
         );
         done += 1;
     }
@@ -394,6 +396,7 @@ pub fn run_grid(
                     pending.frames.push(ms);
                     pending.image = Some(image);
                 }
+                Err(e) if e.ends_the_run() => return Err(e),
                 Err(e) => *state = Err(e.to_string()),
             }
         }
@@ -415,7 +418,7 @@ pub fn run_grid(
         })
         .collect();
     mark_pareto(&mut rows);
-    rows
+    Ok(rows)
 }
 
 /// A setting between its untimed and its timed frames.
@@ -519,6 +522,7 @@ fn prepare_setting(
             rmse: reference::rms_change(&same, &image),
         }
     });
+    crate::deadline::check("rendering the CPU reference of a setting")?;
     Ok(Pending {
         schedule: counted.schedule,
         rays: counted.rays.total().total(),
@@ -626,7 +630,7 @@ pub fn measure_scene(
         &settings,
         RunOptions { repeat: run.repeat },
         &mut |done, all, label| progress(Progress::Setting { done, all, label }),
-    );
+    )?;
     let answers = report::answers(&rows, &reference.info);
     let d = gpu.device();
     Ok(report::AccuracyReport {

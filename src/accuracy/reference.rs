@@ -378,6 +378,8 @@ pub fn converged_reference(
         build_seconds: start.elapsed().as_secs_f64(),
         cached: false,
     };
+    // A reference cut short by the deadline has black rows: never cache or use it.
+    crate::deadline::check("building the converged reference")?;
     if let Some(dir) = cache {
         write_cached(dir, &info, &image)?;
     }

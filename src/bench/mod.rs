@@ -280,7 +280,11 @@ pub fn run(
         })?;
         let ms = match p.backend {
             Backend::Gpu => time_gpu(gpu, &scene, &settings, repeat)?,
-            Backend::Cpu => time_cpu(&scene, &settings, repeat, config.numerics, config.accel),
+            Backend::Cpu => {
+                let ms = time_cpu(&scene, &settings, repeat, config.numerics, config.accel);
+                crate::deadline::check("timing the CPU reference")?;
+                ms
+            }
         };
         let m = Measurement {
             series: p.series,

@@ -9,10 +9,11 @@ use bytemuck::Zeroable;
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{Binding, StepParams, PIXEL_BYTES};
 use super::schedule::{
-    check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
+    check_stream_depth, default_tile_budget, no_tile_fits, tile_pixels, FramePlan, FrameSpec,
+    PlannedBuffer, Schedule,
 };
 use crate::vk::{Access, DeviceInfo};
-use crate::{Error, Result};
+use crate::Result;
 
 /// The megakernel schedule.
 #[derive(Debug, Clone, Copy, Default)]
@@ -43,7 +44,7 @@ impl Schedule for MegakernelSchedule {
         budget: Option<u64>,
     ) -> Result<FramePlan> {
         check_stream_depth(frame, "megakernel")?;
-        let budget = budget.unwrap_or(device.device_local_bytes() / 2);
+        let budget = budget.unwrap_or_else(|| default_tile_budget(device));
         let limit = [
             u64::from(device.max_storage_buffer_range) / PIXEL_BYTES,
             budget / PIXEL_BYTES,
@@ -55,10 +56,14 @@ impl Schedule for MegakernelSchedule {
         let pixels = frame.pixels();
         let tile_pixels = tile_pixels(pixels, limit, GROUP);
         if tile_pixels == 0 {
-            return Err(Error::Gpu(format!(
-                "the frame buffer of even {GROUP} pixels exceeds this device's limits or the \
-                 memory budget of {budget} bytes"
-            )));
+            return Err(no_tile_fits(
+                device,
+                "frame-buffer values",
+                PIXEL_BYTES,
+                PIXEL_BYTES,
+                GROUP,
+                budget,
+            ));
         }
         let tiles = pixels.div_ceil(tile_pixels);
         Ok(FramePlan {

@@ -93,6 +93,43 @@ pub fn tile_pixels(pixels: u64, limit: u64, group: u64) -> u64 {
     }
 }
 
+/// The bytes of per-tile buffers a frame may use when the caller sets no budget: half of
+/// what the device may use (its reported memory budget, else its largest device-local
+/// heap), which leaves the rest to the scene, the frame's readback and other programs.
+pub fn default_tile_budget(device: &DeviceInfo) -> u64 {
+    device.usable_bytes() / 2
+}
+
+/// The refusal of a frame whose smallest tile (`group` pixels of `per_pixel` bytes of
+/// `what` each) fits neither `budget` nor the device's largest storage buffer: the
+/// request is too large for this device, whatever the tiling, and says so with numbers.
+pub(super) fn no_tile_fits(
+    device: &DeviceInfo,
+    what: &str,
+    per_pixel: u64,
+    largest_per_pixel: u64,
+    group: u64,
+    budget: u64,
+) -> Error {
+    let smallest = group * per_pixel;
+    let range = u64::from(device.max_storage_buffer_range);
+    let why = if smallest > budget {
+        format!("the memory budget of {budget} bytes")
+    } else {
+        format!(
+            "the largest storage buffer of {} ({range} bytes; one of its buffers takes {} \
+             bytes)",
+            device.name,
+            group * largest_per_pixel
+        )
+    };
+    Error::TooLarge(format!(
+        "one pixel's {what} take {per_pixel} bytes, and the smallest tile ({group} pixels) \
+         {smallest} bytes, more than {why}; lower the depth (or the lights, for queues), raise \
+         --tile-budget, or use another device"
+    ))
+}
+
 /// Refuses depths past what the stack and queue schedules keep counters for.
 pub(super) fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
     if frame.traced_depth() > MAX_STREAM_DEPTH {

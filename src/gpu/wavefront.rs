@@ -23,7 +23,8 @@ use super::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use super::schedule::{
-    check_stream_depth, tile_pixels, FramePlan, FrameSpec, PlannedBuffer, Schedule,
+    check_stream_depth, default_tile_budget, no_tile_fits, tile_pixels, FramePlan, FrameSpec,
+    PlannedBuffer, Schedule,
 };
 use crate::trace::RayStats;
 use crate::vk::{Access, DeviceInfo};
@@ -87,7 +88,7 @@ impl WavefrontSchedule {
         ];
         let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
         let range = u64::from(device.max_storage_buffer_range);
-        let budget = budget.unwrap_or(device.device_local_bytes() / 2);
+        let budget = budget.unwrap_or_else(|| default_tile_budget(device));
         // Queue capacities travel as u32 push constants.
         let capacity_limit = u64::from(u32::MAX) / shadows_per_pixel;
         let limit = per_pixel
@@ -103,11 +104,15 @@ impl WavefrontSchedule {
         let pixels = frame.pixels();
         let tile_pixels = tile_pixels(pixels, limit, GROUP);
         if tile_pixels == 0 {
-            return Err(Error::Gpu(format!(
-                "the ray queues of even {GROUP} pixels ({} bytes, {rays_per_pixel} rays per \
-                 pixel) exceed this device's limits or the memory budget of {budget} bytes",
-                GROUP * all
-            )));
+            let largest = per_pixel.iter().map(|(_, b)| *b).max().unwrap_or(0);
+            return Err(no_tile_fits(
+                device,
+                &format!("ray queues ({rays_per_pixel} rays)"),
+                all,
+                largest,
+                GROUP,
+                budget,
+            ));
         }
         let tiles = pixels.div_ceil(tile_pixels);
         let mut buffers: Vec<PlannedBuffer> = per_pixel

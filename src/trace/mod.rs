@@ -242,6 +242,12 @@ pub fn render_reporting(
         .enumerate()
         .map(|(y, row)| {
             let mut counts = RayStats::default();
+            // Past the command's deadline the rows are left black: the caller checks the
+            // deadline and reports the timeout instead of the image.
+            if crate::deadline::process_deadline_passed() {
+                row_done();
+                return counts;
+            }
             for (x, pixel) in row.iter_mut().enumerate() {
                 let (x, y) = (x as u32, y as u32);
                 let mut c = DVec3::ZERO;

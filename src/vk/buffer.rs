@@ -1,14 +1,15 @@
 //! Buffers whose memory comes from gpu-allocator, each allocation named.
 
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
-use gpu_allocator::MemoryLocation;
+use gpu_allocator::{AllocationError, MemoryLocation};
 
 use super::check;
 use super::context::{Context, Shared};
-use crate::{Error, Result};
+use crate::{Error, Memory, Result};
 
 /// What buffer to make.
 #[derive(Debug, Clone, Copy)]
@@ -28,6 +29,8 @@ pub struct Buffer {
     allocation: Option<Allocation>,
     /// Bytes requested (Vulkan forbids empty buffers, so at least 16).
     pub size: u64,
+    /// Bytes of memory it holds, counted against a forced budget.
+    counted: u64,
     name: String,
 }
 
@@ -43,6 +46,38 @@ impl Buffer {
         let raw = check(unsafe { device.create_buffer(&info, None) }, desc.name)?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
+        let shared = &ctx.shared;
+        let memory = match desc.location {
+            MemoryLocation::GpuOnly => Memory::Device,
+            _ => Memory::HostVisible,
+        };
+        let out_of_memory = || {
+            // SAFETY: the buffer has no memory bound and is not in use.
+            unsafe { device.destroy_buffer(raw, None) };
+            Err(Error::OutOfMemory {
+                memory,
+                doing: format!("allocating {size} bytes for `{}`", desc.name),
+            })
+        };
+        if shared.faults.out_of_device_memory && memory == Memory::Device {
+            return out_of_memory();
+        }
+        // A forced budget counts every buffer, as on a device of one heap.
+        let before = shared
+            .allocated
+            .fetch_add(requirements.size, Ordering::SeqCst);
+        let refund = || {
+            shared
+                .allocated
+                .fetch_sub(requirements.size, Ordering::SeqCst)
+        };
+        if shared
+            .forced_budget
+            .is_some_and(|budget| before + requirements.size > budget)
+        {
+            refund();
+            return out_of_memory();
+        }
         let allocated = ctx
             .shared
             .allocator
@@ -57,7 +92,12 @@ impl Buffer {
             });
         let allocation = match allocated {
             Ok(a) => a,
+            Err(AllocationError::OutOfMemory) => {
+                refund();
+                return out_of_memory();
+            }
             Err(e) => {
+                refund();
                 // SAFETY: the buffer has no memory bound and is not in use.
                 unsafe { device.destroy_buffer(raw, None) };
                 return Err(Error::Gpu(format!(
@@ -71,6 +111,7 @@ impl Buffer {
             raw,
             allocation: Some(allocation),
             size,
+            counted: requirements.size,
             name: desc.name.to_owned(),
         };
         let memory = buffer.allocation.as_ref().expect("just set");
@@ -131,6 +172,9 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        self.shared
+            .allocated
+            .fetch_sub(self.counted, Ordering::SeqCst);
         if let Some(allocation) = self.allocation.take() {
             if let Ok(mut allocator) = self.shared.allocator.lock() {
                 let _ = allocator.free(allocation);

@@ -4,13 +4,14 @@
 //! completed, so safe code cannot free what the GPU is about to use.
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use ash::vk;
 
 use super::check;
-use super::context::{Context, Shared};
+use super::context::{Context, Shared, DEFAULT_SUBMISSION_LIMIT};
 use super::{Buffer, ComputePipeline, DescriptorSet, TimestampPool};
-use crate::{Error, Result};
+use crate::{Error, Result, TimeLimit};
 
 /// One side of a memory dependency: which stage, doing which access.
 #[derive(Debug, Clone, Copy)]
@@ -63,6 +64,9 @@ enum State {
     Recording,
     /// Submitted, and not known to have completed (a wait failed).
     Pending,
+    /// Submitted and given up on at a time limit: the GPU may still be running it, so
+    /// nothing it uses is ever destroyed (see `Shared::abandoned`).
+    Abandoned,
 }
 
 /// A command pool with one primary command buffer and a fence to wait on it.
@@ -142,7 +146,7 @@ impl Recorder {
     /// Starts a new recording; the previous submission must have completed.
     pub fn begin(&mut self) -> Result<()> {
         match self.state {
-            State::Pending => {
+            State::Pending | State::Abandoned => {
                 return Err(Error::Gpu(
                     "the previous submission has not completed; it cannot be re-recorded".into(),
                 ))
@@ -450,23 +454,61 @@ impl Recorder {
             let d = &self.shared.device;
             self.state = State::Idle;
             check(d.end_command_buffer(self.cmd), "ending a command buffer")?;
+            let shared = &self.shared;
+            if shared.faults.out_of_host_memory {
+                self.state = State::Idle;
+                return check(
+                    Err(vk::Result::ERROR_OUT_OF_HOST_MEMORY),
+                    "submitting GPU work",
+                );
+            }
             check(
                 d.queue_submit(self.queue, &[submit], self.fence),
                 "submitting GPU work",
             )?;
             self.state = State::Pending;
-            let timeout = u64::try_from(every.as_nanos()).unwrap_or(u64::MAX);
+            let submitted = Instant::now();
+            let (give_up_at, limit) = match shared.deadline {
+                Some(deadline) => (deadline.at(), None),
+                None => (
+                    submitted
+                        .checked_add(shared.submission_limit)
+                        .unwrap_or(submitted + DEFAULT_SUBMISSION_LIMIT),
+                    Some(shared.submission_limit),
+                ),
+            };
             loop {
+                // A driver that runs the work inside the submit call (lavapipe) has
+                // finished it by now: look at the fence before at the clock.
+                let now = Instant::now();
+                let slice = give_up_at.saturating_duration_since(now).min(every);
+                let timeout = u64::try_from(slice.as_nanos()).unwrap_or(u64::MAX);
                 match d.wait_for_fences(&[self.fence], true, timeout) {
                     Ok(()) => break,
                     Err(vk::Result::TIMEOUT) => poll(),
                     Err(e) => return check(Err(e), "waiting for the GPU"),
+                }
+                if Instant::now() >= give_up_at {
+                    self.state = State::Abandoned;
+                    shared.abandon();
+                    return Err(match (limit, shared.deadline) {
+                        (None, Some(deadline)) => deadline.error("waiting for the GPU"),
+                        _ => Error::Timeout {
+                            doing: "waiting for the GPU".into(),
+                            limit: TimeLimit::Submission {
+                                seconds: shared.submission_limit.as_secs_f64(),
+                            },
+                        },
+                    });
                 }
             }
             check(d.reset_fences(&[self.fence]), "resetting a fence")?;
         }
         self.state = State::Idle;
         self.held.clear();
+        if self.shared.faults.device_lost {
+            return check(Err(vk::Result::ERROR_DEVICE_LOST), "waiting for the GPU");
+        }
         Ok(())
     }
 
@@ -485,6 +527,12 @@ impl Recorder {
 
 impl Drop for Recorder {
     fn drop(&mut self) {
+        if self.state == State::Abandoned {
+            // The GPU may still be running the submission: keep its command buffer and
+            // everything it uses alive until the process ends.
+            std::mem::forget(std::mem::take(&mut self.held));
+            return;
+        }
         // SAFETY: a submission whose wait failed may still run: wait for the device before
         // freeing the pool; the resources it uses are freed after (`held` drops later).
         unsafe {

@@ -2,12 +2,15 @@
 
 use std::ffi::{c_void, CStr};
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::check;
+use crate::deadline::Deadline;
 use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -68,10 +71,42 @@ pub struct ContextOptions {
     /// With validation on, the layer's synchronization validation too: it reports the
     /// read-after-write and layout hazards that plain validation cannot see.
     pub sync_validation: bool,
+    /// The moment every wait for the GPU gives up (a caller's time limit on the whole
+    /// work): the wait fails with [`Error::Timeout`] and the submission is abandoned.
+    pub deadline: Option<Deadline>,
+    /// The longest one submission may take when no deadline is set (default
+    /// [`DEFAULT_SUBMISSION_LIMIT`]; `PAPRSEK_SUBMISSION_LIMIT=SECONDS`): a driver that never
+    /// signals its fence is reported, not waited on forever.
+    pub submission_limit: Option<Duration>,
+    /// Treat the device as having only this many bytes of memory
+    /// (`PAPRSEK_MEMORY_BUDGET=BYTES`): it becomes the device's reported budget, so that
+    /// frames plan their tiles within it, and an allocation past it fails as out of device
+    /// memory. How the tests provoke running out of memory on a device with plenty.
+    pub memory_budget: Option<u64>,
+    /// Failures to simulate, for the tests of how they are reported (`PAPRSEK_FAULT`).
+    pub faults: Faults,
+}
+
+/// The longest one GPU submission may take unless the caller says otherwise.
+pub const DEFAULT_SUBMISSION_LIMIT: Duration = Duration::from_secs(600);
+
+/// Failures a driver cannot be made to produce on demand, simulated where they would
+/// surface (`PAPRSEK_FAULT=device-lost,out-of-device-memory,out-of-host-memory`): how the
+/// tests check that each gets its message and exit code, and that nothing is written.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Faults {
+    /// Every wait for a submission reports `VK_ERROR_DEVICE_LOST` (once the work is done).
+    pub device_lost: bool,
+    /// Every device-local allocation fails with `VK_ERROR_OUT_OF_DEVICE_MEMORY`.
+    pub out_of_device_memory: bool,
+    /// Every submission fails with `VK_ERROR_OUT_OF_HOST_MEMORY` (before it is made).
+    pub out_of_host_memory: bool,
 }
 
 impl ContextOptions {
-    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on).
+    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on), the
+    /// limits and simulated failures from theirs, and the process's deadline
+    /// ([`crate::deadline::for_process`]).
     pub fn from_env(device: Option<String>) -> Self {
         ContextOptions {
             device,
@@ -81,8 +116,42 @@ impl ContextOptions {
             withhold: withheld_from_env(),
             surface_extensions: Vec::new(),
             sync_validation: false,
+            deadline: crate::deadline::for_process(),
+            submission_limit: env_number("PAPRSEK_SUBMISSION_LIMIT")
+                .and_then(|s: f64| Duration::try_from_secs_f64(s).ok()),
+            memory_budget: env_number("PAPRSEK_MEMORY_BUDGET"),
+            faults: faults_from_env(),
         }
     }
+}
+
+/// A number from an environment variable; one that does not parse is reported once and
+/// ignored.
+fn env_number<T: std::str::FromStr>(name: &str) -> Option<T> {
+    let text = std::env::var(name).ok()?;
+    let parsed = text.trim().parse().ok();
+    if parsed.is_none() {
+        eprintln!("warning: {name}={text} is not a number; it is ignored");
+    }
+    parsed
+}
+
+/// The failures `PAPRSEK_FAULT` names (comma-separated); unknown names are reported.
+fn faults_from_env() -> Faults {
+    let mut faults = Faults::default();
+    let names = std::env::var("PAPRSEK_FAULT").unwrap_or_default();
+    for name in names.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        match name {
+            "device-lost" => faults.device_lost = true,
+            "out-of-device-memory" => faults.out_of_device_memory = true,
+            "out-of-host-memory" => faults.out_of_host_memory = true,
+            other => eprintln!(
+                "warning: PAPRSEK_FAULT names `{other}`, which is not device-lost, \
+                 out-of-device-memory or out-of-host-memory; it is ignored"
+            ),
+        }
+    }
+    faults
 }
 
 /// The features `PAPRSEK_WITHHOLD` names; unknown names are ignored.
@@ -115,6 +184,10 @@ pub struct DeviceInfo {
     pub features: DeviceFeatures,
     /// (size in bytes, device-local) of every memory heap.
     pub heaps: Vec<(u64, bool)>,
+    /// Bytes the largest device-local heap can still give this process, as the driver
+    /// reports it through `VK_EXT_memory_budget` (or as `ContextOptions::memory_budget`
+    /// forces it); `None` where neither says.
+    pub memory_budget: Option<u64>,
     pub max_storage_buffer_range: u32,
     pub max_workgroup_count_x: u32,
     /// Invocations per subgroup (0 when the device does not say: Vulkan 1.0).
@@ -158,6 +231,14 @@ impl DeviceInfo {
             .max()
             .unwrap_or(0)
     }
+
+    /// The memory work on this device may plan to use: the budget where one is known,
+    /// else the largest device-local heap.
+    pub fn usable_bytes(&self) -> u64 {
+        self.memory_budget.map_or(self.device_local_bytes(), |b| {
+            b.min(self.device_local_bytes())
+        })
+    }
 }
 
 /// Collects validation-layer messages; errors are handed to whoever asks next.
@@ -176,10 +257,37 @@ pub(super) struct Shared {
     pub(super) device: ash::Device,
     pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
     validation: Option<Box<ValidationLog>>,
+    /// A forced memory budget (`ContextOptions::memory_budget`) and the bytes of the
+    /// buffers alive now, which it caps.
+    pub(super) forced_budget: Option<u64>,
+    pub(super) allocated: AtomicU64,
+    pub(super) faults: Faults,
+    /// Every submission's wait gives up at this moment, or after `submission_limit`.
+    pub(super) deadline: Option<Deadline>,
+    pub(super) submission_limit: Duration,
+    /// A submission was given up on while the GPU may still run it: nothing it uses may
+    /// be destroyed, so the device and what it holds are left to the process's end.
+    pub(super) abandoned: AtomicBool,
+}
+
+impl Shared {
+    /// Marks that a submission was abandoned (see [`Shared::abandoned`]).
+    pub(super) fn abandon(&self) {
+        self.abandoned.store(true, Ordering::SeqCst);
+    }
+
+    pub(super) fn is_abandoned(&self) -> bool {
+        self.abandoned.load(Ordering::SeqCst)
+    }
 }
 
 impl Drop for Shared {
     fn drop(&mut self) {
+        if self.is_abandoned() {
+            // The GPU may still run the abandoned work: waiting could take as long as the
+            // limit that was just enforced, and destroying would free memory in use.
+            return;
+        }
         // SAFETY: every object made from this device holds an Arc to `Shared`, so none is
         // left; the device is idle once the wait returns.
         unsafe {
@@ -344,11 +452,12 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             instance.get_physical_device_features2(pd, &mut features2);
         }
         let memory = instance.get_physical_device_memory_properties(pd);
-        let heaps = memory
+        let heaps: Vec<(u64, bool)> = memory
             .memory_heaps_as_slice()
             .iter()
             .map(|h| (h.size, h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL)))
             .collect();
+        let memory_budget = reported_budget(instance, pd, props.api_version, &heaps);
         let families = instance.get_physical_device_queue_family_properties(pd);
         let compute = families
             .iter()
@@ -379,6 +488,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
                 int64_atomics: v12.shader_buffer_int64_atomics == vk::TRUE,
             },
             heaps,
+            memory_budget,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
             max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
             subgroup_size: subgroup.subgroup_size,
@@ -389,6 +499,41 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             queue_family: compute.map(|i| i as u32),
             kind_rank,
         }
+    }
+}
+
+/// The budget `VK_EXT_memory_budget` reports for the largest device-local heap: what
+/// this process can allocate there without the driver paging or failing (its heap size
+/// less what other processes hold). `None` where the device lacks the extension.
+fn reported_budget(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    api_version: u32,
+    heaps: &[(u64, bool)],
+) -> Option<u64> {
+    if api_version < vk::API_VERSION_1_1 {
+        return None;
+    }
+    // SAFETY: plain queries of a physical device of this instance; the budget struct is
+    // chained only when the device has the extension.
+    unsafe {
+        let extensions = instance.enumerate_device_extension_properties(pd).ok()?;
+        let has_budget = extensions
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::memory_budget::NAME));
+        if !has_budget {
+            return None;
+        }
+        let mut budget = vk::PhysicalDeviceMemoryBudgetPropertiesEXT::default();
+        let mut memory = vk::PhysicalDeviceMemoryProperties2::default().push_next(&mut budget);
+        instance.get_physical_device_memory_properties2(pd, &mut memory);
+        let (largest, _) = heaps
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.1)
+            .max_by_key(|(_, h)| h.0)?;
+        let usage = budget.heap_usage[largest];
+        Some(budget.heap_budget[largest].saturating_sub(usage))
     }
 }
 
@@ -593,6 +738,10 @@ impl Context {
                 return Err(Error::Gpu(format!("creating the memory allocator: {e}")));
             }
         };
+        let mut info = info;
+        if let Some(forced) = options.memory_budget {
+            info.memory_budget = Some(info.memory_budget.map_or(forced, |b| b.min(forced)));
+        }
         let shared = Shared {
             entry,
             instance,
@@ -601,6 +750,12 @@ impl Context {
             device,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             validation,
+            forced_budget: options.memory_budget,
+            allocated: AtomicU64::new(0),
+            faults: options.faults,
+            deadline: options.deadline,
+            submission_limit: options.submission_limit.unwrap_or(DEFAULT_SUBMISSION_LIMIT),
+            abandoned: AtomicBool::new(false),
         };
         Ok(Context {
             shared: Arc::new(shared),

@@ -2,9 +2,11 @@
 
 use super::walk::{thesis_walk, ThesisKernel};
 use crate::gpu::layout::{Binding, Precision, PIXEL_BYTES};
-use crate::gpu::schedule::{tile_pixels, FramePlan, PlannedBuffer};
+use crate::gpu::schedule::{
+    default_tile_budget, no_tile_fits, tile_pixels, FramePlan, PlannedBuffer,
+};
 use crate::vk::DeviceInfo;
-use crate::{Error, Result};
+use crate::Result;
 
 /// Deepest tree the thesis schedule records: it launches `3 * 2^(d+1) - 2` kernels per
 /// tile, so depth 12 already means 24 574 launches.
@@ -40,7 +42,7 @@ pub fn plan_tiles(
     let per_pixel = bytes_per_pixel(depth, precision);
     let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
     let range = u64::from(device.max_storage_buffer_range);
-    let budget = budget.unwrap_or(device.device_local_bytes() / 2);
+    let budget = budget.unwrap_or_else(|| default_tile_budget(device));
     let limit = per_pixel
         .iter()
         .map(|(_, b)| range / b)
@@ -52,11 +54,15 @@ pub fn plan_tiles(
         .unwrap_or(0);
     let tile_pixels = tile_pixels(pixels, limit, GROUP);
     if tile_pixels == 0 {
-        return Err(Error::Gpu(format!(
-            "the stacks of even {GROUP} pixels ({} bytes) exceed this device's limits or the \
-             memory budget of {budget} bytes",
-            GROUP * all
-        )));
+        let largest = per_pixel.iter().map(|(_, b)| *b).max().unwrap_or(0);
+        return Err(no_tile_fits(
+            device,
+            &format!("stacks (depth {depth})"),
+            all,
+            largest,
+            GROUP,
+            budget,
+        ));
     }
     let tiles = pixels.div_ceil(tile_pixels);
     let per_tile = launches_per_tile(depth);

@@ -28,8 +28,12 @@ Hit nearest_hit(real3 origin, real3 direction, int leaving) {
     if (uint(hit.object) < frame.size.z) {
         real4 cr = spheres[hit.object].center_radius;
         if (INTERSECT_ROBUST) p = sphere_point(origin, direction, hit.t, cr);
-        // Renormalised: in float32 the hit point is a little off the surface.
-        hit.normal = normalize(p - cr.xyz);
+        // Renormalised: in float32 the hit point is a little off the surface. A sphere
+        // smaller than the precision of its centre can put the point on the centre itself
+        // (a radius of 1e-19 at 2.5): then no direction is outward, and the normal faces
+        // the ray, as a point-like sphere's would (CPU twin: sphere_normal).
+        real3 outward = p - cr.xyz;
+        hit.normal = dot(outward, outward) > 0.0 ? normalize(outward) : -direction;
     } else {
         Triangle tri = triangles[uint(hit.object) - frame.size.z];
         if (INTERSECT_ROBUST) {

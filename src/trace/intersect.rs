@@ -156,6 +156,14 @@ pub fn sphere_point(ray: &Ray, t: f64, center: DVec3, radius: f64) -> DVec3 {
     }
 }
 
+/// The outward unit normal of a sphere at `point`. A sphere smaller than the precision of
+/// its centre (a radius of 1e-19 at 2.5) can put the hit point on the centre itself: then
+/// no direction is outward, and the normal faces the ray (`direction`), as a point-like
+/// sphere's would. The GPU's `nearest_hit` does the same.
+pub fn sphere_normal(point: DVec3, center: DVec3, direction: DVec3) -> DVec3 {
+    (point - center).try_normalize().unwrap_or(-direction)
+}
+
 /// The watertight ray-triangle test of Woop, Benthin and Wald (JCGT 2013): the triangle is
 /// sheared into the ray's frame so that the three edge functions of neighbouring triangles
 /// are computed from the same numbers and never leave a crack; edges and vertices count as
@@ -255,6 +263,23 @@ mod tests {
             origin,
             direction: direction.normalize(),
         }
+    }
+
+    #[test]
+    fn a_sphere_below_its_centres_precision_faces_the_ray() {
+        // Found by the render property test: a mirror ray hit a sphere of radius 1.2e-19
+        // centred 2.58 from the origin on its very centre, whose normal was NaN.
+        let center = DVec3::new(0.0, 0.0, -2.584478125484182);
+        let direction = DVec3::new(0.6, 0.0, -0.8);
+        assert_eq!(sphere_normal(center, center, direction), -direction);
+        // Anywhere else it is the outward normal, the very bits of `normalize`.
+        let q = DVec3::new(0.1, 0.7, -3.0);
+        assert_eq!(
+            sphere_normal(q, center, direction),
+            (q - center).normalize()
+        );
+        let tiny = center + DVec3::new(1e-200, 0.0, 0.0);
+        assert_eq!(sphere_normal(tiny, center, direction), DVec3::X);
     }
 
     #[test]

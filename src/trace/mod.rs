@@ -16,8 +16,8 @@ use crate::scene::{check_cutoff, check_samples, pixel_sample, traced_weight, DEF
 use crate::scene::{IntersectMethod, Numerics, OffsetMethod};
 use crate::scene::{Material, RenderSettings, Scene};
 use intersect::{
-    sphere_crossings, sphere_crossings_robust, sphere_nearest, sphere_nearest_robust, sphere_point,
-    sphere_roots, triangle_point, PlaneTriangle, RayShear,
+    sphere_crossings, sphere_crossings_robust, sphere_nearest, sphere_nearest_robust,
+    sphere_normal, sphere_point, sphere_roots, triangle_point, PlaneTriangle, RayShear,
 };
 use optics::{offset, offset_robust, reflect, refract, refract_robust, Ray};
 
@@ -686,7 +686,7 @@ impl<'a> Tracer<'a> {
             Hit {
                 object: Object::Sphere(index),
                 point,
-                normal: (point - s.center).normalize(),
+                normal: sphere_normal(point, s.center, ray.direction),
                 color: s.color,
                 material: scene.materials[s.material],
             }

@@ -1,0 +1,474 @@
+//! Nothing crashes, hangs or loses work, whatever comes in (docs/testing.md, "What is
+//! guaranteed"): the fuzzers' property on the seed corpus and on every past finding; every
+//! failure while rendering provoked (a lost device, no memory, a timeout, a frame too large
+//! for its tiles) and answered with its message, exit code 1 (2 for a request that cannot
+//! fit) and no output; outputs that cannot be written (a missing, a read-only and a full
+//! folder) leaving any existing file as it was.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::{arg, stderr};
+use paprsek::scene::robustness::{check_obj_bytes, check_scene_bytes};
+
+/// Every file under `dir`, recursively, in a stable order.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for entry in entries {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(files_under(&path));
+        } else {
+            out.push(path);
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_committed_scene_and_obj_keeps_the_fuzzers_property() {
+    let files = files_under(Path::new("scenes"));
+    let (mut scenes, mut objs) = (0, 0);
+    for path in &files {
+        let bytes = std::fs::read(path).unwrap();
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("txt") => {
+                check_scene_bytes(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                scenes += 1;
+            }
+            Some("obj") => {
+                check_obj_bytes(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                objs += 1;
+            }
+            _ => {}
+        }
+    }
+    assert!(scenes >= 20 && objs >= 1, "{scenes} scenes, {objs} OBJs");
+}
+
+#[test]
+fn every_past_finding_of_the_fuzzers_stays_fixed() {
+    for (target, check) in [
+        (
+            "scene",
+            check_scene_bytes as fn(&[u8]) -> Result<(), String>,
+        ),
+        ("obj", check_obj_bytes),
+    ] {
+        for path in files_under(&Path::new("fuzz/regressions").join(target)) {
+            let bytes = std::fs::read(&path).unwrap();
+            check(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        }
+    }
+}
+
+#[test]
+fn the_property_itself_catches_what_it_promises_to() {
+    // Errors must point inside the input: a cut-off file, bytes that are not UTF-8.
+    check_scene_bytes(b"scene file version 1.0\nNumber of lights: 1\n").unwrap();
+    check_scene_bytes(b"\xff\xfe").unwrap();
+    check_scene_bytes(b"").unwrap();
+    check_obj_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    check_obj_bytes(b"v 0 0 0\nf 1 2 9\n").unwrap();
+    check_obj_bytes(b"v 1e300 0 0\n").unwrap();
+    // The mesh scene's transform doubles x: a vertex at the format's limit lands outside
+    // it, and that is an error at the scene's mesh, not a triangle out of range.
+    check_obj_bytes(b"v 1e30 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\n").unwrap();
+}
+
+/// A scratch folder for a command's output.
+fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("paprsek-robust-")
+        .tempdir()
+        .unwrap()
+}
+
+/// `paprsek` with the validation layer on and `env` set.
+fn paprsek_with(env: &[(&str, &str)], args: &[&str]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_paprsek"));
+    command.args(args).env("PAPRSEK_VALIDATION", "1");
+    for (name, value) in env {
+        command.env(name, value);
+    }
+    command.output().expect("the paprsek binary runs")
+}
+
+/// The names in `dir` (temporary files included), sorted.
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// What every failure while rendering must do: exit `code`, say `says`, and leave the
+/// output that was there before exactly as it was, with nothing beside it.
+fn assert_failed_cleanly(run: &Output, code: i32, says: &[&str], dir: &Path, before: &[u8]) {
+    let message = stderr(run);
+    assert_eq!(run.status.code(), Some(code), "{message}");
+    for words in says {
+        assert!(
+            message.contains(words),
+            "`{words}` missing from:\n{message}"
+        );
+    }
+    assert!(!message.contains("panicked"), "{message}");
+    assert_eq!(std::fs::read(dir.join("out.png")).unwrap(), before);
+    assert_eq!(names_in(dir), ["out.png"], "{message}");
+}
+
+/// A folder holding an earlier output, `out.png`, and its bytes.
+fn folder_with_an_old_output() -> (tempfile::TempDir, Vec<u8>) {
+    let dir = scratch();
+    let old = b"an earlier render, to be kept".to_vec();
+    std::fs::write(dir.path().join("out.png"), &old).unwrap();
+    (dir, old)
+}
+
+/// `render` of the thesis's example scene to `out.png` in `dir`, at 48 x 32 unless `extra`
+/// names a size, with `extra`.
+fn run_render(env: &[(&str, &str)], dir: &Path, extra: &[&str]) -> Output {
+    let out = dir.join("out.png");
+    let mut args = vec!["render", "scenes/thesis/example.txt", "-o", arg(&out)];
+    if !extra.contains(&"--width") {
+        args.extend(["--width", "48", "--height", "32"]);
+    }
+    args.extend(extra);
+    paprsek_with(env, &args)
+}
+
+#[test]
+fn a_lost_device_is_reported_with_what_to_try() {
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(&[("PAPRSEK_FAULT", "device-lost")], dir.path(), &[]);
+    assert_failed_cleanly(
+        &run,
+        1,
+        &["the GPU device was lost", "nothing was written", "--device"],
+        dir.path(),
+        &old,
+    );
+}
+
+#[test]
+fn running_out_of_device_or_host_memory_is_reported_with_what_to_try() {
+    for (fault, says) in [
+        ("out-of-device-memory", "out of device memory"),
+        ("out-of-host-memory", "out of host memory"),
+    ] {
+        let (dir, old) = folder_with_an_old_output();
+        let run = run_render(&[("PAPRSEK_FAULT", fault)], dir.path(), &[]);
+        assert_failed_cleanly(
+            &run,
+            1,
+            &[says, "--tile-budget", "another device"],
+            dir.path(),
+            &old,
+        );
+    }
+}
+
+#[test]
+fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
+    // 64 KiB: the frame's readback (48 x 32 pixels, 18 KiB) and the scene fit, and the
+    // wavefront's queues are planned in half of it, 24 tiles of 64 pixels: the image is
+    // the same as without the budget.
+    let plenty = scratch();
+    let run = run_render(&[], plenty.path(), &["--schedule", "wavefront"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let tight = scratch();
+    let run = run_render(
+        &[("PAPRSEK_MEMORY_BUDGET", "65536")],
+        tight.path(),
+        &["--schedule", "wavefront"],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let said = format!("{}{}", common::stdout(&run), stderr(&run));
+    assert!(said.contains("24 tiles of 64 pixels"), "{said}");
+    assert_eq!(
+        std::fs::read(plenty.path().join("out.png")).unwrap(),
+        std::fs::read(tight.path().join("out.png")).unwrap()
+    );
+    // 16 KiB: not even the frame's readback fits; a runtime failure, nothing written.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(&[("PAPRSEK_MEMORY_BUDGET", "16384")], dir.path(), &[]);
+    assert_failed_cleanly(
+        &run,
+        1,
+        &["out of", "memory", "frame readback"],
+        dir.path(),
+        &old,
+    );
+}
+
+#[test]
+fn a_frame_whose_smallest_tile_cannot_fit_is_refused_up_front_with_the_numbers() {
+    for schedule in ["megakernel", "wavefront", "thesis"] {
+        let (dir, old) = folder_with_an_old_output();
+        let run = run_render(
+            &[],
+            dir.path(),
+            &["--schedule", schedule, "--tile-budget", "0.0001"],
+        );
+        assert_failed_cleanly(
+            &run,
+            2,
+            &[
+                "one pixel's",
+                "bytes",
+                "the smallest tile (",
+                "memory budget of 104 bytes",
+            ],
+            dir.path(),
+            &old,
+        );
+    }
+}
+
+#[test]
+fn a_submission_past_its_limit_is_abandoned_and_reported() {
+    // A limit no real frame meets: the wait gives up on the first submission.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(
+        &[("PAPRSEK_SUBMISSION_LIMIT", "0.000001")],
+        dir.path(),
+        &["--width", "400", "--height", "300", "--depth", "6"],
+    );
+    assert_failed_cleanly(
+        &run,
+        1,
+        &[
+            "did not finish one submission",
+            "PAPRSEK_SUBMISSION_LIMIT",
+            "nothing was written",
+        ],
+        dir.path(),
+        &old,
+    );
+}
+
+#[test]
+fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
+    // render: a frame that takes seconds on lavapipe, stopped at 1 s (by the GPU's wait, or
+    // by the watchdog while a pipeline compiles); the old output stays.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(
+        &[],
+        dir.path(),
+        &[
+            "--width",
+            "1600",
+            "--height",
+            "1200",
+            "--depth",
+            "8",
+            "--timeout",
+            "1",
+        ],
+    );
+    assert_failed_cleanly(
+        &run,
+        1,
+        &["--timeout", "nothing was written"],
+        dir.path(),
+        &old,
+    );
+    // render on the CPU: the rows stop at the deadline.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(
+        &[],
+        dir.path(),
+        &[
+            "--backend",
+            "cpu",
+            "--width",
+            "4000",
+            "--height",
+            "3000",
+            "--depth",
+            "10",
+            "--timeout",
+            "0.5",
+        ],
+    );
+    assert_failed_cleanly(
+        &run,
+        1,
+        &["rendering on the CPU", "--timeout"],
+        dir.path(),
+        &old,
+    );
+
+    // profile, bench and accuracy: far more frames than fit in the limit.
+    let out = scratch();
+    let json = out.path().join("profile.json");
+    let bench = out.path().join("bench");
+    let accuracy = out.path().join("accuracy");
+    let runs: [Vec<&str>; 3] = [
+        vec![
+            "profile",
+            "scenes/thesis/example.txt",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--repeat",
+            "10000",
+            "--json",
+            arg(&json),
+            "--timeout",
+            "2",
+        ],
+        vec![
+            "bench",
+            "thesis",
+            "--quick",
+            "--out",
+            arg(&bench),
+            "--timeout",
+            "2",
+        ],
+        vec![
+            "accuracy",
+            "scenes/thesis/example.txt",
+            "--quick",
+            "--no-cache",
+            "-o",
+            arg(&accuracy),
+            "--timeout",
+            "2",
+        ],
+    ];
+    for args in runs {
+        let run = paprsek_with(&[], &args);
+        let message = stderr(&run);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {message}");
+        assert!(message.contains("--timeout"), "{args:?}: {message}");
+        assert!(!message.contains("panicked"), "{message}");
+    }
+    assert!(!json.exists());
+    for folder in [&bench, &accuracy] {
+        let written = files_under(folder);
+        assert!(written.is_empty(), "{written:?}");
+    }
+}
+
+#[test]
+fn timeout_takes_a_positive_number_of_seconds() {
+    for bad in ["0", "-1", "soon", "nan"] {
+        let dir = scratch();
+        let run = run_render(&[], dir.path(), &["--timeout", bad]);
+        assert_eq!(run.status.code(), Some(2), "{bad}: {}", stderr(&run));
+        assert!(names_in(dir.path()).is_empty());
+    }
+}
+
+/// A tmpfs of `size` bytes mounted (with `options`) on a new folder, unmounted on drop.
+/// The tests of full and read-only folders need root (as CI runs); elsewhere they fail
+/// with that reason rather than pass untested.
+struct Tmpfs {
+    dir: tempfile::TempDir,
+}
+
+impl Tmpfs {
+    fn mount(size: u64, options: &str) -> Tmpfs {
+        let dir = scratch();
+        let status = Command::new("mount")
+            .args(["-t", "tmpfs", "-o"])
+            .arg(format!("size={size},{options}"))
+            .args(["tmpfs", arg(dir.path())])
+            .status()
+            .expect("mount runs");
+        assert!(
+            status.success(),
+            "mounting a tmpfs failed: these tests need root (CI runs as root)"
+        );
+        Tmpfs { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    fn remount(&self, options: &str) {
+        let status = Command::new("mount")
+            .args(["-o", &format!("remount,{options}"), arg(self.path())])
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(self.dir.path()).status();
+    }
+}
+
+#[test]
+fn a_full_disk_leaves_the_old_output_and_no_temporary_file() {
+    // 64 KiB, and a PFM of 160 x 120 pixels is 230 KB: the write runs out of space.
+    let disk = Tmpfs::mount(64 * 1024, "mode=0755");
+    let old = b"an earlier render, to be kept".to_vec();
+    let out = disk.path().join("out.pfm");
+    std::fs::write(&out, &old).unwrap();
+    let run = paprsek_with(
+        &[],
+        &[
+            "render",
+            "scenes/thesis/example.txt",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "-o",
+            arg(&out),
+        ],
+    );
+    let message = stderr(&run);
+    assert_eq!(run.status.code(), Some(1), "{message}");
+    assert!(message.contains("cannot write"), "{message}");
+    assert_eq!(std::fs::read(&out).unwrap(), old);
+    assert_eq!(names_in(disk.path()), ["out.pfm"]);
+}
+
+#[test]
+fn a_read_only_or_missing_folder_is_refused_before_the_work() {
+    let disk = Tmpfs::mount(1 << 20, "mode=0755");
+    let old = b"an earlier render, to be kept".to_vec();
+    let out = disk.path().join("out.png");
+    std::fs::write(&out, &old).unwrap();
+    disk.remount("ro");
+    for path in [out.clone(), disk.path().join("missing").join("out.png")] {
+        let run = paprsek_with(
+            &[],
+            &[
+                "render",
+                "scenes/thesis/example.txt",
+                "--width",
+                "16",
+                "--height",
+                "12",
+                "-o",
+                arg(&path),
+            ],
+        );
+        let message = stderr(&run);
+        assert_eq!(run.status.code(), Some(1), "{message}");
+        assert!(message.contains("cannot write"), "{message}");
+        // Refused before rendering: nothing about the render was printed.
+        assert!(!common::stdout(&run).contains("wrote"), "{message}");
+    }
+    assert_eq!(std::fs::read(&out).unwrap(), old);
+    disk.remount("rw");
+    assert_eq!(names_in(disk.path()), ["out.png"]);
+}

@@ -32,8 +32,12 @@ Hit nearest_hit(real3 origin, real3 direction, int leaving) {
         // smaller than the precision of its centre can put the point on the centre itself
         // (a radius of 1e-19 at 2.5): then no direction is outward, and the normal faces
         // the ray, as a point-like sphere's would (CPU twin: sphere_normal).
+        // A point so near the centre that the squared distance underflows is scaled first.
         real3 outward = p - cr.xyz;
-        hit.normal = dot(outward, outward) > 0.0 ? normalize(outward) : -direction;
+        real largest = max(abs(outward.x), max(abs(outward.y), abs(outward.z)));
+        hit.normal = dot(outward, outward) > 0.0 ? normalize(outward)
+                   : largest > 0.0 ? normalize(outward / largest)
+                   : -direction;
     } else {
         Triangle tri = triangles[uint(hit.object) - frame.size.z];
         if (INTERSECT_ROBUST) {

@@ -159,9 +159,14 @@ pub fn sphere_point(ray: &Ray, t: f64, center: DVec3, radius: f64) -> DVec3 {
 /// The outward unit normal of a sphere at `point`. A sphere smaller than the precision of
 /// its centre (a radius of 1e-19 at 2.5) can put the hit point on the centre itself: then
 /// no direction is outward, and the normal faces the ray (`direction`), as a point-like
-/// sphere's would. The GPU's `nearest_hit` does the same.
+/// sphere's would. A point so near the centre that the squared distance underflows is
+/// scaled first. The GPU's `nearest_hit` does the same.
 pub fn sphere_normal(point: DVec3, center: DVec3, direction: DVec3) -> DVec3 {
-    (point - center).try_normalize().unwrap_or(-direction)
+    let outward = point - center;
+    outward
+        .try_normalize()
+        .or_else(|| (outward / outward.abs().max_element()).try_normalize())
+        .unwrap_or(-direction)
 }
 
 /// The watertight ray-triangle test of Woop, Benthin and Wald (JCGT 2013): the triangle is

@@ -673,7 +673,7 @@ fn start_the_clock(limit: std::time::Duration) {
         .spawn(move || {
             let end = deadline.at() + TIMEOUT_GRACE;
             while std::time::Instant::now() < end {
-                std::thread::sleep(end - std::time::Instant::now());
+                std::thread::sleep(end.saturating_duration_since(std::time::Instant::now()));
             }
             paprsek::image::forbid_writes();
             eprintln!(

@@ -17,7 +17,7 @@ use super::check;
 use super::commands::{Access, Recorder};
 use super::context::{Context, Shared};
 use super::Buffer;
-use crate::{Error, Result};
+use crate::{Error, Result, TimeLimit};
 
 /// The order of a swapchain texel's four bytes in memory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -302,17 +302,26 @@ impl Swapchain {
         u64::from(self.extent.0) * u64::from(self.extent.1) * TEXEL_BYTES
     }
 
-    /// The next image to fill. Waits (on the host) until one is free.
+    /// The next image to fill. Waits (on the host) until one is free, at most as long as
+    /// a submission may take.
     pub fn acquire(&self) -> Result<Acquired> {
+        let limit = self.shared.submission_limit;
+        let timeout = u64::try_from(limit.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the acquire semaphore is unsignalled: the submission that waited on it
         // last has completed (every submission is waited on).
         let result = unsafe {
             self.loader
-                .acquire_next_image(self.raw, u64::MAX, self.acquire, vk::Fence::null())
+                .acquire_next_image(self.raw, timeout, self.acquire, vk::Fence::null())
         };
         match result {
             Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::OutOfDate),
+            Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => Err(Error::Timeout {
+                doing: "waiting for a swapchain image".into(),
+                limit: TimeLimit::Submission {
+                    seconds: limit.as_secs_f64(),
+                },
+            }),
             Err(e) => check(Err(e), "acquiring a swapchain image"),
         }
     }

@@ -161,6 +161,7 @@ proptest! {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn the_gpu_always_gives_a_finite_image_and_no_validation_error() {
     // One renderer for every case: its pipelines are made once per variant, not per case
     // (on lavapipe a variant takes a second or so the first time it is met).
@@ -238,6 +239,7 @@ Number of materials: 1
 ";
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_sphere_below_the_precision_of_its_centre_renders_finite() {
     let scene = parse_str(SPHERE_BELOW_PRECISION, "finding-1.txt")
         .unwrap()

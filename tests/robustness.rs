@@ -147,6 +147,7 @@ fn run_render(env: &[(&str, &str)], dir: &Path, extra: &[&str]) -> Output {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_lost_device_is_reported_with_what_to_try() {
     let (dir, old) = folder_with_an_old_output();
     let run = run_render(&[("PAPRSEK_FAULT", "device-lost")], dir.path(), &[]);
@@ -160,6 +161,7 @@ fn a_lost_device_is_reported_with_what_to_try() {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn running_out_of_device_or_host_memory_is_reported_with_what_to_try() {
     for (fault, says) in [
         ("out-of-device-memory", "out of device memory"),
@@ -178,6 +180,7 @@ fn running_out_of_device_or_host_memory_is_reported_with_what_to_try() {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
     // 64 KiB: the frame's readback (48 x 32 pixels, 18 KiB) and the scene fit, and the
     // wavefront's queues are planned in half of it, 24 tiles of 64 pixels: the image is
@@ -211,6 +214,36 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_huge_frame_is_refused_or_runs_out_of_memory_cleanly() {
+    // Past the format's limits: bad input, before any work.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(&[], dir.path(), &["--width", "16384", "--height", "16384"]);
+    assert_failed_cleanly(
+        &run,
+        2,
+        &["16384x16384", "at most 67108864"],
+        dir.path(),
+        &old,
+    );
+    // The largest legal frame (2^26 pixels, an 805 MB readback) on a device of 256 MiB.
+    let (dir, old) = folder_with_an_old_output();
+    let run = run_render(
+        &[("PAPRSEK_MEMORY_BUDGET", "268435456")],
+        dir.path(),
+        &["--width", "16384", "--height", "4096"],
+    );
+    assert_failed_cleanly(
+        &run,
+        1,
+        &["out of", "memory", "a smaller frame"],
+        dir.path(),
+        &old,
+    );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_frame_whose_smallest_tile_cannot_fit_is_refused_up_front_with_the_numbers() {
     for schedule in ["megakernel", "wavefront", "thesis"] {
         let (dir, old) = folder_with_an_old_output();
@@ -235,6 +268,7 @@ fn a_frame_whose_smallest_tile_cannot_fit_is_refused_up_front_with_the_numbers()
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_submission_past_its_limit_is_abandoned_and_reported() {
     // A limit no real frame meets: the wait gives up on the first submission.
     let (dir, old) = folder_with_an_old_output();
@@ -257,6 +291,7 @@ fn a_submission_past_its_limit_is_abandoned_and_reported() {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
     // render: a frame that takes seconds on lavapipe, stopped at 1 s (by the GPU's wait, or
     // by the watchdog while a pipeline compiles); the old output stays.
@@ -426,6 +461,8 @@ fn a_full_disk_leaves_the_old_output_and_no_temporary_file() {
         &[
             "render",
             "scenes/thesis/example.txt",
+            "--backend",
+            "cpu",
             "--width",
             "160",
             "--height",

@@ -417,3 +417,76 @@ fn synchronization_validation_reports_a_missing_barrier() {
         }
     }
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_forced_memory_budget_is_reported_and_enforced_and_freed_memory_returns_to_it() {
+    let ctx = Context::new(&ContextOptions {
+        memory_budget: Some(1 << 20),
+        ..options(DeviceFeatures::default())
+    })
+    .unwrap();
+    assert_eq!(ctx.info.memory_budget, Some(1 << 20));
+    assert_eq!(ctx.info.usable_bytes(), 1 << 20);
+    let desc = |name, size| BufferDesc {
+        name,
+        size,
+        usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+        location: MemoryLocation::GpuOnly,
+    };
+    let first = Buffer::new(&ctx, &desc("first", 600 << 10)).unwrap();
+    match Buffer::new(&ctx, &desc("second", 600 << 10)) {
+        Err(paprsek::Error::OutOfMemory { memory, doing }) => {
+            assert_eq!(memory, paprsek::Memory::Device);
+            assert!(doing.contains("`second`"), "{doing}");
+        }
+        Err(other) => panic!("expected out of memory, got {other}"),
+        Ok(_) => panic!("a buffer past the budget was made"),
+    }
+    drop(first);
+    // What the first held is back in the budget.
+    Buffer::new(&ctx, &desc("second", 600 << 10)).unwrap();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_submission_past_the_deadline_is_abandoned_and_the_recorder_refuses_more() {
+    // A deadline already past: the wait gives up at once, whether or not the GPU is done.
+    let ctx = Context::new(&ContextOptions {
+        deadline: Some(paprsek::deadline::Deadline::after(
+            std::time::Duration::ZERO,
+        )),
+        ..options(DeviceFeatures::default())
+    })
+    .unwrap();
+    let mut recorder = Recorder::new(&ctx).unwrap();
+    let buffer = Arc::new(
+        Buffer::new(
+            &ctx,
+            &BufferDesc {
+                name: "filled",
+                size: 1 << 20,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: MemoryLocation::GpuOnly,
+            },
+        )
+        .unwrap(),
+    );
+    recorder.begin().unwrap();
+    recorder.fill(&buffer, 7).unwrap();
+    match recorder.submit_and_wait() {
+        Err(paprsek::Error::Timeout { limit, .. }) => {
+            assert!(
+                matches!(limit, paprsek::TimeLimit::Deadline { .. }),
+                "{limit:?}"
+            );
+        }
+        other => panic!("expected a timeout, got {other:?}"),
+    }
+    // Abandoned: it cannot be recorded again, and dropping everything neither waits nor
+    // frees what the GPU may still use.
+    assert!(recorder.begin().is_err());
+    drop(buffer);
+    drop(recorder);
+    drop(ctx);
+}

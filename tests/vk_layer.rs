@@ -448,10 +448,25 @@ fn a_forced_memory_budget_is_reported_and_enforced_and_freed_memory_returns_to_i
     Buffer::new(&ctx, &desc("second", 600 << 10)).unwrap();
 }
 
+/// A device-local buffer of `bytes` that transfers can fill.
+fn fillable(ctx: &Context, bytes: u64) -> Arc<Buffer> {
+    Arc::new(
+        Buffer::new(
+            ctx,
+            &BufferDesc {
+                name: "filled",
+                size: bytes,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: MemoryLocation::GpuOnly,
+            },
+        )
+        .unwrap(),
+    )
+}
+
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn a_submission_past_the_deadline_is_abandoned_and_the_recorder_refuses_more() {
-    // A deadline already past: the wait gives up at once, whether or not the GPU is done.
+fn no_work_is_started_past_the_deadline() {
     let ctx = Context::new(&ContextOptions {
         deadline: Some(paprsek::deadline::Deadline::after(
             std::time::Duration::ZERO,
@@ -460,24 +475,40 @@ fn a_submission_past_the_deadline_is_abandoned_and_the_recorder_refuses_more() {
     })
     .unwrap();
     let mut recorder = Recorder::new(&ctx).unwrap();
-    let buffer = Arc::new(
-        Buffer::new(
-            &ctx,
-            &BufferDesc {
-                name: "filled",
-                size: 1 << 20,
-                usage: vk::BufferUsageFlags::TRANSFER_DST,
-                location: MemoryLocation::GpuOnly,
-            },
-        )
-        .unwrap(),
-    );
+    let buffer = fillable(&ctx, 1 << 20);
+    recorder.begin().unwrap();
+    recorder.fill(&buffer, 7).unwrap();
+    match recorder.submit_and_wait() {
+        Err(paprsek::Error::Timeout { limit, doing }) => {
+            assert!(
+                matches!(limit, paprsek::TimeLimit::Deadline { .. }),
+                "{limit:?}"
+            );
+            assert_eq!(doing, "starting GPU work");
+        }
+        other => panic!("expected a timeout, got {other:?}"),
+    }
+    // Nothing was submitted: the recorder can record again.
+    recorder.begin().unwrap();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_submission_past_its_limit_is_abandoned_and_the_recorder_refuses_more() {
+    // 128 MiB to fill takes milliseconds on any device; the limit is a nanosecond.
+    let ctx = Context::new(&ContextOptions {
+        submission_limit: Some(std::time::Duration::from_nanos(1)),
+        ..options(DeviceFeatures::default())
+    })
+    .unwrap();
+    let mut recorder = Recorder::new(&ctx).unwrap();
+    let buffer = fillable(&ctx, 128 << 20);
     recorder.begin().unwrap();
     recorder.fill(&buffer, 7).unwrap();
     match recorder.submit_and_wait() {
         Err(paprsek::Error::Timeout { limit, .. }) => {
             assert!(
-                matches!(limit, paprsek::TimeLimit::Deadline { .. }),
+                matches!(limit, paprsek::TimeLimit::Submission { .. }),
                 "{limit:?}"
             );
         }

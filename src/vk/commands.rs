@@ -455,6 +455,11 @@ impl Recorder {
             self.state = State::Idle;
             check(d.end_command_buffer(self.cmd), "ending a command buffer")?;
             let shared = &self.shared;
+            // No new work is started once the deadline has passed.
+            if let Some(deadline) = shared.deadline.filter(|d| d.passed()) {
+                self.state = State::Idle;
+                return Err(deadline.error("starting GPU work"));
+            }
             if shared.faults.out_of_host_memory {
                 self.state = State::Idle;
                 return check(

@@ -43,20 +43,20 @@ pub enum Error {
     /// nothing it was doing can be finished.
     #[error(
         "the GPU device was lost while {doing} (a driver reset, a hang, or a removed device); \
-         nothing was written. Run it again; if it happens again, try a smaller frame or depth, \
-         or another device (--device, `paprsek devices`)"
+         nothing unfinished was written. Run it again; if it happens again, try a smaller \
+         frame or depth, or another device (--device, `paprsek devices`)"
     )]
     DeviceLost { doing: String },
 
     /// An allocation failed for want of memory, on the device or on the host.
     #[error(
-        "out of {memory} memory while {doing}; nothing was written. Try smaller tiles \
-         (--tile-budget MIB), a smaller frame, or another device (--device)"
+        "out of {memory} memory while {doing}; nothing unfinished was written. Try smaller \
+         tiles (--tile-budget MIB), a smaller frame, or another device (--device)"
     )]
     OutOfMemory { memory: Memory, doing: String },
 
     /// The work ran past its time limit and was stopped.
-    #[error("stopped while {doing}: {limit}; nothing was written")]
+    #[error("stopped while {doing}: {limit}; nothing unfinished was written")]
     Timeout { doing: String, limit: TimeLimit },
 
     /// The frame asks for more memory than the device has or may use, even in the smallest

@@ -154,7 +154,11 @@ fn a_lost_device_is_reported_with_what_to_try() {
     assert_failed_cleanly(
         &run,
         1,
-        &["the GPU device was lost", "nothing was written", "--device"],
+        &[
+            "the GPU device was lost",
+            "nothing unfinished was written",
+            "--device",
+        ],
         dir.path(),
         &old,
     );
@@ -283,7 +287,7 @@ fn a_submission_past_its_limit_is_abandoned_and_reported() {
         &[
             "did not finish one submission",
             "PAPRSEK_SUBMISSION_LIMIT",
-            "nothing was written",
+            "nothing unfinished was written",
         ],
         dir.path(),
         &old,
@@ -313,7 +317,7 @@ fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
     assert_failed_cleanly(
         &run,
         1,
-        &["--timeout", "nothing was written"],
+        &["--timeout", "nothing unfinished was written"],
         dir.path(),
         &old,
     );

@@ -375,10 +375,13 @@ pub fn run_grid(
     // The warm-up: the default setting for a fifth of a second of frames, or 100 frames.
     let start = std::time::Instant::now();
     for _ in 0..100 {
-        if start.elapsed().as_secs_f64() > 0.2
-            || render_setting(gpu, size, &settings[0].knobs, &prepared).is_err()
-        {
+        if start.elapsed().as_secs_f64() > 0.2 {
             break;
+        }
+        match render_setting(gpu, size, &settings[0].knobs, &prepared) {
+            Err(e) if e.ends_the_run() => return Err(e),
+            Err(_) => break,
+            Ok(_) => {}
         }
     }
     for _ in 0..repeat {

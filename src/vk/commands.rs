@@ -57,16 +57,16 @@ impl Resource for DescriptorSet {}
 impl Resource for TimestampPool {}
 
 /// Where the recorder is in its cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum State {
     /// Nothing recorded, or the last submission has completed.
     Idle,
     Recording,
     /// Submitted, and not known to have completed (a wait failed).
     Pending,
-    /// Submitted and given up on at a time limit: the GPU may still be running it, so
-    /// nothing it uses is ever destroyed (see `Shared::abandoned`).
-    Abandoned,
+    /// Submitted and given up on at a time limit (the one given): the GPU may still be
+    /// running it, so nothing it uses is ever destroyed (see `Shared::abandoned`).
+    Abandoned(TimeLimit),
 }
 
 /// A command pool with one primary command buffer and a fence to wait on it.
@@ -146,7 +146,14 @@ impl Recorder {
     /// Starts a new recording; the previous submission must have completed.
     pub fn begin(&mut self) -> Result<()> {
         match self.state {
-            State::Pending | State::Abandoned => {
+            // Whatever comes after work given up on at a limit is past that limit too.
+            State::Abandoned(limit) => {
+                return Err(Error::Timeout {
+                    doing: "starting GPU work after an abandoned submission".into(),
+                    limit,
+                })
+            }
+            State::Pending => {
                 return Err(Error::Gpu(
                     "the previous submission has not completed; it cannot be re-recorded".into(),
                 ))
@@ -494,9 +501,8 @@ impl Recorder {
                     Err(e) => return check(Err(e), "waiting for the GPU"),
                 }
                 if Instant::now() >= give_up_at {
-                    self.state = State::Abandoned;
                     shared.abandon();
-                    return Err(match (limit, shared.deadline) {
+                    let error = match (limit, shared.deadline) {
                         (None, Some(deadline)) => deadline.error("waiting for the GPU"),
                         _ => Error::Timeout {
                             doing: "waiting for the GPU".into(),
@@ -504,7 +510,11 @@ impl Recorder {
                                 seconds: shared.submission_limit.as_secs_f64(),
                             },
                         },
-                    });
+                    };
+                    if let Error::Timeout { limit, .. } = &error {
+                        self.state = State::Abandoned(*limit);
+                    }
+                    return Err(error);
                 }
             }
             check(d.reset_fences(&[self.fence]), "resetting a fence")?;
@@ -532,7 +542,7 @@ impl Recorder {
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        if self.state == State::Abandoned {
+        if matches!(self.state, State::Abandoned(_)) {
             // The GPU may still be running the submission: keep its command buffer and
             // everything it uses alive until the process ends.
             std::mem::forget(std::mem::take(&mut self.held));

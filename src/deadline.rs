@@ -36,13 +36,18 @@ impl Deadline {
         Instant::now() >= self.at
     }
 
+    /// The limit, for an error's message.
+    pub fn time_limit(&self) -> TimeLimit {
+        TimeLimit::Deadline {
+            seconds: self.limit.as_secs_f64(),
+        }
+    }
+
     /// The error of work stopped at this deadline while `doing`.
     pub fn error(&self, doing: &str) -> Error {
         Error::Timeout {
             doing: doing.to_owned(),
-            limit: TimeLimit::Deadline {
-                seconds: self.limit.as_secs_f64(),
-            },
+            limit: self.time_limit(),
         }
     }
 }

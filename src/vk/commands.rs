@@ -480,18 +480,22 @@ impl Recorder {
             )?;
             self.state = State::Pending;
             let submitted = Instant::now();
+            // The deadline of the whole command where there is one, else this submission's
+            // own limit.
             let (give_up_at, limit) = match shared.deadline {
-                Some(deadline) => (deadline.at(), None),
+                Some(deadline) => (deadline.at(), deadline.time_limit()),
                 None => (
                     submitted
                         .checked_add(shared.submission_limit)
                         .unwrap_or(submitted + DEFAULT_SUBMISSION_LIMIT),
-                    Some(shared.submission_limit),
+                    TimeLimit::Submission {
+                        seconds: shared.submission_limit.as_secs_f64(),
+                    },
                 ),
             };
             loop {
-                // A driver that runs the work inside the submit call (lavapipe) has
-                // finished it by now: look at the fence before at the clock.
+                // The work may be done already (a short one, or a driver that runs it
+                // inside the submit call): look at the fence before the clock.
                 let now = Instant::now();
                 let slice = give_up_at.saturating_duration_since(now).min(every);
                 let timeout = u64::try_from(slice.as_nanos()).unwrap_or(u64::MAX);
@@ -502,19 +506,11 @@ impl Recorder {
                 }
                 if Instant::now() >= give_up_at {
                     shared.abandon();
-                    let error = match (limit, shared.deadline) {
-                        (None, Some(deadline)) => deadline.error("waiting for the GPU"),
-                        _ => Error::Timeout {
-                            doing: "waiting for the GPU".into(),
-                            limit: TimeLimit::Submission {
-                                seconds: shared.submission_limit.as_secs_f64(),
-                            },
-                        },
-                    };
-                    if let Error::Timeout { limit, .. } = &error {
-                        self.state = State::Abandoned(*limit);
-                    }
-                    return Err(error);
+                    self.state = State::Abandoned(limit);
+                    return Err(Error::Timeout {
+                        doing: "waiting for the GPU".into(),
+                        limit,
+                    });
                 }
             }
             check(d.reset_fences(&[self.fence]), "resetting a fence")?;

@@ -483,8 +483,9 @@ struct ProfileArgs {
 /// A time limit on the whole command.
 #[derive(Args)]
 struct TimeoutArg {
-    /// Stop after this many seconds with exit code 1 and nothing written: every wait for
-    /// the GPU gives up at the limit, and the CPU's work stops at its next row or frame.
+    /// Stop after this many seconds with exit code 1 and nothing unfinished written: every
+    /// wait for the GPU gives up at the limit, no GPU work starts after it, and the CPU's
+    /// work stops at its next row or frame.
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     timeout: Option<std::time::Duration>,
 }

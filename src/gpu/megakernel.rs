@@ -59,8 +59,7 @@ impl Schedule for MegakernelSchedule {
             return Err(no_tile_fits(
                 device,
                 "frame-buffer values",
-                PIXEL_BYTES,
-                PIXEL_BYTES,
+                &[(Binding::FrameBuffer, PIXEL_BYTES)],
                 GROUP,
                 budget,
             ));

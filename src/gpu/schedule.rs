@@ -100,18 +100,20 @@ pub fn default_tile_budget(device: &DeviceInfo) -> u64 {
     device.usable_bytes() / 2
 }
 
-/// The refusal of a frame whose smallest tile (`group` pixels of `per_pixel` bytes of
-/// `what` each) fits neither `budget` nor the device's largest storage buffer: the
-/// request is too large for this device, whatever the tiling, and says so with numbers.
+/// The refusal of a frame whose smallest tile (`group` pixels, each with `per_pixel`
+/// bytes in each of the tile's buffers, of `what`) fits neither `budget` nor the device's
+/// largest storage buffer: the request is too large for this device, whatever the tiling,
+/// and says so with numbers.
 pub(super) fn no_tile_fits(
     device: &DeviceInfo,
     what: &str,
-    per_pixel: u64,
-    largest_per_pixel: u64,
+    per_pixel: &[(Binding, u64)],
     group: u64,
     budget: u64,
 ) -> Error {
-    let smallest = group * per_pixel;
+    let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
+    let largest = per_pixel.iter().map(|(_, b)| *b).max().unwrap_or(0);
+    let smallest = group * all;
     let range = u64::from(device.max_storage_buffer_range);
     let why = if smallest > budget {
         format!("the memory budget of {budget} bytes")
@@ -120,11 +122,11 @@ pub(super) fn no_tile_fits(
             "the largest storage buffer of {} ({range} bytes; one of its buffers takes {} \
              bytes)",
             device.name,
-            group * largest_per_pixel
+            group * largest
         )
     };
     Error::TooLarge(format!(
-        "one pixel's {what} take {per_pixel} bytes, and the smallest tile ({group} pixels) \
+        "one pixel's {what} take {all} bytes, and the smallest tile ({group} pixels) \
          {smallest} bytes, more than {why}; lower the depth (or the lights, for queues), raise \
          --tile-budget, or use another device"
     ))

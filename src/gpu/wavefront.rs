@@ -104,12 +104,10 @@ impl WavefrontSchedule {
         let pixels = frame.pixels();
         let tile_pixels = tile_pixels(pixels, limit, GROUP);
         if tile_pixels == 0 {
-            let largest = per_pixel.iter().map(|(_, b)| *b).max().unwrap_or(0);
             return Err(no_tile_fits(
                 device,
                 &format!("ray queues ({rays_per_pixel} rays)"),
-                all,
-                largest,
+                &per_pixel,
                 GROUP,
                 budget,
             ));

@@ -54,12 +54,10 @@ pub fn plan_tiles(
         .unwrap_or(0);
     let tile_pixels = tile_pixels(pixels, limit, GROUP);
     if tile_pixels == 0 {
-        let largest = per_pixel.iter().map(|(_, b)| *b).max().unwrap_or(0);
         return Err(no_tile_fits(
             device,
             &format!("stacks (depth {depth})"),
-            all,
-            largest,
+            &per_pixel,
             GROUP,
             budget,
         ));

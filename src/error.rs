@@ -92,6 +92,13 @@ impl Error {
             Error::Scene(_) | Error::Read { .. } | Error::Invalid(_) | Error::TooLarge(_)
         )
     }
+
+    /// True for a failure that ends the whole command, not just the piece of work it came
+    /// from: its time limit ran out, or the device is gone. Reports that record a failed
+    /// setting as a row and go on (`paprsek accuracy`) stop on these instead.
+    pub fn ends_the_run(&self) -> bool {
+        matches!(self, Error::Timeout { .. } | Error::DeviceLost { .. })
+    }
 }
 
 /// Which memory ran out.
@@ -139,15 +146,6 @@ impl std::fmt::Display for TimeLimit {
                  higher, or try a smaller frame or depth)"
             ),
         }
-    }
-}
-
-impl Error {
-    /// True for a failure that ends the whole command, not just the piece of work it came
-    /// from: its time limit ran out, or the device is gone. Reports that record a failed
-    /// setting as a row and go on (`paprsek accuracy`) stop on these instead.
-    pub fn ends_the_run(&self) -> bool {
-        matches!(self, Error::Timeout { .. } | Error::DeviceLost { .. })
     }
 }
 

@@ -149,6 +149,8 @@ impl Renderer for CpuReference {
         check_cutoff(self.cutoff)?;
         check_samples(self.samples)?;
         let (image, rays) = render_with(scene, settings, *self, &|| {});
+        // Rows past the process's deadline were left black: report the timeout instead.
+        crate::deadline::check("rendering on the CPU")?;
         Ok(Rendered { image, rays })
     }
 }
@@ -223,7 +225,8 @@ pub fn render_with(
 }
 
 /// As [`render_with`], also returning what the tracer's BVH is and cost to build (`None`
-/// for brute force), for a report.
+/// for brute force), for a report. Past the process's deadline ([`crate::deadline`]) the
+/// remaining rows are left black: a caller that has one checks it before using the image.
 pub fn render_reporting(
     scene: &Scene,
     settings: &RenderSettings,

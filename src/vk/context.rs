@@ -616,7 +616,7 @@ impl Context {
             unsafe { instance.destroy_instance(None) };
             e
         };
-        let (physical, info) = enumerate(&instance)
+        let (physical, mut info) = enumerate(&instance)
             .and_then(|d| choose(d, options.device.as_deref()))
             .map_err(|e| fail(&instance, e))?;
         let queue_family = info.queue_family.expect("chosen devices have compute");
@@ -738,7 +738,6 @@ impl Context {
                 return Err(Error::Gpu(format!("creating the memory allocator: {e}")));
             }
         };
-        let mut info = info;
         if let Some(forced) = options.memory_budget {
             info.memory_budget = Some(info.memory_budget.map_or(forced, |b| b.min(forced)));
         }

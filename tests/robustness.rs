@@ -32,11 +32,10 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
 }
 
 #[test]
-fn every_committed_scene_and_obj_keeps_the_fuzzers_property() {
-    let files = files_under(Path::new("scenes"));
+fn every_committed_scene_and_obj_and_every_past_finding_keep_the_fuzzers_property() {
     let (mut scenes, mut objs) = (0, 0);
-    for path in &files {
-        let bytes = std::fs::read(path).unwrap();
+    for path in files_under(Path::new("scenes")) {
+        let bytes = std::fs::read(&path).unwrap();
         match path.extension().and_then(|e| e.to_str()) {
             Some("txt") => {
                 check_scene_bytes(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -50,10 +49,7 @@ fn every_committed_scene_and_obj_keeps_the_fuzzers_property() {
         }
     }
     assert!(scenes >= 20 && objs >= 1, "{scenes} scenes, {objs} OBJs");
-}
-
-#[test]
-fn every_past_finding_of_the_fuzzers_stays_fixed() {
+    // The fuzzers' past findings, once fixed (fuzz/regressions/README.md).
     for (target, check) in [
         (
             "scene",
@@ -69,7 +65,7 @@ fn every_past_finding_of_the_fuzzers_stays_fixed() {
 }
 
 #[test]
-fn the_property_itself_catches_what_it_promises_to() {
+fn the_property_holds_at_the_edges_of_the_input() {
     // Errors must point inside the input: a cut-off file, bytes that are not UTF-8.
     check_scene_bytes(b"scene file version 1.0\nNumber of lights: 1\n").unwrap();
     check_scene_bytes(b"\xff\xfe").unwrap();

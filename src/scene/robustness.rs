@@ -175,3 +175,44 @@ fn check_diagnostic(d: &Diagnostic, file: &str, bytes: &[u8]) -> Result<(), Stri
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn diagnostic(file: &str, line: usize, column: usize) -> Diagnostic {
+        Diagnostic {
+            file: file.into(),
+            line,
+            column,
+            found: "`x`".into(),
+            expected: "a number".into(),
+            hint: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_diagnostic_outside_the_input_breaks_the_promise() {
+        let text = b"ab\ncdef\n";
+        // Inside: any column of a line, just past its end, and the line after the last.
+        for (line, column) in [(1, 1), (1, 3), (2, 5), (3, 1)] {
+            check_diagnostic(&diagnostic("f", line, column), "f", text).unwrap();
+        }
+        // Outside: line or column 0, past a line's end, past the file, another file, and
+        // a diagnostic that does not say what it expected.
+        for (line, column) in [(0, 1), (1, 0), (1, 4), (2, 6), (5, 1)] {
+            assert!(check_diagnostic(&diagnostic("f", line, column), "f", text).is_err());
+        }
+        assert!(check_diagnostic(&diagnostic("g", 1, 1), "f", text).is_err());
+        let mut vague = diagnostic("f", 1, 1);
+        vague.expected.clear();
+        assert!(check_diagnostic(&vague, "f", text).is_err());
+    }
+
+    #[test]
+    fn the_mesh_scene_parses_with_its_one_mesh() {
+        let parsed = parse_str(MESH_SCENE, SCENE_LABEL).unwrap();
+        assert_eq!(parsed.scene.meshes.len(), 1);
+        assert_eq!(parsed.scene.meshes[0].file, OBJ_NAME);
+    }
+}

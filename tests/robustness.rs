@@ -407,58 +407,80 @@ fn timeout_takes_a_positive_number_of_seconds() {
     }
 }
 
-/// A tmpfs of `size` bytes mounted (with `options`) on a new folder, unmounted on drop.
-/// The tests of full and read-only folders need root (as CI runs); elsewhere they fail
-/// with that reason rather than pass untested.
-struct Tmpfs {
-    dir: tempfile::TempDir,
+/// What a run in a small tmpfs left: the run itself, and afterwards the names in the
+/// tmpfs and the bytes of the earlier output there.
+struct TmpfsRun {
+    run: Output,
+    names: Vec<String>,
+    old: Vec<u8>,
 }
 
-impl Tmpfs {
-    fn mount(size: u64, options: &str) -> Tmpfs {
-        let dir = scratch();
-        let status = Command::new("mount")
-            .args(["-t", "tmpfs", "-o"])
-            .arg(format!("size={size},{options}"))
-            .args(["tmpfs", arg(dir.path())])
-            .status()
-            .expect("mount runs");
-        assert!(
-            status.success(),
-            "mounting a tmpfs failed: these tests need root (CI runs as root)"
-        );
-        Tmpfs { dir }
-    }
+/// The earlier output every tmpfs run starts with.
+const OLD_OUTPUT: &[u8] = b"an earlier render, to be kept";
 
-    fn path(&self) -> &Path {
-        self.dir.path()
-    }
-
-    fn remount(&self, options: &str) {
-        let status = Command::new("mount")
-            .args(["-o", &format!("remount,{options}"), arg(self.path())])
-            .status()
-            .unwrap();
-        assert!(status.success());
-    }
-}
-
-impl Drop for Tmpfs {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(self.dir.path()).status();
+/// Runs `paprsek args(disk)` with `disk` a fresh tmpfs of `size` bytes that holds
+/// `old_name` (with [`OLD_OUTPUT`]) and is remounted read-only first when `read_only`.
+/// It all happens in a user and mount namespace of its own (`unshare`), so no root and no
+/// mount rights are needed, and nothing outlives the run.
+fn in_tmpfs(
+    size: u64,
+    read_only: bool,
+    old_name: &str,
+    args: impl Fn(&Path) -> Vec<String>,
+) -> TmpfsRun {
+    const SCRIPT: &str = r#"set -e
+mount -t tmpfs -o "size=$SIZE,mode=0755" tmpfs "$DISK"
+printf '%s' "$OLD" > "$DISK/$OLD_NAME"
+if [ "$READ_ONLY" = 1 ]; then mount -o remount,bind,ro "$DISK"; fi
+set +e
+"$@"
+code=$?
+ls -A "$DISK" > "$RESULTS/names"
+cp "$DISK/$OLD_NAME" "$RESULTS/old"
+exit $code"#;
+    let disk = scratch();
+    let results = scratch();
+    let run = Command::new("unshare")
+        .args([
+            "--user",
+            "--map-root-user",
+            "--mount",
+            "sh",
+            "-c",
+            SCRIPT,
+            "sh",
+        ])
+        .arg(env!("CARGO_BIN_EXE_paprsek"))
+        .args(args(disk.path()))
+        .env("PAPRSEK_VALIDATION", "1")
+        .env("SIZE", size.to_string())
+        .env("DISK", disk.path())
+        .env("RESULTS", results.path())
+        .env("OLD", std::str::from_utf8(OLD_OUTPUT).unwrap())
+        .env("OLD_NAME", old_name)
+        .env("READ_ONLY", if read_only { "1" } else { "0" })
+        .output()
+        .expect("unshare runs");
+    let names = std::fs::read_to_string(results.path().join("names")).unwrap_or_else(|_| {
+        panic!(
+            "mounting a tmpfs in a namespace of its own failed (unshare from util-linux, with \
+             user namespaces enabled, is needed): {}",
+            stderr(&run)
+        )
+    });
+    TmpfsRun {
+        names: names.lines().map(str::to_owned).collect(),
+        old: std::fs::read(results.path().join("old")).unwrap(),
+        run,
     }
 }
 
 #[test]
 fn a_full_disk_leaves_the_old_output_and_no_temporary_file() {
     // 64 KiB, and a PFM of 160 x 120 pixels is 230 KB: the write runs out of space.
-    let disk = Tmpfs::mount(64 * 1024, "mode=0755");
-    let old = b"an earlier render, to be kept".to_vec();
-    let out = disk.path().join("out.pfm");
-    std::fs::write(&out, &old).unwrap();
-    let run = paprsek_with(
-        &[],
-        &[
+    let t = in_tmpfs(64 * 1024, false, "out.pfm", |disk| {
+        let out = disk.join("out.pfm");
+        [
             "render",
             "scenes/thesis/example.txt",
             "--backend",
@@ -469,26 +491,23 @@ fn a_full_disk_leaves_the_old_output_and_no_temporary_file() {
             "120",
             "-o",
             arg(&out),
-        ],
-    );
-    let message = stderr(&run);
-    assert_eq!(run.status.code(), Some(1), "{message}");
+        ]
+        .map(str::to_owned)
+        .to_vec()
+    });
+    let message = stderr(&t.run);
+    assert_eq!(t.run.status.code(), Some(1), "{message}");
     assert!(message.contains("cannot write"), "{message}");
-    assert_eq!(std::fs::read(&out).unwrap(), old);
-    assert_eq!(names_in(disk.path()), ["out.pfm"]);
+    assert_eq!(t.old, OLD_OUTPUT);
+    assert_eq!(t.names, ["out.pfm"]);
 }
 
 #[test]
 fn a_read_only_or_missing_folder_is_refused_before_the_work() {
-    let disk = Tmpfs::mount(1 << 20, "mode=0755");
-    let old = b"an earlier render, to be kept".to_vec();
-    let out = disk.path().join("out.png");
-    std::fs::write(&out, &old).unwrap();
-    disk.remount("ro");
-    for path in [out.clone(), disk.path().join("missing").join("out.png")] {
-        let run = paprsek_with(
-            &[],
-            &[
+    for target in ["out.png", "missing/out.png"] {
+        let t = in_tmpfs(1 << 20, true, "out.png", |disk| {
+            let out = disk.join(target);
+            [
                 "render",
                 "scenes/thesis/example.txt",
                 "--width",
@@ -496,16 +515,17 @@ fn a_read_only_or_missing_folder_is_refused_before_the_work() {
                 "--height",
                 "12",
                 "-o",
-                arg(&path),
-            ],
-        );
-        let message = stderr(&run);
-        assert_eq!(run.status.code(), Some(1), "{message}");
+                arg(&out),
+            ]
+            .map(str::to_owned)
+            .to_vec()
+        });
+        let message = stderr(&t.run);
+        assert_eq!(t.run.status.code(), Some(1), "{message}");
         assert!(message.contains("cannot write"), "{message}");
         // Refused before rendering: nothing about the render was printed.
-        assert!(!common::stdout(&run).contains("wrote"), "{message}");
+        assert!(!common::stdout(&t.run).contains("wrote"), "{message}");
+        assert_eq!(t.old, OLD_OUTPUT);
+        assert_eq!(t.names, ["out.png"]);
     }
-    assert_eq!(std::fs::read(&out).unwrap(), old);
-    disk.remount("rw");
-    assert_eq!(names_in(disk.path()), ["out.png"]);
 }

@@ -297,9 +297,11 @@ pub fn write_atomically(
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     let temp = builder.tempfile_in(dir).map_err(|e| fail(reason(&e)))?;
-    let mut out = BufWriter::new(temp);
+    // Written through the plain file: the temporary file's own writer adds its path to
+    // every error, and that file is gone by the time the message is read.
+    let mut out = BufWriter::new(temp.as_file());
     fill(&mut out).map_err(fail)?;
-    let temp = out.into_inner().map_err(|e| fail(e.error().to_string()))?;
+    out.into_inner().map_err(|e| fail(reason(e.error())))?;
     temp.as_file().sync_all().map_err(|e| fail(reason(&e)))?;
     temp.persist(path).map_err(|e| fail(reason(&e.error)))?;
     Ok(())

@@ -144,12 +144,164 @@ fn mistakes_in_the_obj_name_its_line_and_the_scene_line() {
     );
 }
 
+/// McGuire's Cornell box's habit: each box's `usemtl` before its faces, its `g` after them.
+const USEMTL_THEN_G: &str = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
+    usemtl matte\nf 1 2 3\ng mirror_box\nusemtl mirror\nf 1 3 4\ng unused\n";
+
+#[test]
+fn a_look_selects_an_obj_material_before_a_group_and_says_when_it_selects_nothing() {
+    let mesh =
+        |looks: &str| format!(" file: square.obj\n color: 0.8, 0.2, 0.2\n material: 1\n{looks}");
+    let dir = folder_with(USEMTL_THEN_G, &mesh(" group: mirror; 0.1, 0.9, 0.1; 2\n"));
+    let parsed = parse_file(&dir.path().join("scene.txt")).unwrap();
+    let t = &parsed.scene.triangles;
+    assert_eq!((t[0].material, t[1].material), (0, 1));
+    assert_eq!(t[1].color, DVec3::new(0.1, 0.9, 0.1));
+    assert!(parsed.warnings.is_empty(), "{:?}", parsed.warnings);
+    // The group that follows the matte faces names only the mirror's: a look for both the
+    // group and the material gives the face the material's, and the group's look, left
+    // with no face, is a warning at its line.
+    let dir = folder_with(
+        USEMTL_THEN_G,
+        &mesh(" group: mirror; 0.1, 0.9, 0.1; 2\n group: mirror_box; 0, 0, 1; 1\n"),
+    );
+    let parsed = parse_file(&dir.path().join("scene.txt")).unwrap();
+    assert_eq!(parsed.scene.triangles[1].color, DVec3::new(0.1, 0.9, 0.1));
+    assert_eq!(parsed.warnings.len(), 1, "{:?}", parsed.warnings);
+    let w = parsed.warnings[0].to_string();
+    assert!(
+        w.contains("`mirror_box`, which gives its look to no face"),
+        "{w}"
+    );
+    // A group with no faces at all warns too; a name that is neither is an error that
+    // lists both kinds.
+    let dir = folder_with(USEMTL_THEN_G, &mesh(" group: unused; 0, 0, 1; 1\n"));
+    let parsed = parse_file(&dir.path().join("scene.txt")).unwrap();
+    assert_eq!(parsed.warnings.len(), 1);
+    let e = error(USEMTL_THEN_G, &mesh(" group: glass; 0, 0, 1; 1\n"));
+    assert!(
+        e.contains("its groups: `mirror_box`, `unused`; its materials: `matte`, `mirror`"),
+        "{e}"
+    );
+}
+
+/// Two boxes' worth of faces with a material file, as exporters write them.
+const WITH_MTL: &str = "mtllib looks.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
+    usemtl mirror\nf 1 2 3\nusemtl glass\nf 1 3 4\nusemtl unknown\nf 4 3 2\n";
+const LOOKS_MTL: &str = "newmtl mirror\nKd 0.9 0.1 0.1\nKs 0.7 0.7 0.7\nNs 90\nillum 3\n\
+    newmtl glass\nKd 1 1 1\nNi 1.5\nd 0.2\nillum 7\n";
+
+#[test]
+fn an_objs_material_file_gives_its_faces_their_looks() {
+    let mesh = " file: square.obj\n color: 0.8, 0.8, 0.8\n material: 1\n";
+    let dir = folder_with(WITH_MTL, mesh);
+    std::fs::write(dir.path().join("looks.mtl"), LOOKS_MTL).unwrap();
+    let parsed = parse_file(&dir.path().join("scene.txt")).unwrap();
+    let scene = &parsed.scene;
+    // Two materials made, after the file's two, in the order the OBJ uses them.
+    assert_eq!((scene.materials.len(), scene.meshes[0].materials), (4, 2));
+    assert_eq!(scene.file_materials().len(), 2);
+    let t = &scene.triangles;
+    assert_eq!((t[0].material, t[1].material, t[2].material), (2, 3, 0));
+    assert_eq!(t[0].color, DVec3::new(0.9, 0.1, 0.1));
+    let (mirror, glass) = (&scene.materials[2], &scene.materials[3]);
+    assert!((mirror.reflection - 0.7).abs() < 1e-12 && mirror.shininess == 90);
+    assert!(glass.refraction == 1.5 && (glass.transparency - 0.8).abs() < 1e-12);
+    // The material no file defines keeps the mesh's look, with a warning at its face.
+    assert_eq!(parsed.warnings.len(), 1, "{:?}", parsed.warnings);
+    let w = parsed.warnings[0].to_string();
+    assert!(
+        w.contains("square.obj:11:") && w.contains("`unknown`"),
+        "{w}"
+    );
+    // The writer writes the file's own materials, and the scene reads back the same.
+    let text = write_scene(scene);
+    assert!(text.contains("Number of materials: 2"), "{text}");
+    std::fs::write(dir.path().join("again.txt"), &text).unwrap();
+    assert_eq!(
+        &parse_file(&dir.path().join("again.txt")).unwrap().scene,
+        scene
+    );
+    // A `group:` look naming the material comes before the file's.
+    let dir = folder_with(WITH_MTL, &format!("{mesh} group: mirror; 0, 1, 0; 2\n"));
+    std::fs::write(dir.path().join("looks.mtl"), LOOKS_MTL).unwrap();
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    assert_eq!(
+        (scene.triangles[0].material, scene.triangles[0].color),
+        (1, DVec3::Y)
+    );
+    assert_eq!(scene.meshes[0].materials, 1, "only the glass is made");
+    // A material file that is not there is a warning; a mistake in one an error at its line.
+    let dir = folder_with(WITH_MTL, mesh);
+    let parsed = parse_file(&dir.path().join("scene.txt")).unwrap();
+    assert!(
+        parsed.warnings[0]
+            .to_string()
+            .contains("`mtllib looks.mtl`, which cannot be read"),
+        "{:?}",
+        parsed.warnings
+    );
+    std::fs::write(dir.path().join("looks.mtl"), "newmtl mirror\nNs many\n").unwrap();
+    let e = parse_file(&dir.path().join("scene.txt"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("looks.mtl:2:4:") && e.contains("`many`"), "{e}");
+    // And the reference renders the mirror red.
+    let dir = folder_with(WITH_MTL, mesh);
+    std::fs::write(dir.path().join("looks.mtl"), LOOKS_MTL).unwrap();
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let image = trace::render(&scene, &scene.settings());
+    assert!(image.pixels.iter().any(|p| p[0] > 2.0 * p[1] && p[0] > 0.2));
+}
+
+#[test]
+fn obj_files_as_exporters_write_them_read_right_or_are_refused() {
+    let reference = parse_file(&folder_with(SQUARE, MESH).path().join("scene.txt"))
+        .unwrap()
+        .scene;
+    // A byte-order mark and old-Mac line ends change nothing.
+    for variant in [format!("\u{feff}{SQUARE}"), SQUARE.replace('\n', "\r")] {
+        let dir = folder_with(&variant, MESH);
+        let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+        assert_eq!(scene.triangles, reference.triangles);
+    }
+    // A scene file with a byte-order mark reads as without it.
+    let dir = folder_with(SQUARE, MESH);
+    let text = std::fs::read_to_string(dir.path().join("scene.txt")).unwrap();
+    std::fs::write(dir.path().join("bom.txt"), format!("\u{feff}{text}")).unwrap();
+    assert_eq!(
+        parse_file(&dir.path().join("bom.txt"))
+            .unwrap()
+            .scene
+            .triangles,
+        reference.triangles
+    );
+    // A concave face renders as its shape: the L's missing corner stays empty.
+    let l = "v 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nf 1 2 3 4 5 6\n";
+    let dir = folder_with(l, " file: square.obj\n color: 1, 1, 1\n material: 1\n");
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let area: f64 = scene
+        .triangles
+        .iter()
+        .map(|t| t.cross().length() / 2.0)
+        .sum();
+    assert_eq!((scene.triangles.len(), area), (4, 3.0));
+    // A face whose edges cross is refused at its line.
+    let bow = "v 0 0 0\nv 1 1 0\nv 1 0 0\nv 0 1 0\nv 0.5 2 0\n\nf 1 2 3 4 5\n";
+    let e = error(bow, " file: square.obj\n color: 1, 1, 1\n material: 1\n");
+    assert!(
+        e.starts_with("square.obj:7:1:") && e.contains("edges cross"),
+        "{e}"
+    );
+}
+
 #[test]
 fn mistakes_in_the_block_name_their_place() {
     let line = HEADER.lines().count() + 2;
     let e = error(SQUARE, &MESH.replace("group: right", "group: middle"));
     assert!(
-        e.contains(&format!("scene.txt:{}:", line + 6)) && e.contains("`left`, `right`"),
+        e.contains(&format!("scene.txt:{}:", line + 6))
+            && e.contains("its groups: `left`, `right`; it has no materials"),
         "{e}"
     );
     let e = error(SQUARE, &MESH.replace("square.obj", "missing.obj"));

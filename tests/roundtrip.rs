@@ -95,7 +95,7 @@ prop_compose! {
                     }
                 }
                 let scale = DVec3::select(scale.cmpeq(DVec3::ZERO), DVec3::ONE, scale);
-                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0 }
+                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0, materials: 0 }
             }).collect(),
         }
     }

@@ -12,8 +12,8 @@ use std::path::Path;
 use glam::{DMat3, DVec3};
 
 use super::error::{Diagnostic, SceneError};
-use super::model::Triangle;
-use super::parse::{Parsed, MAX_MAGNITUDE};
+use super::model::{Material, Triangle};
+use super::parse::{Parsed, MAX_MAGNITUDE, MAX_SHININESS};
 use crate::{Error, Result};
 
 /// A `<Mesh>` item: the triangles of an OBJ file, scaled, rotated and moved, in one colour
@@ -36,6 +36,9 @@ pub struct Mesh {
     /// How many of the scene's triangles this mesh made (they follow the file's own
     /// triangles, mesh after mesh); 0 until the OBJ is read.
     pub triangles: usize,
+    /// How many of the scene's materials this mesh made from its OBJ's `.mtl` files (they
+    /// follow the file's own materials, mesh after mesh); 0 until the OBJ is read.
+    pub materials: usize,
 }
 
 /// The look of one OBJ group in a mesh.
@@ -79,10 +82,11 @@ pub struct MeshSite {
     pub groups: Vec<(usize, usize)>,
 }
 
-/// A face of an OBJ: its vertex positions (three or more) and its group.
+/// A face of an OBJ: its vertex positions (three or more), its group and its material.
 struct Face {
     corners: Vec<usize>,
     group: usize,
+    material: usize,
     line: usize,
 }
 
@@ -92,6 +96,10 @@ struct Obj {
     faces: Vec<Face>,
     /// Group names in order of first use; faces before any `g`/`o` are in group 0, "".
     groups: Vec<String>,
+    /// Material names (`usemtl`) in order of first use; faces before any are in 0, "".
+    materials: Vec<String>,
+    /// The material files the OBJ names (`mtllib`), with the line naming each.
+    libraries: Vec<(String, usize)>,
 }
 
 /// A mistake in an OBJ file: where and what.
@@ -112,44 +120,115 @@ fn obj_error(line: usize, column: usize, found: impl Into<String>, expected: &st
     }
 }
 
-/// Reads the statements of an OBJ that make geometry: `v`, `f`, `g`, `o`. Every other
-/// statement (`vn`, `vt`, `usemtl`, `mtllib`, `s`, `l`, `p`, ...) is passed over; a face
-/// of more than three corners is split into a fan from its first corner.
+/// One statement of an OBJ: a line, or several joined where a line ends in `\` (the
+/// format's continuation), without comments; each piece remembers the file line it came
+/// from (it starts that line), so that a column in the statement is a column in the file.
+struct Statement {
+    text: String,
+    /// (byte offset in `text`, file line number) of each line joined.
+    pieces: Vec<(usize, usize)>,
+}
+
+impl Statement {
+    /// The file line and 1-based character column of byte `at` of the statement.
+    fn position(&self, at: usize) -> (usize, usize) {
+        let &(start, line) = self
+            .pieces
+            .iter()
+            .rev()
+            .find(|(start, _)| *start <= at)
+            .unwrap_or(&self.pieces[0]);
+        (line, self.text[start..at].chars().count() + 1)
+    }
+}
+
+/// The statements of an OBJ text. Lines end at `\n`, `\r\n` or a lone `\r` (old Mac
+/// files); a leading byte-order mark is not part of the first line; `#` starts a comment.
+fn statements(text: &str) -> Vec<Statement> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = Vec::new();
+    let mut current: Option<Statement> = None;
+    let mut rest = text;
+    let mut number = 0;
+    while !rest.is_empty() || number == 0 {
+        number += 1;
+        let end = rest.find(['\n', '\r']).unwrap_or(rest.len());
+        let line = &rest[..end];
+        rest = &rest[end..];
+        rest = rest
+            .strip_prefix("\r\n")
+            .or_else(|| rest.strip_prefix('\n'))
+            .or_else(|| rest.strip_prefix('\r'))
+            .unwrap_or(rest);
+        let content = line.split('#').next().unwrap_or("");
+        let trimmed = content.trim_end();
+        let (content, continues) = match trimmed.strip_suffix('\\') {
+            Some(before) => (before, true),
+            None => (content, false),
+        };
+        let mut statement = current.take().unwrap_or(Statement {
+            text: String::new(),
+            pieces: Vec::new(),
+        });
+        if !statement.text.is_empty() {
+            statement.text.push(' ');
+        }
+        statement.pieces.push((statement.text.len(), number));
+        statement.text.push_str(content);
+        if continues && !rest.is_empty() {
+            current = Some(statement);
+        } else {
+            out.push(statement);
+        }
+    }
+    out
+}
+
+/// Reads the statements of an OBJ that make geometry and looks: `v`, `f`, `g`, `o`,
+/// `usemtl` and `mtllib`. Every other statement (`vn`, `vt`, `s`, `l`, `p`, ...) is passed
+/// over.
 fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
     let mut obj = Obj {
         positions: Vec::new(),
         faces: Vec::new(),
         groups: vec![String::new()],
+        materials: vec![String::new()],
+        libraries: Vec::new(),
     };
-    let mut group = 0;
-    for (i, raw) in text.split('\n').enumerate() {
-        let line_no = i + 1;
-        let line = raw.strip_suffix('\r').unwrap_or(raw);
-        let line = line.split('#').next().unwrap_or("");
-        // Byte offset -> 1-based character column.
-        let column = |byte: usize| line[..byte].chars().count() + 1;
+    let statements = statements(text);
+    // For the message of a face that names a vertex defined only below it.
+    let all_vertices = statements
+        .iter()
+        .filter(|s| s.text.split_whitespace().next() == Some("v"))
+        .count();
+    let (mut group, mut material) = (0, 0);
+    for statement in &statements {
+        let line = statement.text.as_str();
+        let at = |byte: usize| statement.position(byte);
         let mut words = line
             .split_whitespace()
             .map(|w| (w, w.as_ptr() as usize - line.as_ptr() as usize));
-        let Some((keyword, _)) = words.next() else {
+        let Some((keyword, keyword_at)) = words.next() else {
             continue;
+        };
+        let error = |byte: usize, found: String, expected: &str| {
+            let (line, column) = at(byte);
+            obj_error(line, column, found, expected)
         };
         match keyword {
             "v" => {
                 let mut p = [0.0; 3];
                 for (k, slot) in p.iter_mut().enumerate() {
-                    let Some((word, at)) = words.next() else {
-                        return Err(obj_error(
-                            line_no,
-                            column(line.len()),
+                    let Some((word, word_at)) = words.next() else {
+                        return Err(error(
+                            line.len(),
                             format!("{k} coordinates"),
                             "a vertex `v x y z`",
                         ));
                     };
                     *slot = obj_number(word).ok_or_else(|| {
-                        obj_error(
-                            line_no,
-                            column(at),
+                        error(
+                            word_at,
                             format!("`{word}`"),
                             &format!("a finite coordinate of magnitude at most {MAX_MAGNITUDE:e}"),
                         )
@@ -159,10 +238,11 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
             }
             "f" => {
                 let mut corners = Vec::new();
-                for (word, at) in words {
+                for (word, word_at) in words {
                     let index = word.split('/').next().unwrap_or("");
                     let count = obj.positions.len();
-                    let resolved = index.parse::<i64>().ok().and_then(|n| {
+                    let number = index.parse::<i64>().ok();
+                    let resolved = number.and_then(|n| {
                         if n > 0 && (n as u64) <= count as u64 {
                             Some(n as usize - 1)
                         } else if n < 0 && n.unsigned_abs() <= count as u64 {
@@ -172,22 +252,29 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
                         }
                     });
                     let Some(corner) = resolved else {
-                        return Err(obj_error(
-                            line_no,
-                            column(at),
-                            format!("`{word}`"),
-                            &format!(
+                        let later =
+                            number.is_some_and(|n| n > 0 && (n as u64) <= all_vertices as u64);
+                        let expected = match (count, later) {
+                            (0, _) => "a vertex defined above the face: OBJ faces refer only \
+                                       to vertices before them, and none comes before this one"
+                                .to_owned(),
+                            (_, true) => format!(
+                                "a vertex number from 1 to {count} (or -1 to -{count}): vertex \
+                                 {index} is defined only below this face, and OBJ faces refer \
+                                 only to vertices before them"
+                            ),
+                            _ => format!(
                                 "a vertex number from 1 to {count} (or -1 to -{count}) of the \
                                  vertices defined above"
                             ),
-                        ));
+                        };
+                        return Err(error(word_at, format!("`{word}`"), &expected));
                     };
                     corners.push(corner);
                 }
                 if corners.len() < 3 {
-                    return Err(obj_error(
-                        line_no,
-                        column(0),
+                    return Err(error(
+                        keyword_at,
                         format!("a face of {} corner(s)", corners.len()),
                         "a face `f a b c ...` of at least 3 corners",
                     ));
@@ -195,23 +282,310 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
                 obj.faces.push(Face {
                     corners,
                     group,
-                    line: line_no,
+                    material,
+                    line: at(keyword_at).0,
                 });
             }
-            "g" | "o" => {
+            "mtllib" => {
+                let line = at(keyword_at).0;
+                obj.libraries
+                    .extend(words.map(|(w, _)| (w.to_owned(), line)));
+            }
+            "g" | "o" | "usemtl" => {
                 let name = words.map(|(w, _)| w).collect::<Vec<_>>().join(" ");
-                group = match obj.groups.iter().position(|g| *g == name) {
+                let names = if keyword == "usemtl" {
+                    &mut obj.materials
+                } else {
+                    &mut obj.groups
+                };
+                let index = match names.iter().position(|g| *g == name) {
                     Some(g) => g,
                     None => {
-                        obj.groups.push(name);
-                        obj.groups.len() - 1
+                        names.push(name);
+                        names.len() - 1
                     }
                 };
+                if keyword == "usemtl" {
+                    material = index;
+                } else {
+                    group = index;
+                }
             }
             _ => {}
         }
     }
     Ok(obj)
+}
+
+/// A material of a `.mtl` file, as far as the file gives it.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct MtlMaterial {
+    /// Diffuse colour (`Kd`).
+    kd: Option<DVec3>,
+    /// Specular colour (`Ks`).
+    ks: Option<DVec3>,
+    /// Specular exponent (`Ns`).
+    ns: Option<f64>,
+    /// Refractive index (`Ni`).
+    ni: Option<f64>,
+    /// Transparency: `1 - d`, or `Tr` where there is no `d`.
+    transparency: Option<f64>,
+    /// The file gave `d`, which comes before `Tr`.
+    dissolve: bool,
+    /// Illumination model (`illum`).
+    illum: Option<u32>,
+}
+
+impl MtlMaterial {
+    /// The colour and material of paprsek's model that this material maps onto, with what
+    /// the file does not say taken from the mesh's own `color` and `material`
+    /// (docs/scene-format.md has the table):
+    /// - `Kd` is the colour;
+    /// - `Ns` the shininess, and the mean of `Ks` the highlight's strength (times 100)
+    ///   where `illum` is 2 or more, no highlight for `illum` 0 and 1;
+    /// - the mean of `Ks` is the reflection where `illum` asks for reflections (3 to 8);
+    /// - `1 - d` (or `Tr`) the transparency, and `Ni` the refractive index (where above 0).
+    fn look(&self, color: DVec3, base: &Material) -> (DVec3, Material) {
+        let mean = |v: DVec3| (v.x + v.y + v.z) / 3.0;
+        let unit = |v: f64| v.clamp(0.0, 1.0);
+        let illum = self.illum.unwrap_or(2);
+        let ks = self.ks.map(|k| unit(mean(k)));
+        let specular = if illum < 2 {
+            0
+        } else {
+            ks.map_or(base.specular, |k| (100.0 * k).round() as u32)
+        };
+        let reflects = (3..=8).contains(&illum);
+        let material = Material {
+            shininess: self.ns.map_or(base.shininess, |n| {
+                n.clamp(0.0, MAX_SHININESS as f64).round() as u32
+            }),
+            specular,
+            reflection: if reflects {
+                ks.unwrap_or(base.reflection)
+            } else {
+                0.0
+            },
+            // Exporters write `Ni 0` for "no index"; an index must be above 0.
+            refraction: self
+                .ni
+                .filter(|&n| n > 0.0)
+                .map_or(base.refraction, |n| n.min(MAX_MAGNITUDE)),
+            transparency: self.transparency.map_or(base.transparency, unit),
+        };
+        let color = self.kd.map_or(color, |c| c.max(DVec3::ZERO));
+        (color, material)
+    }
+}
+
+/// The materials of a `.mtl` file by name, in the order it defines them (a name defined
+/// twice keeps its first definition). Statements other than `newmtl`, `Kd`, `Ks`, `Ns`,
+/// `Ni`, `d`, `Tr` and `illum` (ambient colours, texture maps, ...) are passed over.
+fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjError> {
+    let mut materials: Vec<(String, MtlMaterial)> = Vec::new();
+    let mut current: Option<usize> = None;
+    for statement in statements(text) {
+        let line = statement.text.as_str();
+        let mut words = line
+            .split_whitespace()
+            .map(|w| (w, w.as_ptr() as usize - line.as_ptr() as usize));
+        let Some((keyword, keyword_at)) = words.next() else {
+            continue;
+        };
+        let error = |byte: usize, found: String, expected: &str| {
+            let (line, column) = statement.position(byte);
+            obj_error(line, column, found, expected)
+        };
+        if keyword == "newmtl" {
+            let name = words.map(|(w, _)| w).collect::<Vec<_>>().join(" ");
+            current = match materials.iter().position(|(n, _)| *n == name) {
+                Some(_) => None,
+                None => {
+                    materials.push((name, MtlMaterial::default()));
+                    Some(materials.len() - 1)
+                }
+            };
+            continue;
+        }
+        let known = ["Kd", "Ks", "Ns", "Ni", "d", "Tr", "illum"];
+        if !known.contains(&keyword) {
+            continue;
+        }
+        let mut numbers = Vec::new();
+        for (word, at) in words.by_ref().take(3) {
+            numbers.push(obj_number(word).ok_or_else(|| {
+                error(
+                    at,
+                    format!("`{word}`"),
+                    &format!("a number after `{keyword}`"),
+                )
+            })?);
+        }
+        let wanted = if keyword == "Kd" || keyword == "Ks" {
+            3
+        } else {
+            1
+        };
+        // `Kd r` alone means a grey, as the format allows; `Kd spectral ...` and
+        // `Kd xyz ...` are not read.
+        if numbers.is_empty() || (numbers.len() != wanted && !(wanted == 3 && numbers.len() == 1)) {
+            return Err(error(
+                line.len(),
+                format!("{} number(s)", numbers.len()),
+                &format!("`{keyword}` with {wanted} number(s)"),
+            ));
+        }
+        let Some(m) = current.map(|i| &mut materials[i].1) else {
+            if materials.is_empty() {
+                return Err(error(
+                    keyword_at,
+                    format!("`{keyword}` before any `newmtl`"),
+                    "`newmtl NAME` before the material's properties",
+                ));
+            }
+            continue; // a repeated name's second definition
+        };
+        let colour = || {
+            if numbers.len() == 3 {
+                DVec3::new(numbers[0], numbers[1], numbers[2])
+            } else {
+                DVec3::splat(numbers[0])
+            }
+        };
+        match keyword {
+            "Kd" => m.kd = Some(colour()),
+            "Ks" => m.ks = Some(colour()),
+            "Ns" => m.ns = Some(numbers[0]),
+            "Ni" => m.ni = Some(numbers[0]),
+            "d" => {
+                m.transparency = Some(1.0 - numbers[0]);
+                m.dissolve = true;
+            }
+            "Tr" if !m.dissolve => m.transparency = Some(numbers[0]),
+            "Tr" => {}
+            _ => {
+                let n = numbers[0];
+                if !((0.0..=10.0).contains(&n) && n.fract() == 0.0) {
+                    return Err(error(
+                        keyword_at,
+                        format!("`illum {n}`"),
+                        "an illumination model from 0 to 10",
+                    ));
+                }
+                m.illum = Some(n as u32);
+            }
+        }
+    }
+    Ok(materials)
+}
+
+/// Corners past which a concave face is refused rather than split (ear clipping takes
+/// time that grows with the cube of the corners at worst).
+pub const MAX_CONCAVE_CORNERS: usize = 256;
+
+/// The triangles of a face, as corner numbers in the face's winding: the fan from its first
+/// corner where the face is convex (every corner turns the same way and every fan triangle
+/// faces the same way), else by ear clipping in the plane the face lies in most. An error
+/// says why a face cannot be split: it crosses itself, or it is concave with more than
+/// [`MAX_CONCAVE_CORNERS`] corners.
+fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String> {
+    let n = points.len();
+    // Newell's normal: the face's orientation, whatever its shape.
+    let normal = (0..n).fold(DVec3::ZERO, |sum, i| {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        sum + DVec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        )
+    });
+    let turns = |a: DVec3, b: DVec3, c: DVec3| (b - a).cross(c - b).dot(normal);
+    let convex = (0..n)
+        .all(|i| turns(points[(i + n - 1) % n], points[i], points[(i + 1) % n]) >= 0.0)
+        && (1..n - 1).all(|k| {
+            (points[k] - points[0])
+                .cross(points[k + 1] - points[0])
+                .dot(normal)
+                >= 0.0
+        });
+    if convex || n == 3 {
+        return Ok((1..n - 1).map(|k| [0, k, k + 1]).collect());
+    }
+    if n > MAX_CONCAVE_CORNERS {
+        return Err(format!(
+            "a concave face of {n} corners (paprsek splits concave faces of up to \
+             {MAX_CONCAVE_CORNERS})"
+        ));
+    }
+    // Into the plane across the normal's largest axis, turning counter-clockwise.
+    let axis = normal.abs().max_position();
+    let (mut u, mut v) = ((axis + 1) % 3, (axis + 2) % 3);
+    if normal[axis] < 0.0 {
+        std::mem::swap(&mut u, &mut v);
+    }
+    let flat: Vec<[f64; 2]> = points.iter().map(|p| [p[u], p[v]]).collect();
+    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    // Ear clipping needs one outline: no two edges that are not neighbours may cross.
+    let crossing = (0..n).any(|i| {
+        let (a, b) = (flat[i], flat[(i + 1) % n]);
+        (i + 2..n).any(|j| {
+            if (j + 1) % n == i {
+                return false; // the edge before i, a neighbour
+            }
+            let (c, d) = (flat[j], flat[(j + 1) % n]);
+            let sides = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+                (cross(p, q, r) > 0.0 && cross(p, q, s) < 0.0)
+                    || (cross(p, q, r) < 0.0 && cross(p, q, s) > 0.0)
+            };
+            sides(a, b, c, d) && sides(c, d, a, b)
+        })
+    });
+    if crossing {
+        return Err(format!(
+            "a face of {n} corners whose edges cross: it has no single outline to split"
+        ));
+    }
+    let mut left: Vec<usize> = (0..n).collect();
+    let mut triangles = Vec::with_capacity(n - 2);
+    while left.len() > 3 {
+        let m = left.len();
+        // An ear with area first; one of three corners in a line only where there is no
+        // other (its triangle has no area, and the face loses nothing by it).
+        let is_ear = |i: usize, flat_allowed: bool| {
+            let (a, b, c) = (left[(i + m - 1) % m], left[i], left[(i + 1) % m]);
+            let (pa, pb, pc) = (flat[a], flat[b], flat[c]);
+            let turn = cross(pa, pb, pc);
+            if turn < 0.0 || (turn == 0.0 && !flat_allowed) {
+                return false; // a reflex corner
+            }
+            // No other corner inside the ear or on its edges.
+            left.iter().all(|&k| {
+                k == a
+                    || k == b
+                    || k == c
+                    || flat[k] == pa
+                    || flat[k] == pb
+                    || flat[k] == pc
+                    || !(cross(pa, pb, flat[k]) >= 0.0
+                        && cross(pb, pc, flat[k]) >= 0.0
+                        && cross(pc, pa, flat[k]) >= 0.0)
+            })
+        };
+        let ear = (0..m)
+            .find(|&i| is_ear(i, false))
+            .or_else(|| (0..m).find(|&i| is_ear(i, true)));
+        let Some(i) = ear else {
+            return Err(format!(
+                "a face of {n} corners that folds onto itself: it has no outline to split"
+            ));
+        };
+        triangles.push([left[(i + m - 1) % m], left[i], left[(i + 1) % m]]);
+        left.remove(i);
+    }
+    triangles.push([left[0], left[1], left[2]]);
+    Ok(triangles)
 }
 
 /// An OBJ coordinate: a decimal number, finite and within the scene format's range.
@@ -282,34 +656,158 @@ pub fn resolve_meshes_with(
                 String::new(),
             ));
         }
-        // Each group look must name a group the OBJ has.
-        let mut looks = vec![(mesh.color, mesh.material); obj.groups.len()];
-        for (look, &(line, column)) in mesh.groups.iter().zip(&site.groups) {
-            let Some(g) = obj.groups.iter().position(|g| *g == look.name) else {
-                let named: Vec<String> = obj
-                    .groups
-                    .iter()
-                    .filter(|g| !g.is_empty())
-                    .map(|g| format!("`{g}`"))
-                    .collect();
+        // The OBJ's material files, beside it; one that cannot be read is a warning (the
+        // faces keep the mesh's look), a mistake in one an error at its line.
+        let obj_folder = path.parent().unwrap_or(Path::new(""));
+        let mut library: Vec<(String, MtlMaterial)> = Vec::new();
+        for (name, line) in &obj.libraries {
+            let mtl_path = obj_folder.join(name);
+            let mtl_label = mtl_path.display().to_string();
+            let bytes = match read(&mtl_path) {
+                Ok(bytes) => bytes,
+                Err(e) => {
+                    warnings.push(Diagnostic {
+                        file: label.clone(),
+                        line: *line,
+                        column: 1,
+                        found: format!("`mtllib {name}`, which cannot be read: {e}"),
+                        expected: "a material file beside the OBJ (its faces keep the \
+                                   mesh's look)"
+                            .into(),
+                        hint: in_mesh.clone(),
+                    });
+                    continue;
+                }
+            };
+            let materials = read_mtl(&String::from_utf8_lossy(&bytes)).map_err(|e| {
+                Error::Scene(SceneError(Box::new(Diagnostic {
+                    file: mtl_label.clone(),
+                    line: e.line,
+                    column: e.column,
+                    found: e.found,
+                    expected: e.expected,
+                    hint: in_mesh.clone(),
+                })))
+            })?;
+            for (n, m) in materials {
+                if !library.iter().any(|(known, _)| *known == n) {
+                    library.push((n, m));
+                }
+            }
+        }
+        // Each look names a group (`g`, `o`) or a material (`usemtl`) of the OBJ. A face
+        // takes its material's look where one names it, else its group's: exporters put
+        // `usemtl` where a surface's look changes, and some put `g` after the faces it
+        // seems to name (McGuire's Cornell box).
+        let mut by_group = vec![None; obj.groups.len()];
+        let mut by_material = vec![None; obj.materials.len()];
+        for (k, (look, &(line, column))) in mesh.groups.iter().zip(&site.groups).enumerate() {
+            let group = obj.groups.iter().position(|g| *g == look.name);
+            let material = obj.materials.iter().skip(1).position(|m| *m == look.name);
+            if group.is_none() && material.is_none() {
+                let listed = |names: &[String], what: &str| -> String {
+                    let named: Vec<String> = names
+                        .iter()
+                        .filter(|g| !g.is_empty())
+                        .map(|g| format!("`{g}`"))
+                        .collect();
+                    if named.is_empty() {
+                        format!("it has no {what}")
+                    } else {
+                        format!("its {what}: {}", named.join(", "))
+                    }
+                };
                 return Err(Error::Scene(SceneError(Box::new(Diagnostic {
                     file: site.scene_file.clone(),
                     line,
                     column,
                     found: format!("group `{}`", look.name),
                     expected: format!(
-                        "a group of {}: {}",
+                        "a group (`g`, `o`) or material (`usemtl`) of {}; {}; {}",
                         mesh.file,
-                        if named.is_empty() {
-                            "it has none".to_owned()
-                        } else {
-                            named.join(", ")
-                        }
+                        listed(&obj.groups, "groups"),
+                        listed(&obj.materials, "materials")
                     ),
                     hint: String::new(),
                 }))));
-            };
-            looks[g] = (look.color, look.material);
+            }
+            if let Some(g) = group {
+                by_group[g] = Some(k);
+            }
+            if let Some(m) = material {
+                by_material[m + 1] = Some(k);
+            }
+        }
+        // The `.mtl` looks that faces take (no `group:` look of theirs comes first): one
+        // scene material each, after the scene's own, in the order the OBJ first uses them.
+        let mut from_library: Vec<Option<(DVec3, usize)>> = vec![None; obj.materials.len()];
+        let made_before = scene.materials.len();
+        let mut undefined: Vec<usize> = Vec::new();
+        for face in &obj.faces {
+            let m = face.material;
+            if m == 0 || by_material[m].is_some() || by_group[face.group].is_some() {
+                continue;
+            }
+            if from_library[m].is_some() || undefined.contains(&m) {
+                continue;
+            }
+            let defined = library.iter().find(|(n, _)| *n == obj.materials[m]);
+            match (defined, scene.materials.get(mesh.material)) {
+                (Some((_, mtl)), Some(base)) => {
+                    let (color, material) = mtl.look(mesh.color, base);
+                    scene.materials.push(material);
+                    from_library[m] = Some((color, scene.materials.len() - 1));
+                }
+                _ => undefined.push(m),
+            }
+        }
+        mesh.materials = scene.materials.len() - made_before;
+        if !obj.libraries.is_empty() {
+            for &m in &undefined {
+                let line = obj
+                    .faces
+                    .iter()
+                    .find(|f| f.material == m)
+                    .map_or(1, |f| f.line);
+                warnings.push(Diagnostic {
+                    file: label.clone(),
+                    line,
+                    column: 1,
+                    found: format!(
+                        "faces of material `{}`, which no material file of the OBJ defines",
+                        obj.materials[m]
+                    ),
+                    expected: "a `newmtl` of that name in a `mtllib` file (the faces keep the \
+                               mesh's look)"
+                        .into(),
+                    hint: in_mesh.clone(),
+                });
+            }
+        }
+        let look_of = |face: &Face| by_material[face.material].or(by_group[face.group]);
+        let mut faces_per_look = vec![0usize; mesh.groups.len()];
+        for face in &obj.faces {
+            if let Some(k) = look_of(face) {
+                faces_per_look[k] += 1;
+            }
+        }
+        for ((look, &(line, column)), &faces) in
+            mesh.groups.iter().zip(&site.groups).zip(&faces_per_look)
+        {
+            if faces == 0 {
+                warnings.push(Diagnostic {
+                    file: site.scene_file.clone(),
+                    line,
+                    column,
+                    found: format!("group `{}`, which gives its look to no face", look.name),
+                    expected: format!(
+                        "a group or material of {} with faces of its own (a material's look \
+                         comes before its group's)",
+                        mesh.file
+                    ),
+                    hint: String::new(),
+                });
+            }
         }
         let placed: Vec<DVec3> = obj.positions.iter().map(|&p| mesh.place(p)).collect();
         if let Some(p) = placed
@@ -326,14 +824,27 @@ pub fn resolve_meshes_with(
         let mut degenerate = 0usize;
         let mut first_degenerate = 0;
         for face in &obj.faces {
-            let (color, material) = looks[face.group];
-            for k in 1..face.corners.len() - 1 {
-                let (mut b, mut c) = (face.corners[k], face.corners[k + 1]);
+            let (color, material) = match look_of(face) {
+                Some(k) => (mesh.groups[k].color, mesh.groups[k].material),
+                None => from_library[face.material].unwrap_or((mesh.color, mesh.material)),
+            };
+            let corners: Vec<DVec3> = face.corners.iter().map(|&c| placed[c]).collect();
+            let triangles = triangulate(&corners).map_err(|why| {
+                Error::Scene(SceneError(Box::new(Diagnostic {
+                    file: label.clone(),
+                    line: face.line,
+                    column: 1,
+                    found: why,
+                    expected: "a face whose corners outline it once, in order".into(),
+                    hint: in_mesh.clone(),
+                })))
+            })?;
+            for [a, mut b, mut c] in triangles {
                 if mesh.mirrors() {
                     std::mem::swap(&mut b, &mut c);
                 }
                 let triangle = Triangle {
-                    vertices: [placed[face.corners[0]], placed[b], placed[c]],
+                    vertices: [corners[a], corners[b], corners[c]],
                     color,
                     material,
                 };
@@ -386,6 +897,168 @@ mod tests {
     }
 
     #[test]
+    fn a_byte_order_mark_cr_line_ends_and_continuations_are_read_as_the_format_says() {
+        // A BOM before the first vertex is not part of it: three vertices, not two.
+        let obj = read_obj("\u{feff}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert_eq!(
+            (obj.positions.len(), obj.faces[0].corners.clone()),
+            (3, vec![0, 1, 2])
+        );
+        // Old-Mac line ends, and a mix of all three.
+        let obj = read_obj("v 0 0 0\rv 1 0 0\r\nv 0 1 0\nf 1 2 3\r").unwrap();
+        assert_eq!((obj.positions.len(), obj.faces.len()), (3, 1));
+        assert_eq!(obj.faces[0].line, 4);
+        // A line that ends in `\` goes on in the next; a mistake after the join is placed
+        // on the line it is on.
+        let obj = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 \\\n  2 3\n").unwrap();
+        assert_eq!(obj.faces[0].corners, vec![0, 1, 2]);
+        let e = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 \\\n  2 9\n")
+            .err()
+            .unwrap();
+        assert_eq!((e.line, e.column), (5, 5), "{e:?}");
+        let e = read_obj("v 0 0 \\\r\n nan\n").err().unwrap();
+        assert_eq!((e.line, e.column), (2, 2), "{e:?}");
+    }
+
+    #[test]
+    fn a_face_before_its_vertices_says_so() {
+        let e = read_obj("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n")
+            .err()
+            .unwrap();
+        assert!(e.expected.contains("none comes before this one"), "{e:?}");
+        let e = read_obj("v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n")
+            .err()
+            .unwrap();
+        assert!(
+            e.expected
+                .contains("vertex 2 is defined only below this face"),
+            "{e:?}"
+        );
+        assert_eq!((e.line, e.column), (2, 5));
+    }
+
+    /// Twice the area of the triangles, in the plane z = 0.
+    fn doubled_area(points: &[DVec3], triangles: &[[usize; 3]]) -> f64 {
+        triangles
+            .iter()
+            .map(|&[a, b, c]| (points[b] - points[a]).cross(points[c] - points[a]).z)
+            .sum()
+    }
+
+    #[test]
+    fn a_concave_face_is_split_by_its_ears_and_a_convex_one_fanned() {
+        // An L-shaped hexagon of area 3, listed from a corner beside the reflex corner
+        // (1, 1): its fan would cover the missing square [1, 2] x [1, 2].
+        let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        let l = [
+            p(2.0, 1.0),
+            p(1.0, 1.0),
+            p(1.0, 2.0),
+            p(0.0, 2.0),
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+        ];
+        let triangles = triangulate(&l).unwrap();
+        assert_eq!(triangles.len(), 4);
+        assert_eq!(doubled_area(&l, &triangles), 6.0, "{triangles:?}");
+        // Every triangle keeps the face's winding, and none covers the missing square.
+        for &[a, b, c] in &triangles {
+            assert!((l[b] - l[a]).cross(l[c] - l[a]).z > 0.0, "{a} {b} {c}");
+            let centre = (l[a] + l[b] + l[c]) / 3.0;
+            assert!(!(centre.x > 1.0 && centre.y > 1.0), "{centre}");
+        }
+        // Wound the other way, the same shape.
+        let mut reversed = l;
+        reversed.reverse();
+        assert_eq!(
+            doubled_area(&reversed, &triangulate(&reversed).unwrap()),
+            -6.0
+        );
+        // A convex face keeps the fan from its first corner.
+        let square = [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)];
+        assert_eq!(triangulate(&square).unwrap(), vec![[0, 1, 2], [0, 2, 3]]);
+        // A face whose edges cross (a bow tie) cannot be split and says so.
+        let bow = [
+            p(0.0, 0.0),
+            p(1.0, 1.0),
+            p(1.0, 0.0),
+            p(0.0, 1.0),
+            p(0.5, 2.0),
+        ];
+        assert!(triangulate(&bow).unwrap_err().contains("cross"));
+        // A concave face past the limit is refused, not split slowly.
+        let mut comb: Vec<DVec3> = (0..MAX_CONCAVE_CORNERS)
+            .map(|i| p(i as f64, if i % 2 == 0 { 0.0 } else { 1.0 }))
+            .collect();
+        comb.push(p(MAX_CONCAVE_CORNERS as f64, -5.0));
+        comb.push(p(0.0, -5.0));
+        assert!(triangulate(&comb).unwrap_err().contains("up to 256"));
+    }
+
+    #[test]
+    fn an_mtl_files_materials_map_onto_the_model_as_documented() {
+        let text = "# exported\nnewmtl mirror\nKd 0.2 0.3 0.4\nKs 0.9 0.9 0.6\nNs 250\n\
+                    illum 3\n\nnewmtl glass\nKd 1 1 1\nKs 0.1\nNi 1.45\nd 0.25\nillum 7\n\
+                    newmtl matte\nKd 0.5\nillum 1\nTr 0.2\nnewmtl mirror\nKd 1 0 0\n\
+                    newmtl plain\nNi 0\n";
+        let m = read_mtl(text).unwrap();
+        let names: Vec<&str> = m.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            ["mirror", "glass", "matte", "plain"],
+            "a name twice keeps the first"
+        );
+        let base = Material {
+            shininess: 7,
+            specular: 11,
+            reflection: 0.05,
+            refraction: 1.0,
+            transparency: 0.0,
+        };
+        let grey = DVec3::splat(0.6);
+        let look = |i: usize| m[i].1.look(grey, &base);
+        // illum 3: Kd, Ns, the highlight and the reflection from the mean of Ks.
+        let (color, mirror) = look(0);
+        assert_eq!(color, DVec3::new(0.2, 0.3, 0.4));
+        assert_eq!((mirror.shininess, mirror.specular), (250, 80));
+        assert!((mirror.reflection - 0.8).abs() < 1e-12);
+        assert_eq!((mirror.refraction, mirror.transparency), (1.0, 0.0));
+        // illum 7: glass, 1 - d transparent, Ni its index; Ks alone as a grey.
+        let (_, glass) = look(1);
+        assert_eq!((glass.refraction, glass.transparency), (1.45, 0.75));
+        assert!((glass.reflection - 0.1).abs() < 1e-12 && glass.specular == 10);
+        // illum 1: no highlight and no reflection; Tr is the transparency; Kd one number.
+        let (color, matte) = look(2);
+        assert_eq!(color, DVec3::splat(0.5));
+        assert_eq!(
+            (matte.specular, matte.reflection, matte.transparency),
+            (0, 0.0, 0.2)
+        );
+        assert_eq!(matte.shininess, 7, "Ns absent: the mesh's");
+        // What the file does not say is the mesh's; `Ni 0` means no index.
+        let (color, plain) = look(3);
+        assert_eq!(
+            (color, plain),
+            (
+                grey,
+                Material {
+                    reflection: 0.0,
+                    ..base
+                }
+            )
+        );
+        // Mistakes name their line and column.
+        let e = read_mtl("newmtl a\nKd 1 x 1\n").unwrap_err();
+        assert_eq!((e.line, e.column, e.found.as_str()), (2, 6, "`x`"));
+        let e = read_mtl("Kd 1 1 1\n").unwrap_err();
+        assert!(e.found.contains("before any `newmtl`"), "{e:?}");
+        let e = read_mtl("newmtl a\nillum 2.5\n").unwrap_err();
+        assert!(e.expected.contains("from 0 to 10"), "{e:?}");
+        let e = read_mtl("newmtl a\nKs 1 1\n").unwrap_err();
+        assert!(e.expected.contains("3 number"), "{e:?}");
+    }
+
+    #[test]
     fn the_transform_scales_rotates_then_moves() {
         let mesh = Mesh {
             file: String::new(),
@@ -396,6 +1069,7 @@ mod tests {
             material: 0,
             groups: Vec::new(),
             triangles: 0,
+            materials: 0,
         };
         let p = mesh.place(DVec3::X);
         assert!((p - DVec3::new(0.0, 2.0, 5.0)).length() < 1e-12, "{p}");

@@ -152,6 +152,13 @@ impl Scene {
         self.meshes.iter().map(|m| m.triangles).sum()
     }
 
+    /// The materials the scene file itself defines, without those the meshes' `.mtl` files
+    /// brought (which follow them).
+    pub fn file_materials(&self) -> &[Material] {
+        let made: usize = self.meshes.iter().map(|m| m.materials).sum();
+        &self.materials[..self.materials.len() - made.min(self.materials.len())]
+    }
+
     /// The triangles the scene file itself defines, without the meshes'.
     pub fn file_triangles(&self) -> &[Triangle] {
         let own = self.triangles.len() - self.mesh_triangle_count().min(self.triangles.len());

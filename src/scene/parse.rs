@@ -70,6 +70,9 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Parsed, SceneError> {
 /// Parses scene text; `file` names it in diagnostics. The meshes' OBJ files are not read
 /// (their `triangles` are 0): [`resolve_meshes`] does that, as [`parse_file`] does.
 pub fn parse_str(text: &str, file: &str) -> Result<Parsed, SceneError> {
+    // A byte-order mark, which some editors write before UTF-8 text, is not part of the
+    // first line: columns count from the first visible character.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     Parser::new(text, file).parse()
 }
 
@@ -1030,6 +1033,7 @@ impl<'a> Parser<'a> {
             material: 0,
             groups,
             triangles: 0,
+            materials: 0,
         };
         let site = MeshSite {
             scene_file: self.file.to_owned(),

@@ -153,6 +153,7 @@ pub fn mesh_scene(
         material: 0,
         groups: Vec::new(),
         triangles: mesh.faces.len(),
+        materials: 0,
     };
     let triangles = mesh
         .faces

@@ -19,7 +19,7 @@ pub fn write_scene(scene: &Scene) -> String {
     let _ = writeln!(w, "scene file version 1.0");
     let _ = writeln!(w, "Number of lights: {}", scene.lights.len());
     let _ = writeln!(w, "Number of objects: {}", scene.file_object_count());
-    let _ = writeln!(w, "Number of materials: {}", scene.materials.len());
+    let _ = writeln!(w, "Number of materials: {}", scene.file_materials().len());
 
     let c = &scene.camera;
     block(w, "Camera", [()], |w, ()| {
@@ -36,7 +36,7 @@ pub fn write_scene(scene: &Scene) -> String {
             prop(w, "depth", s.depth.to_string());
         });
     }
-    block(w, "Material", &scene.materials, |w, m| {
+    block(w, "Material", scene.file_materials(), |w, m| {
         prop(w, "shininess", m.shininess.to_string());
         prop(w, "specular", m.specular.to_string());
         prop(w, "reflection", m.reflection.to_string());

@@ -483,6 +483,63 @@ fn case_09_rays_in_a_triangles_plane_miss_without_nan() {
     assert_eq!((misses(&images[0]), misses(&images[1])), (4096, 4096));
 }
 
+/// Pixels that show the floor of case 19: green and nothing else.
+fn floor_pixels(image: &Image) -> usize {
+    image
+        .pixels
+        .iter()
+        .filter(|p| p[1] > 0.0 && p[0] == 0.0)
+        .count()
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn case_19_an_eye_on_a_floors_plane_does_not_see_the_floor() {
+    let mut r = Renderers::new();
+    // The eye exactly in the plane y = 0 of a large green floor (two triangles, the eye
+    // inside one of them, off the diagonal), looking across it at a red sphere that stands
+    // on it, lit from above. Every ray from the eye crosses the floor's plane at t = 0
+    // exactly, so none may see the floor; with a test that asks only t > 0, the rounding of
+    // t (~1e-17) made about 27% of the pixels speckled.
+    let mut s = scene(
+        camera(DVec3::new(-3.0, 0.0, 0.7), DVec3::X, DVec3::Y, 40.0),
+        64,
+        1,
+        vec![MATTE],
+    );
+    let green = DVec3::new(0.0, 1.0, 0.0);
+    let corners = [
+        DVec3::new(-10.0, 0.0, -10.0),
+        DVec3::new(-10.0, 0.0, 10.0),
+        DVec3::new(10.0, 0.0, 10.0),
+        DVec3::new(10.0, 0.0, -10.0),
+    ];
+    s.triangles
+        .push(triangle(corners[0], corners[1], corners[2], green, 0));
+    s.triangles
+        .push(triangle(corners[0], corners[2], corners[3], green, 0));
+    s.spheres.push(sphere(
+        DVec3::new(2.0, 1.0, 0.7),
+        1.0,
+        DVec3::new(1.0, 0.0, 0.0),
+        0,
+    ));
+    s.lights.push(light(DVec3::new(0.0, 8.0, 0.0)));
+    record("19-eye-on-floor-plane", &s);
+    let images = r.all(&s);
+    eprintln!(
+        "case 19: floor pixels (of 4096): robust CPU {} GPU {}, thesis CPU {} GPU {}",
+        floor_pixels(&images[0]),
+        floor_pixels(&images[1]),
+        floor_pixels(&images[2]),
+        floor_pixels(&images[3])
+    );
+    assert_eq!((floor_pixels(&images[0]), floor_pixels(&images[1])), (0, 0));
+    // The sphere is there, and the GPU agrees with the reference about it.
+    assert!(4096 - misses(&images[0]) > 200, "the sphere is in view");
+    assert!(outside(&images[0], &images[1]) <= 0.001);
+}
+
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn case_10_degenerate_triangles_change_nothing() {

@@ -4,6 +4,19 @@
 #ifndef PAPRSEK_INTERSECT_GLSL
 #define PAPRSEK_INTERSECT_GLSL
 
+// The unit roundoff of `real`: 2^-24 in float32, 2^-53 in float64.
+#ifdef PRECISION_F64
+const double UNIT_ROUNDOFF = 1.1102230246251565404236316680908203125e-16LF;
+#else
+const float UNIT_ROUNDOFF = 5.9604644775390625e-08;
+#endif
+
+// The bound on the relative error of n roundings, gamma(n) = n u / (1 - n u) (Higham;
+// pbrt-v4's `gamma`).
+real gamma_bound(real n) {
+    return n * UNIT_ROUNDOFF / (1.0 - n * UNIT_ROUNDOFF);
+}
+
 // Squared distance from the sphere's centre to the ray's line, D^2 of the thesis's step 3,
 // taken as |V - tc Rd|^2: the thesis's Vs - tc^2 cancels catastrophically in float32 when
 // the sphere is large against the distance to it (a ground sphere of radius 1e4).
@@ -76,6 +89,7 @@ real squares_minus(real3 f, real r) {
     return head + ((errors.x + errors.y + errors.z) - err_r);
 }
 
+
 // False also when the origin is clearly outside (by 1% of r^2) and the ray heads away:
 // then no root lies ahead, and the callers want only roots ahead.
 bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real near, out real far) {
@@ -90,6 +104,19 @@ bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real n
     if (q == 0.0) return false;
     real c = squares_minus(f, center_radius.w);
     real t0 = c / q;
+    // A root within its own rounding error of 0 is no hit ahead (-1): a ray starting on
+    // one sphere would otherwise find another that touches it there at t ~ 1e-17. q is
+    // off by at most gamma(7) (|f| + r), since |b| <= |f| and the root is at most r (first
+    // order: not the discriminant's own error at a tangent; |f| taken as its L1 norm, which
+    // is larger and needs no square root). The compensated c is off by at most
+    // gamma(3) |f|^2 + gamma(1) r^2: the two roundings of f, the subtraction that forms it,
+    // and what compensation leaves. t0 = c / q clears its error when |c| exceeds c's error,
+    // t0's share of q's and the division's (all times |q|, so that nothing is divided).
+    // CPU twin: root_errors in src/trace/intersect.rs.
+    real q_error = gamma_bound(7.0) * (abs(f.x) + abs(f.y) + abs(f.z) + center_radius.w);
+    real t0_error = gamma_bound(3.0) * dot(f, f) + gamma_bound(1.0) * r2 + abs(t0) * q_error;
+    if (t0 > 0.0 && !(abs(c) * (1.0 - gamma_bound(1.0)) > t0_error)) t0 = -1.0;
+    if (q > 0.0 && !(q > q_error)) q = -1.0;
     near = min(t0, q);
     far = max(t0, q);
     return true;
@@ -118,6 +145,23 @@ real3 sphere_point(real3 origin, real3 direction, real t, real4 center_radius) {
     real3 from_center = along - center_radius.xyz;
     real len = length(from_center);
     return len > 0.0 ? center_radius.xyz + from_center * (center_radius.w / len) : along;
+}
+
+// The bound on the rounding error of the watertight test's distance times |det| (so that
+// nothing is divided: t = t_scaled / det clears it when |t_scaled| does), from the sheared
+// vertex coordinates (x, y, z of a, b, c) and the edge functions e: the bound of pbrt-v4's
+// Triangle::Intersect (Pharr, Jakob, Humphreys, section 6.8.4), term for term. The CPU twin
+// is t_error in src/trace/intersect.rs.
+real triangle_t_error(real3 xs, real3 ys, real3 zs, real3 e) {
+    real max_x = max(abs(xs.x), max(abs(xs.y), abs(xs.z)));
+    real max_y = max(abs(ys.x), max(abs(ys.y), abs(ys.z)));
+    real max_z = max(abs(zs.x), max(abs(zs.y), abs(zs.z)));
+    real max_e = max(abs(e.x), max(abs(e.y), abs(e.z)));
+    real delta_z = gamma_bound(3.0) * max_z;
+    real delta_x = gamma_bound(5.0) * (max_x + max_z);
+    real delta_y = gamma_bound(5.0) * (max_y + max_z);
+    real delta_e = 2.0 * (gamma_bound(2.0) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    return 3.0 * (gamma_bound(3.0) * max_e * max_z + delta_e * max_z + delta_z * max_e);
 }
 
 // The watertight test (Woop, Benthin, Wald 2013); edges and vertices count as inside. The
@@ -153,9 +197,17 @@ real triangle_watertight(real3 origin, real3 direction, Triangle tri, out real3 
     if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) return -1.0;
     precise real det = u + v + w;
     if (det == 0.0 || isinf(det) || isnan(det)) return -1.0;
-    precise real t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+    precise real az = sz * a[kz];
+    precise real bz = sz * b[kz];
+    precise real cz = sz * c[kz];
+    precise real t_scaled = u * az + v * bz + w * cz;
     real t = t_scaled / det;
     if (!(t > 0.0) || isinf(t)) return -1.0;
+    // A distance within its own rounding error of 0 is no hit: a ray starting on the
+    // triangle's plane would otherwise find it again at t ~ 1e-17 (hard case 19).
+    if (!(abs(t_scaled) > triangle_t_error(real3(ax, bx, cx), real3(ay, by, cy),
+                                           real3(az, bz, cz), real3(u, v, w))))
+        return -1.0;
     weights = real3(u, v, w) / det;
     return t;
 }

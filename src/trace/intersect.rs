@@ -116,8 +116,31 @@ pub fn sphere_roots(ray: &Ray, center: DVec3, radius: f64) -> Option<(f64, f64)>
         // Origin at the centre of a zero-radius sphere: touching it at t = 0 is no hit.
         return None;
     }
-    let (t0, t1) = (c / q, q);
+    let t0 = c / q;
+    // A root within its own rounding error of 0 is no hit ahead (-1): a ray starting on
+    // one sphere would otherwise find another that touches it there at t ~ 1e-17.
+    let (t0_clear, q_clear) = roots_clear_their_errors(f, radius, c, q, t0);
+    let t0 = if t0 > 0.0 && !t0_clear { -1.0 } else { t0 };
+    let t1 = if q > 0.0 && !q_clear { -1.0 } else { q };
     Some(if t0 <= t1 { (t0, t1) } else { (t1, t0) })
+}
+
+/// Whether the sphere's roots `t0 = c / q` and `q` clear their own rounding errors, from
+/// the origin's offset `f` from the centre. `q = b +- sqrt(discriminant)` is off by at most
+/// `gamma(7) (|f| + r)`, since `|b| <= |f|` and the root is at most `r` (a first-order
+/// bound: it does not cover the discriminant's own error at a tangent; `|f|` is taken as
+/// its L1 norm, larger and without a square root). `c = |f|^2 - r^2` is off by at most
+/// `gamma(5) |f|^2 + gamma(2) r^2`: two roundings of `f` (the subtraction that forms it),
+/// three of the sum of squares, and those of `r^2` and of the difference. `t0` clears its
+/// error when `|c|` exceeds `c`'s error, `t0`'s share of `q`'s and the division's, all
+/// times `|q|`, so that nothing is divided. The GPU twin in `sphere_roots`
+/// (glsl/common/intersect.glsl) computes `c` compensated (fma), bounded by
+/// `gamma(3) |f|^2 + gamma(1) r^2`.
+fn roots_clear_their_errors(f: DVec3, radius: f64, c: f64, q: f64, t0: f64) -> (bool, bool) {
+    let q_error = gamma(7.0) * (f.abs().element_sum() + radius);
+    let t0_error =
+        gamma(5.0) * f.length_squared() + gamma(2.0) * radius * radius + t0.abs() * q_error;
+    (c.abs() * (1.0 - gamma(1.0)) > t0_error, q > q_error)
 }
 
 /// The robust sphere test: nearest `t > 0` (the far root when the origin is inside).
@@ -244,13 +267,42 @@ impl RayShear {
         if det == 0.0 || !det.is_finite() {
             return None;
         }
-        let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+        let (az, bz, cz) = (sz * a[kz], sz * b[kz], sz * c[kz]);
+        let t_scaled = u * az + v * bz + w * cz;
         let t = t_scaled / det;
         if !(t > 0.0) || !t.is_finite() {
             return None;
         }
+        // A distance within its own rounding error of 0 is no hit: a ray starting on the
+        // triangle's plane would otherwise find it again at t ~ 1e-17 (hard case 19).
+        let error = t_error([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w]);
+        if !(t_scaled.abs() > error) {
+            return None;
+        }
         Some((t, [u / det, v / det, w / det]))
     }
+}
+
+/// The bound on the relative error of `n` roundings in f64, `n u / (1 - n u)` (Higham;
+/// pbrt-v4's `gamma`).
+pub fn gamma(n: f64) -> f64 {
+    let u = f64::EPSILON / 2.0;
+    n * u / (1.0 - n * u)
+}
+
+/// The bound on the rounding error of the watertight test's distance times `|det|` (so
+/// that nothing is divided: `t = t_scaled / det` clears it when `|t_scaled|` does), from the
+/// sheared vertex coordinates and the edge functions `e`: the bound of pbrt-v4's
+/// `Triangle::Intersect` (Pharr, Jakob, Humphreys, section 6.8.4), term for term. The GPU
+/// twin is `triangle_t_error` in glsl/common/intersect.glsl.
+fn t_error(xs: [f64; 3], ys: [f64; 3], zs: [f64; 3], e: [f64; 3]) -> f64 {
+    let largest = |v: [f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (max_x, max_y, max_z, max_e) = (largest(xs), largest(ys), largest(zs), largest(e));
+    let delta_z = gamma(3.0) * max_z;
+    let delta_x = gamma(5.0) * (max_x + max_z);
+    let delta_y = gamma(5.0) * (max_y + max_z);
+    let delta_e = 2.0 * (gamma(2.0) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    3.0 * (gamma(3.0) * max_e * max_z + delta_e * max_z + delta_z * max_e)
 }
 
 /// The hit point rebuilt from barycentric weights: it lies on the triangle to the rounding

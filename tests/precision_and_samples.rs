@@ -186,6 +186,7 @@ fn the_knobs_refuse_what_cannot_be_done() {
     let options = paprsek::vk::ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
+        sync_validation: true,
         withhold: paprsek::vk::DeviceFeatures {
             float64: true,
             ..Default::default()

@@ -85,6 +85,11 @@ struct View {
 
 impl View {
     fn start(x: &Xvfb, folder: &Path, args: &[&str]) -> View {
+        View::start_with(x, folder, args, &[])
+    }
+
+    /// As `start`, with more environment variables.
+    fn start_with(x: &Xvfb, folder: &Path, args: &[&str], env: &[(&str, &str)]) -> View {
         let mut child = Command::new(env!("CARGO_BIN_EXE_paprsek"))
             .arg("view")
             .args(args)
@@ -92,6 +97,7 @@ impl View {
             .env("DISPLAY", &x.display)
             .env_remove("WAYLAND_DISPLAY")
             .env("PAPRSEK_VALIDATION", "1")
+            .envs(env.iter().copied())
             .stderr(Stdio::piped())
             .spawn()
             .expect("paprsek runs");
@@ -343,6 +349,43 @@ fn the_screenshot_read_back_from_the_swapchain_is_the_rendered_frame() {
         &dir.path().join("render.png"),
     );
     assert_same_frame(&shown, &rendered);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_failed_present_is_said_and_the_frame_shown_on_a_new_swapchain() {
+    // The first present fails (simulated): the swapchain keeps its semaphores sound, is
+    // made again, and the same frame is shown on it, with validation and its
+    // synchronization validation on; three frames later the view ends as asked.
+    let x = Xvfb::start();
+    let dir = knot_folder();
+    let view = View::start_with(
+        &x,
+        dir.path(),
+        &[
+            "knot.txt",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--frames",
+            "3",
+            "--verbose",
+        ],
+        &[("PAPRSEK_FAULT", "present-fails")],
+    );
+    let log = view.finish();
+    let failed = log
+        .iter()
+        .position(|l| {
+            l.contains("PAPRSEK_FAULT=present-fails") && l.contains("showing the frame again")
+        })
+        .unwrap_or_else(|| panic!("no failed present was said:\n{}", log.join("\n")));
+    let shown = log
+        .iter()
+        .position(|l| l.starts_with("paprsek view: frame 3 presented: "))
+        .unwrap_or_else(|| panic!("no third frame:\n{}", log.join("\n")));
+    assert!(failed < shown, "{}", log.join("\n"));
 }
 
 #[test]

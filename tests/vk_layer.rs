@@ -9,13 +9,14 @@ use paprsek::gpu::kernels::kernel;
 use paprsek::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorKind,
     DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout,
-    Recorder, Specialization,
+    Recorder, Specialization, TimestampPool,
 };
 
 fn options(features: DeviceFeatures) -> ContextOptions {
     ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
+        sync_validation: true,
         features,
         where_present: DeviceFeatures::default(),
         withhold: DeviceFeatures::default(),
@@ -355,6 +356,158 @@ fn misuse_is_an_error_not_undefined_behaviour() {
         e.to_string().contains("binds `Values` as StorageBuffer"),
         "{e}"
     );
+    p.assert_valid();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn what_another_device_made_is_refused_everywhere() {
+    // Two contexts on the same physical device are two Vulkan devices: a handle of one
+    // given to the other is undefined behaviour, which safe code must not reach.
+    let mut p = Probe::new(DeviceFeatures::default());
+    let other = Probe::new(DeviceFeatures::default());
+    let (values, readback) = p.values(16);
+    let foreign = Arc::new(other.buffer(
+        "foreign",
+        64,
+        vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::GpuOnly,
+    ));
+    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+    let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &foreign)]) else {
+        panic!("a set with another device's buffer was made");
+    };
+    assert!(e.to_string().contains("made on another device"), "{e}");
+    let Err(e) = DescriptorSet::new(&p.ctx, &other.layout, &[(0, &values)]) else {
+        panic!("a set on another device's layout was made");
+    };
+    assert!(e.to_string().contains("another device"), "{e}");
+    let k = kernel("test/probe", "").unwrap();
+    let code = KernelCode {
+        name: k.name,
+        spirv: k.spirv,
+    };
+    let Err(e) = ComputePipeline::new(&p.ctx, &other.layout, &p.cache, code, &[]) else {
+        panic!("a pipeline on another device's layout was made");
+    };
+    assert!(e.to_string().contains("another device"), "{e}");
+    let foreign_pipeline = other.pipeline("", &[]).unwrap();
+    let foreign_set = DescriptorSet::new(&other.ctx, &other.layout, &[(0, &foreign)]).unwrap();
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    let pipeline = p.pipeline("", &[]).unwrap();
+    p.recorder.begin().unwrap();
+    let r = &mut p.recorder;
+    let grid = push([1, 1, 1], 0);
+    assert!(
+        message(r.dispatch(&foreign_pipeline, &set, &grid, [1, 1, 1])).contains("another device")
+    );
+    assert!(
+        message(r.dispatch(&pipeline, &foreign_set, &grid, [1, 1, 1])).contains("another device")
+    );
+    assert!(message(r.copy(&foreign, 0, &readback, 0, 16)).contains("another device"));
+    assert!(message(r.fill(&foreign, 0)).contains("another device"));
+    assert!(message(r.buffer_barrier(
+        &foreign,
+        0,
+        16,
+        Access::COMPUTE_READ_WRITE,
+        Access::TRANSFER_READ
+    ))
+    .contains("another device"));
+    let foreign_pool = TimestampPool::new(&other.ctx, 2).unwrap();
+    if let Some(pool) = foreign_pool {
+        assert!(message(r.reset_timestamps(&pool)).contains("another device"));
+    }
+    r.submit_and_wait().unwrap();
+    p.assert_valid();
+    other.assert_valid();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn buffers_serve_only_the_uses_they_were_made_for_within_the_devices_limits() {
+    let mut p = Probe::new(DeviceFeatures::default());
+    let (values, readback) = p.values(16);
+    let pipeline = p.pipeline("", &[]).unwrap();
+    let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
+    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+    let only = |p: &Probe, usage| Arc::new(p.buffer("narrow", 64, usage, MemoryLocation::GpuOnly));
+    let storage_only = only(&p, vk::BufferUsageFlags::STORAGE_BUFFER);
+    let transfer_only = only(&p, vk::BufferUsageFlags::TRANSFER_DST);
+    // A storage binding needs a storage buffer.
+    let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &transfer_only)]) else {
+        panic!("a transfer-only buffer was bound as storage");
+    };
+    assert!(e.to_string().contains("without STORAGE_BUFFER"), "{e}");
+    // A buffer past the device's storage range cannot be bound whole.
+    let range = u64::from(p.ctx.info.max_storage_buffer_range);
+    if range < 1 << 30 {
+        let huge = Arc::new(p.buffer(
+            "huge",
+            range + 16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        ));
+        let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &huge)]) else {
+            panic!("a buffer past maxStorageBufferRange was bound");
+        };
+        assert!(
+            e.to_string().contains("larger than a storage buffer"),
+            "{e}"
+        );
+    }
+    p.recorder.begin().unwrap();
+    let r = &mut p.recorder;
+    assert!(message(r.copy(&storage_only, 0, &readback, 0, 16)).contains("TRANSFER_SRC"));
+    assert!(message(r.copy(&values, 0, &storage_only, 0, 16)).contains("TRANSFER_DST"));
+    assert!(message(r.fill(&storage_only, 0)).contains("TRANSFER_DST"));
+    assert!(message(r.update(&storage_only, 0, &[0; 4])).contains("TRANSFER_DST"));
+    let grid = push([1, 1, 1], 0);
+    assert!(
+        message(r.dispatch_indirect(&pipeline, &set, &grid, &values, 0))
+            .contains("INDIRECT_BUFFER")
+    );
+    // No dispatch past maxComputeWorkGroupCount, on any axis.
+    let max = p.ctx.info.max_workgroup_count;
+    for axis in 0..3 {
+        let mut groups = [1, 1, 1];
+        groups[axis] = max[axis].saturating_add(1);
+        if groups[axis] > max[axis] {
+            assert!(
+                message(r.dispatch(&pipeline, &set, &grid, groups))
+                    .contains("maxComputeWorkGroupCount"),
+                "axis {axis}"
+            );
+        }
+    }
+    r.submit_and_wait().unwrap();
+    p.assert_valid();
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn timestamps_need_their_reset_and_reading_them_never_waits() {
+    let mut p = Probe::new(DeviceFeatures::default());
+    let Some(pool) = TimestampPool::new(&p.ctx, 4).unwrap() else {
+        eprintln!("the device has no timestamps");
+        return;
+    };
+    let stage = vk::PipelineStageFlags::BOTTOM_OF_PIPE;
+    let message = |r: paprsek::Result<u32>| r.unwrap_err().to_string();
+    p.recorder.begin().unwrap();
+    assert!(message(p.recorder.timestamp(&pool, stage)).contains("not reset"));
+    p.recorder.reset_timestamps(&pool).unwrap();
+    p.recorder.timestamp(&pool, stage).unwrap();
+    p.recorder.timestamp(&pool, stage).unwrap();
+    // Recorded, not submitted: reading is an error, not a wait for ever.
+    let e = pool.read().unwrap_err().to_string();
+    assert!(e.contains("not written yet"), "{e}");
+    p.recorder.submit_and_wait().unwrap();
+    assert_eq!(pool.read().unwrap().len(), 2);
+    // A reset belongs to its recording: the next one resets again.
+    p.recorder.begin().unwrap();
+    assert!(message(p.recorder.timestamp(&pool, stage)).contains("not reset"));
+    p.recorder.submit_and_wait().unwrap();
     p.assert_valid();
 }
 

@@ -57,6 +57,10 @@ pub struct ViewOptions {
 /// How long the scene file must be quiet before it is read again: editors save in bursts
 /// (truncate, write, rename), and a read in between would see half a file.
 const SETTLE: Duration = Duration::from_millis(40);
+
+/// Failed presents in a row after which the view ends with the error: a new swapchain
+/// fixes a passing failure, not a lasting one.
+const MAX_FAILED_PRESENTS: u32 = 3;
 /// Radians the camera turns per pixel the mouse moves.
 const TURN_PER_PIXEL: f64 = 0.008;
 /// The distance changes by this factor per pixel of right-button drag, and per 1/8 of it
@@ -243,6 +247,8 @@ struct App {
     stale_upload: bool,
     occluded: bool,
     presented: u64,
+    /// Presents that failed since the last one that did not.
+    failed_presents: u32,
     reload_at: Option<Instant>,
     drag: Option<MouseButton>,
     cursor: Option<PhysicalPosition<f64>>,
@@ -281,6 +287,7 @@ impl App {
             stale_upload: true,
             occluded: false,
             presented: 0,
+            failed_presents: 0,
             reload_at: None,
             drag: None,
             cursor: None,
@@ -426,6 +433,7 @@ impl App {
         match presenter.present(renderer.context(), frame)? {
             Outcome::Presented => {
                 self.presented += 1;
+                self.failed_presents = 0;
                 self.update_title();
                 if self.options.verbose {
                     eprintln!(
@@ -446,7 +454,21 @@ impl App {
             }
             // The swapchain is made again for the next try.
             Outcome::Skipped => window.request_redraw(),
+            // So is it after a failed present; a window whose presents keep failing ends
+            // the view rather than spinning.
+            Outcome::Failed(why) => {
+                self.failed_presents += 1;
+                if self.failed_presents > MAX_FAILED_PRESENTS {
+                    return Err(Error::Gpu(format!(
+                        "{why}, {MAX_FAILED_PRESENTS} times in a row"
+                    )));
+                }
+                window.request_redraw();
+                self.say(format!("{why}; showing the frame again"));
+                return Ok(());
+            }
         }
+
         self.update_title();
         Ok(())
     }

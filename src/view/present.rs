@@ -36,12 +36,15 @@ shader_struct! {
 const GROUP_WIDTH: u32 = 64;
 
 /// What a call to `present` did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Outcome {
     Presented,
     /// The window has no area (minimised) or its swapchain was out of date: nothing was
     /// shown; the swapchain is made again for the next try.
     Skipped,
+    /// The present failed (the message says how): nothing was shown, and the swapchain is
+    /// made again for the next try.
+    Failed(String),
 }
 
 /// A window's surface and swapchain, and what fills its images.
@@ -231,8 +234,13 @@ impl Presenter {
         if kept.is_some() {
             self.kept_extent = Some((frame.width, frame.height, chain.byte_order));
         }
-        if presented == Presented::Stale {
-            self.stale = true;
+        match presented {
+            Presented::Done => {}
+            Presented::Stale => self.stale = true,
+            Presented::Failed(why) => {
+                self.stale = true;
+                return Ok(Outcome::Failed(why));
+            }
         }
         let errors = ctx.take_validation_errors();
         if !errors.is_empty() {

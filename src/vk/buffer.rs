@@ -24,7 +24,7 @@ pub struct BufferDesc<'a> {
 
 /// A buffer and its memory; both are freed on drop.
 pub struct Buffer {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     pub(super) raw: vk::Buffer,
     allocation: Option<Allocation>,
     /// Bytes requested (Vulkan forbids empty buffers, so at least 16).
@@ -32,6 +32,8 @@ pub struct Buffer {
     /// Bytes of memory it holds, counted against a forced budget.
     counted: u64,
     name: String,
+    /// What it was made for: the recorder and descriptor sets refuse other uses.
+    usage: vk::BufferUsageFlags,
 }
 
 impl Buffer {
@@ -113,6 +115,7 @@ impl Buffer {
             size,
             counted: requirements.size,
             name: desc.name.to_owned(),
+            usage: desc.usage,
         };
         let memory = buffer.allocation.as_ref().expect("just set");
         // SAFETY: the allocation meets the buffer's requirements and is unbound.
@@ -136,6 +139,18 @@ impl Buffer {
 
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// An error unless the buffer was made with `usage` (`what` says for what).
+    pub fn check_usage(&self, usage: vk::BufferUsageFlags, what: &str) -> Result<()> {
+        if self.usage.contains(usage) {
+            Ok(())
+        } else {
+            Err(Error::Gpu(format!(
+                "`{}` is used as {what}, but was made without {usage:?}",
+                self.name
+            )))
+        }
     }
 
     /// Copies `data` to the start of a host-visible buffer. Takes `&mut`: a buffer shared

@@ -3,6 +3,7 @@
 //! buffer, pipeline, descriptor set and query pool it names until its submission has
 //! completed, so safe code cannot free what the GPU is about to use.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -50,11 +51,34 @@ impl Access {
 }
 
 /// Something a recording references and must keep alive until its submission completes.
-pub(super) trait Resource {}
-impl Resource for Buffer {}
-impl Resource for ComputePipeline {}
-impl Resource for DescriptorSet {}
-impl Resource for TimestampPool {}
+pub(super) trait Resource {
+    /// The device it was made on.
+    fn shared(&self) -> &Arc<Shared>;
+}
+impl Resource for Buffer {
+    fn shared(&self) -> &Arc<Shared> {
+        &self.shared
+    }
+}
+impl Resource for ComputePipeline {
+    fn shared(&self) -> &Arc<Shared> {
+        &self.shared
+    }
+}
+impl Resource for DescriptorSet {
+    fn shared(&self) -> &Arc<Shared> {
+        &self.shared
+    }
+}
+impl Resource for TimestampPool {
+    fn shared(&self) -> &Arc<Shared> {
+        &self.shared
+    }
+}
+
+/// Recordings begun so far, in every recorder: a recording's number ties the timestamps
+/// written in it to the reset recorded in it.
+static RECORDINGS: AtomicU64 = AtomicU64::new(1);
 
 /// Where the recorder is in its cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,6 +102,10 @@ pub struct Recorder {
     queue: vk::Queue,
     state: State,
     held: Vec<Arc<dyn Resource>>,
+    /// The number of the open (or last) recording.
+    recording: u64,
+    /// `maxComputeWorkGroupCount`, which no dispatch may pass.
+    max_groups: [u32; 3],
 }
 
 impl Recorder {
@@ -118,6 +146,8 @@ impl Recorder {
                 queue: ctx.queue,
                 state: State::Idle,
                 held: Vec::new(),
+                recording: 0,
+                max_groups: ctx.info.max_workgroup_count,
             })
         }
     }
@@ -130,6 +160,18 @@ impl Recorder {
         // Frames reference the same few objects thousands of times: keep one of each.
         if !self.held.iter().any(|h| Arc::ptr_eq(h, &resource)) {
             self.held.push(resource);
+        }
+    }
+
+    /// An error unless `resource` (`what`) was made on this recorder's device: a handle
+    /// of another device is undefined behaviour in Vulkan.
+    fn check_device(&self, resource: &dyn Resource, what: &str) -> Result<()> {
+        if Arc::ptr_eq(resource.shared(), &self.shared) {
+            Ok(())
+        } else {
+            Err(Error::Gpu(format!(
+                "{what} was made on another device than the recorder's"
+            )))
         }
     }
 
@@ -164,6 +206,7 @@ impl Recorder {
             State::Idle => {}
         }
         self.held.clear();
+        self.recording = RECORDINGS.fetch_add(1, Ordering::Relaxed);
         let info = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the buffer is not pending (state Idle).
@@ -214,6 +257,7 @@ impl Recorder {
         to: Access,
     ) -> Result<()> {
         self.ensure_recording("a barrier")?;
+        self.check_device(&**buffer, &format!("`{}`", buffer.name()))?;
         buffer.check_range(offset, size)?;
         let range = vk::BufferMemoryBarrier::default()
             .src_access_mask(from.access)
@@ -247,6 +291,11 @@ impl Recorder {
         push: &[u8],
     ) -> Result<()> {
         self.ensure_recording("a dispatch")?;
+        self.check_device(&**pipeline, &format!("kernel {}", pipeline.name))?;
+        self.check_device(
+            &**set,
+            &format!("the descriptor set of kernel {}", pipeline.name),
+        )?;
         let layout = pipeline.layout();
         if !Arc::ptr_eq(layout, set.layout()) {
             return Err(Error::Gpu(format!(
@@ -293,6 +342,16 @@ impl Recorder {
         push: &[u8],
         groups: [u32; 3],
     ) -> Result<()> {
+        if let Some(axis) = (0..3).find(|&i| groups[i] > self.max_groups[i]) {
+            return Err(Error::Gpu(format!(
+                "kernel {}: {} workgroups along {}, more than the device's \
+                 maxComputeWorkGroupCount of {}",
+                pipeline.name,
+                groups[axis],
+                ["x", "y", "z"][axis],
+                self.max_groups[axis]
+            )));
+        }
         self.bind(pipeline, set, push)?;
         // SAFETY: recording, with a compute pipeline bound just now.
         unsafe {
@@ -313,6 +372,9 @@ impl Recorder {
         arguments: &Arc<Buffer>,
         offset: u64,
     ) -> Result<()> {
+        self.ensure_recording("a dispatch")?;
+        self.check_device(&**arguments, &format!("`{}`", arguments.name()))?;
+        arguments.check_usage(vk::BufferUsageFlags::INDIRECT_BUFFER, "dispatch arguments")?;
         arguments.check_range(offset, 12)?;
         if offset % 4 != 0 {
             return Err(Error::Gpu(format!(
@@ -339,6 +401,10 @@ impl Recorder {
         size: u64,
     ) -> Result<()> {
         self.ensure_recording("a copy")?;
+        self.check_device(&**src, &format!("`{}`", src.name()))?;
+        self.check_device(&**dst, &format!("`{}`", dst.name()))?;
+        src.check_usage(vk::BufferUsageFlags::TRANSFER_SRC, "a copy's source")?;
+        dst.check_usage(vk::BufferUsageFlags::TRANSFER_DST, "a copy's destination")?;
         src.check_range(src_offset, size)?;
         dst.check_range(dst_offset, size)?;
         let region = vk::BufferCopy {
@@ -362,6 +428,11 @@ impl Recorder {
     /// them and with no host-visible memory to race on. At most 65536 bytes, a multiple of 4.
     pub fn update(&mut self, buffer: &Arc<Buffer>, offset: u64, data: &[u8]) -> Result<()> {
         self.ensure_recording("a buffer update")?;
+        self.check_device(&**buffer, &format!("`{}`", buffer.name()))?;
+        buffer.check_usage(
+            vk::BufferUsageFlags::TRANSFER_DST,
+            "an update's destination",
+        )?;
         buffer.check_range(offset, data.len() as u64)?;
         if data.len() > 65536 || data.len() % 4 != 0 || offset % 4 != 0 {
             return Err(Error::Gpu(format!(
@@ -382,6 +453,8 @@ impl Recorder {
     /// Fills the whole of `buffer` with the 32-bit `value`.
     pub fn fill(&mut self, buffer: &Arc<Buffer>, value: u32) -> Result<()> {
         self.ensure_recording("a fill")?;
+        self.check_device(&**buffer, &format!("`{}`", buffer.name()))?;
+        buffer.check_usage(vk::BufferUsageFlags::TRANSFER_DST, "a fill's destination")?;
         // SAFETY: the command buffer is recording; the buffer is live (held below).
         unsafe {
             self.device()
@@ -394,7 +467,8 @@ impl Recorder {
     /// Resets every query of `pool`; must come before the first timestamp in it.
     pub fn reset_timestamps(&mut self, pool: &Arc<TimestampPool>) -> Result<()> {
         self.ensure_recording("a timestamp reset")?;
-        pool.record_reset(self.cmd);
+        self.check_device(&**pool, "the timestamp pool")?;
+        pool.record_reset(self.cmd, self.recording);
         self.hold(pool.clone());
         Ok(())
     }
@@ -407,7 +481,8 @@ impl Recorder {
         stage: vk::PipelineStageFlags,
     ) -> Result<u32> {
         self.ensure_recording("a timestamp")?;
-        let index = pool.record_write(self.cmd, stage)?;
+        self.check_device(&**pool, "the timestamp pool")?;
+        let index = pool.record_write(self.cmd, stage, self.recording)?;
         self.hold(pool.clone());
         Ok(index)
     }

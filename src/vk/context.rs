@@ -101,21 +101,27 @@ pub struct Faults {
     pub out_of_device_memory: bool,
     /// Every submission fails with `VK_ERROR_OUT_OF_HOST_MEMORY` (before it is made).
     pub out_of_host_memory: bool,
+    /// The first present of the process fails (as with `VK_ERROR_OUT_OF_HOST_MEMORY`).
+    pub present_fails: bool,
 }
 
 impl ContextOptions {
-    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on), the
+    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on, with
+    /// synchronization validation), the
     /// limits and simulated failures from theirs, and the process's deadline
     /// ([`crate::deadline::for_process`]).
     pub fn from_env(device: Option<String>) -> Self {
+        let validation = std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1");
         ContextOptions {
             device,
-            validation: std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1"),
+            validation,
             features: DeviceFeatures::default(),
             where_present: DeviceFeatures::default(),
             withhold: withheld_from_env(),
             surface_extensions: Vec::new(),
-            sync_validation: false,
+            // Validation is whole or not at all: a missing barrier renders cleanly on a
+            // driver that runs one launch at a time, and only this sees it.
+            sync_validation: validation,
             deadline: crate::deadline::for_process(),
             submission_limit: env_number("PAPRSEK_SUBMISSION_LIMIT")
                 .and_then(|s: f64| Duration::try_from_secs_f64(s).ok()),
@@ -145,9 +151,10 @@ fn faults_from_env() -> Faults {
             "device-lost" => faults.device_lost = true,
             "out-of-device-memory" => faults.out_of_device_memory = true,
             "out-of-host-memory" => faults.out_of_host_memory = true,
+            "present-fails" => faults.present_fails = true,
             other => eprintln!(
                 "warning: PAPRSEK_FAULT names `{other}`, which is not device-lost, \
-                 out-of-device-memory or out-of-host-memory; it is ignored"
+                 out-of-device-memory, out-of-host-memory or present-fails; it is ignored"
             ),
         }
     }
@@ -189,7 +196,10 @@ pub struct DeviceInfo {
     /// forces it); `None` where neither says.
     pub memory_budget: Option<u64>,
     pub max_storage_buffer_range: u32,
+    pub max_uniform_buffer_range: u32,
     pub max_workgroup_count_x: u32,
+    /// Workgroups one dispatch may have along x, y and z (`maxComputeWorkGroupCount`).
+    pub max_workgroup_count: [u32; 3],
     /// Invocations per subgroup (0 when the device does not say: Vulkan 1.0).
     pub subgroup_size: u32,
     /// Compute shaders have subgroup basic, ballot and arithmetic operations (Vulkan 1.1),
@@ -268,6 +278,8 @@ pub(super) struct Shared {
     /// A submission was given up on while the GPU may still run it: nothing it uses may
     /// be destroyed, so the device and what it holds are left to the process's end.
     pub(super) abandoned: AtomicBool,
+    /// The simulated present failure has happened (`Faults::present_fails`).
+    pub(super) present_fault_taken: AtomicBool,
 }
 
 impl Shared {
@@ -278,6 +290,11 @@ impl Shared {
 
     pub(super) fn is_abandoned(&self) -> bool {
         self.abandoned.load(Ordering::SeqCst)
+    }
+
+    /// True once, for the first present, where `PAPRSEK_FAULT=present-fails` asks for it.
+    pub(super) fn take_present_fault(&self) -> bool {
+        self.faults.present_fails && !self.present_fault_taken.swap(true, Ordering::SeqCst)
     }
 }
 
@@ -490,7 +507,9 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             heaps,
             memory_budget,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
+            max_uniform_buffer_range: props.limits.max_uniform_buffer_range,
             max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
+            max_workgroup_count: props.limits.max_compute_work_group_count,
             subgroup_size: subgroup.subgroup_size,
             subgroup_arithmetic: subgroup
                 .supported_stages
@@ -755,6 +774,7 @@ impl Context {
             deadline: options.deadline,
             submission_limit: options.submission_limit.unwrap_or(DEFAULT_SUBMISSION_LIMIT),
             abandoned: AtomicBool::new(false),
+            present_fault_taken: AtomicBool::new(false),
         };
         Ok(Context {
             shared: Arc::new(shared),

@@ -23,7 +23,7 @@ fn descriptor_type(kind: DescriptorKind) -> vk::DescriptorType {
 /// Descriptor set layout (set 0, bindings 0..n, all visible to compute) plus one push
 /// constant range starting at byte 0.
 pub struct PipelineLayout {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     set_layout: vk::DescriptorSetLayout,
     pub(super) raw: vk::PipelineLayout,
     bindings: Vec<DescriptorKind>,
@@ -99,7 +99,7 @@ impl Drop for PipelineLayout {
 /// A Vulkan pipeline cache: pipelines made through it reuse the driver's compiled code
 /// for identical kernels and constants.
 pub struct PipelineCache {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     raw: vk::PipelineCache,
 }
 
@@ -144,7 +144,7 @@ pub struct Specialization {
 
 /// One compiled kernel, specialized.
 pub struct ComputePipeline {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     pub(super) raw: vk::Pipeline,
     module: vk::ShaderModule,
     layout: Arc<PipelineLayout>,
@@ -192,6 +192,11 @@ impl ComputePipeline {
         specialization: &[Specialization],
     ) -> Result<Arc<Self>> {
         let name = kernel.name;
+        if !Arc::ptr_eq(&layout.shared, &ctx.shared) || !Arc::ptr_eq(&cache.shared, &ctx.shared) {
+            return Err(Error::Gpu(format!(
+                "kernel {name}: its layout or pipeline cache was made on another device"
+            )));
+        }
         let reflection =
             spirv::reflect(kernel.spirv).map_err(|e| Error::Gpu(format!("kernel {name}: {e}")))?;
         check_interface(name, &reflection, layout)?;
@@ -287,7 +292,7 @@ impl Drop for ComputePipeline {
 /// A descriptor set (from its own pool) binding one whole buffer to each binding of a
 /// layout; it keeps those buffers alive.
 pub struct DescriptorSet {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     pool: vk::DescriptorPool,
     pub(super) raw: vk::DescriptorSet,
     layout: Arc<PipelineLayout>,
@@ -323,6 +328,42 @@ impl DescriptorSet {
             .enumerate()
             .map(|(i, b)| b.ok_or_else(|| Error::Gpu(format!("binding {i} has no buffer"))))
             .collect::<Result<_>>()?;
+        if !Arc::ptr_eq(&layout.shared, &ctx.shared) {
+            return Err(Error::Gpu(
+                "the descriptor set's layout was made on another device".into(),
+            ));
+        }
+        for (i, (buffer, &kind)) in ordered.iter().zip(&layout.bindings).enumerate() {
+            if !Arc::ptr_eq(&buffer.shared, &ctx.shared) {
+                return Err(Error::Gpu(format!(
+                    "binding {i}: `{}` was made on another device",
+                    buffer.name()
+                )));
+            }
+            // The whole buffer is bound: it must fit the range the kind may address.
+            let (usage, limit, what) = match kind {
+                DescriptorKind::StorageBuffer => (
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                    ctx.info.max_storage_buffer_range,
+                    "a storage buffer",
+                ),
+                DescriptorKind::UniformBuffer => (
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    ctx.info.max_uniform_buffer_range,
+                    "a uniform buffer",
+                ),
+            };
+            buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
+            if buffer.size > u64::from(limit) {
+                return Err(Error::Gpu(format!(
+                    "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \
+                     bytes)",
+                    buffer.name(),
+                    buffer.size,
+                    ctx.info.name
+                )));
+            }
+        }
 
         let device = ctx.device();
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();

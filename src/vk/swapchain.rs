@@ -7,6 +7,7 @@
 //! image has its own "ready to present" semaphore, free again once that image is acquired
 //! again (the presentation engine may hold it until then).
 
+use std::cell::Cell;
 use std::ffi::CStr;
 use std::sync::Arc;
 
@@ -127,11 +128,14 @@ pub enum Acquired {
 }
 
 /// What presenting an image gave.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Presented {
     Done,
     /// Presented, or not, but the swapchain should be made again.
     Stale,
+    /// The present failed (the message says how); the swapchain must be made again, and
+    /// the frame shown anew.
+    Failed(String),
 }
 
 /// A swapchain with its images, and the semaphores that order them with the queue.
@@ -147,9 +151,18 @@ pub struct Swapchain {
     pub present_mode: vk::PresentModeKHR,
     /// Whether images can be read back (TRANSFER_SRC usage), for screenshots.
     pub readable: bool,
-    acquire: vk::Semaphore,
-    /// One per image: signalled when the image's contents are written.
-    ready: Vec<vk::Semaphore>,
+    /// Signalled when the acquired image may be written. Made anew when an acquire's
+    /// image never reached a submission (a frame that failed between), which leaves it
+    /// signalled: an acquire must not signal it again.
+    acquire: Cell<vk::Semaphore>,
+    /// An image was acquired and no submission has waited on `acquire` since.
+    acquire_signalled: Cell<bool>,
+    /// One per image: signalled when the image's contents are written. Made anew after a
+    /// present that failed, which may or may not have waited on it.
+    ready: Vec<Cell<vk::Semaphore>>,
+    /// A frame failed after its image was acquired: the image is still the program's,
+    /// and only a new swapchain gives it back. The next acquire answers `OutOfDate`.
+    broken: Cell<bool>,
     queue: vk::Queue,
 }
 
@@ -275,8 +288,10 @@ impl Swapchain {
             extent: (extent.width, extent.height),
             present_mode: vk::PresentModeKHR::FIFO,
             readable,
-            acquire: vk::Semaphore::null(),
+            acquire: Cell::new(vk::Semaphore::null()),
+            acquire_signalled: Cell::new(false),
             ready: Vec::new(),
+            broken: Cell::new(false),
             queue: ctx.queue,
         };
         // SAFETY: plain calls on the new swapchain and device; what is made is destroyed
@@ -288,10 +303,13 @@ impl Swapchain {
             )?;
             let d = &chain.shared.device;
             let info = vk::SemaphoreCreateInfo::default();
-            chain.acquire = check(d.create_semaphore(&info, None), "creating a semaphore")?;
+            chain.acquire.set(check(
+                d.create_semaphore(&info, None),
+                "creating a semaphore",
+            )?);
             for _ in 0..chain.images.len() {
                 let s = check(d.create_semaphore(&info, None), "creating a semaphore")?;
-                chain.ready.push(s);
+                chain.ready.push(Cell::new(s));
             }
         }
         Ok(Some(chain))
@@ -305,16 +323,28 @@ impl Swapchain {
     /// The next image to fill. Waits (on the host) until one is free, at most as long as
     /// a submission may take.
     pub fn acquire(&self) -> Result<Acquired> {
+        if self.acquire_signalled.get() {
+            // The last acquired image never reached a submission.
+            self.broken.set(true);
+            self.renew(&self.acquire)?;
+            self.acquire_signalled.set(false);
+        }
+        if self.broken.get() {
+            return Ok(Acquired::OutOfDate);
+        }
         let limit = self.shared.submission_limit;
         let timeout = u64::try_from(limit.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the acquire semaphore is unsignalled: the submission that waited on it
         // last has completed (every submission is waited on).
         let result = unsafe {
             self.loader
-                .acquire_next_image(self.raw, timeout, self.acquire, vk::Fence::null())
+                .acquire_next_image(self.raw, timeout, self.acquire.get(), vk::Fence::null())
         };
         match result {
-            Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
+            Ok((index, suboptimal)) => {
+                self.acquire_signalled.set(true);
+                Ok(Acquired::Image { index, suboptimal })
+            }
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::OutOfDate),
             Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => Err(Error::Timeout {
                 doing: "waiting for a swapchain image".into(),
@@ -480,17 +510,47 @@ impl Swapchain {
         Ok(())
     }
 
+    /// A semaphore of this swapchain made anew, once the queue is idle (nothing then waits
+    /// on the old one or signals it).
+    fn renew(&self, semaphore: &Cell<vk::Semaphore>) -> Result<()> {
+        let d = &self.shared.device;
+        // SAFETY: once the queue is idle no queue operation uses the old semaphore; the new
+        // one is unsignalled.
+        unsafe {
+            check(d.queue_wait_idle(self.queue), "waiting for the queue")?;
+            let fresh = check(
+                d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None),
+                "creating a semaphore",
+            )?;
+            d.destroy_semaphore(semaphore.replace(fresh), None);
+        }
+        Ok(())
+    }
+
     /// Submits `recorder`'s recording (which filled image `index`), waits for it, and
-    /// presents the image.
+    /// presents the image. A present that fails is `Presented::Failed`: the swapchain stays
+    /// sound (its semaphores are made anew) and answers the next acquire with `OutOfDate`,
+    /// so that the caller makes a new one.
     pub fn submit_and_present(&self, recorder: &mut Recorder, index: u32) -> Result<Presented> {
-        let ready = *self
+        let ready_cell = self
             .ready
             .get(index as usize)
             .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
+        let ready = ready_cell.get();
         recorder.submit_with_semaphores(
-            &[(self.acquire, vk::PipelineStageFlags::TRANSFER)],
+            &[(self.acquire.get(), vk::PipelineStageFlags::TRANSFER)],
             &[ready],
         )?;
+        self.acquire_signalled.set(false);
+        if self.shared.take_present_fault() {
+            self.broken.set(true);
+            self.renew(ready_cell)?;
+            return Ok(Presented::Failed(
+                "presenting a frame: ERROR_OUT_OF_HOST_MEMORY (simulated: \
+                 PAPRSEK_FAULT=present-fails)"
+                    .into(),
+            ));
+        }
         let swapchains = [self.raw];
         let indices = [index];
         let waits = [ready];
@@ -502,24 +562,39 @@ impl Swapchain {
         match unsafe { self.loader.queue_present(self.queue, &info) } {
             Ok(false) => Ok(Presented::Done),
             Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Presented::Stale),
-            Err(e) => check(Err(e), "presenting a frame"),
+            Err(vk::Result::ERROR_DEVICE_LOST) => {
+                check(Err(vk::Result::ERROR_DEVICE_LOST), "presenting a frame")
+            }
+            Err(e) => {
+                // Whether the present waited on `ready` is not known: it is made anew.
+                self.broken.set(true);
+                self.renew(ready_cell)?;
+                Ok(Presented::Failed(format!("presenting a frame: {e}")))
+            }
         }
     }
 }
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        if self.shared.is_abandoned() {
+            // A submission was given up on and may still run: waiting for the queue could
+            // take as long as the limit just enforced (closing the window would hang), and
+            // destroying would free what it uses. Left to the process's end, as the device
+            // is (`Shared`'s drop).
+            return;
+        }
         // SAFETY: the queue is idle once the wait returns, so nothing uses the swapchain's
         // images or semaphores; presentation of its last image has been queued and the
         // queue's idleness covers the present's semaphore wait.
         unsafe {
             let d = &self.shared.device;
             let _ = d.queue_wait_idle(self.queue);
-            for &s in &self.ready {
-                d.destroy_semaphore(s, None);
+            for s in &self.ready {
+                d.destroy_semaphore(s.get(), None);
             }
-            if self.acquire != vk::Semaphore::null() {
-                d.destroy_semaphore(self.acquire, None);
+            if self.acquire.get() != vk::Semaphore::null() {
+                d.destroy_semaphore(self.acquire.get(), None);
             }
             self.loader.destroy_swapchain(self.raw, None);
         }

@@ -1,6 +1,6 @@
 //! Timestamp queries: the Vulkan counterpart of the thesis's CUDA events.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -12,10 +12,13 @@ use crate::{Error, Result};
 /// A pool of timestamp queries filled in order during one recording, through
 /// [`Recorder::timestamp`](super::Recorder::timestamp).
 pub struct TimestampPool {
-    shared: Arc<Shared>,
+    pub(super) shared: Arc<Shared>,
     raw: vk::QueryPool,
     capacity: u32,
     used: AtomicU32,
+    /// The recording (`Recorder`'s number) whose reset the queries' writes follow; 0 for
+    /// none yet. A query written without a reset first is undefined in Vulkan.
+    reset_in: AtomicU64,
     /// Keeps the low `timestampValidBits` bits: the rest are undefined.
     mask: u64,
     /// Nanoseconds per tick (`timestampPeriod`).
@@ -42,6 +45,7 @@ impl TimestampPool {
             raw,
             capacity: capacity.max(1),
             used: AtomicU32::new(0),
+            reset_in: AtomicU64::new(0),
             mask: if bits >= 64 {
                 u64::MAX
             } else {
@@ -51,9 +55,11 @@ impl TimestampPool {
         })))
     }
 
-    /// Records the reset of every query into `cmd`.
-    pub(super) fn record_reset(&self, cmd: vk::CommandBuffer) {
+    /// Records the reset of every query into `cmd`, the command buffer of recording number
+    /// `recording`.
+    pub(super) fn record_reset(&self, cmd: vk::CommandBuffer, recording: u64) {
         self.used.store(0, Ordering::Relaxed);
+        self.reset_in.store(recording, Ordering::Relaxed);
         // SAFETY: `cmd` is recording, and the pool is not in use by pending work.
         unsafe {
             self.shared
@@ -68,7 +74,13 @@ impl TimestampPool {
         &self,
         cmd: vk::CommandBuffer,
         stage: vk::PipelineStageFlags,
+        recording: u64,
     ) -> Result<u32> {
+        if self.reset_in.load(Ordering::Relaxed) != recording {
+            return Err(Error::Gpu(
+                "a timestamp in a pool not reset in this recording: reset_timestamps first".into(),
+            ));
+        }
         let index = self.used.load(Ordering::Relaxed);
         if index >= self.capacity {
             return Err(Error::Gpu(format!(
@@ -86,25 +98,37 @@ impl TimestampPool {
         Ok(index)
     }
 
-    /// The raw values of the queries written, once the work has completed.
+    /// The raw values of the queries written, once the work that wrote them has completed;
+    /// an error, never a wait, where any is not yet written (work still running, or never
+    /// submitted).
     pub fn read(&self) -> Result<Vec<u64>> {
         let used = self.used.load(Ordering::Relaxed);
-        let mut values = vec![0u64; used as usize];
-        if used > 0 {
-            // SAFETY: all `used` queries were written by work that has finished.
-            check(
-                unsafe {
-                    self.shared.device.get_query_pool_results(
-                        self.raw,
-                        0,
-                        &mut values,
-                        vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-                    )
-                },
-                "reading timestamps",
-            )?;
+        if used == 0 {
+            return Ok(Vec::new());
         }
-        Ok(values)
+        // (value, availability) pairs.
+        let mut pairs = vec![[0u64; 2]; used as usize];
+        // SAFETY: the `used` queries were reset and recorded; without WAIT the call only
+        // reports what is available.
+        let result = unsafe {
+            self.shared.device.get_query_pool_results(
+                self.raw,
+                0,
+                &mut pairs,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
+            )
+        };
+        match result {
+            Ok(()) | Err(vk::Result::NOT_READY) => {}
+            Err(e) => return check(Err(e), "reading timestamps"),
+        }
+        if let Some(missing) = pairs.iter().position(|p| p[1] == 0) {
+            return Err(Error::Gpu(format!(
+                "timestamp {missing} of {used} is not written yet: read timestamps after the \
+                 submission that writes them has completed"
+            )));
+        }
+        Ok(pairs.iter().map(|p| p[0]).collect())
     }
 
     /// How many of the queries written so far, counted from the first, the GPU has

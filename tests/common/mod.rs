@@ -17,6 +17,7 @@ pub fn renderer() -> GpuRenderer {
     let options = ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
+        sync_validation: true,
         ..ContextOptions::default()
     };
     match GpuRenderer::new(&options) {

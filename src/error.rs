@@ -64,6 +64,11 @@ pub enum Error {
     #[error("{0}")]
     TooLarge(String),
 
+    /// The driver cut a kernel's loops short (llvmpipe's cap on loop turns) and no schedule
+    /// could render the frame within it: the frame is refused, never returned incomplete.
+    #[error("{0}")]
+    LoopsCut(String),
+
     /// The GPU work could not be done (memory, limits, an internal inconsistency).
     #[error("GPU: {0}")]
     Gpu(String),

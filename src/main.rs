@@ -936,6 +936,13 @@ fn print_rays(
 }
 
 fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
+    if let Some(asked) = profile.instead_of {
+        say(format!(
+            "the driver cut the {asked} schedule's loops short (its cap on loop turns); \
+             rendered again with the {}",
+            profile.schedule
+        ));
+    }
     if profile.regrown > 0 {
         say(format!(
             "the {} queues overflowed; rendered again {} with {} rays per pixel per queue",
@@ -1501,11 +1508,20 @@ fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: 
             precision: paprsek::gpu::Precision::F32,
             samples: 1,
             accel: paprsek::bvh::Accel::Bvh,
+            bvh_nodes: 0,
         };
+        // The device's cap on loop turns is measured only when it is opened: a CPU
+        // driver's is named, not assumed.
         println!(
-            "schedule: auto picks the {} on {} (docs/gpu.md gives the rule)",
-            paprsek::gpu::pick(&frame, d.subgroup_arithmetic),
-            d.name
+            "schedule: auto picks the {} on {}{} (docs/gpu.md gives the rule)",
+            paprsek::gpu::pick(&frame, d.subgroup_arithmetic, None),
+            d.name,
+            if d.kind == "CPU" {
+                ", or the wavefront where the driver's cap on loop turns is below the \
+                 megakernel's bound"
+            } else {
+                ""
+            }
         );
     }
     let depth = u64::from(settings.depth);

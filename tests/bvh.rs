@@ -252,15 +252,6 @@ fn the_cpu_bvh_multiplies_many_crossings_in_object_order() {
     cpu_pair(&scene, &scene.settings(), METHODS[0], "glass stack");
 }
 
-/// Per-driver expectations, as wgpu keeps them: on llvmpipe (Mesa 22.3) the megakernel's
-/// brute force loses refracted rays in the knot scene (4355 objects) at level 2, and it
-/// did so before the BVH existed (the build of 6ec81d9 counts the same 66 refracted rays
-/// against the CPU's 158). The wavefront and thesis schedules, the BVH in every schedule
-/// and the megakernel on NVIDIA agree with the CPU.
-fn known_brute_force_failure(driver: &str, schedule: &str, scene: &str) -> bool {
-    driver == "llvmpipe" && schedule == "megakernel" && scene == "knot.txt"
-}
-
 fn gpu_schedules() -> impl Iterator<Item = &'static str> {
     SCHEDULES.iter().copied().filter(|&s| s != "auto")
 }
@@ -283,7 +274,6 @@ fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
     for schedule in gpu_schedules() {
         let mut gpu = renderer().with_schedule(schedule).unwrap();
         let float64 = gpu.device().features.float64;
-        let driver = gpu.device().driver_name.clone();
         for (name, scene, settings) in &scenes {
             for precision in Precision::ALL {
                 // float64 on the random scenes and one thesis scene: enough to cover the
@@ -309,8 +299,10 @@ fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
                     };
                     let (brute, brute_profile) = run(Accel::None);
                     let (tree, tree_profile) = run(Accel::Bvh);
-                    if known_brute_force_failure(&driver, schedule, name) {
-                        // The tree's picture is the CPU's; brute force's is not (yet).
+                    if brute_profile.schedule != tree_profile.schedule {
+                        // The driver cut one of them short and the engine rendered it again
+                        // with the wavefront (docs/gpu.md, "Loop turns"): two schedules'
+                        // pictures, each the CPU's.
                         let cpu = trace::render_with(
                             scene,
                             &settings,
@@ -322,10 +314,7 @@ fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
                         )
                         .0;
                         common::assert_matches_reference(&label, &cpu, &tree);
-                        assert!(
-                            bits(&brute) != bits(&tree),
-                            "{label}: brute force is right now: remove its known failure"
-                        );
+                        common::assert_matches_reference(&label, &cpu, &brute);
                         continue;
                     }
                     assert!(

@@ -201,9 +201,14 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
         std::fs::read(plenty.path().join("out.png")).unwrap(),
         std::fs::read(tight.path().join("out.png")).unwrap()
     );
-    // 16 KiB: not even the frame's readback fits; a runtime failure, nothing written.
+    // 16 KiB: not even the megakernel's frame readback fits; a runtime failure, nothing
+    // written.
     let (dir, old) = folder_with_an_old_output();
-    let run = run_render(&[("PAPRSEK_MEMORY_BUDGET", "16384")], dir.path(), &[]);
+    let run = run_render(
+        &[("PAPRSEK_MEMORY_BUDGET", "16384")],
+        dir.path(),
+        &["--schedule", "megakernel"],
+    );
     assert_failed_cleanly(
         &run,
         1,

@@ -103,11 +103,61 @@ struct Crossings {
     bool opaque;     // an opaque crossing: no light arrives
 };
 
-// Visits the objects of the leaf [first, first + count) for the nearest hit (`shadow`
-// false: `best_t`, `best_object`) or for a shadow ray (`shadow` true: `c`); `limit` is
-// what later boxes are tested against.
+// Object o of a leaf, for the nearest hit (`shadow` false: `limit`, `best_object`) or for
+// a shadow ray (`shadow` true: `c`); nothing once the shadow ray is known to be opaque.
+void visit_object(bool shadow, uint o, real3 origin, real3 direction, int leaving, real reach,
+                  inout real limit, inout int best_object, inout Crossings c) {
+    if (!shadow) {
+        real t = object_t(origin, direction, o, leaving);
+        if (nearer(t, o, limit, best_object)) {
+            limit = t;
+            best_object = int(o);
+        }
+        return;
+    }
+    if (c.opaque) return;
+    real factor = crossing_factor(origin, direction, reach, o, leaving);
+    if (factor == 1.0) return;
+    if (factor == 0.0) {
+        c.opaque = true;
+        limit = -1.0;  // nothing later can change the answer
+        return;
+    }
+    if (c.count == MAX_SORTED_CROSSINGS) {
+        c.unsorted *= factor;
+        return;
+    }
+    // Insertion in object order.
+    uint at = c.count;
+    while (at > 0u && c.object[at - 1u] > o) {
+        c.object[at] = c.object[at - 1u];
+        c.factor[at] = c.factor[at - 1u];
+        --at;
+    }
+    c.object[at] = o;
+    c.factor[at] = factor;
+    ++c.count;
+}
+
+// Visits the objects of the leaf [first, first + count) (see visit_object); `limit` is
+// what later boxes are tested against. With FRUGAL_LOOPS the first OBJECTS_PER_TURN
+// objects take no loop turn (an unrolled loop): a leaf holds that many, but for a few of
+// identical objects.
 void visit_leaf(bool shadow, uint first, uint count, real3 origin, real3 direction, int leaving,
                 real reach, inout real limit, inout int best_object, inout Crossings c) {
+    if (FRUGAL_LOOPS) {
+        [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+            if (k < count) {
+                visit_object(shadow, bvh_objects[first + k], origin, direction, leaving,
+                             reach, limit, best_object, c);
+            }
+        }
+        for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
+            visit_object(shadow, bvh_objects[k], origin, direction, leaving, reach, limit,
+                         best_object, c);
+        }
+        return;
+    }
     for (uint k = first; k < first + count; ++k) {
         uint o = bvh_objects[k];
         if (!shadow) {
@@ -122,14 +172,13 @@ void visit_leaf(bool shadow, uint first, uint count, real3 origin, real3 directi
         if (factor == 1.0) continue;
         if (factor == 0.0) {
             c.opaque = true;
-            limit = -1.0;  // nothing later can change the answer
+            limit = -1.0;
             return;
         }
         if (c.count == MAX_SORTED_CROSSINGS) {
             c.unsorted *= factor;
             continue;
         }
-        // Insertion in object order.
         uint at = c.count;
         while (at > 0u && c.object[at - 1u] > o) {
             c.object[at] = c.object[at - 1u];
@@ -197,6 +246,16 @@ void walk_bvh(bool shadow, real3 origin, real3 direction, int leaving, real reac
     }
 }
 
+// Brute force's step: object o replaces the best (t, object) so far if it is nearer.
+void nearer_object(real3 origin, real3 direction, uint o, int leaving, inout real best_t,
+                   inout int best_object) {
+    real t = object_t(origin, direction, o, leaving);
+    if (nearer(t, o, best_t, best_object)) {
+        best_t = t;
+        best_object = int(o);
+    }
+}
+
 // The nearest object along the ray at t > 0 and its distance (NO_OBJECT and FAR for none).
 int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
     real best_t = FAR;
@@ -206,13 +265,19 @@ int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
         unused.count = 0u;
         walk_bvh(false, origin, direction, leaving, FAR, best_t, best_object, unused);
     } else {
+        // With FRUGAL_LOOPS, OBJECTS_PER_TURN objects a turn, then the rest one by one:
+        // each turn counts against a driver's cap on loop turns (loop_guard.glsl).
         uint objects = frame.size.z + frame.size.w;
-        for (uint o = 0u; o < objects; ++o) {
-            real ot = object_t(origin, direction, o, leaving);
-            if (nearer(ot, o, best_t, best_object)) {
-                best_t = ot;
-                best_object = int(o);
+        uint o = 0u;
+        if (FRUGAL_LOOPS) {
+            for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
+                [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                    nearer_object(origin, direction, o + k, leaving, best_t, best_object);
+                }
             }
+        }
+        for (; o < objects; ++o) {
+            nearer_object(origin, direction, o, leaving, best_t, best_object);
         }
     }
     t = best_t;
@@ -224,8 +289,19 @@ int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
 real transmission(real3 origin, real3 direction, real reach, int leaving) {
     real kept = 1.0;
     if (!ACCEL_BVH) {
+        // In batches, as nearest_object's brute force. Once `kept` is 0 it stays 0, so
+        // looking only after each batch changes no bit of the answer.
         uint objects = frame.size.z + frame.size.w;
-        for (uint o = 0u; o < objects; ++o) {
+        uint o = 0u;
+        if (FRUGAL_LOOPS) {
+            for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
+                [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                    kept *= crossing_factor(origin, direction, reach, o + k, leaving);
+                }
+                if (kept == 0.0) return 0.0;
+            }
+        }
+        for (; o < objects; ++o) {
             kept *= crossing_factor(origin, direction, reach, o, leaving);
             if (kept == 0.0) return 0.0;
         }

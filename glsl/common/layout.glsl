@@ -6,6 +6,8 @@
 #ifndef PAPRSEK_LAYOUT_GLSL
 #define PAPRSEK_LAYOUT_GLSL
 
+#include "loop_guard.glsl"
+
 // The arithmetic precision of geometry and shading: float32, or float64 in the `f64`
 // variant of every kernel (PRECISION_F64, the host's `Precision::F64`; the device needs
 // shaderFloat64). `real` is that type. A literal like 1e-4 is a float32 constant, rounded
@@ -77,7 +79,8 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
     real4 right;
     real4 up;
     uvec4 size;     // width, height, spheres, triangles
-    uvec4 counts;   // lights, depth traced (the effective depth), samples per pixel, 0
+    uvec4 counts;   // lights, depth traced (the effective depth), samples per pixel,
+                    // LOOP_GUARD_SEED (loop_guard.glsl)
     real4 constants; // ambient, background r, g, b
     real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
@@ -159,6 +162,9 @@ layout(constant_id = 6) const bool SPECULAR = true;
 // SPEC_ACCEL_BVH: rays traverse the BVH; false tests every object (the thesis's brute
 // force).
 layout(constant_id = 8) const bool ACCEL_BVH = true;
+// SPEC_FRUGAL_LOOPS: searches spend as few loop turns as they can, for a driver that caps
+// an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host).
+layout(constant_id = 9) const bool FRUGAL_LOOPS = false;
 
 // Adds n rays of a kind at a tree level, carrying into the high word when the low one
 // wraps.
@@ -179,6 +185,11 @@ void write_pixel(uint i, real3 c) {
 // Raises a flag of the frame's status word (STATUS_*), which the host reads after the frame.
 void raise_status(uint flag) {
     atomicOr(ray_counts[STATUS_WORD], flag);
+}
+
+// The last step of every kernel with loops: tells the host when the driver cut them short.
+void check_loops() {
+    if (loops_were_cut(frame.counts.w)) raise_status(STATUS_LOOPS_CUT);
 }
 
 // The float32 weight along its path of a ray spawned with material weight w from a ray of

@@ -7,6 +7,7 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #include "../common/layout.glsl"
 #include "../common/camera.glsl"
@@ -26,7 +27,7 @@ struct PendingRay {
 
 PendingRay stack[STACK_SIZE];
 
-void main() {
+void trace_pixel() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     uint depth = frame.counts.y;
@@ -71,4 +72,9 @@ void main() {
         }
     }
     store_sample(i, step.tile_start + i, color);
+}
+
+void main() {
+    trace_pixel();
+    check_loops();
 }

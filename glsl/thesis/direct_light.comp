@@ -7,11 +7,12 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #include "../common/layout.glsl"
 #include "../common/shading.glsl"
 
-void main() {
+void direct_light() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     Node n = nodes[node_index(step.slot, i)];
@@ -29,4 +30,9 @@ void main() {
     }
     // A node without a ray (weight 0) adds nothing.
     colors[color_index(step.color_pos, i)] = real4(weight * local, weight);
+}
+
+void main() {
+    direct_light();
+    check_loops();
 }

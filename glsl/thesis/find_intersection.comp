@@ -7,11 +7,12 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #include "../common/layout.glsl"
 #include "../common/trace.glsl"
 
-void main() {
+void find_intersection() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     uint k = node_index(step.slot, i);
@@ -27,4 +28,9 @@ void main() {
     n.normal = hit.normal;
     n.object = hit.object;
     nodes[k] = n;
+}
+
+void main() {
+    find_intersection();
+    check_loops();
 }

@@ -5,15 +5,21 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "../common/layout.glsl"
 #include "../common/shading.glsl"
 #include "wavefront.glsl"
 layout(local_size_x = WAVEFRONT_GROUP) in;
 
-void main() {
+void trace_shadow_ray() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= min(queue_state[shadow_count_word(step.level)], step.shadow_capacity)) return;
     ShadowRay s = shadows[i];
     real kept = transmission(s.origin_reach.xyz, s.direction, s.origin_reach.w, s.leaving);
     if (kept > 0.0) accumulate(s.pixel, kept * s.contribution);
+}
+
+void main() {
+    trace_shadow_ray();
+    check_loops();
 }

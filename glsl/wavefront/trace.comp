@@ -8,13 +8,14 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "../common/layout.glsl"
 #include "../common/camera.glsl"
 #include "../common/trace.glsl"
 #include "wavefront.glsl"
 layout(local_size_x = WAVEFRONT_GROUP) in;
 
-void main() {
+void trace_queued_ray() {
     uint i = gl_GlobalInvocationID.x;
     uint level = step.level;
     // Invocations without a ray stay to the end: the queues' entries are taken by the
@@ -114,4 +115,9 @@ void main() {
         queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wt), direction, hit.object,
                                                    ray.pixel, RAY_REFRACTED);
     }
+}
+
+void main() {
+    trace_queued_ray();
+    check_loops();
 }

@@ -15,6 +15,23 @@ pub const STATUS_WORD: u32 = RAY_COUNT_WORDS;
 /// Status flag: a wavefront queue was too small for the rays spawned into it, and rays
 /// were lost; the host renders the frame again with larger queues.
 pub const STATUS_QUEUE_OVERFLOW: u32 = 1;
+/// Status flag: the driver left an invocation's loops before they ended (llvmpipe's cap
+/// on loop turns, docs/gpu.md "Loop turns"), so some rays were traced only in part; the
+/// host renders the frame again with a schedule whose invocations do less, or refuses it.
+pub const STATUS_LOOPS_CUT: u32 = 2;
+/// The loop guard (`loops_were_cut` in glsl/common/loop_guard.glsl) steps `x -> x^2 + 1`
+/// from this seed, which the kernels read from the frame, until `x` reaches
+/// [`LOOP_GUARD_END`]: a loop whose turns no compiler can count, unroll or fold.
+pub const LOOP_GUARD_SEED: u32 = 2;
+/// Where the guard's `x` stops: 2 -> 5 -> 26.
+pub const LOOP_GUARD_END: u32 = 26;
+/// The guard's turns from its seed to its end: one turn fewer means the driver cut it.
+pub const LOOP_GUARD_TURNS: u32 = 2;
+/// Objects tested per loop turn, by brute force and in a BVH leaf (an unrolled inner loop):
+/// every turn counts against a driver's cap on loop turns, and these are the longest loops
+/// a ray takes. The BVH's leaves hold at most `bvh::MAX_LEAF` (4) objects, so a leaf
+/// takes no turn at all.
+pub const OBJECTS_PER_TURN: u32 = 4;
 /// Words of the counters buffer in all (the status word padded to 16 bytes).
 pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 4;
 /// Deepest tree the megakernel and the wavefront accept (their stacks and queues do not
@@ -35,7 +52,7 @@ pub const BVH_STACK_SIZE: u32 = 64;
 pub const MAX_SORTED_CROSSINGS: u32 = 8;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 9] = [
+pub const GLSL_DEFINES: [(&str, u32); 13] = [
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),
     ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),
@@ -44,5 +61,24 @@ pub const GLSL_DEFINES: [(&str, u32); 9] = [
     ("COUNTER_WORDS", COUNTER_WORDS),
     ("STATUS_WORD", STATUS_WORD),
     ("STATUS_QUEUE_OVERFLOW", STATUS_QUEUE_OVERFLOW),
+    ("STATUS_LOOPS_CUT", STATUS_LOOPS_CUT),
+    ("OBJECTS_PER_TURN", OBJECTS_PER_TURN),
+    ("LOOP_GUARD_END", LOOP_GUARD_END),
+    ("LOOP_GUARD_TURNS", LOOP_GUARD_TURNS),
     ("MAX_STREAM_DEPTH", MAX_STREAM_DEPTH),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_loop_guard_takes_its_turns_from_its_seed_to_its_end() {
+        let (mut x, mut turns) = (LOOP_GUARD_SEED, 0);
+        while x < LOOP_GUARD_END {
+            x = x * x + 1;
+            turns += 1;
+        }
+        assert_eq!((x, turns), (LOOP_GUARD_END, LOOP_GUARD_TURNS));
+    }
+}

@@ -16,15 +16,18 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::constants::{RAY_KINDS, RAY_LEVELS, STATUS_QUEUE_OVERFLOW, STATUS_WORD};
+use super::constants::{
+    RAY_KINDS, RAY_LEVELS, STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW, STATUS_WORD,
+};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
     Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
-    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
-    SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_FRUGAL_LOOPS, SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION,
+    SPEC_SHADOWS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
+use super::loop_cap::{self, LoopCap};
 use super::prepared::PreparedScene;
-use super::schedule::{FramePlan, FrameSpec, Schedule};
+use super::schedule::{frugal_loops, FramePlan, FrameSpec, Schedule};
 use crate::bvh::Accel;
 use crate::image::Image;
 use crate::scene::{
@@ -96,6 +99,9 @@ pub struct FrameProfile {
     pub rays: RayStats,
     /// Times the frame was rendered again with larger queues, after its queues overflowed.
     pub regrown: u32,
+    /// The schedule asked for, where the frame was rendered again with `schedule` because
+    /// the driver cut that one's loops short (docs/gpu.md, "Loop turns").
+    pub instead_of: Option<&'static str>,
 }
 
 impl FrameProfile {
@@ -338,6 +344,8 @@ pub struct GpuEngine {
     declared: HashMap<(&'static str, &'static str), Vec<u32>>,
     layout: Arc<PipelineLayout>,
     cache: PipelineCache,
+    /// The device's cap on loop turns, measured when the engine opens.
+    loop_cap: LoopCap,
     ctx: Context,
     id: u64,
 }
@@ -351,14 +359,17 @@ impl GpuEngine {
         let ctx = Context::new(&options)?;
         let push_bytes = std::mem::size_of::<super::layout::StepParams>() as u32;
         let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
+        let mut recorder = Recorder::new(&ctx)?;
+        let loop_cap = loop_cap::measure(&ctx, &mut recorder)?;
         let engine = GpuEngine {
-            recorder: Recorder::new(&ctx)?,
+            recorder,
             frames: Vec::new(),
             pipelines: HashMap::new(),
             uses: 0,
             declared: HashMap::new(),
             layout,
             cache: PipelineCache::new(&ctx)?,
+            loop_cap,
             ctx,
             id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
         };
@@ -373,6 +384,12 @@ impl GpuEngine {
     /// The open device, for work beside the frames that shares it (a window's swapchain).
     pub fn context(&self) -> &Context {
         &self.ctx
+    }
+
+    /// The device's cap on the loop turns of one invocation, measured by a probe kernel
+    /// when the engine opened (`gpu::loop_cap`).
+    pub fn loop_cap(&self) -> LoopCap {
+        self.loop_cap
     }
 
     pub fn validation_enabled(&self) -> bool {
@@ -712,6 +729,16 @@ impl GpuEngine {
                 options,
                 progress.as_deref_mut(),
             )?;
+            if status & STATUS_LOOPS_CUT != 0 {
+                return self.render_within_loop_cap(
+                    prepared,
+                    settings,
+                    schedule,
+                    options,
+                    progress,
+                    destination,
+                );
+            }
             if status & STATUS_QUEUE_OVERFLOW == 0 {
                 return Ok((image, profile));
             }
@@ -730,8 +757,62 @@ impl GpuEngine {
         }
     }
 
-    /// The specialization of every kernel for `frame` and `options`.
-    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 9] {
+    /// A frame whose loops the driver cut short with `schedule`, rendered again with the
+    /// schedule that does less in each invocation, or refused: a cut frame is never
+    /// returned.
+    fn render_within_loop_cap(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
+        destination: Destination,
+    ) -> Result<(Rendered, FrameProfile)> {
+        let device = &self.ctx.info;
+        let cap = self
+            .loop_cap
+            .turns
+            .map_or("a number of".to_owned(), |n| n.to_string());
+        let advice = if prepared.accel == Accel::None {
+            "Use the BVH (--accel bvh), "
+        } else {
+            "Spread the objects that one ray meets (thousands of them in one place), "
+        };
+        let refusal = |why: String| {
+            Error::LoopsCut(format!(
+                "{} ({}) leaves every loop of an invocation after {cap} turns, and the {} \
+                 schedule's loops needed more for some rays of this frame{why}; the frame is \
+                 refused rather than returned incomplete. {advice}lower the depth, or render on \
+                 another device (docs/gpu.md, \"Loop turns\")",
+                device.name,
+                device.driver_name,
+                schedule.name()
+            ))
+        };
+        let Some(name) = schedule.within_loop_cap() else {
+            return Err(refusal(String::new()));
+        };
+        if !device.subgroup_arithmetic {
+            return Err(refusal(format!(
+                ", and the {name} schedule, which does less per invocation, needs subgroup \
+                 operations the device lacks"
+            )));
+        }
+        let other = super::schedule::schedule(name)?;
+        let (image, mut profile) =
+            self.render_to(prepared, settings, &*other, options, progress, destination)?;
+        profile.instead_of = Some(schedule.name());
+        Ok((image, profile))
+    }
+
+    /// The specialization of every kernel for `frame` and `options` on a device whose cap
+    /// on loop turns is `loop_cap`.
+    fn specialization(
+        frame: &FrameSpec,
+        options: &FrameOptions,
+        loop_cap: Option<u32>,
+    ) -> [Specialization; 10] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -756,6 +837,7 @@ impl GpuEngine {
                 value: frame.traced_depth() + 1,
             },
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
+            flag(SPEC_FRUGAL_LOOPS, frugal_loops(frame, loop_cap)),
         ]
     }
 
@@ -773,7 +855,7 @@ impl GpuEngine {
         let plan = attempt.plan;
         let destination = attempt.destination;
         let settings = &frame_spec.settings;
-        let spec = Self::specialization(frame_spec, &options);
+        let spec = Self::specialization(frame_spec, &options, self.loop_cap.turns);
         let folder = schedule.kernel_folder();
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
@@ -949,6 +1031,7 @@ impl GpuEngine {
                 lights: frame_spec.lights,
                 rays,
                 regrown: attempt.regrown,
+                instead_of: None,
             },
             status,
         ))

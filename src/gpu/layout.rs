@@ -358,11 +358,18 @@ pub const SPEC_STACK_SIZE: u32 = 7;
 /// Specialization constant `ACCEL_BVH` (bool): rays traverse the BVH, or test every
 /// object when false (`bvh::Accel`).
 pub const SPEC_ACCEL_BVH: u32 = 8;
+/// Specialization constant `FRUGAL_LOOPS` (bool): the searches spend as few loop turns as
+/// they can (brute force `OBJECTS_PER_TURN` objects a turn, BVH leaves without a turn),
+/// for a driver that caps an invocation's loop turns (`gpu::frugal_loops` says when). On
+/// llvmpipe a loop's last turn runs its whole body with every lane masked off, so these
+/// longer bodies cost a few object tests per search: off, they cost nothing.
+pub const SPEC_FRUGAL_LOOPS: u32 = 9;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 9] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 10] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
+    ("FRUGAL_LOOPS", SPEC_FRUGAL_LOOPS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
     ("REFLECTION", SPEC_REFLECTION),
@@ -520,12 +527,16 @@ mod tests {
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 
-    /// The kernels that use the common layout: all but the vk layer's own test kernels
-    /// and the window's present kernel (src/view/present.rs checks its own).
+    /// The kernels that use the common layout: all but the vk layer's own test kernels,
+    /// the loop-cap probe (gpu::loop_cap) and the window's present kernel
+    /// (src/view/present.rs checks its own); the pipelines of those check their own
+    /// layouts when they are made.
     fn render_kernels() -> impl Iterator<Item = &'static crate::gpu::kernels::Kernel> {
-        KERNELS
-            .iter()
-            .filter(|k| !k.name.starts_with("test/") && !k.name.starts_with("view/"))
+        KERNELS.iter().filter(|k| {
+            !["test/", "view/", "probe/"]
+                .iter()
+                .any(|p| k.name.starts_with(p))
+        })
     }
 
     fn struct_differences(host: &HostStruct, reflected: &StructLayout) -> Vec<String> {

@@ -37,6 +37,12 @@ impl Schedule for MegakernelSchedule {
         KERNEL
     }
 
+    /// A pixel's whole tree in one invocation can pass a driver's cap on loop turns where
+    /// one ray's search does not: the wavefront traces one ray per invocation.
+    fn within_loop_cap(&self) -> Option<&'static str> {
+        Some("wavefront")
+    }
+
     fn plan(
         &self,
         device: &DeviceInfo,

@@ -6,6 +6,7 @@ pub mod constants;
 mod engine;
 pub mod kernels;
 pub mod layout;
+pub mod loop_cap;
 mod megakernel;
 mod prepared;
 mod renderer;
@@ -21,7 +22,7 @@ pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
 pub use schedule::{
-    pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule, AUTO_WAVEFRONT_DEPTH,
-    AUTO_WAVEFRONT_OBJECTS, SCHEDULES,
+    frugal_loops, megakernel_turns, pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule,
+    AUTO_WAVEFRONT_DEPTH, AUTO_WAVEFRONT_OBJECTS, FRUGAL_FROM_OBJECTS, SCHEDULES,
 };
 pub use wavefront::WavefrontSchedule;

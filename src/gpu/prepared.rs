@@ -165,7 +165,12 @@ macro_rules! uploads_at {
                         f.counts.spheres,
                         f.counts.triangles,
                     ],
-                    counts: [f.counts.lights, f.effective_depth, f.samples, 0],
+                    counts: [
+                        f.counts.lights,
+                        f.effective_depth,
+                        f.samples,
+                        crate::gpu::constants::LOOP_GUARD_SEED,
+                    ],
                     constants: [
                         AMBIENT as $real,
                         BACKGROUND.x as $real,
@@ -311,6 +316,7 @@ impl PreparedScene {
             precision: self.precision,
             samples,
             accel: self.accel,
+            bvh_nodes: self.bvh.map_or(0, |b| b.nodes),
         }
     }
 

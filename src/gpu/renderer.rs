@@ -116,7 +116,12 @@ impl GpuRenderer {
             Some(s) => schedule(s.name()),
             None => {
                 let frame = prepared.frame(settings, self.options.cutoff, self.options.samples);
-                schedule(pick(&frame, self.engine.device().subgroup_arithmetic))
+                let device = self.engine.device();
+                schedule(pick(
+                    &frame,
+                    device.subgroup_arithmetic,
+                    self.engine.loop_cap().turns,
+                ))
             }
         }
     }

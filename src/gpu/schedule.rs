@@ -4,7 +4,7 @@
 //! (pipelines, scene and frame buffers, timestamps, ray counters, submission, readback).
 //! Nothing outside a schedule's module knows its kernel names.
 
-use super::constants::MAX_STREAM_DEPTH;
+use super::constants::{LOOP_GUARD_TURNS, MAX_STREAM_DEPTH, OBJECTS_PER_TURN};
 use super::engine::FrameRecording;
 use super::layout::{Binding, Precision};
 use super::megakernel::MegakernelSchedule;
@@ -38,6 +38,8 @@ pub struct FrameSpec {
     pub samples: u32,
     /// How rays find what they meet: the scene was prepared with it.
     pub accel: crate::bvh::Accel,
+    /// Nodes of the scene's BVH (0 without one), for bounds on a search's loop turns.
+    pub bvh_nodes: u64,
 }
 
 impl FrameSpec {
@@ -191,6 +193,14 @@ pub trait Schedule {
         None
     }
 
+    /// The schedule to render a frame with again when the driver cut this one's loops
+    /// short (its cap on an invocation's loop turns): one that does less in each
+    /// invocation. `None` where each invocation already traces one ray, so no schedule
+    /// could do less.
+    fn within_loop_cap(&self) -> Option<&'static str> {
+        None
+    }
+
     /// Invocations of `kernel` in a frame that traced `rays`, for kernels whose sizes the
     /// GPU wrote (indirect dispatches); 0 for the others.
     fn indirect_invocations(&self, _kernel: &str, _rays: &RayStats) -> u64 {
@@ -211,17 +221,83 @@ pub const SCHEDULES: [&str; 4] = ["auto", "megakernel", "wavefront", "thesis"];
 /// level, a handful of objects), where it is one launch with no queue traffic, and on a
 /// device without the subgroup operations the wavefront needs.
 ///
+/// On a driver that caps an invocation's loop turns (`loop_cap`, llvmpipe's 65 535:
+/// `gpu::loop_cap`), the megakernel is picked only where a bound on one invocation's
+/// turns ([`megakernel_turns`]) is within the cap: else the wavefront, whose invocations
+/// trace one ray each.
+///
 /// `subgroups`: the device has the subgroup operations (`DeviceInfo::subgroup_arithmetic`).
-pub fn pick(frame: &FrameSpec, subgroups: bool) -> &'static str {
-    if frame.features.branching
+pub fn pick(frame: &FrameSpec, subgroups: bool, loop_cap: Option<u32>) -> &'static str {
+    if !subgroups {
+        return "megakernel";
+    }
+    let branching_work = frame.features.branching
         && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH
-        && frame.objects >= AUTO_WAVEFRONT_OBJECTS
-        && subgroups
-    {
+        && frame.objects >= AUTO_WAVEFRONT_OBJECTS;
+    let past_the_cap = loop_cap.is_some_and(|cap| {
+        megakernel_turns(frame, frugal_loops(frame, loop_cap))
+            .saturating_add(u64::from(LOOP_GUARD_TURNS))
+            > u64::from(cap)
+    });
+    if branching_work || past_the_cap {
         "wavefront"
     } else {
         "megakernel"
     }
+}
+
+/// Objects from which, on a driver that caps loop turns, the searches spend as few turns
+/// as they can ([`frugal_loops`]): below it a search takes at most this many turns, and
+/// the longer loop bodies would cost more than they save.
+pub const FRUGAL_FROM_OBJECTS: u32 = 1024;
+
+/// Whether `frame`'s kernels are specialized to spend as few loop turns as they can
+/// (`SPEC_FRUGAL_LOOPS`): on a driver that caps them, for scenes of
+/// [`FRUGAL_FROM_OBJECTS`] objects or more.
+pub fn frugal_loops(frame: &FrameSpec, loop_cap: Option<u32>) -> bool {
+    loop_cap.is_some() && frame.objects >= FRUGAL_FROM_OBJECTS
+}
+
+/// Loop turns of the f64 highlight's power by squaring (up to 2^16), with the turn that
+/// finds it done.
+const POWER_TURNS: u64 = 17 + 1;
+
+/// Loop turns a BVH walk may take per node it visits: the node's own turn, and for each of
+/// its two children a leaf loop of up to `MAX_EQUAL_LEAF` (16) objects and the turn that
+/// ends it, each object with an insertion of up to `MAX_SORTED_CROSSINGS` (8) shadow-ray
+/// crossings and the turn that ends it.
+const TURNS_PER_NODE: u64 = 1 + 2 * (16 + 1) + 2 * 16 * (8 + 1);
+
+/// An upper bound on the loop turns one megakernel invocation takes for `frame` (one
+/// pixel's whole tree). A search by brute force takes the same turns for every ray: one
+/// per object, or with `frugal` loops `objects / OBJECTS_PER_TURN` batches and at most
+/// `OBJECTS_PER_TURN - 1` single objects. A BVH walk visits each node at most once in every
+/// lane of a SIMD vector, and the vector takes a turn while any lane has a node to visit,
+/// so its turns are at most the nodes times [`TURNS_PER_NODE`]: loose, and tight enough for
+/// small trees. Every loop also takes one turn more than it counts, the turn that finds
+/// it done (a SIMD vector runs it with every lane masked off; `gpu::loop_cap` measures it).
+pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
+    let objects = u64::from(frame.objects);
+    let search = match frame.accel {
+        crate::bvh::Accel::Bvh => frame.bvh_nodes.saturating_mul(TURNS_PER_NODE) + 1,
+        crate::bvh::Accel::None if frugal => {
+            let batch = u64::from(OBJECTS_PER_TURN);
+            (objects / batch + 1) + batch
+        }
+        crate::bvh::Accel::None => objects + 1,
+    };
+    let depth = frame.traced_depth();
+    let rays = if frame.features.branching {
+        1u64.checked_shl(depth + 1).map_or(u64::MAX, |n| n - 1)
+    } else {
+        u64::from(depth) + 1
+    };
+    let lights = u64::from(frame.lights);
+    // The stack loop's turn, the ray's search, the lights loop, and each light's search
+    // and highlight.
+    let per_ray =
+        (1 + search + (lights + 1)).saturating_add(lights.saturating_mul(search + POWER_TURNS));
+    rays.saturating_mul(per_ray).saturating_add(1)
 }
 
 /// The objects from which `auto` picks the wavefront for branching trees: the thesis's
@@ -271,33 +347,89 @@ mod tests {
             accel: crate::bvh::Accel::Bvh,
             precision: Precision::F32,
             samples: 1,
+            bvh_nodes: 3,
         }
     }
 
     #[test]
     fn auto_picks_the_wavefront_only_for_branching_trees_of_enough_objects() {
-        assert_eq!(pick(&frame(true, 4, 111), true), "wavefront");
+        assert_eq!(pick(&frame(true, 4, 111), true, None), "wavefront");
         assert_eq!(
-            pick(&frame(true, 4, 111), false),
+            pick(&frame(true, 4, 111), false, None),
             "megakernel",
             "no subgroups"
         );
         assert_eq!(
-            pick(&frame(false, 4, 111), true),
+            pick(&frame(false, 4, 111), true, None),
             "megakernel",
             "one ray per level"
         );
         assert_eq!(
-            pick(&frame(true, 0, 111), true),
+            pick(&frame(true, 0, 111), true, None),
             "megakernel",
             "ray casting"
         );
         assert_eq!(
-            pick(&frame(true, 4, 3), true),
+            pick(&frame(true, 4, 3), true, None),
             "megakernel",
             "a handful of objects"
         );
+    }
+
+    #[test]
+    fn under_a_loop_cap_auto_picks_the_megakernel_only_within_its_bound() {
+        let brute = |branching, depth, objects| FrameSpec {
+            accel: crate::bvh::Accel::None,
+            ..frame(branching, depth, objects)
+        };
+        // One ray per level, 4 levels, 3000 objects and 1 light: searches of 751 + 4 turns,
+        // 4 * (1 + 755 + 2 + (755 + 18)) + 1.
+        assert_eq!(megakernel_turns(&brute(false, 3, 3000), true), 6125);
+        assert!(frugal_loops(&brute(false, 3, 3000), Some(65_535)));
+        assert_eq!(
+            pick(&brute(false, 3, 3000), true, Some(65_535)),
+            "megakernel"
+        );
+        assert_eq!(pick(&brute(false, 3, 3000), true, Some(6_126)), "wavefront");
+        assert_eq!(
+            pick(&brute(false, 3, 3000), true, Some(6_127)),
+            "megakernel"
+        );
+        // Branching at depth 64: no bound fits in a u64, and none overflows.
+        // Fewer than FRUGAL_FROM_OBJECTS: one turn per object, 4 * (1 + 301 + 2 + 319) + 1.
+        assert!(!frugal_loops(&brute(false, 3, 300), Some(65_535)));
+        assert!(
+            !frugal_loops(&brute(false, 3, 3000), None),
+            "no cap, no frugality"
+        );
+        assert_eq!(megakernel_turns(&brute(false, 3, 300), false), 2493);
+        assert_eq!(pick(&brute(false, 3, 300), true, Some(2_494)), "wavefront");
+        assert_eq!(pick(&brute(false, 3, 300), true, Some(2_495)), "megakernel");
+        assert_eq!(megakernel_turns(&brute(true, 64, 3000), true), u64::MAX);
+        assert_eq!(
+            pick(&brute(true, 64, 3000), true, Some(65_535)),
+            "wavefront"
+        );
+        // Through a BVH of 3 nodes, ray casting with 1 light: 1 * (1 + s + 2 + (s + 18)) + 1,
+        // with s = 3 * 323 + 1.
+        let s = 3 * TURNS_PER_NODE + 1;
+        assert_eq!(megakernel_turns(&frame(false, 0, 4), false), 22 + 2 * s);
+        assert_eq!(pick(&frame(false, 0, 4), true, Some(65_535)), "megakernel");
+        let big_tree = FrameSpec {
+            bvh_nodes: 1000,
+            ..frame(false, 0, 4)
+        };
+        assert_eq!(pick(&big_tree, true, Some(65_535)), "wavefront");
+        assert_eq!(pick(&big_tree, true, None), "megakernel");
+        // Without subgroups there is no wavefront, and the guard refuses a cut frame.
+        assert_eq!(pick(&frame(false, 0, 4), false, Some(65_535)), "megakernel");
         for name in SCHEDULES.iter().filter(|&&n| n != "auto") {
+            let s = schedule(name).unwrap();
+            assert_eq!(
+                s.within_loop_cap(),
+                (*name == "megakernel").then_some("wavefront"),
+                "only the megakernel traces more than a ray per invocation"
+            );
             assert_eq!(schedule(name).unwrap().name(), *name);
         }
         assert!(schedule("auto").is_err() && schedule("nonesuch").is_err());

@@ -247,9 +247,10 @@ pub fn pick(frame: &FrameSpec, subgroups: bool, loop_cap: Option<u32>) -> &'stat
 }
 
 /// Objects from which, on a driver that caps loop turns, the searches spend as few turns
-/// as they can ([`frugal_loops`]): below it a search takes at most this many turns, and
-/// the longer loop bodies would cost more than they save.
-pub const FRUGAL_FROM_OBJECTS: u32 = 1024;
+/// as they can ([`frugal_loops`]): below it a search takes at most this many turns, a
+/// quarter of llvmpipe's cap, and the longer loop bodies would cost more than they save
+/// (12% on the knot's 4355 objects by brute force on lavapipe, docs/BENCHMARKS.md).
+pub const FRUGAL_FROM_OBJECTS: u32 = 16_384;
 
 /// Whether `frame`'s kernels are specialized to spend as few loop turns as they can
 /// (`SPEC_FRUGAL_LOOPS`): on a driver that caps them, for scenes of
@@ -279,7 +280,10 @@ const TURNS_PER_NODE: u64 = 1 + 2 * (16 + 1) + 2 * 16 * (8 + 1);
 pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
     let objects = u64::from(frame.objects);
     let search = match frame.accel {
-        crate::bvh::Accel::Bvh => frame.bvh_nodes.saturating_mul(TURNS_PER_NODE) + 1,
+        crate::bvh::Accel::Bvh => frame
+            .bvh_nodes
+            .saturating_mul(TURNS_PER_NODE)
+            .saturating_add(1),
         crate::bvh::Accel::None if frugal => {
             let batch = u64::from(OBJECTS_PER_TURN);
             (objects / batch + 1) + batch
@@ -295,8 +299,10 @@ pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
     let lights = u64::from(frame.lights);
     // The stack loop's turn, the ray's search, the lights loop, and each light's search
     // and highlight.
-    let per_ray =
-        (1 + search + (lights + 1)).saturating_add(lights.saturating_mul(search + POWER_TURNS));
+    // Saturating throughout: a bound past u64 is past every cap.
+    let per_ray = search
+        .saturating_add(lights + 2)
+        .saturating_add(lights.saturating_mul(search.saturating_add(POWER_TURNS)));
     rays.saturating_mul(per_ray).saturating_add(1)
 }
 
@@ -382,29 +388,24 @@ mod tests {
             accel: crate::bvh::Accel::None,
             ..frame(branching, depth, objects)
         };
-        // One ray per level, 4 levels, 3000 objects and 1 light: searches of 751 + 4 turns,
-        // 4 * (1 + 755 + 2 + (755 + 18)) + 1.
-        assert_eq!(megakernel_turns(&brute(false, 3, 3000), true), 6125);
-        assert!(frugal_loops(&brute(false, 3, 3000), Some(65_535)));
-        assert_eq!(
-            pick(&brute(false, 3, 3000), true, Some(65_535)),
-            "megakernel"
-        );
-        assert_eq!(pick(&brute(false, 3, 3000), true, Some(6_126)), "wavefront");
-        assert_eq!(
-            pick(&brute(false, 3, 3000), true, Some(6_127)),
-            "megakernel"
-        );
-        // Branching at depth 64: no bound fits in a u64, and none overflows.
+        // One ray per level, 4 levels, 30 000 objects and 1 light, frugal: searches of
+        // 7501 + 4 turns, 4 * (1 + 7505 + 2 + (7505 + 18)) + 1.
+        assert!(frugal_loops(&brute(false, 3, 30_000), Some(65_535)));
+        assert_eq!(megakernel_turns(&brute(false, 3, 30_000), true), 60_125);
+        let picked = |objects, cap| pick(&brute(false, 3, objects), true, Some(cap));
+        assert_eq!(picked(30_000, 65_535), "megakernel");
+        assert_eq!(picked(30_000, 60_126), "wavefront");
+        assert_eq!(picked(30_000, 60_127), "megakernel");
         // Fewer than FRUGAL_FROM_OBJECTS: one turn per object, 4 * (1 + 301 + 2 + 319) + 1.
         assert!(!frugal_loops(&brute(false, 3, 300), Some(65_535)));
         assert!(
-            !frugal_loops(&brute(false, 3, 3000), None),
+            !frugal_loops(&brute(false, 3, 30_000), None),
             "no cap, no frugality"
         );
         assert_eq!(megakernel_turns(&brute(false, 3, 300), false), 2493);
-        assert_eq!(pick(&brute(false, 3, 300), true, Some(2_494)), "wavefront");
-        assert_eq!(pick(&brute(false, 3, 300), true, Some(2_495)), "megakernel");
+        assert_eq!(picked(300, 2_494), "wavefront");
+        assert_eq!(picked(300, 2_495), "megakernel");
+        // Branching at depth 64: no bound fits in a u64, and none overflows.
         assert_eq!(megakernel_turns(&brute(true, 64, 3000), true), u64::MAX);
         assert_eq!(
             pick(&brute(true, 64, 3000), true, Some(65_535)),

@@ -479,6 +479,9 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
     Ok(materials)
 }
 
+/// Material files an OBJ may name (`mtllib`); later ones are read past with a warning.
+pub const MAX_MATERIAL_FILES: usize = 16;
+
 /// Corners past which a concave face is refused rather than split (ear clipping takes
 /// time that grows with the cube of the corners at worst).
 pub const MAX_CONCAVE_CORNERS: usize = 256;
@@ -660,7 +663,26 @@ pub fn resolve_meshes_with(
         // faces keep the mesh's look), a mistake in one an error at its line.
         let obj_folder = path.parent().unwrap_or(Path::new(""));
         let mut library: Vec<(String, MtlMaterial)> = Vec::new();
+        let mut libraries_read: Vec<&str> = Vec::new();
         for (name, line) in &obj.libraries {
+            // Each file once, and no more than an OBJ could mean.
+            if libraries_read.contains(&name.as_str()) {
+                continue;
+            }
+            if libraries_read.len() == MAX_MATERIAL_FILES {
+                warnings.push(Diagnostic {
+                    file: label.clone(),
+                    line: *line,
+                    column: 1,
+                    found: format!("`mtllib {name}`, past {MAX_MATERIAL_FILES} material files"),
+                    expected: format!(
+                        "at most {MAX_MATERIAL_FILES} material files (the rest are read past)"
+                    ),
+                    hint: in_mesh.clone(),
+                });
+                break;
+            }
+            libraries_read.push(name);
             let mtl_path = obj_folder.join(name);
             let mtl_label = mtl_path.display().to_string();
             let bytes = match read(&mtl_path) {

@@ -59,14 +59,14 @@ const SMALL_OBJ: &[u8] = b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng a\nf 1 2 3\n";
 pub fn check_scene_bytes(bytes: &[u8]) -> Result<(), String> {
     let parsed = match parse_bytes(bytes, SCENE_LABEL) {
         Ok(parsed) => parsed,
-        Err(e) => return check_diagnostic(&e.0, SCENE_LABEL, bytes),
+        Err(e) => return check_diagnostic(&e.0, SCENE_LABEL, bytes, Lines::Scene),
     };
     check_warnings(&parsed, bytes)?;
     check_round_trip(&parsed)?;
     let mut resolved = parsed;
     match resolve_meshes_with(&mut resolved, Path::new(""), |_| Ok(SMALL_OBJ.to_vec())) {
         Ok(()) => check_resolved(&resolved),
-        Err(Error::Scene(e)) => check_diagnostic(&e.0, SCENE_LABEL, bytes),
+        Err(Error::Scene(e)) => check_diagnostic(&e.0, SCENE_LABEL, bytes, Lines::Scene),
         Err(other) => Err(format!("a mesh failed with a non-scene error: {other}")),
     }
 }
@@ -78,7 +78,13 @@ pub fn check_obj_bytes(bytes: &[u8]) -> Result<(), String> {
     let mut parsed = parse_str(MESH_SCENE, SCENE_LABEL)
         .map_err(|e| format!("the mesh scene does not parse: {e}"))?;
     let before = parsed.scene.triangles.len();
-    match resolve_meshes_with(&mut parsed, Path::new(""), |_| Ok(bytes.to_vec())) {
+    // Every file the mesh reads (the OBJ, and the material files it names) is `bytes`.
+    let mut read = vec![OBJ_NAME.to_owned()];
+    let resolved = resolve_meshes_with(&mut parsed, Path::new(""), |path| {
+        read.push(path.display().to_string());
+        Ok(bytes.to_vec())
+    });
+    match resolved {
         Ok(()) => {
             let added = parsed.scene.triangles.len() - before;
             if added == 0 || added != parsed.scene.meshes[0].triangles {
@@ -87,14 +93,16 @@ pub fn check_obj_bytes(bytes: &[u8]) -> Result<(), String> {
                     parsed.scene.meshes[0].triangles
                 ));
             }
-            check_warnings_in(&parsed.warnings, OBJ_NAME, bytes)?;
+            for file in &read {
+                check_warnings_in(&parsed.warnings, file, bytes, Lines::Obj)?;
+            }
             check_resolved(&parsed)
         }
-        Err(Error::Scene(SceneError(d))) if d.file == OBJ_NAME => {
-            check_diagnostic(&d, OBJ_NAME, bytes)
+        Err(Error::Scene(SceneError(d))) if read.contains(&d.file) => {
+            check_diagnostic(&d, &d.file, bytes, Lines::Obj)
         }
         Err(Error::Scene(SceneError(d))) => {
-            check_diagnostic(&d, SCENE_LABEL, MESH_SCENE.as_bytes())
+            check_diagnostic(&d, SCENE_LABEL, MESH_SCENE.as_bytes(), Lines::Scene)
         }
         Err(other) => Err(format!("the OBJ failed with a non-scene error: {other}")),
     }
@@ -132,21 +140,34 @@ fn check_resolved(parsed: &Parsed) -> Result<(), String> {
 }
 
 fn check_warnings(parsed: &Parsed, bytes: &[u8]) -> Result<(), String> {
-    check_warnings_in(&parsed.warnings, SCENE_LABEL, bytes)
+    check_warnings_in(&parsed.warnings, SCENE_LABEL, bytes, Lines::Scene)
+}
+
+/// How a reader counts lines: a scene file's end at `\n` (a `\r` before it dropped); an
+/// OBJ's and a material file's at `\n`, `\r\n` or a lone `\r`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Lines {
+    Scene,
+    Obj,
 }
 
 /// Each warning about `file` points inside `bytes`.
-fn check_warnings_in(warnings: &[Diagnostic], file: &str, bytes: &[u8]) -> Result<(), String> {
+fn check_warnings_in(
+    warnings: &[Diagnostic],
+    file: &str,
+    bytes: &[u8],
+    lines: Lines,
+) -> Result<(), String> {
     warnings
         .iter()
         .filter(|w| w.file == file)
-        .try_for_each(|w| check_diagnostic(w, file, bytes))
+        .try_for_each(|w| check_diagnostic(w, file, bytes, lines))
 }
 
 /// A diagnostic names `file`, says what it expected and found, and points at a line of
 /// `bytes` (or the line just after the last, for "the file ended") and a column of that
 /// line or just after its end.
-fn check_diagnostic(d: &Diagnostic, file: &str, bytes: &[u8]) -> Result<(), String> {
+fn check_diagnostic(d: &Diagnostic, file: &str, bytes: &[u8], kind: Lines) -> Result<(), String> {
     let fail = |why: &str| Err(format!("{why}: {d}"));
     if d.file != file {
         return fail(&format!(
@@ -158,7 +179,13 @@ fn check_diagnostic(d: &Diagnostic, file: &str, bytes: &[u8]) -> Result<(), Stri
         return fail("the diagnostic does not say what was expected and found");
     }
     let text = String::from_utf8_lossy(bytes);
-    let lines: Vec<&str> = text.split('\n').collect();
+    let lines: Vec<&str> = match kind {
+        Lines::Scene => text.split('\n').collect(),
+        Lines::Obj => text
+            .split("\r\n")
+            .flat_map(|l| l.split(['\n', '\r']))
+            .collect(),
+    };
     if d.line == 0 || d.line > lines.len() + 1 {
         return fail(&format!(
             "line {} is not in the file of {} lines",
@@ -196,17 +223,32 @@ mod tests {
         let text = b"ab\ncdef\n";
         // Inside: any column of a line, just past its end, and the line after the last.
         for (line, column) in [(1, 1), (1, 3), (2, 5), (3, 1)] {
-            check_diagnostic(&diagnostic("f", line, column), "f", text).unwrap();
+            check_diagnostic(&diagnostic("f", line, column), "f", text, Lines::Scene).unwrap();
         }
         // Outside: line or column 0, past a line's end, past the file, another file, and
         // a diagnostic that does not say what it expected.
         for (line, column) in [(0, 1), (1, 0), (1, 4), (2, 6), (5, 1)] {
-            assert!(check_diagnostic(&diagnostic("f", line, column), "f", text).is_err());
+            assert!(
+                check_diagnostic(&diagnostic("f", line, column), "f", text, Lines::Scene).is_err()
+            );
         }
-        assert!(check_diagnostic(&diagnostic("g", 1, 1), "f", text).is_err());
+        assert!(check_diagnostic(&diagnostic("g", 1, 1), "f", text, Lines::Scene).is_err());
         let mut vague = diagnostic("f", 1, 1);
         vague.expected.clear();
-        assert!(check_diagnostic(&vague, "f", text).is_err());
+        assert!(check_diagnostic(&vague, "f", text, Lines::Scene).is_err());
+    }
+
+    #[test]
+    fn an_obj_counts_its_lines_as_the_obj_reader_does() {
+        // Old-Mac line ends: three lines for the OBJ reader, one for a scene file.
+        let text = b"v 0 0 0\rv 1 0 0\r\nf 1 2 9";
+        check_diagnostic(&diagnostic("f", 3, 7), "f", text, Lines::Obj).unwrap();
+        assert!(check_diagnostic(&diagnostic("f", 3, 7), "f", text, Lines::Scene).is_err());
+        // The property holds for an OBJ whose material file (the same bytes, as the
+        // fuzzer hands over every file) has a mistake of its own.
+        check_obj_bytes(b"mtllib fuzz.mtl\nKd 1 1 1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+            .unwrap();
+        check_obj_bytes(b"\xef\xbb\xbfv 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 \\\r 3 9\r").unwrap();
     }
 
     #[test]

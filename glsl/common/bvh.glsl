@@ -158,6 +158,9 @@ void visit_leaf(bool shadow, uint first, uint count, real3 origin, real3 directi
         }
         return;
     }
+    // visit_object's steps written out: on llvmpipe this form (a `continue` per object, a
+    // `return` that ends the leaf at an opaque crossing) is 6% of a thesis frame faster
+    // than a call of visit_object per object (docs/BENCHMARKS.md, "Loop guards").
     for (uint k = first; k < first + count; ++k) {
         uint o = bvh_objects[k];
         if (!shadow) {
@@ -172,13 +175,14 @@ void visit_leaf(bool shadow, uint first, uint count, real3 origin, real3 directi
         if (factor == 1.0) continue;
         if (factor == 0.0) {
             c.opaque = true;
-            limit = -1.0;
+            limit = -1.0;  // nothing later can change the answer
             return;
         }
         if (c.count == MAX_SORTED_CROSSINGS) {
             c.unsorted *= factor;
             continue;
         }
+        // Insertion in object order.
         uint at = c.count;
         while (at > 0u && c.object[at - 1u] > o) {
             c.object[at] = c.object[at - 1u];

@@ -98,16 +98,14 @@ impl TimestampPool {
         Ok(index)
     }
 
-    /// The raw values of the queries written, once the work that wrote them has completed;
-    /// an error, never a wait, where any is not yet written (work still running, or never
-    /// submitted).
-    pub fn read(&self) -> Result<Vec<u64>> {
+    /// (value, availability) of every query written so far, as the GPU has them now.
+    /// Never waits.
+    fn values_and_availability(&self, doing: &str) -> Result<Vec<[u64; 2]>> {
         let used = self.used.load(Ordering::Relaxed);
-        if used == 0 {
-            return Ok(Vec::new());
-        }
-        // (value, availability) pairs.
         let mut pairs = vec![[0u64; 2]; used as usize];
+        if used == 0 {
+            return Ok(pairs);
+        }
         // SAFETY: the `used` queries were reset and recorded; without WAIT the call only
         // reports what is available.
         let result = unsafe {
@@ -119,13 +117,21 @@ impl TimestampPool {
             )
         };
         match result {
-            Ok(()) | Err(vk::Result::NOT_READY) => {}
-            Err(e) => return check(Err(e), "reading timestamps"),
+            Ok(()) | Err(vk::Result::NOT_READY) => Ok(pairs),
+            Err(e) => check(Err(e), doing),
         }
+    }
+
+    /// The raw values of the queries written, once the work that wrote them has completed;
+    /// an error, never a wait, where any is not yet written (work still running, or never
+    /// submitted).
+    pub fn read(&self) -> Result<Vec<u64>> {
+        let pairs = self.values_and_availability("reading timestamps")?;
         if let Some(missing) = pairs.iter().position(|p| p[1] == 0) {
             return Err(Error::Gpu(format!(
-                "timestamp {missing} of {used} is not written yet: read timestamps after the \
-                 submission that writes them has completed"
+                "timestamp {missing} of {} is not written yet: read timestamps after the \
+                 submission that writes them has completed",
+                pairs.len()
             )));
         }
         Ok(pairs.iter().map(|p| p[0]).collect())
@@ -134,26 +140,7 @@ impl TimestampPool {
     /// How many of the queries written so far, counted from the first, the GPU has
     /// already written: a progress reading of work still running. Never waits.
     pub fn completed(&self) -> Result<u32> {
-        let used = self.used.load(Ordering::Relaxed);
-        if used == 0 {
-            return Ok(0);
-        }
-        // (value, availability) pairs.
-        let mut pairs = vec![[0u64; 2]; used as usize];
-        // SAFETY: the `used` queries were reset and written by submitted work; without
-        // WAIT the call only reports what is available.
-        let result = unsafe {
-            self.shared.device.get_query_pool_results(
-                self.raw,
-                0,
-                &mut pairs,
-                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
-            )
-        };
-        match result {
-            Ok(()) | Err(vk::Result::NOT_READY) => {}
-            Err(e) => return check(Err(e), "reading timestamp availability"),
-        }
+        let pairs = self.values_and_availability("reading timestamp availability")?;
         Ok(pairs.iter().take_while(|p| p[1] != 0).count() as u32)
     }
 

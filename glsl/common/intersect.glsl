@@ -89,7 +89,6 @@ real squares_minus(real3 f, real r) {
     return head + ((errors.x + errors.y + errors.z) - err_r);
 }
 
-
 // False also when the origin is clearly outside (by 1% of r^2) and the ray heads away:
 // then no root lies ahead, and the callers want only roots ahead.
 bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real near, out real far) {
@@ -112,7 +111,7 @@ bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real n
     // gamma(3) |f|^2 + gamma(1) r^2: the two roundings of f, the subtraction that forms it,
     // and what compensation leaves. t0 = c / q clears its error when |c| exceeds c's error,
     // t0's share of q's and the division's (all times |q|, so that nothing is divided).
-    // CPU twin: root_errors in src/trace/intersect.rs.
+    // CPU twin: roots_clear_their_errors in src/trace/intersect.rs.
     real q_error = gamma_bound(7.0) * (abs(f.x) + abs(f.y) + abs(f.z) + center_radius.w);
     real t0_error = gamma_bound(3.0) * dot(f, f) + gamma_bound(1.0) * r2 + abs(t0) * q_error;
     if (t0 > 0.0 && !(abs(c) * (1.0 - gamma_bound(1.0)) > t0_error)) t0 = -1.0;

@@ -14,7 +14,8 @@ const INTERSECT_COST: f64 = 1.0;
 /// A leaf holds at most this many objects, unless they cannot be told apart (equal
 /// centroids), when it holds up to [`MAX_EQUAL_LEAF`].
 pub const MAX_LEAF: usize = 4;
-const MAX_EQUAL_LEAF: usize = 16;
+/// The most objects any leaf holds.
+pub const MAX_EQUAL_LEAF: usize = 16;
 /// From this depth on, nodes are split at the median object, which halves them: with at
 /// most 2^27 objects (a storage buffer's worth) no path is longer than 59 nodes, within
 /// the traversal stack (`BVH_STACK_SIZE`).

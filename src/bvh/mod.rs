@@ -17,7 +17,7 @@ use glam::DVec3;
 
 use crate::scene::Scene;
 
-pub use build::{MAX_LEAF, MEDIAN_FROM_DEPTH};
+pub use build::{MAX_EQUAL_LEAF, MAX_LEAF, MEDIAN_FROM_DEPTH};
 
 /// Entries of the traversal stack, on the CPU and in the kernels.
 pub const STACK_SIZE: usize = crate::gpu::constants::BVH_STACK_SIZE as usize;

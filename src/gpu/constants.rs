@@ -52,7 +52,7 @@ pub const BVH_STACK_SIZE: u32 = 64;
 pub const MAX_SORTED_CROSSINGS: u32 = 8;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 13] = [
+pub const GLSL_DEFINES: [(&str, u32); 12] = [
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),
     ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),
@@ -64,7 +64,6 @@ pub const GLSL_DEFINES: [(&str, u32); 13] = [
     ("STATUS_LOOPS_CUT", STATUS_LOOPS_CUT),
     ("OBJECTS_PER_TURN", OBJECTS_PER_TURN),
     ("LOOP_GUARD_END", LOOP_GUARD_END),
-    ("LOOP_GUARD_TURNS", LOOP_GUARD_TURNS),
     ("MAX_STREAM_DEPTH", MAX_STREAM_DEPTH),
 ];
 

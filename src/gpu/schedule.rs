@@ -4,7 +4,9 @@
 //! (pipelines, scene and frame buffers, timestamps, ray counters, submission, readback).
 //! Nothing outside a schedule's module knows its kernel names.
 
-use super::constants::{LOOP_GUARD_TURNS, MAX_STREAM_DEPTH, OBJECTS_PER_TURN};
+use super::constants::{
+    LOOP_GUARD_TURNS, MAX_SORTED_CROSSINGS, MAX_STREAM_DEPTH, OBJECTS_PER_TURN,
+};
 use super::engine::FrameRecording;
 use super::layout::{Binding, Precision};
 use super::megakernel::MegakernelSchedule;
@@ -264,10 +266,13 @@ pub fn frugal_loops(frame: &FrameSpec, loop_cap: Option<u32>) -> bool {
 const POWER_TURNS: u64 = 17 + 1;
 
 /// Loop turns a BVH walk may take per node it visits: the node's own turn, and for each of
-/// its two children a leaf loop of up to `MAX_EQUAL_LEAF` (16) objects and the turn that
-/// ends it, each object with an insertion of up to `MAX_SORTED_CROSSINGS` (8) shadow-ray
+/// its two children a leaf loop of up to `bvh::MAX_EQUAL_LEAF` objects and the turn
+/// that ends it, each object with an insertion of up to `MAX_SORTED_CROSSINGS` shadow-ray
 /// crossings and the turn that ends it.
-const TURNS_PER_NODE: u64 = 1 + 2 * (16 + 1) + 2 * 16 * (8 + 1);
+const TURNS_PER_NODE: u64 = {
+    let leaf = crate::bvh::MAX_EQUAL_LEAF as u64;
+    1 + 2 * (leaf + 1) + 2 * leaf * (MAX_SORTED_CROSSINGS as u64 + 1)
+};
 
 /// An upper bound on the loop turns one megakernel invocation takes for `frame` (one
 /// pixel's whole tree). A search by brute force takes the same turns for every ray: one
@@ -298,8 +303,7 @@ pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
     };
     let lights = u64::from(frame.lights);
     // The stack loop's turn, the ray's search, the lights loop, and each light's search
-    // and highlight.
-    // Saturating throughout: a bound past u64 is past every cap.
+    // and highlight; saturating throughout, since a bound past u64 is past every cap.
     let per_ray = search
         .saturating_add(lights + 2)
         .saturating_add(lights.saturating_mul(search.saturating_add(POWER_TURNS)));

@@ -140,6 +140,19 @@ impl Statement {
             .unwrap_or(&self.pieces[0]);
         (line, self.text[start..at].chars().count() + 1)
     }
+
+    /// The statement's words, each with its byte offset in `text`.
+    fn words(&self) -> impl Iterator<Item = (&str, usize)> {
+        let text = self.text.as_str();
+        text.split_whitespace()
+            .map(move |w| (w, w.as_ptr() as usize - text.as_ptr() as usize))
+    }
+
+    /// A mistake at byte `at` of the statement.
+    fn error(&self, at: usize, found: String, expected: &str) -> ObjError {
+        let (line, column) = self.position(at);
+        obj_error(line, column, found, expected)
+    }
 }
 
 /// The statements of an OBJ text. Lines end at `\n`, `\r\n` or a lone `\r` (old Mac
@@ -204,17 +217,12 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
     let (mut group, mut material) = (0, 0);
     for statement in &statements {
         let line = statement.text.as_str();
-        let at = |byte: usize| statement.position(byte);
-        let mut words = line
-            .split_whitespace()
-            .map(|w| (w, w.as_ptr() as usize - line.as_ptr() as usize));
+        let mut words = statement.words();
         let Some((keyword, keyword_at)) = words.next() else {
             continue;
         };
-        let error = |byte: usize, found: String, expected: &str| {
-            let (line, column) = at(byte);
-            obj_error(line, column, found, expected)
-        };
+        let error =
+            |byte: usize, found: String, expected: &str| statement.error(byte, found, expected);
         match keyword {
             "v" => {
                 let mut p = [0.0; 3];
@@ -283,11 +291,11 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
                     corners,
                     group,
                     material,
-                    line: at(keyword_at).0,
+                    line: statement.position(keyword_at).0,
                 });
             }
             "mtllib" => {
-                let line = at(keyword_at).0;
+                let line = statement.position(keyword_at).0;
                 obj.libraries
                     .extend(words.map(|(w, _)| (w.to_owned(), line)));
             }
@@ -386,16 +394,12 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
     let mut current: Option<usize> = None;
     for statement in statements(text) {
         let line = statement.text.as_str();
-        let mut words = line
-            .split_whitespace()
-            .map(|w| (w, w.as_ptr() as usize - line.as_ptr() as usize));
+        let mut words = statement.words();
         let Some((keyword, keyword_at)) = words.next() else {
             continue;
         };
-        let error = |byte: usize, found: String, expected: &str| {
-            let (line, column) = statement.position(byte);
-            obj_error(line, column, found, expected)
-        };
+        let error =
+            |byte: usize, found: String, expected: &str| statement.error(byte, found, expected);
         if keyword == "newmtl" {
             let name = words.map(|(w, _)| w).collect::<Vec<_>>().join(" ");
             current = match materials.iter().position(|(n, _)| *n == name) {
@@ -493,6 +497,9 @@ pub const MAX_CONCAVE_CORNERS: usize = 256;
 /// [`MAX_CONCAVE_CORNERS`] corners.
 fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String> {
     let n = points.len();
+    if n == 3 {
+        return Ok(vec![[0, 1, 2]]);
+    }
     // Newell's normal: the face's orientation, whatever its shape.
     let normal = (0..n).fold(DVec3::ZERO, |sum, i| {
         let (a, b) = (points[i], points[(i + 1) % n]);
@@ -511,7 +518,7 @@ fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String>
                 .dot(normal)
                 >= 0.0
         });
-    if convex || n == 3 {
+    if convex {
         return Ok((1..n - 1).map(|k| [0, k, k + 1]).collect());
     }
     if n > MAX_CONCAVE_CORNERS {

@@ -151,17 +151,18 @@ pub struct Swapchain {
     pub present_mode: vk::PresentModeKHR,
     /// Whether images can be read back (TRANSFER_SRC usage), for screenshots.
     pub readable: bool,
-    /// Signalled when the acquired image may be written. Made anew when an acquire's
-    /// image never reached a submission (a frame that failed between), which leaves it
-    /// signalled: an acquire must not signal it again.
-    acquire: Cell<vk::Semaphore>,
+    /// Signalled when the acquired image may be written.
+    acquire: vk::Semaphore,
     /// An image was acquired and no submission has waited on `acquire` since.
     acquire_signalled: Cell<bool>,
-    /// One per image: signalled when the image's contents are written. Made anew after a
-    /// present that failed, which may or may not have waited on it.
-    ready: Vec<Cell<vk::Semaphore>>,
-    /// A frame failed after its image was acquired: the image is still the program's,
-    /// and only a new swapchain gives it back. The next acquire answers `OutOfDate`.
+    /// One per image: signalled when the image's contents are written.
+    ready: Vec<vk::Semaphore>,
+    /// The swapchain can serve no more frames and must be made again; every acquire
+    /// answers `OutOfDate`. Either a frame failed after its image was acquired (the image
+    /// is still the program's and `acquire` is still signalled, which an acquire must not
+    /// signal again), or a present failed (it may or may not have waited on its image's
+    /// `ready`). A new swapchain gives the image back and brings new semaphores; this
+    /// one's are destroyed with it once the queue is idle.
     broken: Cell<bool>,
     queue: vk::Queue,
 }
@@ -288,7 +289,7 @@ impl Swapchain {
             extent: (extent.width, extent.height),
             present_mode: vk::PresentModeKHR::FIFO,
             readable,
-            acquire: Cell::new(vk::Semaphore::null()),
+            acquire: vk::Semaphore::null(),
             acquire_signalled: Cell::new(false),
             ready: Vec::new(),
             broken: Cell::new(false),
@@ -303,13 +304,10 @@ impl Swapchain {
             )?;
             let d = &chain.shared.device;
             let info = vk::SemaphoreCreateInfo::default();
-            chain.acquire.set(check(
-                d.create_semaphore(&info, None),
-                "creating a semaphore",
-            )?);
+            chain.acquire = check(d.create_semaphore(&info, None), "creating a semaphore")?;
             for _ in 0..chain.images.len() {
                 let s = check(d.create_semaphore(&info, None), "creating a semaphore")?;
-                chain.ready.push(Cell::new(s));
+                chain.ready.push(s);
             }
         }
         Ok(Some(chain))
@@ -326,8 +324,6 @@ impl Swapchain {
         if self.acquire_signalled.get() {
             // The last acquired image never reached a submission.
             self.broken.set(true);
-            self.renew(&self.acquire)?;
-            self.acquire_signalled.set(false);
         }
         if self.broken.get() {
             return Ok(Acquired::OutOfDate);
@@ -338,7 +334,7 @@ impl Swapchain {
         // last has completed (every submission is waited on).
         let result = unsafe {
             self.loader
-                .acquire_next_image(self.raw, timeout, self.acquire.get(), vk::Fence::null())
+                .acquire_next_image(self.raw, timeout, self.acquire, vk::Fence::null())
         };
         match result {
             Ok((index, suboptimal)) => {
@@ -510,41 +506,21 @@ impl Swapchain {
         Ok(())
     }
 
-    /// A semaphore of this swapchain made anew, once the queue is idle (nothing then waits
-    /// on the old one or signals it).
-    fn renew(&self, semaphore: &Cell<vk::Semaphore>) -> Result<()> {
-        let d = &self.shared.device;
-        // SAFETY: once the queue is idle no queue operation uses the old semaphore; the new
-        // one is unsignalled.
-        unsafe {
-            check(d.queue_wait_idle(self.queue), "waiting for the queue")?;
-            let fresh = check(
-                d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None),
-                "creating a semaphore",
-            )?;
-            d.destroy_semaphore(semaphore.replace(fresh), None);
-        }
-        Ok(())
-    }
-
     /// Submits `recorder`'s recording (which filled image `index`), waits for it, and
-    /// presents the image. A present that fails is `Presented::Failed`: the swapchain stays
-    /// sound (its semaphores are made anew) and answers the next acquire with `OutOfDate`,
-    /// so that the caller makes a new one.
+    /// presents the image. A present that fails is `Presented::Failed`, and the swapchain
+    /// answers the next acquire with `OutOfDate`, so that the caller makes a new one.
     pub fn submit_and_present(&self, recorder: &mut Recorder, index: u32) -> Result<Presented> {
-        let ready_cell = self
+        let ready = *self
             .ready
             .get(index as usize)
             .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
-        let ready = ready_cell.get();
         recorder.submit_with_semaphores(
-            &[(self.acquire.get(), vk::PipelineStageFlags::TRANSFER)],
+            &[(self.acquire, vk::PipelineStageFlags::TRANSFER)],
             &[ready],
         )?;
         self.acquire_signalled.set(false);
         if self.shared.take_present_fault() {
             self.broken.set(true);
-            self.renew(ready_cell)?;
             return Ok(Presented::Failed(
                 "presenting a frame: ERROR_OUT_OF_HOST_MEMORY (simulated: \
                  PAPRSEK_FAULT=present-fails)"
@@ -566,9 +542,7 @@ impl Swapchain {
                 check(Err(vk::Result::ERROR_DEVICE_LOST), "presenting a frame")
             }
             Err(e) => {
-                // Whether the present waited on `ready` is not known: it is made anew.
                 self.broken.set(true);
-                self.renew(ready_cell)?;
                 Ok(Presented::Failed(format!("presenting a frame: {e}")))
             }
         }
@@ -590,11 +564,11 @@ impl Drop for Swapchain {
         unsafe {
             let d = &self.shared.device;
             let _ = d.queue_wait_idle(self.queue);
-            for s in &self.ready {
-                d.destroy_semaphore(s.get(), None);
+            for &s in &self.ready {
+                d.destroy_semaphore(s, None);
             }
-            if self.acquire.get() != vk::Semaphore::null() {
-                d.destroy_semaphore(self.acquire.get(), None);
+            if self.acquire != vk::Semaphore::null() {
+                d.destroy_semaphore(self.acquire, None);
             }
             self.loader.destroy_swapchain(self.raw, None);
         }

@@ -21,7 +21,7 @@ mod spirv;
 
 // The numbers host and kernels share: each is defined as a macro for every kernel.
 #[allow(dead_code)]
-#[path = "src/gpu/constants.rs"]
+#[path = "src/constants.rs"]
 mod constants;
 
 fn main() {

@@ -1,12 +1,11 @@
 //! A time limit on a whole command (`--timeout SECONDS`): the moment its work must be
 //! done by. The GPU's waits give up at it (through `ContextOptions::deadline`), and the
 //! CPU's loops look at the process's deadline between rows and frames, so that a command
-//! past its limit stops with [`Error::Timeout`] instead of running on.
+//! past its limit stops with `Error::Timeout` instead of running on
+//! ([`crate::error::check_deadline`]).
 
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-
-use crate::{Error, Result, TimeLimit};
 
 /// A moment, and the limit it was set from (for the message).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,19 +35,9 @@ impl Deadline {
         Instant::now() >= self.at
     }
 
-    /// The limit, for an error's message.
-    pub fn time_limit(&self) -> TimeLimit {
-        TimeLimit::Deadline {
-            seconds: self.limit.as_secs_f64(),
-        }
-    }
-
-    /// The error of work stopped at this deadline while `doing`.
-    pub fn error(&self, doing: &str) -> Error {
-        Error::Timeout {
-            doing: doing.to_owned(),
-            limit: self.time_limit(),
-        }
+    /// The limit it was set from.
+    pub fn limit(&self) -> Duration {
+        self.limit
     }
 }
 
@@ -68,12 +57,4 @@ pub fn for_process() -> Option<Deadline> {
 /// True once the process's deadline has passed: long CPU loops stop early on it.
 pub fn process_deadline_passed() -> bool {
     PROCESS.get().is_some_and(Deadline::passed)
-}
-
-/// An error once the process's deadline has passed, naming what was being done.
-pub fn check(doing: &str) -> Result<()> {
-    match PROCESS.get() {
-        Some(d) if d.passed() => Err(d.error(doing)),
-        _ => Ok(()),
-    }
 }

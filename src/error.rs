@@ -1,8 +1,11 @@
-//! The library's one error type.
+//! The library's one error type: every layer above `vk` fails with it, and `vk`'s own
+//! errors become it (with the advice a user of the CLI needs) where they cross.
 
 use std::path::PathBuf;
 
-use crate::scene::SceneError;
+use crate::deadline::Deadline;
+use crate::diagnostic::SceneError;
+pub use crate::vk::{Memory, TimeLimit};
 
 /// Everything the library can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -56,7 +59,10 @@ pub enum Error {
     OutOfMemory { memory: Memory, doing: String },
 
     /// The work ran past its time limit and was stopped.
-    #[error("stopped while {doing}: {limit}; nothing unfinished was written")]
+    #[error(
+        "stopped while {doing}: {}; nothing unfinished was written",
+        explain(limit)
+    )]
     Timeout { doing: String, limit: TimeLimit },
 
     /// The frame asks for more memory than the device has or may use, even in the smallest
@@ -104,52 +110,54 @@ impl Error {
     pub fn ends_the_run(&self) -> bool {
         matches!(self, Error::Timeout { .. } | Error::DeviceLost { .. })
     }
-}
 
-/// Which memory ran out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Memory {
-    /// The GPU's own memory (device-local heaps).
-    Device,
-    /// Memory the host and the device share (staging and readback buffers).
-    HostVisible,
-    /// The host's memory.
-    Host,
-}
-
-impl std::fmt::Display for Memory {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Memory::Device => "device",
-            Memory::HostVisible => "host-visible device",
-            Memory::Host => "host",
-        })
+    /// The error of work stopped at `deadline` while `doing`.
+    pub fn past(deadline: &Deadline, doing: &str) -> Error {
+        Error::Timeout {
+            doing: doing.to_owned(),
+            limit: TimeLimit::Deadline {
+                seconds: deadline.limit().as_secs_f64(),
+            },
+        }
     }
 }
 
-/// The limit that stopped work that took too long.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum TimeLimit {
-    /// The caller's limit on the whole command (`--timeout SECONDS`).
-    Deadline { seconds: f64 },
-    /// The longest one GPU submission may take (`PAPRSEK_SUBMISSION_LIMIT`, default
-    /// [`crate::vk::DEFAULT_SUBMISSION_LIMIT`]): a driver that never finishes is reported
-    /// instead of waited on forever.
-    Submission { seconds: f64 },
+/// An error once the process's deadline has passed, naming what was being done: the
+/// CPU's long loops call it between rows and frames.
+pub fn check_deadline(doing: &str) -> Result<()> {
+    match crate::deadline::for_process() {
+        Some(d) if d.passed() => Err(Error::past(&d, doing)),
+        _ => Ok(()),
+    }
 }
 
-impl std::fmt::Display for TimeLimit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TimeLimit::Deadline { seconds } => {
-                write!(f, "the time limit of {seconds} s (--timeout) ran out")
-            }
-            TimeLimit::Submission { seconds } => write!(
-                f,
-                "the GPU did not finish one submission in {seconds} s (a hung driver, or \
-                 work too long for one submission: set PAPRSEK_SUBMISSION_LIMIT=SECONDS \
-                 higher, or try a smaller frame or depth)"
-            ),
+/// A time limit as the user set it, and what to change.
+fn explain(limit: &TimeLimit) -> String {
+    match limit {
+        TimeLimit::Deadline { seconds } => {
+            format!("the time limit of {seconds} s (--timeout) ran out")
+        }
+        TimeLimit::Submission { seconds } => format!(
+            "the GPU did not finish one submission in {seconds} s (a hung driver, or work \
+             too long for one submission: set PAPRSEK_SUBMISSION_LIMIT=SECONDS higher, or \
+             try a smaller frame or depth)"
+        ),
+    }
+}
+
+/// Vulkan's failures as the ray tracer reports them: the ones a user can act on keep
+/// their kinds and gain advice in this type's messages.
+impl From<crate::vk::Error> for Error {
+    fn from(e: crate::vk::Error) -> Error {
+        use crate::vk::Error as Vk;
+        match e {
+            Vk::Unavailable(message) => Error::NoVulkan(message),
+            Vk::Unsupported(message) => Error::Invalid(message),
+            Vk::Call { doing, result } => Error::Vulkan { doing, result },
+            Vk::DeviceLost { doing } => Error::DeviceLost { doing },
+            Vk::OutOfMemory { memory, doing } => Error::OutOfMemory { memory, doing },
+            Vk::Timeout { doing, limit } => Error::Timeout { doing, limit },
+            Vk::Refused(message) => Error::Gpu(message),
         }
     }
 }

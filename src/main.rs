@@ -11,7 +11,6 @@ use paprsek::gpu::{FrameProfile, GpuRenderer};
 use paprsek::image::check_output_path;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
-use paprsek::vk::ContextOptions;
 use paprsek::{Error, Result};
 
 #[derive(Parser)]
@@ -680,7 +679,7 @@ fn start_the_clock(limit: std::time::Duration) {
             eprintln!(
                 "error: {} (the work in progress did not stop by itself within {} s of the \
                  limit, so the process was ended)",
-                deadline.error("working"),
+                paprsek::Error::past(&deadline, "working"),
                 TIMEOUT_GRACE.as_secs()
             );
             std::process::exit(1);
@@ -697,7 +696,7 @@ fn view(args: ViewArgs) -> Result<()> {
     args.schedule.check()?;
     paprsek::view::run(paprsek::view::ViewOptions {
         scene: args.scene,
-        context: ContextOptions::from_env(args.device),
+        context: paprsek::gpu::context_options(args.device),
         schedule: args.schedule.name().to_owned(),
         precision: args.sampling.precision(),
         accel: args.accel.get(),
@@ -827,7 +826,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             let (image, rays, bvh) =
                 paprsek::trace::render_reporting(&scene, &settings, reference, &|| bar.inc(1));
             bar.finish_and_clear();
-            paprsek::deadline::check("rendering on the CPU")?;
+            paprsek::error::check_deadline("rendering on the CPU")?;
             say(paprsek::bvh::describe(bvh.as_ref()));
             say(format!(
                 "render time {:.3} s",
@@ -837,7 +836,7 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             image
         }
         Backend::Vulkan => {
-            let options = ContextOptions::from_env(args.device.clone());
+            let options = paprsek::gpu::context_options(args.device.clone());
             let renderer = GpuRenderer::new(&options)?
                 .with_schedule(args.schedule.name())?
                 .with_numerics(numerics)
@@ -911,14 +910,14 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
 
 /// The rays traced, by kind and by level, and what they saved against the full tree.
 fn print_rays(
-    rays: &paprsek::trace::RayStats,
+    rays: &paprsek::render::RayStats,
     settings: &RenderSettings,
     lights: u64,
     say: &dyn Fn(String),
 ) {
     let t = rays.total();
     let full =
-        paprsek::trace::full_tree_rays(settings.pixel_count() as u64, settings.depth, lights);
+        paprsek::render::full_tree_rays(settings.pixel_count() as u64, settings.depth, lights);
     say(format!(
         "rays: {} ({} primary, {} shadow, {} reflected, {} refracted); {:.2}% of the full \
          tree's {} saved",
@@ -986,7 +985,7 @@ fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
-    let renderer = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+    let renderer = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
         .with_cutoff(args.numerics.cutoff()?)
@@ -1082,7 +1081,7 @@ fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
         }
         return Ok(());
     }
-    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?;
+    let mut gpu = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?;
     let mut summary = format!(
         "# What accuracy costs
 
@@ -1266,7 +1265,7 @@ fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
         accel: args.accel.get(),
     };
     // Timing runs: the kernels are specialized without the ray counters.
-    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+    let mut gpu = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?
         .with_numerics(args.numerics.get())
         .with_accel(args.accel.get())
@@ -1332,7 +1331,7 @@ fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
         repeat: args.repeat as usize,
         scenes,
     };
-    let mut gpu = GpuRenderer::new(&ContextOptions::from_env(args.device.clone()))?
+    let mut gpu = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?;
     let device = gpu.device().clone();
     let bar = progress_bar(0, "steps", quiet);

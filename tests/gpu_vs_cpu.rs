@@ -7,9 +7,10 @@ use common::{assert_matches_reference, bits, reduced, renderer};
 use paprsek::gpu::layout::Binding;
 use paprsek::gpu::thesis::walk::{launches_per_tile, ThesisKernel};
 use paprsek::gpu::SCHEDULES;
+use paprsek::render::RayStats;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{parse_file, RenderSettings, Scene, DEFAULT_CUTOFF};
-use paprsek::trace::{self, RayStats};
+use paprsek::trace;
 
 fn load(path: &str) -> Scene {
     parse_file(path.as_ref()).unwrap().scene

@@ -11,10 +11,11 @@ use glam::DVec3;
 
 use common::{renderer, sphere, triangle};
 use paprsek::bvh::Accel;
-use paprsek::gpu::constants::LOOP_GUARD_TURNS;
+use paprsek::constants::LOOP_GUARD_TURNS;
 use paprsek::gpu::{loop_cap, Precision, SCHEDULES};
+use paprsek::render::RayStats;
 use paprsek::scene::{parse_file, Light, Material, Scene, Screen};
-use paprsek::trace::{self, CpuReference, RayStats};
+use paprsek::trace::{self, CpuReference};
 use paprsek::vk::{Context, ContextOptions, Recorder};
 use paprsek::RenderSettings;
 

@@ -66,7 +66,7 @@ impl Probe {
         &self,
         variant: &str,
         spec: &[Specialization],
-    ) -> paprsek::Result<Arc<ComputePipeline>> {
+    ) -> paprsek::vk::Result<Arc<ComputePipeline>> {
         let k = kernel("test/probe", variant).unwrap();
         ComputePipeline::new(
             &self.ctx,
@@ -252,7 +252,7 @@ fn optional_features_are_enabled_only_when_asked_for_and_present() {
         Err(e) => {
             let missing = all.missing_from(&present);
             assert!(!missing.is_empty(), "refused although present: {e}");
-            assert!(e.is_bad_input());
+            assert!(matches!(e, paprsek::vk::Error::Unsupported(_)), "{e}");
             for name in missing {
                 assert!(e.to_string().contains(name), "{e} should name {name}");
             }
@@ -305,7 +305,7 @@ fn misuse_is_an_error_not_undefined_behaviour() {
     let (values, readback) = p.values(16);
     let pipeline = p.pipeline("", &[]).unwrap();
     let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
-    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+    let message = |r: paprsek::vk::Result<()>| r.unwrap_err().to_string();
 
     assert!(message(
         p.recorder
@@ -373,7 +373,7 @@ fn what_another_device_made_is_refused_everywhere() {
         vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
         MemoryLocation::GpuOnly,
     ));
-    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+    let message = |r: paprsek::vk::Result<()>| r.unwrap_err().to_string();
     let Err(e) = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &foreign)]) else {
         panic!("a set with another device's buffer was made");
     };
@@ -430,7 +430,7 @@ fn buffers_serve_only_the_uses_they_were_made_for_within_the_devices_limits() {
     let (values, readback) = p.values(16);
     let pipeline = p.pipeline("", &[]).unwrap();
     let set = DescriptorSet::new(&p.ctx, &p.layout, &[(0, &values)]).unwrap();
-    let message = |r: paprsek::Result<()>| r.unwrap_err().to_string();
+    let message = |r: paprsek::vk::Result<()>| r.unwrap_err().to_string();
     let only = |p: &Probe, usage| Arc::new(p.buffer("narrow", 64, usage, MemoryLocation::GpuOnly));
     let storage_only = only(&p, vk::BufferUsageFlags::STORAGE_BUFFER);
     let transfer_only = only(&p, vk::BufferUsageFlags::TRANSFER_DST);
@@ -493,7 +493,7 @@ fn timestamps_need_their_reset_and_reading_them_never_waits() {
         return;
     };
     let stage = vk::PipelineStageFlags::BOTTOM_OF_PIPE;
-    let message = |r: paprsek::Result<u32>| r.unwrap_err().to_string();
+    let message = |r: paprsek::vk::Result<u32>| r.unwrap_err().to_string();
     p.recorder.begin().unwrap();
     assert!(message(p.recorder.timestamp(&pool, stage)).contains("not reset"));
     p.recorder.reset_timestamps(&pool).unwrap();
@@ -589,8 +589,8 @@ fn a_forced_memory_budget_is_reported_and_enforced_and_freed_memory_returns_to_i
     };
     let first = Buffer::new(&ctx, &desc("first", 600 << 10)).unwrap();
     match Buffer::new(&ctx, &desc("second", 600 << 10)) {
-        Err(paprsek::Error::OutOfMemory { memory, doing }) => {
-            assert_eq!(memory, paprsek::Memory::Device);
+        Err(paprsek::vk::Error::OutOfMemory { memory, doing }) => {
+            assert_eq!(memory, paprsek::vk::Memory::Device);
             assert!(doing.contains("`second`"), "{doing}");
         }
         Err(other) => panic!("expected out of memory, got {other}"),
@@ -632,9 +632,9 @@ fn no_work_is_started_past_the_deadline() {
     recorder.begin().unwrap();
     recorder.fill(&buffer, 7).unwrap();
     match recorder.submit_and_wait() {
-        Err(paprsek::Error::Timeout { limit, doing }) => {
+        Err(paprsek::vk::Error::Timeout { limit, doing }) => {
             assert!(
-                matches!(limit, paprsek::TimeLimit::Deadline { .. }),
+                matches!(limit, paprsek::vk::TimeLimit::Deadline { .. }),
                 "{limit:?}"
             );
             assert_eq!(doing, "starting GPU work");
@@ -659,9 +659,9 @@ fn a_submission_past_its_limit_is_abandoned_and_the_recorder_refuses_more() {
     recorder.begin().unwrap();
     recorder.fill(&buffer, 7).unwrap();
     match recorder.submit_and_wait() {
-        Err(paprsek::Error::Timeout { limit, .. }) => {
+        Err(paprsek::vk::Error::Timeout { limit, .. }) => {
             assert!(
-                matches!(limit, paprsek::TimeLimit::Submission { .. }),
+                matches!(limit, paprsek::vk::TimeLimit::Submission { .. }),
                 "{limit:?}"
             );
         }

@@ -95,7 +95,7 @@ layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
 // host memory as it is, and every byte crosses the bus).
 layout(std430, set = 0, binding = 7) buffer FrameBuffer { float pixels[]; };
 // Rays traced, by tree level and kind (RAY_*), each a 64-bit count as (low, high) words,
-// then the frame's status word (STATUS_*). The sizes are macros from src/gpu/constants.rs.
+// then the frame's status word (STATUS_*). The sizes are macros from src/constants.rs.
 layout(std430, set = 0, binding = 8) buffer RayCounters { uint ray_counts[COUNTER_WORDS]; };
 
 // A ray waiting in a wavefront queue; a shadow ray waiting in the shadow queue, with what

@@ -525,7 +525,7 @@ fn prepare_setting(
             rmse: reference::rms_change(&same, &image),
         }
     });
-    crate::deadline::check("rendering the CPU reference of a setting")?;
+    crate::error::check_deadline("rendering the CPU reference of a setting")?;
     Ok(Pending {
         schedule: counted.schedule,
         rays: counted.rays.total().total(),

@@ -379,7 +379,7 @@ pub fn converged_reference(
         cached: false,
     };
     // A reference cut short by the deadline has black rows: never cache or use it.
-    crate::deadline::check("building the converged reference")?;
+    crate::error::check_deadline("building the converged reference")?;
     if let Some(dir) = cache {
         write_cached(dir, &info, &image)?;
     }

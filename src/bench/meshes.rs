@@ -136,7 +136,7 @@ pub fn run(
     let mut points = Vec::new();
     for &size in &config.sizes {
         // A large terrain's BVH takes seconds to build, and it does not look at the clock.
-        crate::deadline::check("the mesh benchmark")?;
+        crate::error::check_deadline("the mesh benchmark")?;
         let mesh = generate_mesh(MeshShape::Terrain, size)?;
         let lit = mesh_scene(MeshShape::Terrain, &mesh, "terrain.obj", &config.settings)?;
         let mut unlit = lit.clone();

@@ -282,7 +282,7 @@ pub fn run(
             Backend::Gpu => time_gpu(gpu, &scene, &settings, repeat)?,
             Backend::Cpu => {
                 let ms = time_cpu(&scene, &settings, repeat, config.numerics, config.accel);
-                crate::deadline::check("timing the CPU reference")?;
+                crate::error::check_deadline("timing the CPU reference")?;
                 ms
             }
         };

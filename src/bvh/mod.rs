@@ -20,7 +20,7 @@ use crate::scene::Scene;
 pub use build::{MAX_EQUAL_LEAF, MAX_LEAF, MEDIAN_FROM_DEPTH};
 
 /// Entries of the traversal stack, on the CPU and in the kernels.
-pub const STACK_SIZE: usize = crate::gpu::constants::BVH_STACK_SIZE as usize;
+pub const STACK_SIZE: usize = crate::constants::BVH_STACK_SIZE as usize;
 
 /// How a renderer finds what a ray meets.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]

@@ -16,9 +16,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::constants::{
-    RAY_KINDS, RAY_LEVELS, STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW, STATUS_WORD,
-};
 use super::kernels::{kernel, Kernel};
 use super::layout::{
     Binding, Precision, RayKind, PIXEL_BYTES, RAY_COUNTER_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
@@ -29,12 +26,15 @@ use super::loop_cap::{self, LoopCap};
 use super::prepared::PreparedScene;
 use super::schedule::{frugal_loops, FramePlan, FrameSpec, Schedule};
 use crate::bvh::Accel;
+use crate::constants::{
+    RAY_KINDS, RAY_LEVELS, STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW, STATUS_WORD,
+};
 use crate::image::Image;
+use crate::render::{RayCounts, RayStats};
 use crate::scene::{
     check_cutoff, check_samples, Features, IntersectMethod, Numerics, OffsetMethod, RenderSettings,
     Scene, DEFAULT_CUTOFF,
 };
-use crate::trace::{RayCounts, RayStats};
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorSet,
     DeviceInfo, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,
@@ -190,7 +190,8 @@ impl FrameRecording<'_> {
             Some(t) => self
                 .recorder
                 .timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)
-                .map(Some),
+                .map(Some)
+                .map_err(Error::from),
             None => Ok(None),
         }
     }
@@ -279,7 +280,7 @@ impl FrameRecording<'_> {
 
     /// A global memory barrier.
     pub fn barrier(&mut self, from: Access, to: Access) -> Result<()> {
-        self.recorder.barrier(from, to)
+        Ok(self.recorder.barrier(from, to)?)
     }
 
     /// Copies `bytes` from the frame buffer bound at `binding`, at `src_offset`, into the
@@ -295,8 +296,9 @@ impl FrameRecording<'_> {
             .buffers
             .get(&binding)
             .ok_or_else(|| Error::Gpu(format!("the plan has no {binding:?} buffer")))?;
-        self.recorder
-            .copy(src, src_offset, self.readback, dst_offset, bytes)
+        Ok(self
+            .recorder
+            .copy(src, src_offset, self.readback, dst_offset, bytes)?)
     }
 }
 

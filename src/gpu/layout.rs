@@ -6,7 +6,7 @@
 //! and struct names, member names, offsets, sizes and array strides), so a field added on
 //! one side only fails `cargo test`.
 
-use super::constants::{COUNTER_WORDS, QUEUE_STATE_WORDS};
+use crate::constants::{COUNTER_WORDS, QUEUE_STATE_WORDS};
 use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
 use crate::vk::DescriptorKind;
 

@@ -9,8 +9,8 @@
 
 use std::sync::Arc;
 
-use super::constants::LOOP_GUARD_SEED;
 use super::kernels::kernel;
+use crate::constants::LOOP_GUARD_SEED;
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, DescriptorKind, DescriptorSet,
     KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,

@@ -2,8 +2,8 @@
 //! the engine every schedule runs on, and the schedules: the thesis's six kernels with
 //! per-pixel stacks, the megakernel and the wavefront.
 
-pub mod constants;
 mod engine;
+mod environment;
 pub mod kernels;
 pub mod layout;
 pub mod loop_cap;
@@ -17,6 +17,7 @@ mod wavefront;
 pub use engine::{
     DeviceFrame, DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
 };
+pub use environment::context_options;
 pub use layout::Precision;
 pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;

@@ -78,7 +78,7 @@ macro_rules! uploads_at {
                 FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle,
             };
             use crate::scene::{Material, Scene};
-            use crate::trace::{AMBIENT, BACKGROUND};
+            use crate::scene::{AMBIENT, BACKGROUND};
             use glam::DVec3;
 
             fn v4(v: DVec3, w: f64) -> [$real; 4] {
@@ -169,7 +169,7 @@ macro_rules! uploads_at {
                         f.counts.lights,
                         f.effective_depth,
                         f.samples,
-                        crate::gpu::constants::LOOP_GUARD_SEED,
+                        crate::constants::LOOP_GUARD_SEED,
                     ],
                     constants: [
                         AMBIENT as $real,

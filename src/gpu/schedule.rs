@@ -4,16 +4,16 @@
 //! (pipelines, scene and frame buffers, timestamps, ray counters, submission, readback).
 //! Nothing outside a schedule's module knows its kernel names.
 
-use super::constants::{
-    LOOP_GUARD_TURNS, MAX_SORTED_CROSSINGS, MAX_STREAM_DEPTH, OBJECTS_PER_TURN,
-};
 use super::engine::FrameRecording;
 use super::layout::{Binding, Precision};
 use super::megakernel::MegakernelSchedule;
 use super::thesis::ThesisSchedule;
 use super::wavefront::WavefrontSchedule;
+use crate::constants::{
+    LOOP_GUARD_TURNS, MAX_SORTED_CROSSINGS, MAX_STREAM_DEPTH, OBJECTS_PER_TURN,
+};
+use crate::render::RayStats;
 use crate::scene::{Features, RenderSettings};
-use crate::trace::RayStats;
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 

@@ -19,14 +19,14 @@
 
 use bytemuck::Zeroable;
 
-use super::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
 use super::engine::{FrameRecording, LaunchLabel};
 use super::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use super::schedule::{
     check_stream_depth, default_tile_budget, no_tile_fits, tile_pixels, FramePlan, FrameSpec,
     PlannedBuffer, Schedule,
 };
-use crate::trace::RayStats;
+use crate::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
+use crate::render::RayStats;
 use crate::vk::{Access, DeviceInfo};
 use crate::{Error, Result};
 

@@ -7,8 +7,8 @@ use serde::Serialize;
 
 use crate::gpu::layout::Binding;
 use crate::gpu::FrameProfile;
+use crate::render::{full_tree_rays, RayCounts, RayStats};
 use crate::scene::RenderSettings;
-use crate::trace::{full_tree_rays, RayCounts, RayStats};
 
 pub use trace::chrome_trace;
 

@@ -11,9 +11,9 @@ use std::path::Path;
 
 use glam::{DMat3, DVec3};
 
-use super::error::{Diagnostic, SceneError};
 use super::model::{Material, Triangle};
 use super::parse::{Parsed, MAX_MAGNITUDE, MAX_SHININESS};
+use crate::diagnostic::{Diagnostic, SceneError};
 use crate::{Error, Result};
 
 /// A `<Mesh>` item: the triangles of an OBJ file, scaled, rotated and moved, in one colour

@@ -2,7 +2,6 @@
 //! for, and a generator of scenes for the thesis's measurement series.
 
 pub mod builtin;
-mod error;
 mod features;
 pub mod generate;
 mod mesh;
@@ -16,12 +15,12 @@ pub mod samples;
 mod settings;
 mod write;
 
-pub use error::{Diagnostic, SceneError};
+pub use crate::diagnostic::{Diagnostic, SceneError};
 pub use features::{
     check_cutoff, thesis_stack_bytes, traced_weight, Features, SceneEffects, DEFAULT_CUTOFF,
 };
 pub use mesh::{resolve_meshes, resolve_meshes_with, GroupLook, Mesh, MeshSite};
-pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
+pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle, AMBIENT, BACKGROUND};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed};
 pub use pov::write_pov;

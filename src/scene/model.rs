@@ -93,6 +93,13 @@ impl Triangle {
     }
 }
 
+/// The shading model's constants, with the materials they apply to.
+///
+/// Share of an object's colour that it shows without any light (docs/shading.md).
+pub const AMBIENT: f64 = 0.1;
+/// Colour of a ray that hits nothing.
+pub const BACKGROUND: DVec3 = DVec3::ZERO;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     /// Phong exponent of the highlight.

@@ -7,10 +7,10 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::error::{Diagnostic, SceneError};
 use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
 use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
+use crate::diagnostic::{Diagnostic, SceneError};
 use crate::{Error, Result};
 
 /// Largest magnitude accepted for any number: keeps every product the tracers form finite.

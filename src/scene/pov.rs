@@ -7,7 +7,7 @@ use std::fmt::Write;
 use glam::DVec3;
 
 use super::model::{Material, Scene};
-use crate::trace::AMBIENT;
+use super::AMBIENT;
 
 fn v(p: DVec3) -> String {
     format!("<{}, {}, {}>", p.x, p.y, p.z)

@@ -6,10 +6,10 @@
 
 use std::path::Path;
 
-use super::error::Diagnostic;
 use super::parse::{parse_bytes, parse_str, Parsed, MAX_MAGNITUDE};
 use super::write::write_scene;
 use super::{resolve_meshes_with, SceneError};
+use crate::diagnostic::Diagnostic;
 use crate::Error;
 
 /// The name the checked scene text goes by in its diagnostics.

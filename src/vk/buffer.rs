@@ -7,9 +7,9 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::{AllocationError, MemoryLocation};
 
-use super::check;
 use super::context::{Context, Shared};
-use crate::{Error, Memory, Result};
+use super::error::check;
+use super::error::{Error, Memory, Result};
 
 /// What buffer to make.
 #[derive(Debug, Clone, Copy)]
@@ -84,7 +84,7 @@ impl Buffer {
             .shared
             .allocator
             .lock()
-            .map_err(|_| Error::Gpu("the allocator lock is poisoned".into()))?
+            .map_err(|_| Error::Refused("the allocator lock is poisoned".into()))?
             .allocate(&AllocationCreateDesc {
                 name: desc.name,
                 requirements,
@@ -102,7 +102,7 @@ impl Buffer {
                 refund();
                 // SAFETY: the buffer has no memory bound and is not in use.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(Error::Gpu(format!(
+                return Err(Error::Refused(format!(
                     "allocating {} bytes for `{}`: {e}",
                     size, desc.name
                 )));
@@ -130,7 +130,7 @@ impl Buffer {
     pub fn check_range(&self, offset: u64, size: u64) -> Result<()> {
         match offset.checked_add(size) {
             Some(end) if end <= self.size => Ok(()),
-            _ => Err(Error::Gpu(format!(
+            _ => Err(Error::Refused(format!(
                 "bytes {offset} + {size} are outside `{}` ({} bytes)",
                 self.name, self.size
             ))),
@@ -146,7 +146,7 @@ impl Buffer {
         if self.usage.contains(usage) {
             Ok(())
         } else {
-            Err(Error::Gpu(format!(
+            Err(Error::Refused(format!(
                 "`{}` is used as {what}, but was made without {usage:?}",
                 self.name
             )))
@@ -163,9 +163,9 @@ impl Buffer {
             .allocation
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
-            .ok_or_else(|| Error::Gpu(format!("`{name}` is not host-visible")))?;
+            .ok_or_else(|| Error::Refused(format!("`{name}` is not host-visible")))?;
         if bytes.len() > mapped.len() {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "{} bytes do not fit `{name}` ({} bytes)",
                 bytes.len(),
                 mapped.len()
@@ -181,7 +181,7 @@ impl Buffer {
             .as_ref()
             .and_then(|a| a.mapped_slice())
             .map(|s| &s[..self.size as usize])
-            .ok_or_else(|| Error::Gpu(format!("`{}` is not host-visible", self.name)))
+            .ok_or_else(|| Error::Refused(format!("`{}` is not host-visible", self.name)))
     }
 }
 

@@ -9,10 +9,10 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::check;
 use super::context::{Context, Shared, DEFAULT_SUBMISSION_LIMIT};
+use super::error::check;
+use super::error::{Error, Result, TimeLimit};
 use super::{Buffer, ComputePipeline, DescriptorSet, TimestampPool};
-use crate::{Error, Result, TimeLimit};
 
 /// One side of a memory dependency: which stage, doing which access.
 #[derive(Debug, Clone, Copy)]
@@ -169,7 +169,7 @@ impl Recorder {
         if Arc::ptr_eq(resource.shared(), &self.shared) {
             Ok(())
         } else {
-            Err(Error::Gpu(format!(
+            Err(Error::Refused(format!(
                 "{what} was made on another device than the recorder's"
             )))
         }
@@ -179,7 +179,7 @@ impl Recorder {
         if self.state == State::Recording {
             Ok(())
         } else {
-            Err(Error::Gpu(format!(
+            Err(Error::Refused(format!(
                 "{what} outside a recording (call begin first)"
             )))
         }
@@ -196,12 +196,12 @@ impl Recorder {
                 })
             }
             State::Pending => {
-                return Err(Error::Gpu(
+                return Err(Error::Refused(
                     "the previous submission has not completed; it cannot be re-recorded".into(),
                 ))
             }
             State::Recording => {
-                return Err(Error::Gpu("a recording is already open".into()));
+                return Err(Error::Refused("a recording is already open".into()));
             }
             State::Idle => {}
         }
@@ -298,13 +298,13 @@ impl Recorder {
         )?;
         let layout = pipeline.layout();
         if !Arc::ptr_eq(layout, set.layout()) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {}: the descriptor set was made for another layout",
                 pipeline.name
             )));
         }
         if push.len() as u32 != layout.push_bytes {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {}: {} bytes of push constants, the layout takes {}",
                 pipeline.name,
                 push.len(),
@@ -343,7 +343,7 @@ impl Recorder {
         groups: [u32; 3],
     ) -> Result<()> {
         if let Some(axis) = (0..3).find(|&i| groups[i] > self.max_groups[i]) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {}: {} workgroups along {}, more than the device's \
                  maxComputeWorkGroupCount of {}",
                 pipeline.name,
@@ -377,7 +377,7 @@ impl Recorder {
         arguments.check_usage(vk::BufferUsageFlags::INDIRECT_BUFFER, "dispatch arguments")?;
         arguments.check_range(offset, 12)?;
         if offset % 4 != 0 {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "indirect dispatch arguments at offset {offset}: not a multiple of 4"
             )));
         }
@@ -435,7 +435,7 @@ impl Recorder {
         )?;
         buffer.check_range(offset, data.len() as u64)?;
         if data.len() > 65536 || data.len() % 4 != 0 || offset % 4 != 0 {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "updating `{}` with {} bytes at {offset}: at most 65536, both multiples of 4",
                 buffer.name(),
                 data.len()
@@ -540,7 +540,12 @@ impl Recorder {
             // No new work is started once the deadline has passed.
             if let Some(deadline) = shared.deadline.filter(|d| d.passed()) {
                 self.state = State::Idle;
-                return Err(deadline.error("starting GPU work"));
+                return Err(Error::Timeout {
+                    doing: "starting GPU work".into(),
+                    limit: TimeLimit::Deadline {
+                        seconds: deadline.limit().as_secs_f64(),
+                    },
+                });
             }
             if shared.faults.out_of_host_memory {
                 self.state = State::Idle;
@@ -558,7 +563,12 @@ impl Recorder {
             // The deadline of the whole command where there is one, else this submission's
             // own limit.
             let (give_up_at, limit) = match shared.deadline {
-                Some(deadline) => (deadline.at(), deadline.time_limit()),
+                Some(deadline) => (
+                    deadline.at(),
+                    TimeLimit::Deadline {
+                        seconds: deadline.limit().as_secs_f64(),
+                    },
+                ),
                 None => (
                     submitted
                         .checked_add(shared.submission_limit)

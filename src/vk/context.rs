@@ -9,9 +9,9 @@ use std::time::Duration;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::check;
+use super::error::check;
+use super::error::{Error, Result};
 use crate::deadline::Deadline;
-use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 const INSTALL_HINT: &str = "install the Vulkan loader and a driver, for example \
@@ -62,8 +62,7 @@ pub struct ContextOptions {
     /// which were).
     pub where_present: DeviceFeatures,
     /// Features treated as absent whatever the device has, so that tests can see how work
-    /// that needs them fails: `PAPRSEK_WITHHOLD=float64` (comma-separated names: float64,
-    /// int64, int64_atomics).
+    /// that needs them fails.
     pub withhold: DeviceFeatures,
     /// Instance extensions a window surface needs (`Surface::required_extensions`); with
     /// any, the device is opened with `VK_KHR_swapchain` too, to present to it.
@@ -75,15 +74,15 @@ pub struct ContextOptions {
     /// work): the wait fails with [`Error::Timeout`] and the submission is abandoned.
     pub deadline: Option<Deadline>,
     /// The longest one submission may take when no deadline is set (default
-    /// [`DEFAULT_SUBMISSION_LIMIT`]; `PAPRSEK_SUBMISSION_LIMIT=SECONDS`): a driver that never
+    /// [`DEFAULT_SUBMISSION_LIMIT`]): a driver that never
     /// signals its fence is reported, not waited on forever.
     pub submission_limit: Option<Duration>,
-    /// Treat the device as having only this many bytes of memory
-    /// (`PAPRSEK_MEMORY_BUDGET=BYTES`): it becomes the device's reported budget, so that
+    /// Treat the device as having only this many bytes of memory:
+    /// it becomes the device's reported budget, so that
     /// frames plan their tiles within it, and an allocation past it fails as out of device
     /// memory. How the tests provoke running out of memory on a device with plenty.
     pub memory_budget: Option<u64>,
-    /// Failures to simulate, for the tests of how they are reported (`PAPRSEK_FAULT`).
+    /// Failures to simulate, for the tests of how they are reported.
     pub faults: Faults,
 }
 
@@ -91,7 +90,7 @@ pub struct ContextOptions {
 pub const DEFAULT_SUBMISSION_LIMIT: Duration = Duration::from_secs(600);
 
 /// Failures a driver cannot be made to produce on demand, simulated where they would
-/// surface (`PAPRSEK_FAULT=device-lost,out-of-device-memory,out-of-host-memory`): how the
+/// surface: how the
 /// tests check that each gets its message and exit code, and that nothing is written.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Faults {
@@ -103,73 +102,6 @@ pub struct Faults {
     pub out_of_host_memory: bool,
     /// The first present of the process fails (as with `VK_ERROR_OUT_OF_HOST_MEMORY`).
     pub present_fails: bool,
-}
-
-impl ContextOptions {
-    /// Validation from the `PAPRSEK_VALIDATION` environment variable (`1` turns it on, with
-    /// synchronization validation), the
-    /// limits and simulated failures from theirs, and the process's deadline
-    /// ([`crate::deadline::for_process`]).
-    pub fn from_env(device: Option<String>) -> Self {
-        let validation = std::env::var("PAPRSEK_VALIDATION").is_ok_and(|v| v == "1");
-        ContextOptions {
-            device,
-            validation,
-            features: DeviceFeatures::default(),
-            where_present: DeviceFeatures::default(),
-            withhold: withheld_from_env(),
-            surface_extensions: Vec::new(),
-            // Validation is whole or not at all: a missing barrier renders cleanly on a
-            // driver that runs one launch at a time, and only this sees it.
-            sync_validation: validation,
-            deadline: crate::deadline::for_process(),
-            submission_limit: env_number("PAPRSEK_SUBMISSION_LIMIT")
-                .and_then(|s: f64| Duration::try_from_secs_f64(s).ok()),
-            memory_budget: env_number("PAPRSEK_MEMORY_BUDGET"),
-            faults: faults_from_env(),
-        }
-    }
-}
-
-/// A number from an environment variable; one that does not parse is reported once and
-/// ignored.
-fn env_number<T: std::str::FromStr>(name: &str) -> Option<T> {
-    let text = std::env::var(name).ok()?;
-    let parsed = text.trim().parse().ok();
-    if parsed.is_none() {
-        eprintln!("warning: {name}={text} is not a number; it is ignored");
-    }
-    parsed
-}
-
-/// The failures `PAPRSEK_FAULT` names (comma-separated); unknown names are reported.
-fn faults_from_env() -> Faults {
-    let mut faults = Faults::default();
-    let names = std::env::var("PAPRSEK_FAULT").unwrap_or_default();
-    for name in names.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        match name {
-            "device-lost" => faults.device_lost = true,
-            "out-of-device-memory" => faults.out_of_device_memory = true,
-            "out-of-host-memory" => faults.out_of_host_memory = true,
-            "present-fails" => faults.present_fails = true,
-            other => eprintln!(
-                "warning: PAPRSEK_FAULT names `{other}`, which is not device-lost, \
-                 out-of-device-memory, out-of-host-memory or present-fails; it is ignored"
-            ),
-        }
-    }
-    faults
-}
-
-/// The features `PAPRSEK_WITHHOLD` names; unknown names are ignored.
-fn withheld_from_env() -> DeviceFeatures {
-    let names = std::env::var("PAPRSEK_WITHHOLD").unwrap_or_default();
-    let has = |name: &str| names.split(',').any(|n| n.trim() == name);
-    DeviceFeatures {
-        float64: has("float64"),
-        int64: has("int64"),
-        int64_atomics: has("int64_atomics"),
-    }
 }
 
 /// What a device is and can do, as far as paprsek cares.
@@ -292,7 +224,7 @@ impl Shared {
         self.abandoned.load(Ordering::SeqCst)
     }
 
-    /// True once, for the first present, where `PAPRSEK_FAULT=present-fails` asks for it.
+    /// True once, for the first present, where `Faults::present_fails` asks for it.
     pub(super) fn take_present_fault(&self) -> bool {
         self.faults.present_fails && !self.present_fault_taken.swap(true, Ordering::SeqCst)
     }
@@ -369,7 +301,7 @@ unsafe extern "system" fn on_validation_message(
 fn load_entry() -> Result<ash::Entry> {
     // SAFETY: loading the system's Vulkan loader library; nothing else is run.
     unsafe { ash::Entry::load() }.map_err(|e| {
-        Error::NoVulkan(format!(
+        Error::Unavailable(format!(
             "cannot load the Vulkan loader ({e}); {INSTALL_HINT}"
         ))
     })
@@ -397,8 +329,8 @@ fn create_instance(
             .iter()
             .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
         if !present {
-            return Err(Error::NoVulkan(
-                "PAPRSEK_VALIDATION=1 asks for VK_LAYER_KHRONOS_validation, which is not \
+            return Err(Error::Unavailable(
+                "validation asks for VK_LAYER_KHRONOS_validation, which is not \
                  installed (`sudo apt-get install vulkan-validationlayers`)"
                     .into(),
             ));
@@ -424,12 +356,12 @@ fn create_instance(
         vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
             // Drivers that are installed but fail to load land here too; the loader's own
             // log is the only place that says why.
-            Error::NoVulkan(format!(
+            Error::Unavailable(format!(
                 "no Vulkan driver was found; {INSTALL_HINT}. If a driver is installed, \
                  `VK_LOADER_DEBUG=driver paprsek devices` shows why the loader skipped it"
             ))
         }
-        result => Error::Vulkan {
+        result => Error::Call {
             doing: "creating the Vulkan instance".into(),
             result,
         },
@@ -593,7 +525,7 @@ fn choose(
         .filter(|(_, d)| d.queue_family.is_some())
         .collect();
     if usable.is_empty() {
-        return Err(Error::NoVulkan(format!(
+        return Err(Error::Unavailable(format!(
             "no Vulkan device with a compute queue was found; {INSTALL_HINT}"
         )));
     }
@@ -612,7 +544,7 @@ fn choose(
         },
     };
     found.ok_or_else(|| {
-        Error::Invalid(format!(
+        Error::Unsupported(format!(
             "no Vulkan device matches `{}`; the devices are {names}",
             wanted.unwrap_or_default()
         ))
@@ -649,7 +581,7 @@ impl Context {
         if !missing.is_empty() {
             return Err(fail(
                 &instance,
-                Error::Invalid(format!(
+                Error::Unsupported(format!(
                     "{} lacks {}, which this work needs",
                     info.name,
                     missing.join(" and ")
@@ -678,7 +610,7 @@ impl Context {
                     .map_err(|result| {
                         fail(
                             &instance,
-                            Error::Vulkan {
+                            Error::Call {
                                 doing: "creating the validation messenger".into(),
                                 result,
                             },
@@ -727,7 +659,7 @@ impl Context {
                     }
                     instance.destroy_instance(None);
                 }
-                return Err(Error::Vulkan {
+                return Err(Error::Call {
                     doing: "creating the Vulkan device".into(),
                     result,
                 });
@@ -754,7 +686,9 @@ impl Context {
                     }
                     instance.destroy_instance(None);
                 }
-                return Err(Error::Gpu(format!("creating the memory allocator: {e}")));
+                return Err(Error::Refused(format!(
+                    "creating the memory allocator: {e}"
+                )));
             }
         };
         if let Some(forced) = options.memory_budget {

@@ -7,11 +7,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::check;
 use super::context::{Context, Shared};
+use super::error::check;
+use super::error::{Error, Result};
 use super::spirv::{self, DescriptorKind, Reflection};
 use super::Buffer;
-use crate::{Error, Result};
 
 fn descriptor_type(kind: DescriptorKind) -> vk::DescriptorType {
     match kind {
@@ -158,7 +158,7 @@ fn check_interface(name: &str, reflection: &Reflection, layout: &PipelineLayout)
     for b in &reflection.bindings {
         let declared = layout.bindings.get(b.binding as usize);
         if b.set != 0 || declared != Some(&b.kind) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {name} binds `{}` as {:?} at set {}, binding {}; the layout has {}",
                 b.block.name,
                 b.kind,
@@ -174,7 +174,7 @@ fn check_interface(name: &str, reflection: &Reflection, layout: &PipelineLayout)
     if let Some(push) = &reflection.push_constants {
         let bytes = push.size().unwrap_or(u32::MAX);
         if bytes > layout.push_bytes {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {name} takes {bytes} bytes of push constants (`{}`); the layout has {}",
                 push.name, layout.push_bytes
             )));
@@ -193,16 +193,16 @@ impl ComputePipeline {
     ) -> Result<Arc<Self>> {
         let name = kernel.name;
         if !Arc::ptr_eq(&layout.shared, &ctx.shared) || !Arc::ptr_eq(&cache.shared, &ctx.shared) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {name}: its layout or pipeline cache was made on another device"
             )));
         }
-        let reflection =
-            spirv::reflect(kernel.spirv).map_err(|e| Error::Gpu(format!("kernel {name}: {e}")))?;
+        let reflection = spirv::reflect(kernel.spirv)
+            .map_err(|e| Error::Refused(format!("kernel {name}: {e}")))?;
         check_interface(name, &reflection, layout)?;
         for s in specialization {
             if !reflection.spec_constants.iter().any(|c| c.id == s.id) {
-                return Err(Error::Gpu(format!(
+                return Err(Error::Refused(format!(
                     "kernel {name} has no specialization constant {}",
                     s.id
                 )));
@@ -216,7 +216,7 @@ impl ComputePipeline {
             }
         }
         if workgroup_size.contains(&0) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "kernel {name}: workgroup size {workgroup_size:?} has a zero"
             )));
         }
@@ -313,10 +313,10 @@ impl DescriptorSet {
             match by_binding.get_mut(binding as usize) {
                 Some(slot @ None) => *slot = Some(buffer),
                 Some(Some(_)) => {
-                    return Err(Error::Gpu(format!("binding {binding} is given twice")))
+                    return Err(Error::Refused(format!("binding {binding} is given twice")))
                 }
                 None => {
-                    return Err(Error::Gpu(format!(
+                    return Err(Error::Refused(format!(
                         "binding {binding} (`{}`) is not in the layout of {n} bindings",
                         buffer.name()
                     )))
@@ -326,16 +326,16 @@ impl DescriptorSet {
         let ordered: Vec<&Arc<Buffer>> = by_binding
             .iter()
             .enumerate()
-            .map(|(i, b)| b.ok_or_else(|| Error::Gpu(format!("binding {i} has no buffer"))))
+            .map(|(i, b)| b.ok_or_else(|| Error::Refused(format!("binding {i} has no buffer"))))
             .collect::<Result<_>>()?;
         if !Arc::ptr_eq(&layout.shared, &ctx.shared) {
-            return Err(Error::Gpu(
+            return Err(Error::Refused(
                 "the descriptor set's layout was made on another device".into(),
             ));
         }
         for (i, (buffer, &kind)) in ordered.iter().zip(&layout.bindings).enumerate() {
             if !Arc::ptr_eq(&buffer.shared, &ctx.shared) {
-                return Err(Error::Gpu(format!(
+                return Err(Error::Refused(format!(
                     "binding {i}: `{}` was made on another device",
                     buffer.name()
                 )));
@@ -355,7 +355,7 @@ impl DescriptorSet {
             };
             buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
             if buffer.size > u64::from(limit) {
-                return Err(Error::Gpu(format!(
+                return Err(Error::Refused(format!(
                     "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \
                      bytes)",
                     buffer.name(),

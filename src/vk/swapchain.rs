@@ -14,11 +14,11 @@ use std::sync::Arc;
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
-use super::check;
 use super::commands::{Access, Recorder};
 use super::context::{Context, Shared};
+use super::error::check;
+use super::error::{Error, Result, TimeLimit};
 use super::Buffer;
-use crate::{Error, Result, TimeLimit};
 
 /// The order of a swapchain texel's four bytes in memory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,7 +52,7 @@ impl Surface {
     /// surface_extensions`).
     pub fn required_extensions(display: RawDisplayHandle) -> Result<Vec<&'static CStr>> {
         let names =
-            ash_window::enumerate_required_extensions(display).map_err(|result| Error::Vulkan {
+            ash_window::enumerate_required_extensions(display).map_err(|result| Error::Call {
                 doing: "finding the extensions a window surface needs".into(),
                 result,
             })?;
@@ -100,7 +100,7 @@ impl Surface {
             "asking whether the device can present to the window",
         )?;
         if !supported {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "{} cannot present to this window from its compute queue; choose another \
                  device with --device",
                 ctx.info.name
@@ -222,7 +222,7 @@ impl Swapchain {
                 })
             })
             .ok_or_else(|| {
-                Error::Gpu(format!(
+                Error::Refused(format!(
                     "the window offers none of the 8-bit RGBA formats paprsek presents in \
                      (it offers {:?})",
                     formats.iter().map(|f| f.format).collect::<Vec<_>>()
@@ -232,7 +232,7 @@ impl Swapchain {
             .supported_usage_flags
             .contains(vk::ImageUsageFlags::TRANSFER_DST)
         {
-            return Err(Error::Gpu(
+            return Err(Error::Refused(
                 "the window's images cannot be written by a transfer (TRANSFER_DST usage)".into(),
             ));
         }
@@ -368,7 +368,7 @@ impl Swapchain {
         texels.check_range(0, bytes)?;
         if let Some(k) = keep {
             if !self.readable {
-                return Err(Error::Gpu(
+                return Err(Error::Refused(
                     "the window's images cannot be read back (no TRANSFER_SRC usage)".into(),
                 ));
             }
@@ -377,7 +377,7 @@ impl Swapchain {
         let image = *self
             .images
             .get(index as usize)
-            .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
+            .ok_or_else(|| Error::Refused(format!("no swapchain image {index}")))?;
         recorder.barrier(written_by, Access::TRANSFER_READ)?;
         let (d, cmd) = recorder.recording("a swapchain copy")?;
         let range = vk::ImageSubresourceRange {
@@ -513,7 +513,7 @@ impl Swapchain {
         let ready = *self
             .ready
             .get(index as usize)
-            .ok_or_else(|| Error::Gpu(format!("no swapchain image {index}")))?;
+            .ok_or_else(|| Error::Refused(format!("no swapchain image {index}")))?;
         recorder.submit_with_semaphores(
             &[(self.acquire, vk::PipelineStageFlags::TRANSFER)],
             &[ready],
@@ -523,7 +523,7 @@ impl Swapchain {
             self.broken.set(true);
             return Ok(Presented::Failed(
                 "presenting a frame: ERROR_OUT_OF_HOST_MEMORY (simulated: \
-                 PAPRSEK_FAULT=present-fails)"
+                 Faults::present_fails)"
                     .into(),
             ));
         }

@@ -5,9 +5,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::check;
 use super::context::{Context, Shared};
-use crate::{Error, Result};
+use super::error::check;
+use super::error::{Error, Result};
 
 /// A pool of timestamp queries filled in order during one recording, through
 /// [`Recorder::timestamp`](super::Recorder::timestamp).
@@ -77,13 +77,13 @@ impl TimestampPool {
         recording: u64,
     ) -> Result<u32> {
         if self.reset_in.load(Ordering::Relaxed) != recording {
-            return Err(Error::Gpu(
+            return Err(Error::Refused(
                 "a timestamp in a pool not reset in this recording: reset_timestamps first".into(),
             ));
         }
         let index = self.used.load(Ordering::Relaxed);
         if index >= self.capacity {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "more than {} timestamps in one frame",
                 self.capacity
             )));
@@ -128,7 +128,7 @@ impl TimestampPool {
     pub fn read(&self) -> Result<Vec<u64>> {
         let pairs = self.values_and_availability("reading timestamps")?;
         if let Some(missing) = pairs.iter().position(|p| p[1] == 0) {
-            return Err(Error::Gpu(format!(
+            return Err(Error::Refused(format!(
                 "timestamp {missing} of {} is not written yet: read timestamps after the \
                  submission that writes them has completed",
                 pairs.len()

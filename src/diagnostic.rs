@@ -1,4 +1,5 @@
-//! Errors and warnings about scene text, each pointing at a file, line and column.
+//! Errors and warnings about input text (scene files, OBJ and MTL files), each pointing at
+//! a file, line and column.
 
 use std::fmt;
 

@@ -38,10 +38,38 @@ pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 4;
 /// grow with 2^depth): `scene::MAX_DEPTH`.
 pub const MAX_STREAM_DEPTH: u32 = RAY_LEVELS - 1;
 
-/// Words of the wavefront's queue state (`QueueState`): for every level, the indirect
-/// dispatch sizes of its trace and shadow kernels and the fill counts of its queues
-/// (glsl/wavefront/wavefront.glsl).
-pub const QUEUE_STATE_WORDS: u32 = 8 * RAY_LEVELS;
+/// Invocations per workgroup of every frame kernel (`local_size_x`): tiles are multiples
+/// of it.
+pub const WORKGROUP_WIDTH: u32 = 64;
+
+/// The kinds of ray the counters keep, as the kernels number them (`RayKind`).
+pub const RAY_PRIMARY: u32 = 0;
+pub const RAY_SHADOW: u32 = 1;
+pub const RAY_REFLECTED: u32 = 2;
+pub const RAY_REFRACTED: u32 = 3;
+
+/// Floats of one frame-buffer pixel: linear RGB.
+pub const PIXEL_FLOATS: u32 = 3;
+/// Words of one pixel's wavefront accumulator: per channel of four (RGB and padding), a
+/// 64-bit fixed-point sum as (low, high) words.
+pub const ACCUMULATOR_PIXEL_WORDS: u32 = 8;
+
+/// Words of one level's queue state: the indirect dispatch size (x, y, z) of its trace
+/// kernel and the fill count of its ray queue, then the same for its shadow kernel and
+/// queue (glsl/wavefront/wavefront.glsl).
+pub const QUEUE_LEVEL_WORDS: u32 = 8;
+/// Offsets in a level's queue state words.
+pub const QUEUE_TRACE_ARGS: u32 = 0;
+pub const QUEUE_RAY_COUNT: u32 = 3;
+pub const QUEUE_SHADOW_ARGS: u32 = 4;
+pub const QUEUE_SHADOW_COUNT: u32 = 7;
+/// Words of the wavefront's queue state (`QueueState`): every level's.
+pub const QUEUE_STATE_WORDS: u32 = QUEUE_LEVEL_WORDS * RAY_LEVELS;
+
+/// A ray stops this share of the distance short of where it starts or ends, as a divisor:
+/// the thesis's offset along the normal, and the robust shadow ray's margin before its
+/// light (`1 / 10 000` in both).
+pub const OFFSET_DIVISOR: u32 = 10_000;
 
 /// Entries of the BVH traversal stack, in the kernels and on the CPU (`bvh::STACK_SIZE`):
 /// one per level below the root is enough, and the builder keeps every path shorter.
@@ -52,7 +80,20 @@ pub const BVH_STACK_SIZE: u32 = 64;
 pub const MAX_SORTED_CROSSINGS: u32 = 8;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 12] = [
+pub const GLSL_DEFINES: [(&str, u32); 25] = [
+    ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
+    ("RAY_PRIMARY", RAY_PRIMARY),
+    ("RAY_SHADOW", RAY_SHADOW),
+    ("RAY_REFLECTED", RAY_REFLECTED),
+    ("RAY_REFRACTED", RAY_REFRACTED),
+    ("PIXEL_FLOATS", PIXEL_FLOATS),
+    ("ACCUMULATOR_PIXEL_WORDS", ACCUMULATOR_PIXEL_WORDS),
+    ("QUEUE_LEVEL_WORDS", QUEUE_LEVEL_WORDS),
+    ("QUEUE_TRACE_ARGS", QUEUE_TRACE_ARGS),
+    ("QUEUE_RAY_COUNT", QUEUE_RAY_COUNT),
+    ("QUEUE_SHADOW_ARGS", QUEUE_SHADOW_ARGS),
+    ("QUEUE_SHADOW_COUNT", QUEUE_SHADOW_COUNT),
+    ("OFFSET_DIVISOR", OFFSET_DIVISOR),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),
     ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),

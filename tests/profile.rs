@@ -221,6 +221,16 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     }
     let p: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    check_thesis_profile_json(&p);
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    assert!(t["traceEvents"].as_array().unwrap().len() > 31);
+}
+
+/// The JSON profile of `time.txt` at 48x48, depth 4, with the thesis schedule and three
+/// measured frames: every documented field and no other, of its type, and the kernels,
+/// levels and rays as the full tree of depth 4 makes them.
+fn check_thesis_profile_json(p: &serde_json::Value) {
     let object = p.as_object().unwrap();
     assert_eq!(
         object.len(),
@@ -300,9 +310,6 @@ fn the_cli_prints_the_table_and_writes_json_and_trace() {
     for field in ["primary", "shadow", "reflected", "refracted", "total"] {
         assert!(p["rays"][field].is_u64());
     }
-    let t: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
-    assert!(t["traceEvents"].as_array().unwrap().len() > 31);
 }
 
 fn k_launches(kernels: &[serde_json::Value], name: &str) -> u64 {

@@ -377,9 +377,7 @@ fn a_failed_present_is_said_and_the_frame_shown_on_a_new_swapchain() {
     let log = view.finish();
     let failed = log
         .iter()
-        .position(|l| {
-            l.contains("PAPRSEK_FAULT=present-fails") && l.contains("showing the frame again")
-        })
+        .position(|l| l.contains("(simulated") && l.contains("showing the frame again"))
         .unwrap_or_else(|| panic!("no failed present was said:\n{}", log.join("\n")));
     let shown = log
         .iter()

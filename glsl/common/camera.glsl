@@ -73,7 +73,7 @@ void store_sample(uint i, uint pixel, real3 c) {
     if (step.sample_index == 0u) {
         write_pixel(i, weighted);
     } else {
-        write_pixel(i, real3(pixels[3u * i], pixels[3u * i + 1u], pixels[3u * i + 2u]) + weighted);
+        write_pixel(i, real3(pixels[PIXEL_FLOATS * i], pixels[PIXEL_FLOATS * i + 1u], pixels[PIXEL_FLOATS * i + 2u]) + weighted);
     }
 }
 

@@ -141,11 +141,6 @@ layout(std430, set = 0, binding = 13) readonly buffer BvhNodes { BvhNode bvh_nod
 // Object numbers (spheres, then triangles) in leaf order.
 layout(std430, set = 0, binding = 14) readonly buffer BvhObjects { uint bvh_objects[]; };
 
-const uint RAY_PRIMARY = 0u;
-const uint RAY_SHADOW = 1u;
-const uint RAY_REFLECTED = 2u;
-const uint RAY_REFRACTED = 3u;
-
 // Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the
 // counters' atomics would only add cost.
 layout(constant_id = 0) const bool COUNT_RAYS = true;
@@ -177,9 +172,9 @@ void count_rays(uint kind, uint level, uint n) {
 
 // Writes pixel i of the tile.
 void write_pixel(uint i, real3 c) {
-    pixels[3u * i] = float(c.r);
-    pixels[3u * i + 1u] = float(c.g);
-    pixels[3u * i + 2u] = float(c.b);
+    pixels[PIXEL_FLOATS * i] = float(c.r);
+    pixels[PIXEL_FLOATS * i + 1u] = float(c.g);
+    pixels[PIXEL_FLOATS * i + 2u] = float(c.b);
 }
 
 // Raises a flag of the frame's status word (STATUS_*), which the host reads after the frame.
@@ -216,8 +211,8 @@ const int NO_OBJECT = -1;
 const real FAR = 3.402823e38;
 // docs/shading.md's 1e-4s: the thesis's ray offset, and the robust shadow ray's relative
 // shortfall (SHADOW_EPSILON on the host).
-const real THESIS_OFFSET = real(1.0) / real(10000.0);
-const real SHADOW_EPSILON = real(1.0) / real(10000.0);
+const real THESIS_OFFSET = real(1.0) / real(OFFSET_DIVISOR);
+const real SHADOW_EPSILON = real(1.0) / real(OFFSET_DIVISOR);
 
 // Stacks are stored slot-major, so neighbouring invocations touch neighbouring memory.
 uint node_index(uint slot, uint i) { return slot * step.tile_pixels + i; }

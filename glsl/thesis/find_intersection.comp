@@ -7,9 +7,7 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_control_flow_attributes : require
-layout(local_size_x = 64) in;
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 #include "../common/trace.glsl"
 
 void find_intersection() {

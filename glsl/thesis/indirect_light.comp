@@ -6,8 +6,7 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-layout(local_size_x = 64) in;
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;

@@ -4,9 +4,8 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 #include "wavefront.glsl"
-layout(local_size_x = WAVEFRONT_GROUP) in;
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -14,7 +13,7 @@ void main() {
     uint word = i % 8u;
     uint value = 0u;
     if (i == trace_args(0u)) {
-        value = (step.tile_pixels + uint(WAVEFRONT_GROUP) - 1u) / uint(WAVEFRONT_GROUP);
+        value = (step.tile_pixels + WORKGROUP_WIDTH - 1u) / WORKGROUP_WIDTH;
     }
     if (i == ray_count_word(0u)) value = step.tile_pixels;
     // The y and z of every dispatch size.

@@ -4,17 +4,16 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 #include "../common/camera.glsl"
 #include "wavefront.glsl"
-layout(local_size_x = WAVEFRONT_GROUP) in;
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     real3 c;
     for (uint ch = 0u; ch < 3u; ++ch) {
-        uint base = 8u * i + 2u * ch;
+        uint base = ACCUMULATOR_PIXEL_WORDS * i + 2u * ch;
         c[ch] = real(sums[base + 1u]) + real(sums[base]) * (1.0 / 4294967296.0);
     }
     store_sample(i, step.tile_start + i, c);

@@ -5,11 +5,9 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_control_flow_attributes : require
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 #include "../common/shading.glsl"
 #include "wavefront.glsl"
-layout(local_size_x = WAVEFRONT_GROUP) in;
 
 void trace_shadow_ray() {
     uint i = gl_GlobalInvocationID.x;

@@ -8,12 +8,10 @@
 // variant f64: PRECISION_F64
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_control_flow_attributes : require
-#include "../common/layout.glsl"
+#include "../common/kernel.glsl"
 #include "../common/camera.glsl"
 #include "../common/trace.glsl"
 #include "wavefront.glsl"
-layout(local_size_x = WAVEFRONT_GROUP) in;
 
 void trace_queued_ray() {
     uint i = gl_GlobalInvocationID.x;

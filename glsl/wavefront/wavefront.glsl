@@ -21,13 +21,11 @@
 #extension GL_KHR_shader_subgroup_ballot : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 
-// Invocations per workgroup of every wavefront kernel; the dispatch sizes count in it.
-#define WAVEFRONT_GROUP 64
-
-uint trace_args(uint level) { return 8u * level; }
-uint ray_count_word(uint level) { return 8u * level + 3u; }
-uint shadow_args(uint level) { return 8u * level + 4u; }
-uint shadow_count_word(uint level) { return 8u * level + 7u; }
+// Where a level's words sit in the queue state (QUEUE_* on the host).
+uint trace_args(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_TRACE_ARGS; }
+uint ray_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_RAY_COUNT; }
+uint shadow_args(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_ARGS; }
+uint shadow_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_COUNT; }
 
 // The queue entry `i` of level `level`'s ray queue.
 uint queue_slot(uint level, uint i) { return (level % 2u) * step.queue_capacity + i; }
@@ -48,7 +46,7 @@ uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
         uint end = min(base + total, capacity);
         if (base + total > capacity) raise_status(STATUS_QUEUE_OVERFLOW);
         if (end > 0u) {
-            atomicMax(queue_state[args_word], (end - 1u) / uint(WAVEFRONT_GROUP) + 1u);
+            atomicMax(queue_state[args_word], (end - 1u) / WORKGROUP_WIDTH + 1u);
         }
     }
     return subgroupBroadcastFirst(base) + before;
@@ -73,7 +71,7 @@ void accumulate(uint pixel, real3 c) {
         uint low, high;
         fixed_point(c[ch], low, high);
         if (low == 0u && high == 0u) continue;
-        uint base = 8u * pixel + 2u * ch;
+        uint base = ACCUMULATOR_PIXEL_WORDS * pixel + 2u * ch;
         uint before = atomicAdd(sums[base], low);
         uint carry = before > 0xFFFFFFFFu - low ? 1u : 0u;
         if (high + carry != 0u) atomicAdd(sums[base + 1u], high + carry);
@@ -86,8 +84,9 @@ void store_sums(uint pixel, real3 c) {
     for (uint ch = 0u; ch < 3u; ++ch) {
         uint low, high;
         fixed_point(c[ch], low, high);
-        sums[8u * pixel + 2u * ch] = low;
-        sums[8u * pixel + 2u * ch + 1u] = high;
+        uint base = ACCUMULATOR_PIXEL_WORDS * pixel + 2u * ch;
+        sums[base] = low;
+        sums[base + 1u] = high;
     }
 }
 

@@ -62,61 +62,71 @@ pub struct Setting {
 /// varied alone around it; samples are also crossed with depth, where the cheapest good
 /// setting usually lies. `deepest` is the deepest depth worth trying.
 pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
-    let default = Knobs {
+    let mut grid = Grid::around(Knobs {
         precision: Precision::F32,
         samples: 1,
         depth: scene_depth,
         cutoff: DEFAULT_CUTOFF,
         numerics: Numerics::default(),
         schedule: "auto",
-    };
-    let mut out = vec![Setting {
-        label: "default".into(),
-        group: "default",
-        knobs: default,
-        is_default: true,
-    }];
-    let mut add = |group: &'static str, label: String, knobs: Knobs| {
-        if !out.iter().any(|s| s.knobs == knobs) {
-            out.push(Setting {
-                label,
-                group,
-                knobs,
-                is_default: false,
-            });
-        }
-    };
-    add(
-        "precision",
-        "f64".into(),
-        Knobs {
-            precision: Precision::F64,
-            ..default
-        },
-    );
+    });
+    grid.vary("precision", "f64".into(), |k| k.precision = Precision::F64);
     let samples: &[u32] = if quick { &[4] } else { &[2, 4, 8, 16] };
     for &n in samples {
-        add(
-            "samples",
-            format!("spp {n}"),
-            Knobs {
-                samples: n,
-                ..default
-            },
-        );
+        grid.vary("samples", format!("spp {n}"), |k| k.samples = n);
     }
     if !quick {
-        add(
-            "combined",
-            "f64, spp 16".into(),
-            Knobs {
-                precision: Precision::F64,
-                samples: 16,
-                ..default
-            },
-        );
+        grid.vary("combined", "f64, spp 16".into(), |k| {
+            k.precision = Precision::F64;
+            k.samples = 16;
+        });
     }
     let deepest = deepest.max(scene_depth);
+    for d in depths(scene_depth, deepest, quick) {
+        grid.vary("depth", format!("depth {d}"), |k| k.depth = d);
+    }
+    let cutoffs: &[f32] = if quick {
+        &[0.0]
+    } else {
+        &[0.0, 1.0 / 64.0, 1.0 / 16.0]
+    };
+    for &c in cutoffs {
+        grid.vary("cutoff", format!("cutoff {c}"), |k| k.cutoff = c);
+    }
+    let thesis = |intersect, offset| Numerics { intersect, offset };
+    let numerics = [
+        (
+            "thesis intersect",
+            thesis(IntersectMethod::Thesis, OffsetMethod::Robust),
+        ),
+        (
+            "thesis offset",
+            thesis(IntersectMethod::Robust, OffsetMethod::Thesis),
+        ),
+        (
+            "thesis numerics",
+            thesis(IntersectMethod::Thesis, OffsetMethod::Thesis),
+        ),
+    ];
+    for (label, numerics) in numerics.into_iter().skip(if quick { 2 } else { 0 }) {
+        grid.vary("numerics", label.into(), |k| k.numerics = numerics);
+    }
+    let schedules: &[&'static str] = if quick {
+        &["megakernel"]
+    } else {
+        &["megakernel", "wavefront", "thesis"]
+    };
+    for &s in schedules {
+        grid.vary("schedule", s.into(), |k| k.schedule = s);
+    }
+    if !quick {
+        grid.cross_samples(scene_depth, deepest);
+    }
+    grid.settings
+}
+
+/// The depths a run tries, in order.
+fn depths(scene_depth: u32, deepest: u32, quick: bool) -> Vec<u32> {
     let mut depths: Vec<u32> = if quick {
         vec![0, scene_depth.saturating_sub(1), deepest]
     } else {
@@ -131,108 +141,63 @@ pub fn grid(scene_depth: u32, deepest: u32, quick: bool) -> Vec<Setting> {
     };
     depths.sort_unstable();
     depths.dedup();
-    for &d in &depths {
-        add(
-            "depth",
-            format!("depth {d}"),
-            Knobs {
-                depth: d,
-                ..default
-            },
-        );
+    depths
+}
+
+/// The settings of a run as they are made: the default first, then each variation of it
+/// that is not already there.
+struct Grid {
+    default: Knobs,
+    settings: Vec<Setting>,
+}
+
+impl Grid {
+    fn around(default: Knobs) -> Grid {
+        Grid {
+            default,
+            settings: vec![Setting {
+                label: "default".into(),
+                group: "default",
+                knobs: default,
+                is_default: true,
+            }],
+        }
     }
-    let cutoffs: &[f32] = if quick {
-        &[0.0]
-    } else {
-        &[0.0, 1.0 / 64.0, 1.0 / 16.0]
-    };
-    for &c in cutoffs {
-        add(
-            "cutoff",
-            format!("cutoff {c}"),
-            Knobs {
-                cutoff: c,
-                ..default
-            },
-        );
+
+    /// The default with `change` made, in `group`, named `label`.
+    fn vary(&mut self, group: &'static str, label: String, change: impl FnOnce(&mut Knobs)) {
+        let mut knobs = self.default;
+        change(&mut knobs);
+        if !self.settings.iter().any(|s| s.knobs == knobs) {
+            self.settings.push(Setting {
+                label,
+                group,
+                knobs,
+                is_default: false,
+            });
+        }
     }
-    let thesis_numerics = [
-        (
-            "thesis intersect",
-            Numerics {
-                intersect: IntersectMethod::Thesis,
-                ..Numerics::default()
-            },
-        ),
-        (
-            "thesis offset",
-            Numerics {
-                offset: OffsetMethod::Thesis,
-                ..Numerics::default()
-            },
-        ),
-        (
-            "thesis numerics",
-            Numerics {
-                intersect: IntersectMethod::Thesis,
-                offset: OffsetMethod::Thesis,
-            },
-        ),
-    ];
-    for (label, numerics) in thesis_numerics.into_iter().skip(if quick { 2 } else { 0 }) {
-        add(
-            "numerics",
-            label.into(),
-            Knobs {
-                numerics,
-                ..default
-            },
-        );
-    }
-    let schedules: &[&'static str] = if quick {
-        &["megakernel"]
-    } else {
-        &["megakernel", "wavefront", "thesis"]
-    };
-    for &s in schedules {
-        add(
-            "schedule",
-            s.into(),
-            Knobs {
-                schedule: s,
-                ..default
-            },
-        );
-    }
-    if !quick {
+
+    /// Samples crossed with the scene's depth and the deepest, and with a cutoff.
+    fn cross_samples(&mut self, scene_depth: u32, deepest: u32) {
         let mut cross_depths = vec![scene_depth, deepest];
         cross_depths.dedup();
         for &d in &cross_depths {
             for n in [2, 4, 8, 16] {
-                add(
-                    "combined",
-                    format!("depth {d}, spp {n}"),
-                    Knobs {
-                        depth: d,
-                        samples: n,
-                        ..default
-                    },
-                );
+                self.vary("combined", format!("depth {d}, spp {n}"), |k| {
+                    k.depth = d;
+                    k.samples = n;
+                });
             }
         }
         for n in [4, 16] {
-            add(
-                "combined",
-                format!("depth {scene_depth}, spp {n}, cutoff 1/64"),
-                Knobs {
-                    samples: n,
-                    cutoff: 1.0 / 64.0,
-                    ..default
-                },
-            );
+            let label = format!("depth {scene_depth}, spp {n}, cutoff 1/64");
+            self.vary("combined", label, |k| {
+                k.samples = n;
+                k.cutoff = 1.0 / 64.0;
+            });
         }
     }
-    out
 }
 
 /// What a setting measured: its time and its error against the reference.

@@ -69,6 +69,26 @@ where
         .draw()
         .map_err(e)?;
 
+    draw_points(&mut c, &points)?;
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// The settings as points (the default marked), their labels, and the Pareto front.
+fn draw_points<DB: DrawingBackend>(
+    c: &mut ChartContext<'_, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>,
+    points: &[(&Row, f64, f64)],
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let mut front: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| p.0.pareto)
@@ -112,7 +132,7 @@ where
     .map_err(e)?
     .label("default")
     .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 8, default_style));
-    for p in &points {
+    for p in points {
         c.draw_series(std::iter::once(Text::new(
             p.0.setting.label.clone(),
             (p.1, p.2),
@@ -120,14 +140,7 @@ where
         )))
         .map_err(e)?;
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)
+    Ok(())
 }
 
 /// Writes `stem.svg` and `stem.png` in `dir`; returns their paths.

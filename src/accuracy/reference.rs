@@ -254,136 +254,199 @@ pub fn converged_reference(
         }
     }
     let start = Instant::now();
-    let exact = CpuReference {
-        numerics: Numerics::default(),
-        cutoff: 0.0,
-        samples: 1,
-        accel: crate::bvh::Accel::Bvh,
-    };
-    let render = |depth: u32, cutoff: f32, samples: u32| -> (Image, u64) {
-        let settings = RenderSettings {
-            width,
-            height,
-            depth,
-        };
-        let reference = CpuReference {
-            samples,
-            cutoff,
-            ..exact
-        };
-        let (image, rays) = render_with(scene, &settings, reference, &|| {});
-        (image, rays.total().total())
-    };
-
-    // Depth: the deepest there is. Without a cutoff a tree that never branches is cheap at
-    // any depth (one ray per level) and its picture is the limit. A branching tree doubles
-    // its rays at every level, so there the cutoff is what makes it finite: it is lowered
-    // 16 times at a step until the picture stops changing or the rays exceed the budget.
-    let depth = MAX_DEPTH;
-    let full = RenderSettings {
+    let mut build = Build {
+        scene,
         width,
         height,
-        depth,
+        convergence,
+        progress,
     };
+    // Depth: the deepest there is. Without a cutoff a tree that never branches is cheap at
+    // any depth (one ray per level) and its picture is the limit.
+    let depth = MAX_DEPTH;
+    let full = build.settings(depth);
     let branching = Features::of(scene, &full, 0.0).branching;
-    let budget = convergence.rays_per_pixel * full.pixel_count() as f64;
-    let mut cutoff = if branching { 1.0 / 256.0 } else { 0.0 };
-    progress(&format!(
-        "reference: depth {depth}, cutoff {cutoff}, 1 sample"
-    ));
-    let (mut image, mut rays) = render(depth, cutoff, 1);
-    let mut cutoff_steps = Vec::new();
-    let mut cutoff_converged = !branching;
-    // A level holds at most 1/cutoff rays of weight at least the cutoff (their weights sum
-    // to 1 at most), so lowering it 16 times multiplies the rays by 16 at worst: the search
-    // stops before a step that could pass the budget.
-    while branching && rays as f64 * 16.0 <= budget {
-        let finer = cutoff / 16.0;
-        progress(&format!(
-            "reference: depth {depth}, cutoff {finer:e}, 1 sample"
-        ));
-        let (next, next_rays) = render(depth, finer, 1);
-        let change = max_change(&image, &next);
-        cutoff_steps.push(CutoffStep {
-            cutoff,
-            rays_per_pixel: rays as f64 / full.pixel_count() as f64,
-            change_to_next: change,
-        });
-        cutoff = finer;
-        image = next;
-        rays = next_rays;
-        if change <= convergence.tree_max_change {
-            cutoff_converged = true;
-            break;
-        }
-    }
-    let rays_per_pixel = rays as f64 / full.pixel_count() as f64;
-
-    // The first depth whose picture is within an 8-bit step of the deepest everywhere;
-    // past the effective depth every picture is the deepest one.
-    let deepest_traced = Features::of(scene, &full, cutoff).effective_depth;
-    let visible_depth = (0..deepest_traced)
-        .find(|&d| {
-            progress(&format!("reference: depth {d} for the visible depth"));
-            max_change(&render(d, cutoff, 1).0, &image) <= 1.0 / 255.0
-        })
-        .unwrap_or(deepest_traced);
-
-    let mut samples = 1;
-    let mut sample_steps = Vec::new();
-    let mut samples_converged = false;
-    while samples < convergence.max_samples {
-        let next = (samples * 4).min(convergence.max_samples);
-        // The samples share the ray budget's four-fold: past it, the search stops.
-        if rays_per_pixel * f64::from(next) > 4.0 * convergence.rays_per_pixel {
-            break;
-        }
-        progress(&format!(
-            "reference: depth {depth}, cutoff {cutoff:e}, {next} samples"
-        ));
-        let (finer, _) = render(depth, cutoff, next);
-        let change = rms_change(&image, &finer);
-        sample_steps.push(Step {
-            value: samples,
-            change_to_next: Some(change),
-        });
-        samples = next;
-        image = finer;
-        if change <= convergence.samples_rmse_change {
-            samples_converged = true;
-            break;
-        }
-    }
-    if !samples_converged {
-        sample_steps.push(Step {
-            value: samples,
-            change_to_next: None,
-        });
-    }
+    let tree = build.converge_cutoff(depth, branching);
+    let rays_per_pixel = tree.rays as f64 / full.pixel_count() as f64;
+    let visible_depth = build.visible_depth(&tree);
+    let sampled = build.converge_samples(depth, tree.cutoff, rays_per_pixel, tree.image);
     let info = ReferenceInfo {
         key: key.clone(),
         width,
         height,
         depth,
-        cutoff,
-        samples,
+        cutoff: tree.cutoff,
+        samples: sampled.samples,
         convergence,
         branching,
-        cutoff_steps,
-        cutoff_converged,
+        cutoff_steps: tree.steps,
+        cutoff_converged: tree.converged,
         rays_per_pixel,
         visible_depth,
-        sample_steps,
-        samples_converged,
+        sample_steps: sampled.steps,
+        samples_converged: sampled.converged,
         build_seconds: start.elapsed().as_secs_f64(),
         cached: false,
     };
     // A reference cut short by the deadline has black rows: never cache or use it.
     crate::error::check_deadline("building the converged reference")?;
     if let Some(dir) = cache {
-        write_cached(dir, &info, &image)?;
+        write_cached(dir, &info, &sampled.image)?;
     }
-    Ok(Reference { image, info })
+    Ok(Reference {
+        image: sampled.image,
+        info,
+    })
+}
+
+/// A reference being built: the scene, the size and what convergence asks for.
+struct Build<'a> {
+    scene: &'a Scene,
+    width: u32,
+    height: u32,
+    convergence: Convergence,
+    progress: &'a mut dyn FnMut(&str),
+}
+
+/// The tree's search: the picture at the last cutoff tried, its rays, the steps and
+/// whether the picture stopped changing.
+struct TreeSearch {
+    image: Image,
+    rays: u64,
+    cutoff: f32,
+    steps: Vec<CutoffStep>,
+    converged: bool,
+}
+
+/// The samples' search: the picture with the last samples tried, the steps and whether
+/// it stopped changing.
+struct SampleSearch {
+    image: Image,
+    samples: u32,
+    steps: Vec<Step>,
+    converged: bool,
+}
+
+impl Build<'_> {
+    fn settings(&self, depth: u32) -> RenderSettings {
+        RenderSettings {
+            width: self.width,
+            height: self.height,
+            depth,
+        }
+    }
+
+    /// The exact CPU reference's picture and rays at `depth`, `cutoff` and `samples`.
+    fn render(&self, depth: u32, cutoff: f32, samples: u32) -> (Image, u64) {
+        let reference = CpuReference {
+            numerics: Numerics::default(),
+            cutoff,
+            samples,
+            accel: crate::bvh::Accel::Bvh,
+        };
+        let (image, rays) = render_with(self.scene, &self.settings(depth), reference, &|| {});
+        (image, rays.total().total())
+    }
+
+    /// A branching tree doubles its rays at every level, so there the cutoff is what makes
+    /// it finite: it is lowered 16 times at a step until the picture stops changing or the
+    /// rays would exceed the budget.
+    fn converge_cutoff(&mut self, depth: u32, branching: bool) -> TreeSearch {
+        let pixels = self.settings(depth).pixel_count() as f64;
+        let budget = self.convergence.rays_per_pixel * pixels;
+        let cutoff = if branching { 1.0 / 256.0 } else { 0.0 };
+        (self.progress)(&format!(
+            "reference: depth {depth}, cutoff {cutoff}, 1 sample"
+        ));
+        let (image, rays) = self.render(depth, cutoff, 1);
+        let mut tree = TreeSearch {
+            image,
+            rays,
+            cutoff,
+            steps: Vec::new(),
+            converged: !branching,
+        };
+        // A level holds at most 1/cutoff rays of weight at least the cutoff (their weights
+        // sum to 1 at most), so lowering it 16 times multiplies the rays by 16 at worst:
+        // the search stops before a step that could pass the budget.
+        while branching && tree.rays as f64 * 16.0 <= budget {
+            let finer = tree.cutoff / 16.0;
+            (self.progress)(&format!(
+                "reference: depth {depth}, cutoff {finer:e}, 1 sample"
+            ));
+            let (next, next_rays) = self.render(depth, finer, 1);
+            let change = max_change(&tree.image, &next);
+            tree.steps.push(CutoffStep {
+                cutoff: tree.cutoff,
+                rays_per_pixel: tree.rays as f64 / pixels,
+                change_to_next: change,
+            });
+            (tree.cutoff, tree.image, tree.rays) = (finer, next, next_rays);
+            if change <= self.convergence.tree_max_change {
+                tree.converged = true;
+                break;
+            }
+        }
+        tree
+    }
+
+    /// The first depth whose picture is within an 8-bit step of the deepest everywhere;
+    /// past the effective depth every picture is the deepest one.
+    fn visible_depth(&mut self, tree: &TreeSearch) -> u32 {
+        let full = self.settings(MAX_DEPTH);
+        let deepest_traced = Features::of(self.scene, &full, tree.cutoff).effective_depth;
+        (0..deepest_traced)
+            .find(|&d| {
+                (self.progress)(&format!("reference: depth {d} for the visible depth"));
+                max_change(&self.render(d, tree.cutoff, 1).0, &tree.image) <= 1.0 / 255.0
+            })
+            .unwrap_or(deepest_traced)
+    }
+
+    /// Samples multiplied by 4 until the picture stops changing, the maximum is reached,
+    /// or the rays would pass four times the budget.
+    fn converge_samples(
+        &mut self,
+        depth: u32,
+        cutoff: f32,
+        rays_per_pixel: f64,
+        image: Image,
+    ) -> SampleSearch {
+        let mut search = SampleSearch {
+            image,
+            samples: 1,
+            steps: Vec::new(),
+            converged: false,
+        };
+        let most = self.convergence.max_samples;
+        while search.samples < most {
+            let next = (search.samples * 4).min(most);
+            if rays_per_pixel * f64::from(next) > 4.0 * self.convergence.rays_per_pixel {
+                break;
+            }
+            (self.progress)(&format!(
+                "reference: depth {depth}, cutoff {cutoff:e}, {next} samples"
+            ));
+            let (finer, _) = self.render(depth, cutoff, next);
+            let change = rms_change(&search.image, &finer);
+            search.steps.push(Step {
+                value: search.samples,
+                change_to_next: Some(change),
+            });
+            (search.samples, search.image) = (next, finer);
+            if change <= self.convergence.samples_rmse_change {
+                search.converged = true;
+                break;
+            }
+        }
+        if !search.converged {
+            search.steps.push(Step {
+                value: search.samples,
+                change_to_next: None,
+            });
+        }
+        search
+    }
 }
 
 fn read_cached(dir: &Path, key: &str, width: u32, height: u32) -> Option<Reference> {

@@ -240,6 +240,58 @@ fn rate(r: f64) -> String {
     }
 }
 
+/// The table row of one point.
+fn point_row(p: &MeshPoint) -> String {
+    let (build, bytes, nodes, depth, sah) = match &p.bvh {
+        Some(b) => (
+            format!("{:.1}", b.build_ms),
+            format!("{:.2}", mib(b.bytes)),
+            b.nodes.to_string(),
+            b.depth.to_string(),
+            format!("{:.1}", b.sah_cost),
+        ),
+        None => Default::default(),
+    };
+    format!(
+        "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {build} | {bytes} | {nodes} | {depth} | {sah} | {:.2} |",
+        p.triangles,
+        p.accel,
+        p.schedule,
+        p.lit_ms,
+        p.lit_kernels_ms,
+        p.unlit_kernels_ms,
+        rate(p.primary_per_s),
+        p.shadow_per_s.map_or("-".to_owned(), rate),
+        mib(p.triangle_bytes),
+    )
+}
+
+/// Brute force's kernel time over the BVH's, for each size measured both ways.
+fn write_ratios(w: &mut String, points: &[MeshPoint]) {
+    use std::fmt::Write;
+    let pairs: Vec<String> = points
+        .iter()
+        .filter(|p| p.accel == Accel::None)
+        .filter_map(|none| {
+            let tree = points
+                .iter()
+                .find(|p| p.accel == Accel::Bvh && p.triangles == none.triangles)?;
+            Some(format!(
+                "{} triangles {:.1}x",
+                none.triangles,
+                none.lit_kernels_ms / tree.lit_kernels_ms
+            ))
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let _ = writeln!(
+            w,
+            "\nBrute force's lit kernel time over the BVH's: {}.",
+            pairs.join(", ")
+        );
+    }
+}
+
 pub fn markdown(bench: &MeshBench, ctx: &Context<'_>, settings: RenderSettings) -> String {
     use std::fmt::Write;
     let mut out = String::new();
@@ -269,29 +321,7 @@ pub fn markdown(bench: &MeshBench, ctx: &Context<'_>, settings: RenderSettings) 
         "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for p in &bench.points {
-        let (build, bytes, nodes, depth, sah) = match &p.bvh {
-            Some(b) => (
-                format!("{:.1}", b.build_ms),
-                format!("{:.2}", mib(b.bytes)),
-                b.nodes.to_string(),
-                b.depth.to_string(),
-                format!("{:.1}", b.sah_cost),
-            ),
-            None => Default::default(),
-        };
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {build} | {bytes} | {nodes} | {depth} | {sah} | {:.2} |",
-            p.triangles,
-            p.accel,
-            p.schedule,
-            p.lit_ms,
-            p.lit_kernels_ms,
-            p.unlit_kernels_ms,
-            rate(p.primary_per_s),
-            p.shadow_per_s.map_or("-".to_owned(), rate),
-            mib(p.triangle_bytes),
-        );
+        let _ = writeln!(w, "{}", point_row(p));
     }
     if let Some(e) = growth_exponent(&bench.points) {
         let _ = writeln!(
@@ -300,29 +330,7 @@ pub fn markdown(bench: &MeshBench, ctx: &Context<'_>, settings: RenderSettings) 
              log-log): 1 would be linear, as brute force is."
         );
     }
-    let pairs: Vec<String> = bench
-        .points
-        .iter()
-        .filter(|p| p.accel == Accel::None)
-        .filter_map(|none| {
-            let tree = bench
-                .points
-                .iter()
-                .find(|p| p.accel == Accel::Bvh && p.triangles == none.triangles)?;
-            Some(format!(
-                "{} triangles {:.1}x",
-                none.triangles,
-                none.lit_kernels_ms / tree.lit_kernels_ms
-            ))
-        })
-        .collect();
-    if !pairs.is_empty() {
-        let _ = writeln!(
-            w,
-            "\nBrute force's lit kernel time over the BVH's: {}.",
-            pairs.join(", ")
-        );
-    }
+    write_ratios(w, &bench.points);
     if !bench.scenes.is_empty() {
         let _ = writeln!(
             w,

@@ -128,27 +128,42 @@ where
         }
         c.draw_series(points.iter().map(|&p| Circle::new(p, 3, style.filled())))
             .map_err(e)?;
-        // The legend's sample is dashed where the line is, so ours and the thesis's differ.
-        let y = 24 + 22 * i as i32;
-        let segments: &[(i32, i32)] = if line.dashed {
-            &[(0, 8), (13, 21), (26, 28)]
-        } else {
-            &[(0, 28)]
-        };
-        for &(a, b) in segments {
-            legend
-                .draw(&PathElement::new(vec![(8 + a, y), (8 + b, y)], style))
-                .map_err(e)?;
-        }
-        legend
-            .draw(&Text::new(
-                line.name.as_str(),
-                (44, y - 8),
-                ("sans-serif", 14).into_font(),
-            ))
-            .map_err(e)?;
+        legend_entry(&legend, line, i, style)?;
     }
     root.present().map_err(e)
+}
+
+/// Line `line`'s entry, the `index`th, in the legend column: a sample of its stroke and
+/// its name. The sample is dashed where the line is, so ours and the thesis's differ.
+fn legend_entry<DB: DrawingBackend>(
+    legend: &DrawingArea<DB, Shift>,
+    line: &Line,
+    index: usize,
+    style: ShapeStyle,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let y = 24 + 22 * index as i32;
+    let segments: &[(i32, i32)] = if line.dashed {
+        &[(0, 8), (13, 21), (26, 28)]
+    } else {
+        &[(0, 28)]
+    };
+    for &(a, b) in segments {
+        legend
+            .draw(&PathElement::new(vec![(8 + a, y), (8 + b, y)], style))
+            .map_err(e)?;
+    }
+    legend
+        .draw(&Text::new(
+            line.name.as_str(),
+            (44, y - 8),
+            ("sans-serif", 14).into_font(),
+        ))
+        .map_err(e)?;
+    Ok(())
 }
 
 /// Writes `stem.svg` and `stem.png` in `dir`; returns their paths.

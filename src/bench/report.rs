@@ -99,7 +99,16 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
     } else {
         ""
     };
+    table_6_2_section(w, all, note);
+    figure_6_3_section(w, all);
+    table_6_3_section(w, all, note);
+    figure_6_4_section(w, all);
+    appendix_section(w, all, note);
+    md
+}
 
+/// GPU time against objects, beside the thesis's.
+fn table_6_2_section(w: &mut String, all: &[Measurement], note: &str) {
     let _ = writeln!(
         w,
         "\n## Table 6.2 and Figure 6.1: GPU time against objects (1 light)\n"
@@ -122,7 +131,10 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
             }
         }
     }
+}
 
+/// GPU time against lights.
+fn figure_6_3_section(w: &mut String, all: &[Measurement]) {
     let _ = writeln!(
         w,
         "\n## Figure 6.3: GPU time against lights (111 objects)\n"
@@ -136,7 +148,10 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
             }
         }
     }
+}
 
+/// CPU against GPU by spheres and depth, beside the thesis's.
+fn table_6_3_section(w: &mut String, all: &[Measurement], note: &str) {
     let _ = writeln!(
         w,
         "\n## Table 6.3 and Figure 6.5: CPU against GPU, spheres only (3 lights)\n"
@@ -166,7 +181,10 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
             }
         }
     }
+}
 
+/// CPU against GPU by lights.
+fn figure_6_4_section(w: &mut String, all: &[Measurement]) {
     let _ = writeln!(w, "\n## Figure 6.4: CPU against GPU, 50 spheres, depth 3\n");
     let _ = writeln!(
         w,
@@ -189,7 +207,10 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
             );
         }
     }
+}
 
+/// The thesis's appendix renders, and the figures.
+fn appendix_section(w: &mut String, all: &[Measurement], note: &str) {
     let _ = writeln!(w, "\n## Appendix A renders (GPU)\n");
     let _ = writeln!(w, "| scene | resolution | depth | objects | lights | thesis (s) | ours (s) | speed-up{note} |\n|---|---|---|---|---|---|---|---|");
     for m in all.iter().filter(|m| m.series == Series::Appendix) {
@@ -212,106 +233,11 @@ pub fn markdown(all: &[Measurement], ctx: &Context<'_>) -> String {
         );
     }
     let _ = writeln!(w, "\n![Figure 6.1](fig6_1.png)\n![Figure 6.3](fig6_3.png)\n![Figure 6.4](fig6_4.png)\n![Figure 6.5](fig6_5.png)");
-    md
 }
 
 fn charts(all: &[Measurement]) -> Vec<(&'static str, Chart)> {
-    let seconds = |ms: f64| ms / 1e3;
-    let mut fig61 = Vec::new();
-    for d in values(all, Series::Objects, |m| m.settings.depth) {
-        let ours = values(all, Series::Objects, |m| m.objects)
-            .into_iter()
-            .filter_map(|o| {
-                find(all, Series::Objects, o, 1, d, Backend::Gpu)
-                    .map(|ms| (f64::from(o), seconds(ms)))
-            })
-            .collect();
-        fig61.push(Line {
-            name: format!("depth {d}, ours"),
-            points: ours,
-            dashed: false,
-            color: d as usize,
-        });
-        let thesis: Vec<_> = super::thesis_numbers::TABLE_6_2_OBJECTS
-            .iter()
-            .filter_map(|&o| table_6_2(o, d).map(|t| (f64::from(o), t)))
-            .collect();
-        fig61.push(Line {
-            name: format!("depth {d}, thesis"),
-            points: thesis,
-            dashed: true,
-            color: d as usize,
-        });
-    }
-    let mut fig63 = Vec::new();
-    for d in values(all, Series::Lights, |m| m.settings.depth) {
-        let points = values(all, Series::Lights, |m| m.lights)
-            .into_iter()
-            .filter_map(|l| {
-                find(all, Series::Lights, 111, l, d, Backend::Gpu)
-                    .map(|ms| (f64::from(l), seconds(ms)))
-            })
-            .collect();
-        fig63.push(Line {
-            name: format!("depth {d}"),
-            points,
-            dashed: false,
-            color: d as usize,
-        });
-    }
-    let mut fig64 = Vec::new();
-    for backend in [Backend::Cpu, Backend::Gpu] {
-        let points = values(all, Series::CpuGpuLights, |m| m.lights)
-            .into_iter()
-            .filter_map(|l| {
-                find(all, Series::CpuGpuLights, 50, l, 3, backend)
-                    .map(|ms| (f64::from(l), seconds(ms)))
-            })
-            .collect();
-        fig64.push(Line {
-            name: format!("ours, {}", backend.name().to_uppercase()),
-            points,
-            dashed: false,
-            color: backend as usize,
-        });
-    }
-    let mut fig65 = Vec::new();
-    let biggest = values(all, Series::CpuGpuObjects, |m| m.objects)
-        .last()
-        .copied();
-    if let Some(o) = biggest {
-        for backend in [Backend::Cpu, Backend::Gpu] {
-            let points = values(all, Series::CpuGpuObjects, |m| m.settings.depth)
-                .into_iter()
-                .filter_map(|d| {
-                    find(all, Series::CpuGpuObjects, o, 3, d, backend)
-                        .map(|ms| (f64::from(d), seconds(ms)))
-                })
-                .collect();
-            fig65.push(Line {
-                name: format!("ours, {}", backend.name().to_uppercase()),
-                points,
-                dashed: false,
-                color: backend as usize,
-            });
-            let thesis: Vec<_> = (0..=4)
-                .filter_map(|d| {
-                    table_6_3(o, d).map(|t| {
-                        (
-                            f64::from(d),
-                            if backend == Backend::Cpu { t.0 } else { t.1 },
-                        )
-                    })
-                })
-                .collect();
-            fig65.push(Line {
-                name: format!("thesis, {}", backend.name().to_uppercase()),
-                points: thesis,
-                dashed: true,
-                color: backend as usize,
-            });
-        }
-    }
+    let (fig65, biggest) = figure_6_5(all);
+    let (fig61, fig63, fig64) = (figure_6_1(all), figure_6_3(all), figure_6_4(all));
     let chart = |title: &str, x: &str, lines| Chart {
         title: title.to_owned(),
         x_label: x.to_owned(),
@@ -355,6 +281,126 @@ fn charts(all: &[Measurement]) -> Vec<(&'static str, Chart)> {
             ),
         ),
     ]
+}
+
+/// Figure 6.1's lines: ours and the thesis's GPU time against objects, by depth.
+fn figure_6_1(all: &[Measurement]) -> Vec<Line> {
+    let seconds = |ms: f64| ms / 1e3;
+    let mut fig61 = Vec::new();
+    for d in values(all, Series::Objects, |m| m.settings.depth) {
+        let ours = values(all, Series::Objects, |m| m.objects)
+            .into_iter()
+            .filter_map(|o| {
+                find(all, Series::Objects, o, 1, d, Backend::Gpu)
+                    .map(|ms| (f64::from(o), seconds(ms)))
+            })
+            .collect();
+        fig61.push(Line {
+            name: format!("depth {d}, ours"),
+            points: ours,
+            dashed: false,
+            color: d as usize,
+        });
+        let thesis: Vec<_> = super::thesis_numbers::TABLE_6_2_OBJECTS
+            .iter()
+            .filter_map(|&o| table_6_2(o, d).map(|t| (f64::from(o), t)))
+            .collect();
+        fig61.push(Line {
+            name: format!("depth {d}, thesis"),
+            points: thesis,
+            dashed: true,
+            color: d as usize,
+        });
+    }
+    fig61
+}
+
+/// Figure 6.3's lines: GPU time against lights, by depth.
+fn figure_6_3(all: &[Measurement]) -> Vec<Line> {
+    let seconds = |ms: f64| ms / 1e3;
+    let mut fig63 = Vec::new();
+    for d in values(all, Series::Lights, |m| m.settings.depth) {
+        let points = values(all, Series::Lights, |m| m.lights)
+            .into_iter()
+            .filter_map(|l| {
+                find(all, Series::Lights, 111, l, d, Backend::Gpu)
+                    .map(|ms| (f64::from(l), seconds(ms)))
+            })
+            .collect();
+        fig63.push(Line {
+            name: format!("depth {d}"),
+            points,
+            dashed: false,
+            color: d as usize,
+        });
+    }
+    fig63
+}
+
+/// Figure 6.4's lines: CPU and GPU time against lights.
+fn figure_6_4(all: &[Measurement]) -> Vec<Line> {
+    let seconds = |ms: f64| ms / 1e3;
+    let mut fig64 = Vec::new();
+    for backend in [Backend::Cpu, Backend::Gpu] {
+        let points = values(all, Series::CpuGpuLights, |m| m.lights)
+            .into_iter()
+            .filter_map(|l| {
+                find(all, Series::CpuGpuLights, 50, l, 3, backend)
+                    .map(|ms| (f64::from(l), seconds(ms)))
+            })
+            .collect();
+        fig64.push(Line {
+            name: format!("ours, {}", backend.name().to_uppercase()),
+            points,
+            dashed: false,
+            color: backend as usize,
+        });
+    }
+    fig64
+}
+
+/// Figure 6.5's lines, ours and the thesis's CPU and GPU time against depth, for the
+/// most spheres measured (with that count).
+fn figure_6_5(all: &[Measurement]) -> (Vec<Line>, Option<u32>) {
+    let seconds = |ms: f64| ms / 1e3;
+    let mut fig65 = Vec::new();
+    let biggest = values(all, Series::CpuGpuObjects, |m| m.objects)
+        .last()
+        .copied();
+    if let Some(o) = biggest {
+        for backend in [Backend::Cpu, Backend::Gpu] {
+            let points = values(all, Series::CpuGpuObjects, |m| m.settings.depth)
+                .into_iter()
+                .filter_map(|d| {
+                    find(all, Series::CpuGpuObjects, o, 3, d, backend)
+                        .map(|ms| (f64::from(d), seconds(ms)))
+                })
+                .collect();
+            fig65.push(Line {
+                name: format!("ours, {}", backend.name().to_uppercase()),
+                points,
+                dashed: false,
+                color: backend as usize,
+            });
+            let thesis: Vec<_> = (0..=4)
+                .filter_map(|d| {
+                    table_6_3(o, d).map(|t| {
+                        (
+                            f64::from(d),
+                            if backend == Backend::Cpu { t.0 } else { t.1 },
+                        )
+                    })
+                })
+                .collect();
+            fig65.push(Line {
+                name: format!("thesis, {}", backend.name().to_uppercase()),
+                points: thesis,
+                dashed: true,
+                color: backend as usize,
+            });
+        }
+    }
+    (fig65, biggest)
 }
 
 /// Writes results.md, measurements.csv and the figures into `dir`; returns the files

@@ -24,7 +24,10 @@ use super::layout::{
 };
 use super::loop_cap::{self, LoopCap};
 use super::prepared::PreparedScene;
-use super::schedule::{frugal_loops, FramePlan, FrameSpec, Schedule};
+use super::schedule::{
+    FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
+};
+use super::schedules::frugal_loops;
 use crate::bvh::Accel;
 use crate::constants::{
     RAY_KINDS, RAY_LEVELS, STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW, STATUS_WORD,
@@ -41,14 +44,6 @@ use crate::vk::{
     Specialization, TimestampPool,
 };
 use crate::{Error, Result};
-
-/// Where in a schedule's work a launch sits, for profiles and traces.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct LaunchLabel {
-    /// Depth level of the rays the launch works on (0 = primary rays).
-    pub level: u32,
-    pub tile: u32,
-}
 
 /// The GPU time of one kernel launch.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,152 +148,6 @@ impl Default for FrameOptions {
             samples: 1,
             accel: Accel::Bvh,
         }
-    }
-}
-
-/// A recorded launch and the indices of its two timestamps.
-struct Mark {
-    kernel: &'static str,
-    label: LaunchLabel,
-    span: Option<(u32, u32)>,
-}
-
-/// A frame being recorded: what a schedule's `record` works through.
-pub struct FrameRecording<'a> {
-    recorder: &'a mut Recorder,
-    set: &'a Arc<DescriptorSet>,
-    /// The schedule's kernels, in its order, with their pipelines for this frame.
-    pipelines: Vec<(&'static str, Arc<ComputePipeline>)>,
-    launches: Vec<usize>,
-    invocations: Vec<u64>,
-    timestamps: Option<&'a Arc<TimestampPool>>,
-    marks: Vec<Mark>,
-    buffers: &'a HashMap<Binding, Arc<Buffer>>,
-    readback: &'a Arc<Buffer>,
-}
-
-impl FrameRecording<'_> {
-    fn pipeline(&self, kernel: &'static str) -> Result<usize> {
-        self.pipelines
-            .iter()
-            .position(|(name, _)| *name == kernel)
-            .ok_or_else(|| Error::Gpu(format!("kernel {kernel} is not in the schedule")))
-    }
-
-    fn stamp(&mut self) -> Result<Option<u32>> {
-        match self.timestamps {
-            Some(t) => self
-                .recorder
-                .timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)
-                .map(Some)
-                .map_err(Error::from),
-            None => Ok(None),
-        }
-    }
-
-    /// One invocation per item of `invocations` of the schedule's `kernel`, in the
-    /// workgroup size the kernel declares, timed.
-    pub fn dispatch<P: bytemuck::Pod>(
-        &mut self,
-        kernel: &'static str,
-        push: &P,
-        invocations: u64,
-        label: LaunchLabel,
-    ) -> Result<()> {
-        let index = self.pipeline(kernel)?;
-        let pipeline = self.pipelines[index].1.clone();
-        let groups = u32::try_from(invocations.div_ceil(u64::from(pipeline.workgroup_size[0])))
-            .map_err(|_| Error::Gpu(format!("{invocations} invocations of {kernel}")))?;
-        let before = self.stamp()?;
-        self.recorder.dispatch(
-            &pipeline,
-            self.set,
-            bytemuck::bytes_of(push),
-            [groups, 1, 1],
-        )?;
-        let after = self.stamp()?;
-        self.launches[index] += 1;
-        self.invocations[index] += invocations;
-        self.marks.push(Mark {
-            kernel: self.pipelines[index].0,
-            label,
-            span: before.zip(after),
-        });
-        Ok(())
-    }
-
-    /// A launch of the schedule's `kernel` whose workgroup count the GPU wrote: the
-    /// (x, y, z) words at byte `offset` of the frame buffer bound at `arguments`, timed.
-    pub fn dispatch_indirect<P: bytemuck::Pod>(
-        &mut self,
-        kernel: &'static str,
-        push: &P,
-        arguments: Binding,
-        offset: u64,
-        label: LaunchLabel,
-    ) -> Result<()> {
-        let index = self.pipeline(kernel)?;
-        let pipeline = self.pipelines[index].1.clone();
-        let buffer = self
-            .buffers
-            .get(&arguments)
-            .ok_or_else(|| Error::Gpu(format!("the plan has no {arguments:?} buffer")))?
-            .clone();
-        let before = self.stamp()?;
-        self.recorder.dispatch_indirect(
-            &pipeline,
-            self.set,
-            bytemuck::bytes_of(push),
-            &buffer,
-            offset,
-        )?;
-        let after = self.stamp()?;
-        self.launches[index] += 1;
-        self.marks.push(Mark {
-            kernel: self.pipelines[index].0,
-            label,
-            span: before.zip(after),
-        });
-        Ok(())
-    }
-
-    /// Copies the tile frame buffer's first `tile_pixels` pixels to their place in the
-    /// frame's readback buffer, between the barriers that order it after the kernel that
-    /// wrote them and before the next tile's kernels.
-    pub fn copy_tile_to_readback(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
-        self.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
-        self.copy_to_readback(
-            Binding::FrameBuffer,
-            0,
-            tile_start * PIXEL_BYTES,
-            tile_pixels * PIXEL_BYTES,
-        )?;
-        self.barrier(Access::TRANSFER_READ, Access::COMPUTE_READ_WRITE)?;
-        // The next tile's kernels rewrite what this tile's indirect dispatches read.
-        self.barrier(Access::INDIRECT_READ, Access::COMPUTE_READ_WRITE)
-    }
-
-    /// A global memory barrier.
-    pub fn barrier(&mut self, from: Access, to: Access) -> Result<()> {
-        Ok(self.recorder.barrier(from, to)?)
-    }
-
-    /// Copies `bytes` from the frame buffer bound at `binding`, at `src_offset`, into the
-    /// frame's readback buffer at `dst_offset`.
-    pub fn copy_to_readback(
-        &mut self,
-        binding: Binding,
-        src_offset: u64,
-        dst_offset: u64,
-        bytes: u64,
-    ) -> Result<()> {
-        let src = self
-            .buffers
-            .get(&binding)
-            .ok_or_else(|| Error::Gpu(format!("the plan has no {binding:?} buffer")))?;
-        Ok(self
-            .recorder
-            .copy(src, src_offset, self.readback, dst_offset, bytes)?)
     }
 }
 
@@ -522,19 +371,14 @@ impl GpuEngine {
         )?))
     }
 
-    /// The index in `frames` of the resources for `key`, made (and the oldest dropped)
-    /// when there are none.
-    fn frame_resources(&mut self, key: FrameKey) -> Result<usize> {
-        if let Some(i) = self.frames.iter().position(|f| f.key == key) {
-            // Most recently used last.
-            let f = self.frames.remove(i);
-            self.frames.push(f);
-            return Ok(self.frames.len() - 1);
-        }
-        while self.frames.len() >= KEPT_FRAMES {
-            self.frames.remove(0);
-        }
-        let (_, plan, pixels, precision) = &key;
+    /// The buffers of frames with `plan` in `precision`: the frame constants, the ray
+    /// counters, the plan's per-tile buffers, and a small one for each binding the
+    /// schedule does not use (the set still needs one).
+    fn frame_buffers(
+        &self,
+        plan: &FramePlan,
+        precision: Precision,
+    ) -> Result<HashMap<Binding, Arc<Buffer>>> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let mut buffers = HashMap::new();
         buffers.insert(
@@ -587,6 +431,23 @@ impl GpuEngine {
                 );
             }
         }
+        Ok(buffers)
+    }
+
+    /// The index in `frames` of the resources for `key`, made (and the oldest dropped)
+    /// when there are none.
+    fn frame_resources(&mut self, key: FrameKey) -> Result<usize> {
+        if let Some(i) = self.frames.iter().position(|f| f.key == key) {
+            // Most recently used last.
+            let f = self.frames.remove(i);
+            self.frames.push(f);
+            return Ok(self.frames.len() - 1);
+        }
+        while self.frames.len() >= KEPT_FRAMES {
+            self.frames.remove(0);
+        }
+        let (_, plan, pixels, precision) = &key;
+        let buffers = self.frame_buffers(plan, *precision)?;
         let readback = self.buffer(
             "frame readback",
             pixels * PIXEL_BYTES,
@@ -801,7 +662,7 @@ impl GpuEngine {
                  operations the device lacks"
             )));
         }
-        let other = super::schedule::schedule(name)?;
+        let other = super::schedules::schedule(name)?;
         let (image, mut profile) =
             self.render_to(prepared, settings, &*other, options, progress, destination)?;
         profile.instead_of = Some(schedule.name());
@@ -844,7 +705,8 @@ impl GpuEngine {
     }
 
     /// One submission of `frame` with the attempt's plan: the image, its profile and the
-    /// frame's status word.
+    /// frame's status word. Planned (pipelines, resources, descriptor set), recorded,
+    /// submitted, and collected.
     fn run_frame<'f>(
         &mut self,
         prepared: &PreparedScene,
@@ -854,21 +716,70 @@ impl GpuEngine {
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
     ) -> Result<(Rendered, FrameProfile, u32)> {
-        let plan = attempt.plan;
-        let destination = attempt.destination;
-        let settings = &frame_spec.settings;
         let spec = Self::specialization(frame_spec, &options, self.loop_cap.turns);
-        let folder = schedule.kernel_folder();
+        let pipelines = self.pipelines_for(schedule, frame_spec.precision, &spec)?;
+        let index = self.resources_for(schedule, attempt.plan, frame_spec, attempt.destination)?;
+        let set = self.descriptor_set(index, prepared)?;
+        let target = self.frames[index].target(attempt.destination);
+        let params = prepared.frame_params(
+            &frame_spec.settings,
+            &frame_spec.features,
+            frame_spec.samples,
+        );
+        let (recorded, span) = self.record(
+            index,
+            Recording {
+                set: &set,
+                target: &target,
+                pipelines,
+                params: &params,
+            },
+            schedule,
+            frame_spec,
+            attempt.plan,
+        )?;
+        self.submit(index, recorded.marks.len() as u64, progress)?;
+        let finished = Finished {
+            index,
+            recorded,
+            span,
+            target,
+        };
+        self.collect(prepared, frame_spec, schedule, &attempt, options, finished)
+    }
+
+    /// The pipelines of `schedule`'s kernels in `precision`, specialized by `spec`, in
+    /// the schedule's order.
+    fn pipelines_for(
+        &mut self,
+        schedule: &dyn Schedule,
+        precision: Precision,
+        spec: &[Specialization],
+    ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
+        let variant = precision.variant();
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
-            let name = format!("{folder}/{k}");
-            let variant = frame_spec.precision.variant();
-            let compiled = kernel(&name, variant).ok_or_else(|| {
-                Error::Gpu(format!("kernel {name} (variant `{variant}`) was not built"))
+            let compiled = kernel(k.path, variant).ok_or_else(|| {
+                Error::Gpu(format!(
+                    "kernel {} (variant `{variant}`) was not built",
+                    k.path
+                ))
             })?;
-            pipelines.push((k, self.pipeline(compiled, &spec)?));
+            pipelines.push((k, self.pipeline(compiled, spec)?));
         }
-        let pixels = settings.pixel_count() as u64;
+        Ok(pipelines)
+    }
+
+    /// The index of the frame resources for `plan`, with a device frame where the frame
+    /// stays on the device.
+    fn resources_for(
+        &mut self,
+        schedule: &dyn Schedule,
+        plan: &FramePlan,
+        frame_spec: &FrameSpec,
+        destination: Destination,
+    ) -> Result<usize> {
+        let pixels = frame_spec.pixels();
         let key = (schedule.name(), plan.clone(), pixels, frame_spec.precision);
         let index = match self.frame_resources(key.clone()) {
             Ok(index) => index,
@@ -879,7 +790,6 @@ impl GpuEngine {
             }
             Err(e) => return Err(e),
         };
-
         if destination == Destination::Device && self.frames[index].device_frame.is_none() {
             let buffer = self.buffer(
                 "device frame",
@@ -891,71 +801,78 @@ impl GpuEngine {
             )?;
             self.frames[index].device_frame = Some(buffer);
         }
-        let frame = &mut self.frames[index];
-        // Where the schedule's copies put the finished pixels.
-        let target = match destination {
-            Destination::Host => frame.readback.clone(),
-            Destination::Device => frame
-                .device_frame
-                .clone()
-                .expect("made above for device frames"),
-        };
-        let set = match &frame.set {
-            Some((id, set)) if *id == prepared.id => set.clone(),
-            _ => {
-                let scene_buffers = [
-                    (Binding::Spheres, &prepared.spheres),
-                    (Binding::Triangles, &prepared.triangles),
-                    (Binding::Materials, &prepared.materials),
-                    (Binding::Lights, &prepared.lights),
-                    (Binding::BvhNodes, &prepared.bvh_nodes),
-                    (Binding::BvhObjects, &prepared.bvh_objects),
-                ];
-                let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers
-                    .iter()
-                    .map(|(b, buf)| (b.number(), *buf))
-                    .collect();
-                all.extend(frame.buffers.iter().map(|(b, buf)| (b.number(), buf)));
-                let set = DescriptorSet::new(&self.ctx, &self.layout, &all)?;
-                frame.set = Some((prepared.id, set.clone()));
-                set
-            }
-        };
-        let params = prepared.frame_params(settings, &frame_spec.features, frame_spec.samples);
+        Ok(index)
+    }
 
+    /// The descriptor set binding the frame resources at `index` with `prepared`'s
+    /// buffers, kept for the next frame of the same scene.
+    fn descriptor_set(
+        &mut self,
+        index: usize,
+        prepared: &PreparedScene,
+    ) -> Result<Arc<DescriptorSet>> {
+        let frame = &mut self.frames[index];
+        if let Some((id, set)) = &frame.set {
+            if *id == prepared.id {
+                return Ok(set.clone());
+            }
+        }
+        let scene_buffers = [
+            (Binding::Spheres, &prepared.spheres),
+            (Binding::Triangles, &prepared.triangles),
+            (Binding::Materials, &prepared.materials),
+            (Binding::Lights, &prepared.lights),
+            (Binding::BvhNodes, &prepared.bvh_nodes),
+            (Binding::BvhObjects, &prepared.bvh_objects),
+        ];
+        let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers
+            .iter()
+            .map(|(b, buf)| (b.number(), *buf))
+            .collect();
+        all.extend(frame.buffers.iter().map(|(b, buf)| (b.number(), buf)));
+        let set = DescriptorSet::new(&self.ctx, &self.layout, &all)?;
+        frame.set = Some((prepared.id, set.clone()));
+        Ok(set)
+    }
+
+    /// Records the frame into the engine's recorder: its constants and zeroed counters,
+    /// the schedule's work, and the counters' copy for the host. Gives back the launches
+    /// and the frame's timestamps (opening, closing).
+    fn record(
+        &mut self,
+        index: usize,
+        with: Recording<'_>,
+        schedule: &dyn Schedule,
+        frame_spec: &FrameSpec,
+        plan: &FramePlan,
+    ) -> Result<(RecordedFrame, Option<(u32, u32)>)> {
+        let frame = &self.frames[index];
         let recorder = &mut self.recorder;
         recorder.begin()?;
         if let Some(t) = &frame.timestamps {
             recorder.reset_timestamps(t)?;
         }
-        recorder.update(&frame.buffers[&Binding::Frame], 0, &params)?;
+        recorder.update(&frame.buffers[&Binding::Frame], 0, with.params)?;
         recorder.fill(&frame.buffers[&Binding::RayCounters], 0)?;
         // The kernels read the frame's constants and count into zeroed counters.
         recorder.barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE)?;
-        let mut recording = FrameRecording {
+        let mut recording = FrameRecording::new(
             recorder,
-            set: &set,
-            launches: vec![0; pipelines.len()],
-            invocations: vec![0; pipelines.len()],
-            pipelines,
-            timestamps: frame.timestamps.as_ref(),
-            marks: Vec::new(),
-            buffers: &frame.buffers,
-            readback: &target,
-        };
+            with.set,
+            with.pipelines,
+            frame.timestamps.as_ref(),
+            &frame.buffers,
+            with.target,
+        );
         let frame_start = recording.stamp()?;
         schedule.record(&mut recording, frame_spec, plan)?;
+        let (recorder, recorded) = recording.finish();
         // The host reads the frame once the copies are done.
-        recording.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
-        let frame_end = recording.stamp()?;
-        let FrameRecording {
-            recorder,
-            marks,
-            launches,
-            invocations,
-            pipelines,
-            ..
-        } = recording;
+        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        let frame_end = match &frame.timestamps {
+            Some(t) => Some(recorder.timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)?),
+            None => None,
+        };
         // Outside the timed span: the ray counters, once the last kernel has counted.
         recorder.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
         recorder.copy(
@@ -966,30 +883,61 @@ impl GpuEngine {
             RAY_COUNTER_BYTES,
         )?;
         recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
-        match (progress, &frame.timestamps) {
+        Ok((recorded, frame_start.zip(frame_end)))
+    }
+
+    /// Submits the recorded frame of `launches` and waits for it, telling `progress` how
+    /// many launches are done while it waits.
+    fn submit<'f>(
+        &mut self,
+        index: usize,
+        launches: u64,
+        progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
+    ) -> Result<()> {
+        let recorder = &mut self.recorder;
+        match (progress, &self.frames[index].timestamps) {
             (Some(report), Some(t)) => {
                 // Query 0 opens the frame; launch i is queries 2i + 1 and 2i + 2.
-                let total = marks.len() as u64;
                 recorder.submit_and_poll(std::time::Duration::from_millis(100), || {
                     if let Ok(written) = t.completed() {
-                        report(u64::from(written.saturating_sub(1) / 2).min(total), total);
+                        report(
+                            u64::from(written.saturating_sub(1) / 2).min(launches),
+                            launches,
+                        );
                     }
                 })?;
-                report(total, total);
+                report(launches, launches);
             }
             _ => recorder.submit_and_wait()?,
         }
-        let errors = self.ctx.take_validation_errors();
-        if !errors.is_empty() {
-            return Err(Error::Validation(errors));
-        }
+        self.check_validation()
+    }
 
+    /// The frame's image (or its place on the device), profile and status word, once the
+    /// GPU is done with it.
+    fn collect(
+        &self,
+        prepared: &PreparedScene,
+        frame_spec: &FrameSpec,
+        schedule: &dyn Schedule,
+        attempt: &Attempt<'_>,
+        options: FrameOptions,
+        finished: Finished,
+    ) -> Result<(Rendered, FrameProfile, u32)> {
+        let Finished {
+            index,
+            recorded,
+            span,
+            target,
+        } = finished;
+        let frame = &self.frames[index];
+        let settings = &frame_spec.settings;
         let (frame_ms, dispatches) = match &frame.timestamps {
-            Some(t) => read_timings(t, frame_start.zip(frame_end), &marks)?,
+            Some(t) => read_timings(t, span, &recorded.marks)?,
             None => (None, Vec::new()),
         };
         let download_start = Instant::now();
-        let image = match destination {
+        let image = match attempt.destination {
             Destination::Host => Rendered::Host(read_image(&frame.readback, settings)?),
             Destination::Device => Rendered::Device(DeviceFrame {
                 buffer: target,
@@ -1000,43 +948,77 @@ impl GpuEngine {
         };
         let download_ms = ms(download_start);
         let (rays, status) = read_counters(&frame.counters_readback)?;
-        let names: Vec<&'static str> = pipelines.iter().map(|(name, _)| *name).collect();
-        let invocations = names
+        let kernels = schedule.kernels();
+        let invocations = kernels
             .iter()
-            .zip(invocations)
-            .map(|(&name, n)| (name, n + schedule.indirect_invocations(name, &rays)))
+            .zip(recorded.invocations)
+            .map(|(&k, n)| (k.name(), n + schedule.indirect_invocations(k, &rays)))
+            .collect();
+        let launches = kernels
+            .iter()
+            .map(|k| k.name())
+            .zip(recorded.launches)
             .collect();
         let info = &self.ctx.info;
-        Ok((
-            image,
-            FrameProfile {
-                device: info.name.clone(),
-                driver: format!("{} {}", info.driver_name, info.driver_info)
-                    .trim()
-                    .to_owned(),
-                schedule: schedule.name(),
-                frame_ms,
-                dispatches,
-                launches: names.iter().copied().zip(launches).collect(),
-                invocations,
-                ray_kernel: schedule.ray_kernel(),
-                plan: plan.clone(),
-                download_ms,
-                host_ms: ms(attempt.host_start),
-                ray_counting: options.count_rays,
-                numerics: options.numerics,
-                precision: frame_spec.precision,
-                accel: frame_spec.accel,
-                bvh: prepared.bvh,
-                samples: frame_spec.samples,
-                features: frame_spec.features,
-                lights: frame_spec.lights,
-                rays,
-                regrown: attempt.regrown,
-                instead_of: None,
-            },
-            status,
-        ))
+        let profile = FrameProfile {
+            device: info.name.clone(),
+            driver: format!("{} {}", info.driver_name, info.driver_info)
+                .trim()
+                .to_owned(),
+            schedule: schedule.name(),
+            frame_ms,
+            dispatches,
+            launches,
+            invocations,
+            ray_kernel: schedule.ray_kernel().name(),
+            plan: attempt.plan.clone(),
+            download_ms,
+            host_ms: ms(attempt.host_start),
+            ray_counting: options.count_rays,
+            numerics: options.numerics,
+            precision: frame_spec.precision,
+            accel: frame_spec.accel,
+            bvh: prepared.bvh,
+            samples: frame_spec.samples,
+            features: frame_spec.features,
+            lights: frame_spec.lights,
+            rays,
+            regrown: attempt.regrown,
+            instead_of: None,
+        };
+        Ok((image, profile, status))
+    }
+}
+
+/// A frame the GPU is done with: its resources, launches, timestamps and pixels.
+struct Finished {
+    index: usize,
+    recorded: RecordedFrame,
+    /// The timestamps opening and closing the frame.
+    span: Option<(u32, u32)>,
+    target: Arc<Buffer>,
+}
+
+/// What a frame is recorded with, besides the schedule and its plan.
+struct Recording<'a> {
+    set: &'a Arc<DescriptorSet>,
+    /// Where the schedule's copies put the finished pixels.
+    target: &'a Arc<Buffer>,
+    pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
+    /// The frame's constants.
+    params: &'a [u8],
+}
+
+impl FrameResources {
+    /// Where the schedule's copies put the finished pixels.
+    fn target(&self, destination: Destination) -> Arc<Buffer> {
+        match destination {
+            Destination::Host => self.readback.clone(),
+            Destination::Device => self
+                .device_frame
+                .clone()
+                .expect("made with the resources for device frames"),
+        }
     }
 }
 

@@ -6,7 +6,10 @@
 //! and struct names, member names, offsets, sizes and array strides), so a field added on
 //! one side only fails `cargo test`.
 
-use crate::constants::{COUNTER_WORDS, QUEUE_STATE_WORDS};
+use crate::constants::{
+    ACCUMULATOR_PIXEL_WORDS, COUNTER_WORDS, PIXEL_FLOATS, QUEUE_STATE_WORDS, RAY_PRIMARY,
+    RAY_REFLECTED, RAY_REFRACTED, RAY_SHADOW,
+};
 use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
 use crate::vk::DescriptorKind;
 
@@ -320,23 +323,24 @@ shader_struct! {
     }
 }
 
-/// Bytes of one frame-buffer pixel: linear RGB, three `float`s of `pixels`.
-pub const PIXEL_BYTES: u64 = 12;
+/// Bytes of one frame-buffer pixel: linear RGB, `PIXEL_FLOATS` `float`s of `pixels`.
+pub const PIXEL_BYTES: u64 = 4 * PIXEL_FLOATS as u64;
 /// Bytes of the counters buffer: ray counts by level and kind, then the status word
 /// (`constants`).
 pub const RAY_COUNTER_BYTES: u64 = 4 * COUNTER_WORDS as u64;
 /// Bytes of one pixel's fixed-point sum in the wavefront accumulator (`sums`, u32 words):
-/// three channels of two words (a 64-bit integer with 32 fraction bits), padded to 8 words.
-pub const ACCUMULATOR_PIXEL_BYTES: u64 = 32;
+/// three channels of two words (a 64-bit integer with 32 fraction bits), padded.
+pub const ACCUMULATOR_PIXEL_BYTES: u64 = 4 * ACCUMULATOR_PIXEL_WORDS as u64;
 
-/// The kinds of ray the kernels count; the value is the counter's index (`RAY_*` in
-/// layout.glsl).
+/// The kinds of ray the kernels count; the value is the counter's index (`RAY_*`, from
+/// `constants`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
 pub enum RayKind {
-    Primary = 0,
-    Shadow = 1,
-    Reflected = 2,
-    Refracted = 3,
+    Primary = RAY_PRIMARY,
+    Shadow = RAY_SHADOW,
+    Reflected = RAY_REFLECTED,
+    Refracted = RAY_REFRACTED,
 }
 
 /// Specialization constant `COUNT_RAYS` (bool): false turns the ray counters off, for

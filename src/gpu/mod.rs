@@ -7,23 +7,20 @@ mod environment;
 pub mod kernels;
 pub mod layout;
 pub mod loop_cap;
-mod megakernel;
 mod prepared;
 mod renderer;
-mod schedule;
-pub mod thesis;
-mod wavefront;
+pub mod schedule;
+pub mod schedules;
 
-pub use engine::{
-    DeviceFrame, DispatchTiming, FrameOptions, FrameProfile, FrameRecording, GpuEngine, LaunchLabel,
-};
+pub use engine::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile, GpuEngine};
 pub use environment::context_options;
 pub use layout::Precision;
-pub use megakernel::MegakernelSchedule;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
-pub use schedule::{
-    frugal_loops, megakernel_turns, pick, schedule, FramePlan, FrameSpec, PlannedBuffer, Schedule,
-    AUTO_WAVEFRONT_DEPTH, AUTO_WAVEFRONT_OBJECTS, FRUGAL_FROM_OBJECTS, SCHEDULES,
+pub use schedule::{FramePlan, FrameRecording, FrameSpec, LaunchLabel, PlannedBuffer, Schedule};
+pub use schedules::megakernel::MegakernelSchedule;
+pub use schedules::wavefront::WavefrontSchedule;
+pub use schedules::{
+    frugal_loops, megakernel_turns, pick, schedule, thesis, AUTO_WAVEFRONT_DEPTH,
+    AUTO_WAVEFRONT_OBJECTS, FRUGAL_FROM_OBJECTS, SCHEDULES,
 };
-pub use wavefront::WavefrontSchedule;

@@ -188,6 +188,50 @@ macro_rules! uploads_at {
 uploads_at!(single, f32);
 uploads_at!(double, f64);
 
+/// Errors unless `bytes` of the scene's `what` at `precision` fit one storage buffer.
+fn fits_one_buffer(ctx: &Context, precision: Precision, what: &str, bytes: usize) -> Result<()> {
+    let range = u64::from(ctx.info.max_storage_buffer_range);
+    if bytes as u64 > range {
+        return Err(crate::Error::Invalid(format!(
+            "the scene's {what} take {bytes} bytes at {precision}, more than one storage \
+             buffer holds on {} (maxStorageBufferRange {range} bytes); use fewer objects{}",
+            ctx.info.name,
+            if precision == Precision::F64 {
+                " or --precision f32"
+            } else {
+                ""
+            }
+        )));
+    }
+    Ok(())
+}
+
+/// A device-local storage buffer called `name` for `data`, and the staging buffer that
+/// holds `data` until it is copied over.
+fn staged(ctx: &Context, name: &str, data: &[u8]) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
+    let size = data.len() as u64;
+    let mut staging = Buffer::new(
+        ctx,
+        &BufferDesc {
+            name: &format!("{name} (staging)"),
+            size,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        },
+    )?;
+    staging.write(data)?;
+    let device = Buffer::new(
+        ctx,
+        &BufferDesc {
+            name,
+            size,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuOnly,
+        },
+    )?;
+    Ok((Arc::new(staging), Arc::new(device)))
+}
+
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 impl PreparedScene {
@@ -209,23 +253,7 @@ impl PreparedScene {
             Precision::F32 => single::scene(scene),
             Precision::F64 => double::scene(scene),
         };
-        let range = u64::from(ctx.info.max_storage_buffer_range);
-        let fits = |what: &str, bytes: usize| -> Result<()> {
-            if bytes as u64 > range {
-                return Err(crate::Error::Invalid(format!(
-                    "the scene's {what} take {bytes} bytes at {precision}, more than one \
-                     storage buffer holds on {} (maxStorageBufferRange {range} bytes); \
-                     use fewer objects{}",
-                    ctx.info.name,
-                    if precision == Precision::F64 {
-                        " or --precision f32"
-                    } else {
-                        ""
-                    }
-                )));
-            }
-            Ok(())
-        };
+        let fits = |what: &str, bytes: usize| fits_one_buffer(ctx, precision, what, bytes);
         fits("spheres", gpu.spheres.len())?;
         fits("triangles", gpu.triangles.len())?;
         // Over the rebased scene, as the CPU reference builds it: the same tree.
@@ -238,30 +266,7 @@ impl PreparedScene {
             None => (&[], &[]),
         };
         fits("BVH nodes", bvh_nodes.len())?;
-        let upload = |name: &str, data: &[u8]| -> Result<(Arc<Buffer>, Arc<Buffer>)> {
-            let size = data.len() as u64;
-            let mut staging = Buffer::new(
-                ctx,
-                &BufferDesc {
-                    name: &format!("{name} (staging)"),
-                    size,
-                    usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                    location: MemoryLocation::CpuToGpu,
-                },
-            )?;
-            staging.write(data)?;
-            let device = Buffer::new(
-                ctx,
-                &BufferDesc {
-                    name,
-                    size,
-                    usage: vk::BufferUsageFlags::STORAGE_BUFFER
-                        | vk::BufferUsageFlags::TRANSFER_DST,
-                    location: MemoryLocation::GpuOnly,
-                },
-            )?;
-            Ok((Arc::new(staging), Arc::new(device)))
-        };
+        let upload = |name: &str, data: &[u8]| staged(ctx, name, data);
         let uploads = [
             upload("spheres", &gpu.spheres)?,
             upload("triangles", &gpu.triangles)?,

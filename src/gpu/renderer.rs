@@ -4,7 +4,8 @@
 use super::engine::{DeviceFrame, FrameOptions, FrameProfile, GpuEngine};
 use super::layout::Precision;
 use super::prepared::PreparedScene;
-use super::schedule::{pick, schedule, Schedule};
+use super::schedule::Schedule;
+use super::schedules::{pick, schedule};
 use crate::image::Image;
 use crate::render::{Rendered, Renderer};
 use crate::scene::{RenderSettings, Scene};

@@ -195,31 +195,20 @@ pub fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-/// Aggregates the measured `frames` (warm-up frames already left out) of one prepared
-/// scene, whose upload took `scene_upload_ms`.
-pub fn aggregate(
-    scene: &str,
-    settings: &RenderSettings,
-    frames: &[FrameProfile],
-    warmup: usize,
-    scene_upload_ms: f64,
-) -> Profile {
+/// The invocations a frame recorded of `kernel`.
+fn invocations_of(frame: &FrameProfile, kernel: &str) -> u64 {
+    frame
+        .invocations
+        .iter()
+        .find(|(k, _)| *k == kernel)
+        .map_or(0, |(_, n)| *n)
+}
+
+/// Each kernel's launches and median times over `frames`, with its share of the frame
+/// (`share_of` a time).
+fn kernel_stats(frames: &[FrameProfile], share_of: &dyn Fn(f64) -> f64) -> Vec<KernelStats> {
     let last = frames.last().expect("at least one measured frame");
-    let timestamps = frames.iter().all(|f| f.frame_ms.is_some());
-    let frame_ms = timestamps.then(|| median(frames.iter().filter_map(|f| f.frame_ms).collect()));
-    let frame_times: Vec<f64> = frames.iter().filter_map(|f| f.frame_ms).collect();
-    let spread = |pick: fn(f64, f64) -> f64| {
-        timestamps.then(|| frame_times.iter().copied().reduce(pick).unwrap_or(0.0))
-    };
-    let share_of = |ms: f64| frame_ms.map_or(0.0, |f| if f > 0.0 { ms / f } else { 0.0 });
-    let invocations_of = |name: &str| {
-        last.invocations
-            .iter()
-            .find(|(k, _)| *k == name)
-            .map_or(0, |(_, n)| *n)
-    };
-    let kernels: Vec<KernelStats> = last
-        .launches
+    last.launches
         .iter()
         .map(|&(name, launches)| {
             let per_frame: Vec<Vec<f64>> = frames
@@ -246,7 +235,7 @@ pub fn aggregate(
             KernelStats {
                 name,
                 launches,
-                invocations: invocations_of(name),
+                invocations: invocations_of(last, name),
                 total_ms,
                 total_min_ms: totals.iter().copied().fold(f64::INFINITY, f64::min),
                 total_max_ms: totals.iter().copied().fold(0.0, f64::max),
@@ -256,12 +245,16 @@ pub fn aggregate(
                 max_ms: of(|v| v.iter().copied().fold(0.0, f64::max)),
             }
         })
-        .collect();
-    let kernels_ms = timestamps.then(|| kernels.iter().map(|k| k.total_ms).sum());
+        .collect()
+}
+
+/// Each depth level's launches and median time over `frames`.
+fn level_stats(frames: &[FrameProfile], share_of: &dyn Fn(f64) -> f64) -> Vec<LevelStats> {
+    let last = frames.last().expect("at least one measured frame");
     let mut level_numbers: Vec<u32> = last.dispatches.iter().map(|d| d.level).collect();
     level_numbers.sort_unstable();
     level_numbers.dedup();
-    let levels = level_numbers
+    level_numbers
         .into_iter()
         .map(|level| {
             let total_ms = median(
@@ -283,7 +276,29 @@ pub fn aggregate(
                 share: share_of(total_ms),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Aggregates the measured `frames` (warm-up frames already left out) of one prepared
+/// scene, whose upload took `scene_upload_ms`.
+pub fn aggregate(
+    scene: &str,
+    settings: &RenderSettings,
+    frames: &[FrameProfile],
+    warmup: usize,
+    scene_upload_ms: f64,
+) -> Profile {
+    let last = frames.last().expect("at least one measured frame");
+    let timestamps = frames.iter().all(|f| f.frame_ms.is_some());
+    let frame_ms = timestamps.then(|| median(frames.iter().filter_map(|f| f.frame_ms).collect()));
+    let frame_times: Vec<f64> = frames.iter().filter_map(|f| f.frame_ms).collect();
+    let spread = |pick: fn(f64, f64) -> f64| {
+        timestamps.then(|| frame_times.iter().copied().reduce(pick).unwrap_or(0.0))
+    };
+    let share_of = |ms: f64| frame_ms.map_or(0.0, |f| if f > 0.0 { ms / f } else { 0.0 });
+    let kernels = kernel_stats(frames, &share_of);
+    let kernels_ms = timestamps.then(|| kernels.iter().map(|k| k.total_ms).sum());
+    let levels = level_stats(frames, &share_of);
     let totals = last.rays.total();
     let traced = totals.primary + totals.reflected + totals.refracted;
     let full_tree = full_tree_rays(
@@ -291,7 +306,7 @@ pub fn aggregate(
         settings.depth,
         u64::from(last.lights),
     );
-    let slots = invocations_of(last.ray_kernel);
+    let slots = invocations_of(last, last.ray_kernel);
     let useful_share = (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
     Profile {
         version: PROFILE_VERSION,
@@ -309,12 +324,7 @@ pub fn aggregate(
         depth: settings.depth,
         effective_depth: last.features.effective_depth,
         cutoff: last.features.cutoff,
-        effects: EffectsJson {
-            reflection: last.features.reflection,
-            refraction: last.features.refraction,
-            shadows: last.features.shadows,
-            specular: last.features.specular,
-        },
+        effects: EffectsJson::of(&last.features),
         switched_off: last.features.switched_off(),
         device: last.device.clone(),
         driver: last.driver.clone(),
@@ -340,16 +350,32 @@ pub fn aggregate(
             .filter(|&f| f > 0.0 && last.ray_counting)
             .map(|f| totals.total() as f64 / (f / 1e3)),
         regrown: last.regrown,
-        memory: MemoryJson {
-            tiles: last.plan.tiles,
-            tile_pixels: last.plan.tile_pixels,
-            tile_bytes: last.plan.tile_bytes(),
-            hit_stack_bytes: last.plan.bytes(Binding::HitStack),
-            color_stack_bytes: last.plan.bytes(Binding::ColorStack),
-            queue_bytes: last.plan.bytes(Binding::RayQueues)
-                + last.plan.bytes(Binding::ShadowQueue),
-            queue_rays_per_pixel: last.plan.queue_rays_per_pixel,
-        },
+        memory: MemoryJson::of(&last.plan),
+    }
+}
+
+impl EffectsJson {
+    fn of(features: &crate::scene::Features) -> EffectsJson {
+        EffectsJson {
+            reflection: features.reflection,
+            refraction: features.refraction,
+            shadows: features.shadows,
+            specular: features.specular,
+        }
+    }
+}
+
+impl MemoryJson {
+    fn of(plan: &crate::gpu::FramePlan) -> MemoryJson {
+        MemoryJson {
+            tiles: plan.tiles,
+            tile_pixels: plan.tile_pixels,
+            tile_bytes: plan.tile_bytes(),
+            hit_stack_bytes: plan.bytes(Binding::HitStack),
+            color_stack_bytes: plan.bytes(Binding::ColorStack),
+            queue_bytes: plan.bytes(Binding::RayQueues) + plan.bytes(Binding::ShadowQueue),
+            queue_rays_per_pixel: plan.queue_rays_per_pixel,
+        }
     }
 }
 
@@ -374,9 +400,19 @@ impl Profile {
 
     /// The human-readable report of `paprsek profile`.
     pub fn table(&self) -> String {
-        use std::fmt::Write;
         let mut out = String::new();
-        let w = &mut out;
+        self.write_header(&mut out);
+        self.write_kernels(&mut out);
+        self.write_levels(&mut out);
+        self.write_frame(&mut out);
+        self.write_rays(&mut out);
+        self.write_memory(&mut out);
+        out
+    }
+
+    /// What was measured: device, scene, settings.
+    fn write_header(&self, w: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(w, "device: {} / driver: {}", self.device, self.driver);
         let _ = writeln!(
             w,
@@ -410,6 +446,11 @@ impl Profile {
                 self.switched_off.join(", ")
             }
         );
+    }
+
+    /// A row per kernel: launches, invocations and times.
+    fn write_kernels(&self, w: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(w);
         let _ = writeln!(
             w,
@@ -447,6 +488,11 @@ impl Profile {
                 );
             }
         }
+    }
+
+    /// A row per depth level, where the launches were timed.
+    fn write_levels(&self, w: &mut String) {
+        use std::fmt::Write;
         if self.timestamps && !self.levels.is_empty() {
             let _ = writeln!(w);
             let _ = writeln!(
@@ -465,6 +511,11 @@ impl Profile {
                 );
             }
         }
+    }
+
+    /// The frame's time, the tree, and the host's share.
+    fn write_frame(&self, w: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(w);
         match (self.frame_ms, self.kernels_ms) {
             (Some(frame), Some(kernels)) => {
@@ -495,6 +546,11 @@ impl Profile {
             "per frame: download {:.3} ms, host wall {:.3} ms",
             self.download_ms, self.host_ms
         );
+    }
+
+    /// The rays traced and what they say of the work.
+    fn write_rays(&self, w: &mut String) {
+        use std::fmt::Write;
         let r = &self.rays;
         if !self.ray_counting {
             let _ = writeln!(w, "rays: not counted (--no-ray-counts)");
@@ -527,6 +583,11 @@ impl Profile {
                 let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
             }
         }
+    }
+
+    /// The tiles and their buffers.
+    fn write_memory(&self, w: &mut String) {
+        use std::fmt::Write;
         let s = &self.memory;
         let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
         let _ = writeln!(
@@ -549,6 +610,5 @@ impl Profile {
                 String::new()
             }
         );
-        out
     }
 }

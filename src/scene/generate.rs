@@ -98,89 +98,106 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
         options.objects
     };
     let side = (f64::from(items.max(1))).sqrt().ceil() as u32;
-    const SPACING: f64 = 3.0;
     let half = f64::from(side) * SPACING / 2.0;
     let extent = half + SPACING;
-
     if with_floor {
-        let floor_color = DVec3::new(0.75, 0.75, 0.7);
-        if options.spheres_only {
-            // Large enough to look flat, small enough for float32: with 1e4 the surface
-            // is only known to ~1e-3 on the GPU, and shadow rays start inside it (acne).
-            let radius = 1e3;
-            scene.spheres.push(Sphere {
-                center: DVec3::new(0.0, -radius, 0.0),
-                radius,
-                color: floor_color,
-                material: FLOOR,
-            });
-        } else {
-            let e = extent * 1.5;
-            let corners = [
-                DVec3::new(-e, 0.0, -e),
-                DVec3::new(-e, 0.0, e),
-                DVec3::new(e, 0.0, e),
-                DVec3::new(e, 0.0, -e),
-            ];
-            for vertices in [
-                [corners[0], corners[1], corners[2]],
-                [corners[0], corners[2], corners[3]],
-            ] {
-                scene.triangles.push(Triangle {
-                    vertices,
-                    color: floor_color,
-                    material: FLOOR,
-                });
-            }
-        }
+        add_floor(&mut scene, extent, options.spheres_only);
     }
-
     for i in 0..items {
         let cell = DVec3::new(
             f64::from(i % side) * SPACING - half + SPACING / 2.0,
             0.0,
             f64::from(i / side) * SPACING - half + SPACING / 2.0,
         );
-        let jitter = DVec3::new(
-            rng.random_range(-0.4..0.4),
-            0.0,
-            rng.random_range(-0.4..0.4),
-        );
-        let color = round3(DVec3::new(
-            rng.random_range(0.15..0.95),
-            rng.random_range(0.15..0.95),
-            rng.random_range(0.15..0.95),
-        ));
-        let material = [MATTE, MATTE, SHINY, SHINY, MIRROR, GLASS][rng.random_range(0..6)];
-        let as_sphere = options.spheres_only || rng.random_bool(0.5);
-        let base = cell + jitter;
-        if as_sphere {
-            let radius = round(rng.random_range(0.5..1.1));
-            scene.spheres.push(Sphere {
-                center: round3(base + DVec3::Y * radius),
-                radius,
-                color,
-                material,
-            });
-        } else {
-            // An upright triangle turned by a random angle about the vertical.
-            let angle: f64 = rng.random_range(0.0..std::f64::consts::PI);
-            let along = DVec3::new(angle.cos(), 0.0, angle.sin()) * 0.9;
-            let height = rng.random_range(1.2..2.2);
+        add_item(&mut scene, &mut rng, cell, options.spheres_only);
+    }
+    add_lights(&mut scene, options.lights, extent);
+    scene.camera = framing_camera(extent, options.settings.width);
+    Ok(scene)
+}
+
+/// Distance between the cells of the objects' grid.
+const SPACING: f64 = 3.0;
+
+/// The floor under a grid reaching `extent` from its middle: a large sphere, or two
+/// triangles.
+fn add_floor(scene: &mut Scene, extent: f64, spheres_only: bool) {
+    let floor_color = DVec3::new(0.75, 0.75, 0.7);
+    if spheres_only {
+        // Large enough to look flat, small enough for float32: with 1e4 the surface
+        // is only known to ~1e-3 on the GPU, and shadow rays start inside it (acne).
+        let radius = 1e3;
+        scene.spheres.push(Sphere {
+            center: DVec3::new(0.0, -radius, 0.0),
+            radius,
+            color: floor_color,
+            material: FLOOR,
+        });
+    } else {
+        let e = extent * 1.5;
+        let corners = [
+            DVec3::new(-e, 0.0, -e),
+            DVec3::new(-e, 0.0, e),
+            DVec3::new(e, 0.0, e),
+            DVec3::new(e, 0.0, -e),
+        ];
+        for vertices in [
+            [corners[0], corners[1], corners[2]],
+            [corners[0], corners[2], corners[3]],
+        ] {
             scene.triangles.push(Triangle {
-                vertices: [
-                    round3(base - along),
-                    round3(base + along),
-                    round3(base + DVec3::Y * height),
-                ],
-                color,
-                material,
+                vertices,
+                color: floor_color,
+                material: FLOOR,
             });
         }
     }
+}
 
-    let lights = options.lights.max(1);
-    for j in 0..options.lights {
+/// A random object standing in `cell`: a sphere, or an upright triangle.
+fn add_item(scene: &mut Scene, rng: &mut ChaCha8Rng, cell: DVec3, spheres_only: bool) {
+    let jitter = DVec3::new(
+        rng.random_range(-0.4..0.4),
+        0.0,
+        rng.random_range(-0.4..0.4),
+    );
+    let color = round3(DVec3::new(
+        rng.random_range(0.15..0.95),
+        rng.random_range(0.15..0.95),
+        rng.random_range(0.15..0.95),
+    ));
+    let material = [MATTE, MATTE, SHINY, SHINY, MIRROR, GLASS][rng.random_range(0..6)];
+    let as_sphere = spheres_only || rng.random_bool(0.5);
+    let base = cell + jitter;
+    if as_sphere {
+        let radius = round(rng.random_range(0.5..1.1));
+        scene.spheres.push(Sphere {
+            center: round3(base + DVec3::Y * radius),
+            radius,
+            color,
+            material,
+        });
+    } else {
+        // An upright triangle turned by a random angle about the vertical.
+        let angle: f64 = rng.random_range(0.0..std::f64::consts::PI);
+        let along = DVec3::new(angle.cos(), 0.0, angle.sin()) * 0.9;
+        let height = rng.random_range(1.2..2.2);
+        scene.triangles.push(Triangle {
+            vertices: [
+                round3(base - along),
+                round3(base + along),
+                round3(base + DVec3::Y * height),
+            ],
+            color,
+            material,
+        });
+    }
+}
+
+/// `count` lights in a ring above a grid reaching `extent`.
+fn add_lights(scene: &mut Scene, count: u32, extent: f64) {
+    let lights = count.max(1);
+    for j in 0..count {
         let angle = std::f64::consts::TAU * f64::from(j) / f64::from(lights) + 0.6;
         scene.lights.push(Light {
             position: round3(DVec3::new(
@@ -191,19 +208,22 @@ pub fn generate(options: &GenerateOptions) -> Result<Scene> {
             color: DVec3::splat(round(1.0 / f64::from(lights).sqrt())),
         });
     }
+}
 
+/// A camera that looks at a grid reaching `extent` from the front and above, framing it
+/// horizontally in an image `width` pixels wide.
+fn framing_camera(extent: f64, width: u32) -> Camera {
     // Look at the grid's middle from the front and above, framing it horizontally.
     let position = DVec3::new(0.0, extent * 0.7, extent * 1.4);
     let direction = (DVec3::new(0.0, 0.5, 0.0) - position).normalize();
     let up = (DVec3::Y - DVec3::Y.dot(direction) * direction).normalize();
     let right = direction.cross(up);
     let distance = position.length();
-    scene.camera = Camera {
+    Camera {
         position: round3(position),
         direction: round3(direction),
         up: round3(up),
         right: round3(right),
-        zoom: round(f64::from(options.settings.width) / 2.0 * distance / (extent * 0.85)),
-    };
-    Ok(scene)
+        zoom: round(f64::from(width) / 2.0 * distance / (extent * 0.85)),
+    }
 }

@@ -216,72 +216,16 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
         .count();
     let (mut group, mut material) = (0, 0);
     for statement in &statements {
-        let line = statement.text.as_str();
         let mut words = statement.words();
         let Some((keyword, keyword_at)) = words.next() else {
             continue;
         };
-        let error =
-            |byte: usize, found: String, expected: &str| statement.error(byte, found, expected);
         match keyword {
-            "v" => {
-                let mut p = [0.0; 3];
-                for (k, slot) in p.iter_mut().enumerate() {
-                    let Some((word, word_at)) = words.next() else {
-                        return Err(error(
-                            line.len(),
-                            format!("{k} coordinates"),
-                            "a vertex `v x y z`",
-                        ));
-                    };
-                    *slot = obj_number(word).ok_or_else(|| {
-                        error(
-                            word_at,
-                            format!("`{word}`"),
-                            &format!("a finite coordinate of magnitude at most {MAX_MAGNITUDE:e}"),
-                        )
-                    })?;
-                }
-                obj.positions.push(DVec3::from_array(p));
-            }
+            "v" => obj.positions.push(vertex(statement, words)?),
             "f" => {
-                let mut corners = Vec::new();
-                for (word, word_at) in words {
-                    let index = word.split('/').next().unwrap_or("");
-                    let count = obj.positions.len();
-                    let number = index.parse::<i64>().ok();
-                    let resolved = number.and_then(|n| {
-                        if n > 0 && (n as u64) <= count as u64 {
-                            Some(n as usize - 1)
-                        } else if n < 0 && n.unsigned_abs() <= count as u64 {
-                            Some(count - n.unsigned_abs() as usize)
-                        } else {
-                            None
-                        }
-                    });
-                    let Some(corner) = resolved else {
-                        let later =
-                            number.is_some_and(|n| n > 0 && (n as u64) <= all_vertices as u64);
-                        let expected = match (count, later) {
-                            (0, _) => "a vertex defined above the face: OBJ faces refer only \
-                                       to vertices before them, and none comes before this one"
-                                .to_owned(),
-                            (_, true) => format!(
-                                "a vertex number from 1 to {count} (or -1 to -{count}): vertex \
-                                 {index} is defined only below this face, and OBJ faces refer \
-                                 only to vertices before them"
-                            ),
-                            _ => format!(
-                                "a vertex number from 1 to {count} (or -1 to -{count}) of the \
-                                 vertices defined above"
-                            ),
-                        };
-                        return Err(error(word_at, format!("`{word}`"), &expected));
-                    };
-                    corners.push(corner);
-                }
+                let corners = face_corners(statement, words, obj.positions.len(), all_vertices)?;
                 if corners.len() < 3 {
-                    return Err(error(
+                    return Err(statement.error(
                         keyword_at,
                         format!("a face of {} corner(s)", corners.len()),
                         "a face `f a b c ...` of at least 3 corners",
@@ -301,28 +245,97 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
             }
             "g" | "o" | "usemtl" => {
                 let name = words.map(|(w, _)| w).collect::<Vec<_>>().join(" ");
-                let names = if keyword == "usemtl" {
-                    &mut obj.materials
-                } else {
-                    &mut obj.groups
-                };
-                let index = match names.iter().position(|g| *g == name) {
-                    Some(g) => g,
-                    None => {
-                        names.push(name);
-                        names.len() - 1
-                    }
-                };
                 if keyword == "usemtl" {
-                    material = index;
+                    material = index_of(&mut obj.materials, name);
                 } else {
-                    group = index;
+                    group = index_of(&mut obj.groups, name);
                 }
             }
             _ => {}
         }
     }
     Ok(obj)
+}
+
+/// The index of `name` in `names`, added at the end if it is not there yet.
+fn index_of(names: &mut Vec<String>, name: String) -> usize {
+    match names.iter().position(|g| *g == name) {
+        Some(g) => g,
+        None => {
+            names.push(name);
+            names.len() - 1
+        }
+    }
+}
+
+/// The position of a `v` statement, from its `words` after the keyword.
+fn vertex<'s>(
+    statement: &Statement,
+    mut words: impl Iterator<Item = (&'s str, usize)>,
+) -> std::result::Result<DVec3, ObjError> {
+    let mut p = [0.0; 3];
+    for (k, slot) in p.iter_mut().enumerate() {
+        let Some((word, word_at)) = words.next() else {
+            return Err(statement.error(
+                statement.text.len(),
+                format!("{k} coordinates"),
+                "a vertex `v x y z`",
+            ));
+        };
+        *slot = obj_number(word).ok_or_else(|| {
+            statement.error(
+                word_at,
+                format!("`{word}`"),
+                &format!("a finite coordinate of magnitude at most {MAX_MAGNITUDE:e}"),
+            )
+        })?;
+    }
+    Ok(DVec3::from_array(p))
+}
+
+/// The corners of an `f` statement, from its `words` after the keyword, as indices of
+/// the `count` vertices above it (of `all_vertices` in the file): `n` from 1, or `-n` back
+/// from the last; a texture or normal index after `/` is passed over.
+fn face_corners<'s>(
+    statement: &Statement,
+    words: impl Iterator<Item = (&'s str, usize)>,
+    count: usize,
+    all_vertices: usize,
+) -> std::result::Result<Vec<usize>, ObjError> {
+    let mut corners = Vec::new();
+    for (word, word_at) in words {
+        let index = word.split('/').next().unwrap_or("");
+        let number = index.parse::<i64>().ok();
+        let resolved = number.and_then(|n| {
+            if n > 0 && (n as u64) <= count as u64 {
+                Some(n as usize - 1)
+            } else if n < 0 && n.unsigned_abs() <= count as u64 {
+                Some(count - n.unsigned_abs() as usize)
+            } else {
+                None
+            }
+        });
+        let Some(corner) = resolved else {
+            let later = number.is_some_and(|n| n > 0 && (n as u64) <= all_vertices as u64);
+            let expected = match (count, later) {
+                (0, _) => "a vertex defined above the face: OBJ faces refer only to vertices \
+                           before them, and none comes before this one"
+                    .to_owned(),
+                (_, true) => format!(
+                    "a vertex number from 1 to {count} (or -1 to -{count}): vertex {index} is \
+                     defined only below this face, and OBJ faces refer only to vertices before \
+                     them"
+                ),
+                _ => format!(
+                    "a vertex number from 1 to {count} (or -1 to -{count}) of the vertices \
+                     defined above"
+                ),
+            };
+            return Err(statement.error(word_at, format!("`{word}`"), &expected));
+        };
+        corners.push(corner);
+    }
+    Ok(corners)
 }
 
 /// A material of a `.mtl` file, as far as the file gives it.
@@ -393,13 +406,10 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
     let mut materials: Vec<(String, MtlMaterial)> = Vec::new();
     let mut current: Option<usize> = None;
     for statement in statements(text) {
-        let line = statement.text.as_str();
         let mut words = statement.words();
         let Some((keyword, keyword_at)) = words.next() else {
             continue;
         };
-        let error =
-            |byte: usize, found: String, expected: &str| statement.error(byte, found, expected);
         if keyword == "newmtl" {
             let name = words.map(|(w, _)| w).collect::<Vec<_>>().join(" ");
             current = match materials.iter().position(|(n, _)| *n == name) {
@@ -415,33 +425,10 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
         if !known.contains(&keyword) {
             continue;
         }
-        let mut numbers = Vec::new();
-        for (word, at) in words.by_ref().take(3) {
-            numbers.push(obj_number(word).ok_or_else(|| {
-                error(
-                    at,
-                    format!("`{word}`"),
-                    &format!("a number after `{keyword}`"),
-                )
-            })?);
-        }
-        let wanted = if keyword == "Kd" || keyword == "Ks" {
-            3
-        } else {
-            1
-        };
-        // `Kd r` alone means a grey, as the format allows; `Kd spectral ...` and
-        // `Kd xyz ...` are not read.
-        if numbers.is_empty() || (numbers.len() != wanted && !(wanted == 3 && numbers.len() == 1)) {
-            return Err(error(
-                line.len(),
-                format!("{} number(s)", numbers.len()),
-                &format!("`{keyword}` with {wanted} number(s)"),
-            ));
-        }
+        let numbers = mtl_numbers(&statement, keyword, words)?;
         let Some(m) = current.map(|i| &mut materials[i].1) else {
             if materials.is_empty() {
-                return Err(error(
+                return Err(statement.error(
                     keyword_at,
                     format!("`{keyword}` before any `newmtl`"),
                     "`newmtl NAME` before the material's properties",
@@ -449,6 +436,53 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
             }
             continue; // a repeated name's second definition
         };
+        m.set(keyword, &numbers)
+            .map_err(|(found, expected)| statement.error(keyword_at, found, expected))?;
+    }
+    Ok(materials)
+}
+
+/// The numbers of a material property `keyword`, from its `words` after the keyword:
+/// three for a colour (or one, a grey, as the format allows; `Kd spectral ...` and
+/// `Kd xyz ...` are not read), one for the others.
+fn mtl_numbers<'s>(
+    statement: &Statement,
+    keyword: &str,
+    words: impl Iterator<Item = (&'s str, usize)>,
+) -> std::result::Result<Vec<f64>, ObjError> {
+    let mut numbers = Vec::new();
+    for (word, at) in words.take(3) {
+        numbers.push(obj_number(word).ok_or_else(|| {
+            statement.error(
+                at,
+                format!("`{word}`"),
+                &format!("a number after `{keyword}`"),
+            )
+        })?);
+    }
+    let wanted = if keyword == "Kd" || keyword == "Ks" {
+        3
+    } else {
+        1
+    };
+    if numbers.is_empty() || (numbers.len() != wanted && !(wanted == 3 && numbers.len() == 1)) {
+        return Err(statement.error(
+            statement.text.len(),
+            format!("{} number(s)", numbers.len()),
+            &format!("`{keyword}` with {wanted} number(s)"),
+        ));
+    }
+    Ok(numbers)
+}
+
+impl MtlMaterial {
+    /// Sets property `keyword` (one `read_mtl` knows) to `numbers`; an error is what was
+    /// found and what was expected.
+    fn set(
+        &mut self,
+        keyword: &str,
+        numbers: &[f64],
+    ) -> std::result::Result<(), (String, &'static str)> {
         let colour = || {
             if numbers.len() == 3 {
                 DVec3::new(numbers[0], numbers[1], numbers[2])
@@ -457,30 +491,26 @@ fn read_mtl(text: &str) -> std::result::Result<Vec<(String, MtlMaterial)>, ObjEr
             }
         };
         match keyword {
-            "Kd" => m.kd = Some(colour()),
-            "Ks" => m.ks = Some(colour()),
-            "Ns" => m.ns = Some(numbers[0]),
-            "Ni" => m.ni = Some(numbers[0]),
+            "Kd" => self.kd = Some(colour()),
+            "Ks" => self.ks = Some(colour()),
+            "Ns" => self.ns = Some(numbers[0]),
+            "Ni" => self.ni = Some(numbers[0]),
             "d" => {
-                m.transparency = Some(1.0 - numbers[0]);
-                m.dissolve = true;
+                self.transparency = Some(1.0 - numbers[0]);
+                self.dissolve = true;
             }
-            "Tr" if !m.dissolve => m.transparency = Some(numbers[0]),
+            "Tr" if !self.dissolve => self.transparency = Some(numbers[0]),
             "Tr" => {}
             _ => {
                 let n = numbers[0];
                 if !((0.0..=10.0).contains(&n) && n.fract() == 0.0) {
-                    return Err(error(
-                        keyword_at,
-                        format!("`illum {n}`"),
-                        "an illumination model from 0 to 10",
-                    ));
+                    return Err((format!("`illum {n}`"), "an illumination model from 0 to 10"));
                 }
-                m.illum = Some(n as u32);
+                self.illum = Some(n as u32);
             }
         }
+        Ok(())
     }
-    Ok(materials)
 }
 
 /// Material files an OBJ may name (`mtllib`); later ones are read past with a warning.
@@ -527,18 +557,35 @@ fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String>
              {MAX_CONCAVE_CORNERS})"
         ));
     }
-    // Into the plane across the normal's largest axis, turning counter-clockwise.
+    let flat = flatten(points, normal);
+    if edges_cross(&flat) {
+        return Err(format!(
+            "a face of {n} corners whose edges cross: it has no single outline to split"
+        ));
+    }
+    clip_ears(&flat)
+}
+
+/// `a`, `b`, `c` turning counter-clockwise (positive), clockwise (negative) or in a line.
+fn cross(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// `points` in the plane across `normal`'s largest axis, turning counter-clockwise.
+fn flatten(points: &[DVec3], normal: DVec3) -> Vec<[f64; 2]> {
     let axis = normal.abs().max_position();
     let (mut u, mut v) = ((axis + 1) % 3, (axis + 2) % 3);
     if normal[axis] < 0.0 {
         std::mem::swap(&mut u, &mut v);
     }
-    let flat: Vec<[f64; 2]> = points.iter().map(|p| [p[u], p[v]]).collect();
-    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
-        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-    };
-    // Ear clipping needs one outline: no two edges that are not neighbours may cross.
-    let crossing = (0..n).any(|i| {
+    points.iter().map(|p| [p[u], p[v]]).collect()
+}
+
+/// Whether two edges of the outline `flat` that are not neighbours cross: ear clipping
+/// needs one outline.
+fn edges_cross(flat: &[[f64; 2]]) -> bool {
+    let n = flat.len();
+    (0..n).any(|i| {
         let (a, b) = (flat[i], flat[(i + 1) % n]);
         (i + 2..n).any(|j| {
             if (j + 1) % n == i {
@@ -551,12 +598,12 @@ fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String>
             };
             sides(a, b, c, d) && sides(c, d, a, b)
         })
-    });
-    if crossing {
-        return Err(format!(
-            "a face of {n} corners whose edges cross: it has no single outline to split"
-        ));
-    }
+    })
+}
+
+/// The triangles of the counter-clockwise outline `flat`, cut off one ear at a time.
+fn clip_ears(flat: &[[f64; 2]]) -> std::result::Result<Vec<[usize; 3]>, String> {
+    let n = flat.len();
     let mut left: Vec<usize> = (0..n).collect();
     let mut triangles = Vec::with_capacity(n - 2);
     while left.len() > 3 {
@@ -628,126 +675,194 @@ pub fn resolve_meshes_with(
         warnings,
     } = parsed;
     for (mesh, site) in scene.meshes.iter_mut().zip(mesh_sites.iter()) {
-        let path = folder.join(&mesh.file);
-        let label = path.display().to_string();
-        let scene_error = |found: String, expected: String, hint: String| {
-            Error::Scene(SceneError(Box::new(Diagnostic {
-                file: site.scene_file.clone(),
-                line: site.line,
-                column: site.column,
-                found,
-                expected,
-                hint,
-            })))
+        let source = MeshSource::new(folder, mesh, site);
+        let obj = source.read_obj(&mut read)?;
+        let library = source.read_libraries(&obj, &mut read, warnings)?;
+        let looks = source.looks(mesh, &obj)?;
+        let made_before = scene.materials.len();
+        let from_library =
+            source.library_looks(mesh, &obj, &library, &looks, &mut scene.materials, warnings);
+        mesh.materials = scene.materials.len() - made_before;
+        source.warn_of_idle_looks(mesh, &obj, &looks, warnings);
+        let before = scene.triangles.len();
+        let faces = Faces {
+            obj: &obj,
+            looks: &looks,
+            from_library: &from_library,
         };
-        let bytes = read(&path).map_err(|e| {
-            scene_error(
-                format!("`{}`, which cannot be read: {e}", mesh.file),
+        source.place_faces(mesh, faces, &mut scene.triangles, warnings)?;
+        mesh.triangles = scene.triangles.len() - before;
+    }
+    Ok(())
+}
+
+/// Which of a mesh's looks (`group:` properties) each group and each material of its OBJ
+/// takes.
+struct Looks {
+    by_group: Vec<Option<usize>>,
+    by_material: Vec<Option<usize>>,
+}
+
+impl Looks {
+    /// The look of `face`: its material's where one names it, else its group's.
+    fn of(&self, face: &Face) -> Option<usize> {
+        self.by_material[face.material].or(self.by_group[face.group])
+    }
+}
+
+/// An OBJ's faces with what gives each its colour and material: a look of the mesh, else
+/// a material of its material files (colour and scene material), else the mesh's own.
+#[derive(Clone, Copy)]
+struct Faces<'a> {
+    obj: &'a Obj,
+    looks: &'a Looks,
+    from_library: &'a [Option<(DVec3, usize)>],
+}
+
+/// A mesh being resolved: where the scene names it and where its OBJ is, for messages.
+struct MeshSource<'a> {
+    site: &'a MeshSite,
+    /// The OBJ as the scene names it.
+    file: String,
+    path: std::path::PathBuf,
+    /// The OBJ's path as messages give it.
+    label: String,
+    /// The hint of messages about the OBJ and its material files: the scene's mesh.
+    in_mesh: String,
+}
+
+impl<'a> MeshSource<'a> {
+    fn new(folder: &Path, mesh: &Mesh, site: &'a MeshSite) -> Self {
+        let path = folder.join(&mesh.file);
+        MeshSource {
+            site,
+            file: mesh.file.clone(),
+            label: path.display().to_string(),
+            path,
+            in_mesh: format!("in the mesh of {}:{}", site.scene_file, site.line),
+        }
+    }
+
+    /// An error at the mesh's `file:` property in the scene.
+    fn scene_error(&self, found: String, expected: String, hint: String) -> Error {
+        Error::Scene(SceneError(Box::new(Diagnostic {
+            file: self.site.scene_file.clone(),
+            line: self.site.line,
+            column: self.site.column,
+            found,
+            expected,
+            hint,
+        })))
+    }
+
+    /// A diagnostic at `line` of `file` (the OBJ or one of its material files), hinting at
+    /// the mesh.
+    fn at_line(&self, file: &str, line: usize, found: String, expected: String) -> Diagnostic {
+        Diagnostic {
+            file: file.to_owned(),
+            line,
+            column: 1,
+            found,
+            expected,
+            hint: self.in_mesh.clone(),
+        }
+    }
+
+    /// The error of a mistake `e` in `file`.
+    fn obj_error(&self, file: &str, e: ObjError) -> Error {
+        let mut d = self.at_line(file, e.line, e.found, e.expected);
+        d.column = e.column;
+        Error::Scene(SceneError(Box::new(d)))
+    }
+
+    /// The mesh's OBJ, read and parsed; one without faces is an error.
+    fn read_obj(&self, read: &mut impl FnMut(&Path) -> std::io::Result<Vec<u8>>) -> Result<Obj> {
+        let bytes = read(&self.path).map_err(|e| {
+            self.scene_error(
+                format!("`{}`, which cannot be read: {e}", self.file),
                 "an OBJ file, relative to the scene's folder".into(),
-                format!("looked for {label}"),
+                format!("looked for {}", self.label),
             )
         })?;
-        let text = String::from_utf8_lossy(&bytes);
-        let in_mesh = format!("in the mesh of {}:{}", site.scene_file, site.line);
-        let obj = read_obj(&text).map_err(|e| {
-            Error::Scene(SceneError(Box::new(Diagnostic {
-                file: label.clone(),
-                line: e.line,
-                column: e.column,
-                found: e.found,
-                expected: e.expected,
-                hint: in_mesh.clone(),
-            })))
-        })?;
+        let obj = read_obj(&String::from_utf8_lossy(&bytes))
+            .map_err(|e| self.obj_error(&self.label, e))?;
         if obj.faces.is_empty() {
-            return Err(scene_error(
-                format!("`{}`, an OBJ without faces", mesh.file),
+            return Err(self.scene_error(
+                format!("`{}`, an OBJ without faces", self.file),
                 "an OBJ file with at least one face (`f`)".into(),
                 String::new(),
             ));
         }
-        // The OBJ's material files, beside it; one that cannot be read is a warning (the
-        // faces keep the mesh's look), a mistake in one an error at its line.
-        let obj_folder = path.parent().unwrap_or(Path::new(""));
+        Ok(obj)
+    }
+
+    /// The materials of the OBJ's material files, beside it, the first definition of each
+    /// name: a file that cannot be read is a warning (the faces keep the mesh's look), a
+    /// mistake in one an error at its line. Each file is read once, and no more than
+    /// [`MAX_MATERIAL_FILES`] of them.
+    fn read_libraries(
+        &self,
+        obj: &Obj,
+        read: &mut impl FnMut(&Path) -> std::io::Result<Vec<u8>>,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<Vec<(String, MtlMaterial)>> {
+        let obj_folder = self.path.parent().unwrap_or(Path::new(""));
         let mut library: Vec<(String, MtlMaterial)> = Vec::new();
         let mut libraries_read: Vec<&str> = Vec::new();
         for (name, line) in &obj.libraries {
-            // Each file once, and no more than an OBJ could mean.
             if libraries_read.contains(&name.as_str()) {
                 continue;
             }
             if libraries_read.len() == MAX_MATERIAL_FILES {
-                warnings.push(Diagnostic {
-                    file: label.clone(),
-                    line: *line,
-                    column: 1,
-                    found: format!("`mtllib {name}`, past {MAX_MATERIAL_FILES} material files"),
-                    expected: format!(
-                        "at most {MAX_MATERIAL_FILES} material files (the rest are read past)"
-                    ),
-                    hint: in_mesh.clone(),
-                });
+                warnings.push(self.at_line(
+                    &self.label,
+                    *line,
+                    format!("`mtllib {name}`, past {MAX_MATERIAL_FILES} material files"),
+                    format!("at most {MAX_MATERIAL_FILES} material files (the rest are read past)"),
+                ));
                 break;
             }
             libraries_read.push(name);
             let mtl_path = obj_folder.join(name);
-            let mtl_label = mtl_path.display().to_string();
             let bytes = match read(&mtl_path) {
                 Ok(bytes) => bytes,
                 Err(e) => {
-                    warnings.push(Diagnostic {
-                        file: label.clone(),
-                        line: *line,
-                        column: 1,
-                        found: format!("`mtllib {name}`, which cannot be read: {e}"),
-                        expected: "a material file beside the OBJ (its faces keep the \
-                                   mesh's look)"
-                            .into(),
-                        hint: in_mesh.clone(),
-                    });
+                    warnings.push(self.at_line(
+                        &self.label,
+                        *line,
+                        format!("`mtllib {name}`, which cannot be read: {e}"),
+                        "a material file beside the OBJ (its faces keep the mesh's look)".into(),
+                    ));
                     continue;
                 }
             };
-            let materials = read_mtl(&String::from_utf8_lossy(&bytes)).map_err(|e| {
-                Error::Scene(SceneError(Box::new(Diagnostic {
-                    file: mtl_label.clone(),
-                    line: e.line,
-                    column: e.column,
-                    found: e.found,
-                    expected: e.expected,
-                    hint: in_mesh.clone(),
-                })))
-            })?;
+            let materials = read_mtl(&String::from_utf8_lossy(&bytes))
+                .map_err(|e| self.obj_error(&mtl_path.display().to_string(), e))?;
             for (n, m) in materials {
                 if !library.iter().any(|(known, _)| *known == n) {
                     library.push((n, m));
                 }
             }
         }
-        // Each look names a group (`g`, `o`) or a material (`usemtl`) of the OBJ. A face
-        // takes its material's look where one names it, else its group's: exporters put
-        // `usemtl` where a surface's look changes, and some put `g` after the faces it
-        // seems to name (McGuire's Cornell box).
-        let mut by_group = vec![None; obj.groups.len()];
-        let mut by_material = vec![None; obj.materials.len()];
-        for (k, (look, &(line, column))) in mesh.groups.iter().zip(&site.groups).enumerate() {
+        Ok(library)
+    }
+
+    /// Which look each group and material of the OBJ takes. Each look names a group (`g`,
+    /// `o`) or a material (`usemtl`) of the OBJ; a face takes its material's look where
+    /// one names it, else its group's: exporters put `usemtl` where a surface's look
+    /// changes, and some put `g` after the faces it seems to name (McGuire's Cornell box).
+    /// A look that names neither is an error.
+    fn looks(&self, mesh: &Mesh, obj: &Obj) -> Result<Looks> {
+        let mut looks = Looks {
+            by_group: vec![None; obj.groups.len()],
+            by_material: vec![None; obj.materials.len()],
+        };
+        for (k, (look, &(line, column))) in mesh.groups.iter().zip(&self.site.groups).enumerate() {
             let group = obj.groups.iter().position(|g| *g == look.name);
             let material = obj.materials.iter().skip(1).position(|m| *m == look.name);
             if group.is_none() && material.is_none() {
-                let listed = |names: &[String], what: &str| -> String {
-                    let named: Vec<String> = names
-                        .iter()
-                        .filter(|g| !g.is_empty())
-                        .map(|g| format!("`{g}`"))
-                        .collect();
-                    if named.is_empty() {
-                        format!("it has no {what}")
-                    } else {
-                        format!("its {what}: {}", named.join(", "))
-                    }
-                };
                 return Err(Error::Scene(SceneError(Box::new(Diagnostic {
-                    file: site.scene_file.clone(),
+                    file: self.site.scene_file.clone(),
                     line,
                     column,
                     found: format!("group `{}`", look.name),
@@ -761,36 +876,49 @@ pub fn resolve_meshes_with(
                 }))));
             }
             if let Some(g) = group {
-                by_group[g] = Some(k);
+                looks.by_group[g] = Some(k);
             }
             if let Some(m) = material {
-                by_material[m + 1] = Some(k);
+                looks.by_material[m + 1] = Some(k);
             }
         }
-        // The `.mtl` looks that faces take (no `group:` look of theirs comes first): one
-        // scene material each, after the scene's own, in the order the OBJ first uses them.
+        Ok(looks)
+    }
+
+    /// The material files' looks that faces take (where no look of the mesh comes
+    /// first): one scene material each, appended to `materials` after the scene's own, in
+    /// the order the OBJ first uses them; by OBJ material, its colour and scene material.
+    /// Faces of a material no file defines keep the mesh's look, with a warning where the
+    /// OBJ names material files at all.
+    fn library_looks(
+        &self,
+        mesh: &Mesh,
+        obj: &Obj,
+        library: &[(String, MtlMaterial)],
+        looks: &Looks,
+        materials: &mut Vec<Material>,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Vec<Option<(DVec3, usize)>> {
         let mut from_library: Vec<Option<(DVec3, usize)>> = vec![None; obj.materials.len()];
-        let made_before = scene.materials.len();
         let mut undefined: Vec<usize> = Vec::new();
         for face in &obj.faces {
             let m = face.material;
-            if m == 0 || by_material[m].is_some() || by_group[face.group].is_some() {
+            if m == 0 || looks.by_material[m].is_some() || looks.by_group[face.group].is_some() {
                 continue;
             }
             if from_library[m].is_some() || undefined.contains(&m) {
                 continue;
             }
             let defined = library.iter().find(|(n, _)| *n == obj.materials[m]);
-            match (defined, scene.materials.get(mesh.material)) {
+            match (defined, materials.get(mesh.material)) {
                 (Some((_, mtl)), Some(base)) => {
                     let (color, material) = mtl.look(mesh.color, base);
-                    scene.materials.push(material);
-                    from_library[m] = Some((color, scene.materials.len() - 1));
+                    materials.push(material);
+                    from_library[m] = Some((color, materials.len() - 1));
                 }
                 _ => undefined.push(m),
             }
         }
-        mesh.materials = scene.materials.len() - made_before;
         if !obj.libraries.is_empty() {
             for &m in &undefined {
                 let line = obj
@@ -798,34 +926,40 @@ pub fn resolve_meshes_with(
                     .iter()
                     .find(|f| f.material == m)
                     .map_or(1, |f| f.line);
-                warnings.push(Diagnostic {
-                    file: label.clone(),
+                warnings.push(self.at_line(
+                    &self.label,
                     line,
-                    column: 1,
-                    found: format!(
+                    format!(
                         "faces of material `{}`, which no material file of the OBJ defines",
                         obj.materials[m]
                     ),
-                    expected: "a `newmtl` of that name in a `mtllib` file (the faces keep the \
-                               mesh's look)"
+                    "a `newmtl` of that name in a `mtllib` file (the faces keep the mesh's look)"
                         .into(),
-                    hint: in_mesh.clone(),
-                });
+                ));
             }
         }
-        let look_of = |face: &Face| by_material[face.material].or(by_group[face.group]);
+        from_library
+    }
+
+    /// A warning for each look of the mesh that no face takes.
+    fn warn_of_idle_looks(
+        &self,
+        mesh: &Mesh,
+        obj: &Obj,
+        looks: &Looks,
+        warnings: &mut Vec<Diagnostic>,
+    ) {
         let mut faces_per_look = vec![0usize; mesh.groups.len()];
         for face in &obj.faces {
-            if let Some(k) = look_of(face) {
+            if let Some(k) = looks.of(face) {
                 faces_per_look[k] += 1;
             }
         }
-        for ((look, &(line, column)), &faces) in
-            mesh.groups.iter().zip(&site.groups).zip(&faces_per_look)
-        {
+        let sites = mesh.groups.iter().zip(&self.site.groups);
+        for ((look, &(line, column)), &faces) in sites.zip(&faces_per_look) {
             if faces == 0 {
                 warnings.push(Diagnostic {
-                    file: site.scene_file.clone(),
+                    file: self.site.scene_file.clone(),
                     line,
                     column,
                     found: format!("group `{}`, which gives its look to no face", look.name),
@@ -838,37 +972,47 @@ pub fn resolve_meshes_with(
                 });
             }
         }
-        let placed: Vec<DVec3> = obj.positions.iter().map(|&p| mesh.place(p)).collect();
+    }
+
+    /// The OBJ's faces placed by the mesh's transform, triangulated and appended to
+    /// `triangles`: an error for a vertex placed outside the format's range or a face
+    /// that does not outline itself once, a warning for triangles of zero area.
+    fn place_faces(
+        &self,
+        mesh: &Mesh,
+        faces: Faces<'_>,
+        triangles: &mut Vec<Triangle>,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<()> {
+        let placed: Vec<DVec3> = faces.obj.positions.iter().map(|&p| mesh.place(p)).collect();
         if let Some(p) = placed
             .iter()
             .find(|p| !(p.abs().max_element() <= MAX_MAGNITUDE))
         {
-            return Err(scene_error(
+            return Err(self.scene_error(
                 format!("a vertex placed at {p}"),
                 format!("a transform that keeps every vertex within {MAX_MAGNITUDE:e}"),
                 String::new(),
             ));
         }
-        let before = scene.triangles.len();
         let mut degenerate = 0usize;
         let mut first_degenerate = 0;
-        for face in &obj.faces {
-            let (color, material) = match look_of(face) {
+        for face in &faces.obj.faces {
+            let (color, material) = match faces.looks.of(face) {
                 Some(k) => (mesh.groups[k].color, mesh.groups[k].material),
-                None => from_library[face.material].unwrap_or((mesh.color, mesh.material)),
+                None => faces.from_library[face.material].unwrap_or((mesh.color, mesh.material)),
             };
             let corners: Vec<DVec3> = face.corners.iter().map(|&c| placed[c]).collect();
-            let triangles = triangulate(&corners).map_err(|why| {
-                Error::Scene(SceneError(Box::new(Diagnostic {
-                    file: label.clone(),
-                    line: face.line,
-                    column: 1,
-                    found: why,
-                    expected: "a face whose corners outline it once, in order".into(),
-                    hint: in_mesh.clone(),
-                })))
+            let cut = triangulate(&corners).map_err(|why| {
+                let expected = "a face whose corners outline it once, in order".into();
+                Error::Scene(SceneError(Box::new(self.at_line(
+                    &self.label,
+                    face.line,
+                    why,
+                    expected,
+                ))))
             })?;
-            for [a, mut b, mut c] in triangles {
+            for [a, mut b, mut c] in cut {
                 if mesh.mirrors() {
                     std::mem::swap(&mut b, &mut c);
                 }
@@ -883,22 +1027,34 @@ pub fn resolve_meshes_with(
                     }
                     degenerate += 1;
                 }
-                scene.triangles.push(triangle);
+                triangles.push(triangle);
             }
         }
         if degenerate > 0 {
-            warnings.push(Diagnostic {
-                file: label.clone(),
-                line: first_degenerate,
-                column: 1,
-                found: format!("{degenerate} face triangle(s) of zero area, never hit"),
-                expected: "faces that span a triangle".into(),
-                hint: in_mesh.clone(),
-            });
+            warnings.push(self.at_line(
+                &self.label,
+                first_degenerate,
+                format!("{degenerate} face triangle(s) of zero area, never hit"),
+                "faces that span a triangle".into(),
+            ));
         }
-        mesh.triangles = scene.triangles.len() - before;
+        Ok(())
     }
-    Ok(())
+}
+
+/// The non-empty names of `names` for a message: "its groups: `a`, `b`", or "it has no
+/// groups".
+fn listed(names: &[String], what: &str) -> String {
+    let named: Vec<String> = names
+        .iter()
+        .filter(|g| !g.is_empty())
+        .map(|g| format!("`{g}`"))
+        .collect();
+    if named.is_empty() {
+        format!("it has no {what}")
+    } else {
+        format!("its {what}: {}", named.join(", "))
+    }
 }
 
 #[cfg(test)]

@@ -577,24 +577,7 @@ impl<'a> Parser<'a> {
     /// One block, from its opening tag (already read as `open`) to `<end>`.
     fn block(&mut self, open: Line<'a>, contents: &mut Contents) -> Result<(), SceneError> {
         let start = open.start();
-        let kind = match tag(open.text) {
-            Some(name) => BlockKind::from_tag(name).ok_or_else(|| {
-                let names = ALL_BLOCKS.iter().map(|k| k.name());
-                self.hinted(
-                    start,
-                    format!("<{name}>"),
-                    format!("a block start: one of {}", block_list()),
-                    did_you_mean(name, names, |n| format!("<{n}>")),
-                )
-            })?,
-            None => {
-                return Err(self.error(
-                    start,
-                    open.shown(),
-                    format!("a block start: one of {}", block_list()),
-                ))
-            }
-        };
+        let kind = self.block_kind(open)?;
         self.check_single(kind, start, contents)?;
         let mut item = Item {
             kind,
@@ -652,24 +635,53 @@ impl<'a> Parser<'a> {
                 }
                 None => {
                     let prop = self.property(line, kind)?;
-                    let again = item
-                        .props
-                        .iter()
-                        .find(|p| p.name == prop.name && !kind.repeatable(p.name));
-                    if let Some(first) = again {
-                        return Err(self.error(
-                            line.start(),
-                            format!(
-                                "`{}` a second time (first at line {})",
-                                prop.name, first.at.line
-                            ),
-                            format!("each property once per {}", kind.noun()),
-                        ));
-                    }
-                    item.props.push(prop);
+                    self.add_property(&mut item, prop, line.start())?;
                 }
             }
         }
+    }
+
+    /// The kind of block the tag on `open` starts.
+    fn block_kind(&self, open: Line<'a>) -> Result<BlockKind, SceneError> {
+        let start = open.start();
+        match tag(open.text) {
+            Some(name) => BlockKind::from_tag(name).ok_or_else(|| {
+                let names = ALL_BLOCKS.iter().map(|k| k.name());
+                self.hinted(
+                    start,
+                    format!("<{name}>"),
+                    format!("a block start: one of {}", block_list()),
+                    did_you_mean(name, names, |n| format!("<{n}>")),
+                )
+            }),
+            None => Err(self.error(
+                start,
+                open.shown(),
+                format!("a block start: one of {}", block_list()),
+            )),
+        }
+    }
+
+    /// Adds `prop` (read at `at`) to `item`, unless the item has it already and its kind
+    /// does not take it more than once.
+    fn add_property(&self, item: &mut Item, prop: Prop, at: Pos) -> Result<(), SceneError> {
+        let kind = item.kind;
+        let again = item
+            .props
+            .iter()
+            .find(|p| p.name == prop.name && !kind.repeatable(p.name));
+        if let Some(first) = again {
+            return Err(self.error(
+                at,
+                format!(
+                    "`{}` a second time (first at line {})",
+                    prop.name, first.at.line
+                ),
+                format!("each property once per {}", kind.noun()),
+            ));
+        }
+        item.props.push(prop);
+        Ok(())
     }
 
     fn check_single(
@@ -714,31 +726,7 @@ impl<'a> Parser<'a> {
             .split_whitespace()
             .collect::<Vec<_>>()
             .join(" ");
-        let Some(&(name, value_kind)) = kind.properties().iter().find(|(n, _)| *n == name) else {
-            let home = ALL_BLOCKS
-                .iter()
-                .find(|k| k.properties().iter().any(|(n, _)| *n == name));
-            let found = match home {
-                Some(home) => format!("`{name}`, which belongs in a <{}> block", home.name()),
-                None => format!("`{name}`"),
-            };
-            let hint = match home {
-                Some(_) => String::new(),
-                None => did_you_mean(&name, kind.properties().iter().map(|(n, _)| *n), |n| {
-                    format!("`{n}`")
-                }),
-            };
-            return Err(self.hinted(
-                start,
-                found,
-                format!(
-                    "a <{}> property: one of {}",
-                    kind.name(),
-                    kind.property_list()
-                ),
-                hint,
-            ));
-        };
+        let (name, value_kind) = self.property_kind(&name, kind, start)?;
         let value_start = colon + 1;
         let whole = trimmed(line.text, value_start, line.text.len());
         let at = line.pos(whole.1);
@@ -755,25 +743,7 @@ impl<'a> Parser<'a> {
         };
         match value_kind {
             ValueKind::Text => prop.text = whole.0.to_owned(),
-            ValueKind::Group => {
-                let parts = split(line.text, value_start, line.text.len(), ';');
-                let [name_part, color_part, material_part] = parts[..] else {
-                    return Err(self.error(
-                        at,
-                        format!("{} part(s) separated by `;`", parts.len()),
-                        "a group `name; r, g, b; material`",
-                    ));
-                };
-                let (group_name, name_at) = trimmed(line.text, name_part.0, name_part.1);
-                if group_name.is_empty() {
-                    return Err(self.error(line.pos(name_at), "nothing", "an OBJ group's name"));
-                }
-                prop.text = group_name.to_owned();
-                self.vector(line, color_part.0, color_part.1, &mut prop)?;
-                let (token, token_at) = trimmed(line.text, material_part.0, material_part.1);
-                prop.integer = self.integer(token, line.pos(token_at), "a material number")?;
-                prop.positions.push(line.pos(token_at));
-            }
+            ValueKind::Group => self.group(line, value_start, &mut prop)?,
             ValueKind::Number => {
                 let (token, token_at) = whole;
                 prop.numbers.push(self.number(token, line.pos(token_at))?);
@@ -800,6 +770,64 @@ impl<'a> Parser<'a> {
             }
         }
         Ok(prop)
+    }
+
+    /// The property called `name` of a block of `kind`, with the kind of its value; an
+    /// error at `start` names the block it belongs in, or the nearest of this block's.
+    fn property_kind(
+        &self,
+        name: &str,
+        kind: BlockKind,
+        start: Pos,
+    ) -> Result<(&'static str, ValueKind), SceneError> {
+        if let Some(&found) = kind.properties().iter().find(|(n, _)| *n == name) {
+            return Ok(found);
+        }
+        let home = ALL_BLOCKS
+            .iter()
+            .find(|k| k.properties().iter().any(|(n, _)| *n == name));
+        let found = match home {
+            Some(home) => format!("`{name}`, which belongs in a <{}> block", home.name()),
+            None => format!("`{name}`"),
+        };
+        let hint = match home {
+            Some(_) => String::new(),
+            None => did_you_mean(name, kind.properties().iter().map(|(n, _)| *n), |n| {
+                format!("`{n}`")
+            }),
+        };
+        Err(self.hinted(
+            start,
+            found,
+            format!(
+                "a <{}> property: one of {}",
+                kind.name(),
+                kind.property_list()
+            ),
+            hint,
+        ))
+    }
+
+    /// A mesh's `group: name; r, g, b; material` value, from `value_start` of `line`.
+    fn group(&self, line: Line<'a>, value_start: usize, prop: &mut Prop) -> Result<(), SceneError> {
+        let parts = split(line.text, value_start, line.text.len(), ';');
+        let [name_part, color_part, material_part] = parts[..] else {
+            return Err(self.error(
+                prop.at,
+                format!("{} part(s) separated by `;`", parts.len()),
+                "a group `name; r, g, b; material`",
+            ));
+        };
+        let (group_name, name_at) = trimmed(line.text, name_part.0, name_part.1);
+        if group_name.is_empty() {
+            return Err(self.error(line.pos(name_at), "nothing", "an OBJ group's name"));
+        }
+        prop.text = group_name.to_owned();
+        self.vector(line, color_part.0, color_part.1, prop)?;
+        let (token, token_at) = trimmed(line.text, material_part.0, material_part.1);
+        prop.integer = self.integer(token, line.pos(token_at), "a material number")?;
+        prop.positions.push(line.pos(token_at));
+        Ok(())
     }
 
     /// Three comma-separated numbers in `line.text[from..to]`, appended to `prop`.
@@ -879,6 +907,39 @@ impl<'a> Parser<'a> {
         closer: &str,
         contents: &mut Contents,
     ) -> Result<(), SceneError> {
+        self.check_properties(&item, at, closer)?;
+        match item.kind {
+            BlockKind::Light => contents.lights.push(self.light(&item)?),
+            BlockKind::Sphere => contents
+                .spheres
+                .push((self.sphere(&item)?, material_ref(&item))),
+            BlockKind::Triangle => {
+                let triangle = self.triangle(&item)?;
+                contents.triangles.push((triangle, material_ref(&item)));
+            }
+            BlockKind::Material => contents.materials.push(self.material(&item)?),
+            BlockKind::Mesh => contents.meshes.push(self.mesh(&item)?),
+            BlockKind::Screen => {
+                let screen = self.screen(&item)?;
+                contents.screen = Some(Single {
+                    value: screen,
+                    start: item.start,
+                });
+            }
+            BlockKind::Camera => {
+                let camera = self.camera(&item)?;
+                contents.camera = Some(Single {
+                    value: camera,
+                    start: item.start,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Errors unless `item` (closed by `closer` at `at`) has every property its kind
+    /// requires, and a camera the properties of one form only.
+    fn check_properties(&self, item: &Item, at: Pos, closer: &str) -> Result<(), SceneError> {
         let required = item.kind.required(&item.props);
         if item.kind == BlockKind::Camera {
             // One form or the other: a property of neither form's list is a mix-up.
@@ -914,76 +975,61 @@ impl<'a> Parser<'a> {
                 ));
             }
         }
-        match item.kind {
-            BlockKind::Light => {
-                let color = item.get("color");
-                self.check_components(
-                    color,
-                    0.0,
-                    f64::INFINITY,
-                    "light colour components of at least 0",
-                )?;
-                contents.lights.push(Light {
-                    position: item.get("position").vector(),
-                    color: color.vector(),
-                });
-            }
-            BlockKind::Sphere => {
-                let radius = item.get("radius");
-                if radius.numbers[0] <= 0.0 {
-                    return Err(self.error(
-                        radius.at,
-                        format!("radius {}", radius.numbers[0]),
-                        "a radius greater than 0",
-                    ));
-                }
-                let sphere = Sphere {
-                    center: item.get("position").vector(),
-                    radius: radius.numbers[0],
-                    color: self.object_color(&item)?,
-                    material: 0,
-                };
-                contents.spheres.push((sphere, material_ref(&item)));
-            }
-            BlockKind::Triangle => {
-                let vertices = item.get("vertices");
-                let n = &vertices.numbers;
-                let triangle = Triangle {
-                    vertices: [
-                        DVec3::new(n[0], n[1], n[2]),
-                        DVec3::new(n[3], n[4], n[5]),
-                        DVec3::new(n[6], n[7], n[8]),
-                    ],
-                    color: self.object_color(&item)?,
-                    material: 0,
-                };
-                if triangle.is_degenerate() {
-                    self.warn(
-                        vertices.at,
-                        "a triangle of zero area, which is never hit",
-                        "three vertices that span a triangle",
-                    );
-                }
-                contents.triangles.push((triangle, material_ref(&item)));
-            }
-            BlockKind::Material => contents.materials.push(self.material(&item)?),
-            BlockKind::Mesh => contents.meshes.push(self.mesh(&item)?),
-            BlockKind::Screen => {
-                let screen = self.screen(&item)?;
-                contents.screen = Some(Single {
-                    value: screen,
-                    start: item.start,
-                });
-            }
-            BlockKind::Camera => {
-                let camera = self.camera(&item)?;
-                contents.camera = Some(Single {
-                    value: camera,
-                    start: item.start,
-                });
-            }
-        }
         Ok(())
+    }
+
+    fn light(&self, item: &Item) -> Result<Light, SceneError> {
+        let color = item.get("color");
+        self.check_components(
+            color,
+            0.0,
+            f64::INFINITY,
+            "light colour components of at least 0",
+        )?;
+        Ok(Light {
+            position: item.get("position").vector(),
+            color: color.vector(),
+        })
+    }
+
+    fn sphere(&self, item: &Item) -> Result<Sphere, SceneError> {
+        let radius = item.get("radius");
+        if radius.numbers[0] <= 0.0 {
+            return Err(self.error(
+                radius.at,
+                format!("radius {}", radius.numbers[0]),
+                "a radius greater than 0",
+            ));
+        }
+        Ok(Sphere {
+            center: item.get("position").vector(),
+            radius: radius.numbers[0],
+            color: self.object_color(item)?,
+            material: 0,
+        })
+    }
+
+    /// A triangle item; one of zero area is a warning.
+    fn triangle(&mut self, item: &Item) -> Result<Triangle, SceneError> {
+        let vertices = item.get("vertices");
+        let n = &vertices.numbers;
+        let triangle = Triangle {
+            vertices: [
+                DVec3::new(n[0], n[1], n[2]),
+                DVec3::new(n[3], n[4], n[5]),
+                DVec3::new(n[6], n[7], n[8]),
+            ],
+            color: self.object_color(item)?,
+            material: 0,
+        };
+        if triangle.is_degenerate() {
+            self.warn(
+                vertices.at,
+                "a triangle of zero area, which is never hit",
+                "three vertices that span a triangle",
+            );
+        }
+        Ok(triangle)
     }
 
     /// A mesh item, its material references (the mesh's, then each group's) and site.

@@ -28,7 +28,7 @@ fn leaves_outward(ray: &Ray, center: DVec3) -> bool {
 }
 
 /// The share of its length by which a robust shadow ray stops short of its light.
-pub const SHADOW_EPSILON: f64 = 1e-4;
+pub const SHADOW_EPSILON: f64 = 1.0 / crate::constants::OFFSET_DIVISOR as f64;
 
 /// The CPU reference as a [`Renderer`]: f64, on every core (rayon), with the numerical
 /// methods it is given (robust by default) and a contribution cutoff (default

@@ -33,10 +33,13 @@ pub fn refract(incoming: DVec3, n: DVec3, eta: f64) -> Option<DVec3> {
     Some(eta * incoming + n * (eta * cos_i - radicand.sqrt()))
 }
 
+/// The thesis's offset, relative to the point's size: 1e-4, as the kernels spell it.
+const THESIS_OFFSET: f64 = 1.0 / crate::constants::OFFSET_DIVISOR as f64;
+
 /// How far a secondary or shadow ray starts off the surface at `point`, along the normal,
 /// so that it does not find the surface it leaves: `1e-4 max(1, |point|_inf)`.
 pub fn offset(point: DVec3) -> f64 {
-    1e-4 * point.abs().max_element().max(1.0)
+    THESIS_OFFSET * point.abs().max_element().max(1.0)
 }
 
 /// `p` moved off the surface along `n` (unit, on the side to leave towards) by the robust

@@ -36,6 +36,63 @@ pub struct Buffer {
     usage: vk::BufferUsageFlags,
 }
 
+/// Memory of `requirements` for the buffer `desc` describes (`size` bytes), from the
+/// context's allocator and counted against its forced budget; out of memory where the
+/// budget or the allocator runs out, or where a simulated fault says so.
+fn allocate(
+    ctx: &Context,
+    desc: &BufferDesc<'_>,
+    requirements: vk::MemoryRequirements,
+    size: u64,
+) -> Result<Allocation> {
+    let shared = &ctx.shared;
+    let memory = match desc.location {
+        MemoryLocation::GpuOnly => Memory::Device,
+        _ => Memory::HostVisible,
+    };
+    let out_of_memory = || Error::OutOfMemory {
+        memory,
+        doing: format!("allocating {size} bytes for `{}`", desc.name),
+    };
+    if shared.faults.out_of_device_memory && memory == Memory::Device {
+        return Err(out_of_memory());
+    }
+    // A forced budget counts every buffer, as on a device of one heap.
+    let before = shared
+        .allocated
+        .fetch_add(requirements.size, Ordering::SeqCst);
+    let refund = || {
+        shared
+            .allocated
+            .fetch_sub(requirements.size, Ordering::SeqCst)
+    };
+    if shared
+        .forced_budget
+        .is_some_and(|budget| before + requirements.size > budget)
+    {
+        refund();
+        return Err(out_of_memory());
+    }
+    let Ok(mut allocator) = shared.allocator.lock() else {
+        refund();
+        return Err(Error::Refused("the allocator lock is poisoned".into()));
+    };
+    let allocated = allocator.allocate(&AllocationCreateDesc {
+        name: desc.name,
+        requirements,
+        location: desc.location,
+        linear: true,
+        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+    });
+    allocated.map_err(|e| {
+        refund();
+        match e {
+            AllocationError::OutOfMemory => out_of_memory(),
+            e => Error::Refused(format!("allocating {size} bytes for `{}`: {e}", desc.name)),
+        }
+    })
+}
+
 impl Buffer {
     pub fn new(ctx: &Context, desc: &BufferDesc<'_>) -> Result<Buffer> {
         let device = ctx.device();
@@ -48,64 +105,12 @@ impl Buffer {
         let raw = check(unsafe { device.create_buffer(&info, None) }, desc.name)?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let shared = &ctx.shared;
-        let memory = match desc.location {
-            MemoryLocation::GpuOnly => Memory::Device,
-            _ => Memory::HostVisible,
-        };
-        let out_of_memory = || {
-            // SAFETY: the buffer has no memory bound and is not in use.
-            unsafe { device.destroy_buffer(raw, None) };
-            Err(Error::OutOfMemory {
-                memory,
-                doing: format!("allocating {size} bytes for `{}`", desc.name),
-            })
-        };
-        if shared.faults.out_of_device_memory && memory == Memory::Device {
-            return out_of_memory();
-        }
-        // A forced budget counts every buffer, as on a device of one heap.
-        let before = shared
-            .allocated
-            .fetch_add(requirements.size, Ordering::SeqCst);
-        let refund = || {
-            shared
-                .allocated
-                .fetch_sub(requirements.size, Ordering::SeqCst)
-        };
-        if shared
-            .forced_budget
-            .is_some_and(|budget| before + requirements.size > budget)
-        {
-            refund();
-            return out_of_memory();
-        }
-        let allocated = ctx
-            .shared
-            .allocator
-            .lock()
-            .map_err(|_| Error::Refused("the allocator lock is poisoned".into()))?
-            .allocate(&AllocationCreateDesc {
-                name: desc.name,
-                requirements,
-                location: desc.location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
-        let allocation = match allocated {
-            Ok(a) => a,
-            Err(AllocationError::OutOfMemory) => {
-                refund();
-                return out_of_memory();
-            }
+        let allocation = match allocate(ctx, desc, requirements, size) {
+            Ok(allocation) => allocation,
             Err(e) => {
-                refund();
                 // SAFETY: the buffer has no memory bound and is not in use.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(Error::Refused(format!(
-                    "allocating {} bytes for `{}`: {e}",
-                    size, desc.name
-                )));
+                return Err(e);
             }
         };
         let buffer = Buffer {

@@ -559,46 +559,11 @@ impl Recorder {
                 "submitting GPU work",
             )?;
             self.state = State::Pending;
-            let submitted = Instant::now();
-            // The deadline of the whole command where there is one, else this submission's
-            // own limit.
-            let (give_up_at, limit) = match shared.deadline {
-                Some(deadline) => (
-                    deadline.at(),
-                    TimeLimit::Deadline {
-                        seconds: deadline.limit().as_secs_f64(),
-                    },
-                ),
-                None => (
-                    submitted
-                        .checked_add(shared.submission_limit)
-                        .unwrap_or(submitted + DEFAULT_SUBMISSION_LIMIT),
-                    TimeLimit::Submission {
-                        seconds: shared.submission_limit.as_secs_f64(),
-                    },
-                ),
-            };
-            loop {
-                // The work may be done already (a short one, or a driver that runs it
-                // inside the submit call): look at the fence before the clock.
-                let now = Instant::now();
-                let slice = give_up_at.saturating_duration_since(now).min(every);
-                let timeout = u64::try_from(slice.as_nanos()).unwrap_or(u64::MAX);
-                match d.wait_for_fences(&[self.fence], true, timeout) {
-                    Ok(()) => break,
-                    Err(vk::Result::TIMEOUT) => poll(),
-                    Err(e) => return check(Err(e), "waiting for the GPU"),
-                }
-                if Instant::now() >= give_up_at {
-                    shared.abandon();
-                    self.state = State::Abandoned(limit);
-                    return Err(Error::Timeout {
-                        doing: "waiting for the GPU".into(),
-                        limit,
-                    });
-                }
-            }
-            check(d.reset_fences(&[self.fence]), "resetting a fence")?;
+            self.wait_for_fence(every, &mut poll)?;
+            check(
+                self.shared.device.reset_fences(&[self.fence]),
+                "resetting a fence",
+            )?;
         }
         self.state = State::Idle;
         self.held.clear();
@@ -606,6 +571,55 @@ impl Recorder {
             return check(Err(vk::Result::ERROR_DEVICE_LOST), "waiting for the GPU");
         }
         Ok(())
+    }
+
+    /// Waits for the submission's fence, calling `poll` every `every`, until the deadline
+    /// of the whole command where there is one, else this submission's own limit: past
+    /// it, the submission is abandoned.
+    fn wait_for_fence(
+        &mut self,
+        every: std::time::Duration,
+        poll: &mut impl FnMut(),
+    ) -> Result<()> {
+        let shared = &self.shared;
+        let submitted = Instant::now();
+        let (give_up_at, limit) = match shared.deadline {
+            Some(deadline) => (
+                deadline.at(),
+                TimeLimit::Deadline {
+                    seconds: deadline.limit().as_secs_f64(),
+                },
+            ),
+            None => (
+                submitted
+                    .checked_add(shared.submission_limit)
+                    .unwrap_or(submitted + DEFAULT_SUBMISSION_LIMIT),
+                TimeLimit::Submission {
+                    seconds: shared.submission_limit.as_secs_f64(),
+                },
+            ),
+        };
+        loop {
+            // The work may be done already (a short one, or a driver that runs it inside
+            // the submit call): look at the fence before the clock.
+            let now = Instant::now();
+            let slice = give_up_at.saturating_duration_since(now).min(every);
+            let timeout = u64::try_from(slice.as_nanos()).unwrap_or(u64::MAX);
+            // SAFETY: the fence belongs to this recorder and was just submitted with.
+            match unsafe { shared.device.wait_for_fences(&[self.fence], true, timeout) } {
+                Ok(()) => return Ok(()),
+                Err(vk::Result::TIMEOUT) => poll(),
+                Err(e) => return check(Err(e), "waiting for the GPU"),
+            }
+            if Instant::now() >= give_up_at {
+                shared.abandon();
+                self.state = State::Abandoned(limit);
+                return Err(Error::Timeout {
+                    doing: "waiting for the GPU".into(),
+                    limit,
+                });
+            }
+        }
     }
 
     /// The command buffer being recorded, for the recording helpers of this module's

@@ -551,6 +551,116 @@ fn choose(
     })
 }
 
+/// The messenger that passes validation messages to a log.
+type Messenger = (ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT);
+
+/// Destroys what was made of a context that could not be finished, in reverse order.
+///
+/// # Safety
+/// Nothing else may have been made from `device` or `instance`.
+unsafe fn tear_down(
+    instance: &ash::Instance,
+    debug: &Option<Messenger>,
+    device: Option<&ash::Device>,
+) {
+    // SAFETY: the caller's promise; the messenger and device come from the instance.
+    unsafe {
+        if let Some(device) = device {
+            device.destroy_device(None);
+        }
+        if let Some((utils, messenger)) = debug {
+            utils.destroy_debug_utils_messenger(*messenger, None);
+        }
+        instance.destroy_instance(None);
+    }
+}
+
+/// A messenger for errors and warnings of the validation layer into `log`.
+fn create_messenger(
+    entry: &ash::Entry,
+    instance: &ash::Instance,
+    log: &ValidationLog,
+) -> Result<Messenger> {
+    let utils = ash::ext::debug_utils::Instance::new(entry, instance);
+    let create = vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(on_validation_message))
+        .user_data(log as *const ValidationLog as *mut c_void);
+    // SAFETY: the log is boxed and kept in `Shared`, after the messenger dies.
+    let messenger =
+        unsafe { utils.create_debug_utils_messenger(&create, None) }.map_err(|result| {
+            Error::Call {
+                doing: "creating the validation messenger".into(),
+                result,
+            }
+        })?;
+    Ok((utils, messenger))
+}
+
+/// The device of `physical` with one queue of `queue_family`, the `wanted` features, and
+/// the swapchain extension where it `presents`.
+fn create_device(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    queue_family: u32,
+    wanted: DeviceFeatures,
+    presents: bool,
+) -> Result<ash::Device> {
+    let priorities = [1.0];
+    let queue_info = vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(queue_family)
+        .queue_priorities(&priorities);
+    let core = vk::PhysicalDeviceFeatures::default()
+        .shader_float64(wanted.float64)
+        .shader_int64(wanted.int64);
+    let mut v12 = vk::PhysicalDeviceVulkan12Features::default().shader_buffer_int64_atomics(true);
+    let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
+    let mut device_info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(std::slice::from_ref(&queue_info))
+        .enabled_features(&core)
+        .enabled_extension_names(if presents { &device_extensions } else { &[] });
+    // Only chained when asked for: a Vulkan 1.1 device does not know the struct.
+    if wanted.int64_atomics {
+        device_info = device_info.push_next(&mut v12);
+    }
+    // SAFETY: `physical` comes from this instance; the infos live through the call.
+    unsafe { instance.create_device(physical, &device_info, None) }.map_err(|result| Error::Call {
+        doing: "creating the Vulkan device".into(),
+        result,
+    })
+}
+
+impl ContextOptions {
+    /// The features the device has, less those withheld.
+    fn present(&self, has: &DeviceFeatures) -> DeviceFeatures {
+        let withhold = &self.withhold;
+        DeviceFeatures {
+            float64: has.float64 && !withhold.float64,
+            int64: has.int64 && !withhold.int64,
+            int64_atomics: has.int64_atomics && !withhold.int64_atomics,
+        }
+    }
+
+    /// The features to enable on a device with `present`: those asked for, and those
+    /// wanted where present.
+    fn wanted(&self, present: &DeviceFeatures) -> DeviceFeatures {
+        let (needed, extra) = (&self.features, &self.where_present);
+        DeviceFeatures {
+            float64: needed.float64 || (extra.float64 && present.float64),
+            int64: needed.int64 || (extra.int64 && present.int64),
+            int64_atomics: needed.int64_atomics || (extra.int64_atomics && present.int64_atomics),
+        }
+    }
+}
+
 impl Context {
     pub fn new(options: &ContextOptions) -> Result<Context> {
         let entry = load_entry()?;
@@ -563,108 +673,36 @@ impl Context {
         // From here on, `Shared` is built step by step; on an error the partly made
         // objects are destroyed by hand.
         let fail = |instance: &ash::Instance, e: Error| {
-            // SAFETY: nothing else was created from the instance yet.
-            unsafe { instance.destroy_instance(None) };
+            // SAFETY: nothing was made from the instance yet.
+            unsafe { tear_down(instance, &None, None) };
             e
         };
         let (physical, mut info) = enumerate(&instance)
             .and_then(|d| choose(d, options.device.as_deref()))
             .map_err(|e| fail(&instance, e))?;
         let queue_family = info.queue_family.expect("chosen devices have compute");
-        let withhold = &options.withhold;
-        let present = DeviceFeatures {
-            float64: info.features.float64 && !withhold.float64,
-            int64: info.features.int64 && !withhold.int64,
-            int64_atomics: info.features.int64_atomics && !withhold.int64_atomics,
-        };
+        let present = options.present(&info.features);
         let missing = options.features.missing_from(&present);
         if !missing.is_empty() {
-            return Err(fail(
-                &instance,
-                Error::Unsupported(format!(
-                    "{} lacks {}, which this work needs",
-                    info.name,
-                    missing.join(" and ")
-                )),
-            ));
+            let why = format!(
+                "{} lacks {}, which this work needs",
+                info.name,
+                missing.join(" and ")
+            );
+            return Err(fail(&instance, Error::Unsupported(why)));
         }
-
         let validation = options.validation.then(Box::<ValidationLog>::default);
         let debug = match &validation {
             Some(log) => {
-                let utils = ash::ext::debug_utils::Instance::new(&entry, &instance);
-                let create = vk::DebugUtilsMessengerCreateInfoEXT::default()
-                    .message_severity(
-                        vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-                            | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-                    )
-                    .message_type(
-                        vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                            | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                            | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-                    )
-                    .pfn_user_callback(Some(on_validation_message))
-                    .user_data(&**log as *const ValidationLog as *mut c_void);
-                // SAFETY: the log is boxed and kept in `Shared`, after the messenger dies.
-                let messenger = unsafe { utils.create_debug_utils_messenger(&create, None) }
-                    .map_err(|result| {
-                        fail(
-                            &instance,
-                            Error::Call {
-                                doing: "creating the validation messenger".into(),
-                                result,
-                            },
-                        )
-                    })?;
-                Some((utils, messenger))
+                Some(create_messenger(&entry, &instance, log).map_err(|e| fail(&instance, e))?)
             }
             None => None,
         };
-
-        let priorities = [1.0];
-        let queue_info = vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities);
-        let extra = &options.where_present;
-        let wanted = DeviceFeatures {
-            float64: options.features.float64 || (extra.float64 && present.float64),
-            int64: options.features.int64 || (extra.int64 && present.int64),
-            int64_atomics: options.features.int64_atomics
-                || (extra.int64_atomics && present.int64_atomics),
-        };
-        let core = vk::PhysicalDeviceFeatures::default()
-            .shader_float64(wanted.float64)
-            .shader_int64(wanted.int64);
-        let mut v12 =
-            vk::PhysicalDeviceVulkan12Features::default().shader_buffer_int64_atomics(true);
-        let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
+        let wanted = options.wanted(&present);
         let presents = !options.surface_extensions.is_empty();
-        let mut device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(std::slice::from_ref(&queue_info))
-            .enabled_features(&core)
-            .enabled_extension_names(if presents { &device_extensions } else { &[] });
-        // Only chained when asked for: a Vulkan 1.1 device does not know the struct.
-        if wanted.int64_atomics {
-            device_info = device_info.push_next(&mut v12);
-        }
-        // SAFETY: `physical` comes from this instance; the infos live through the call.
-        let device = unsafe { instance.create_device(physical, &device_info, None) };
-        let device = match device {
-            Ok(d) => d,
-            Err(result) => {
-                // SAFETY: only the messenger was made from the instance.
-                unsafe {
-                    if let Some((utils, messenger)) = &debug {
-                        utils.destroy_debug_utils_messenger(*messenger, None);
-                    }
-                    instance.destroy_instance(None);
-                }
-                return Err(Error::Call {
-                    doing: "creating the Vulkan device".into(),
-                    result,
-                });
-            }
-        };
+        let device = create_device(&instance, physical, queue_family, wanted, presents)
+            // SAFETY: only the messenger was made from the instance.
+            .inspect_err(|_| unsafe { tear_down(&instance, &debug, None) })?;
         // SAFETY: the queue family was requested with one queue.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -674,23 +712,12 @@ impl Context {
             debug_settings: Default::default(),
             buffer_device_address: false,
             allocation_sizes: Default::default(),
-        });
-        let allocator = match allocator {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: nothing was made from the device; tear down in reverse order.
-                unsafe {
-                    device.destroy_device(None);
-                    if let Some((utils, messenger)) = &debug {
-                        utils.destroy_debug_utils_messenger(*messenger, None);
-                    }
-                    instance.destroy_instance(None);
-                }
-                return Err(Error::Refused(format!(
-                    "creating the memory allocator: {e}"
-                )));
-            }
-        };
+        })
+        .map_err(|e| {
+            // SAFETY: nothing was made from the device yet.
+            unsafe { tear_down(&instance, &debug, Some(&device)) };
+            Error::Refused(format!("creating the memory allocator: {e}"))
+        })?;
         if let Some(forced) = options.memory_budget {
             info.memory_budget = Some(info.memory_budget.map_or(forced, |b| b.min(forced)));
         }

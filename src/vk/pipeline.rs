@@ -200,27 +200,7 @@ impl ComputePipeline {
         let reflection = spirv::reflect(kernel.spirv)
             .map_err(|e| Error::Refused(format!("kernel {name}: {e}")))?;
         check_interface(name, &reflection, layout)?;
-        for s in specialization {
-            if !reflection.spec_constants.iter().any(|c| c.id == s.id) {
-                return Err(Error::Refused(format!(
-                    "kernel {name} has no specialization constant {}",
-                    s.id
-                )));
-            }
-        }
-        let size = reflection.workgroup_size;
-        let mut workgroup_size = size.default;
-        for (dim, id) in size.spec_ids.iter().enumerate() {
-            if let Some(s) = id.and_then(|id| specialization.iter().find(|s| s.id == id)) {
-                workgroup_size[dim] = s.value;
-            }
-        }
-        if workgroup_size.contains(&0) {
-            return Err(Error::Refused(format!(
-                "kernel {name}: workgroup size {workgroup_size:?} has a zero"
-            )));
-        }
-
+        let workgroup_size = specialized_workgroup_size(name, &reflection, specialization)?;
         let device = ctx.device();
         let info = vk::ShaderModuleCreateInfo::default().code(kernel.spirv);
         // SAFETY: SPIR-V produced by shaderc at build time (and reflected above).
@@ -228,42 +208,14 @@ impl ComputePipeline {
             unsafe { device.create_shader_module(&info, None) },
             &format!("loading kernel {name}"),
         )?;
-        let entries: Vec<vk::SpecializationMapEntry> = specialization
-            .iter()
-            .enumerate()
-            .map(|(i, s)| vk::SpecializationMapEntry {
-                constant_id: s.id,
-                offset: 4 * i as u32,
-                size: 4,
-            })
-            .collect();
-        let data: Vec<u8> = specialization
-            .iter()
-            .flat_map(|s| s.value.to_ne_bytes())
-            .collect();
-        let spec_info = vk::SpecializationInfo::default()
-            .map_entries(&entries)
-            .data(&data);
-        let mut stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::COMPUTE)
-            .module(module)
-            .name(c"main");
-        if !specialization.is_empty() {
-            stage = stage.specialization_info(&spec_info);
-        }
-        let info = vk::ComputePipelineCreateInfo::default()
-            .stage(stage)
-            .layout(layout.raw);
-        // SAFETY: the module, layout and cache are live; the infos outlive the call.
-        let created = unsafe { device.create_compute_pipelines(cache.raw, &[info], None) };
-        let raw = match created {
-            Ok(pipelines) => pipelines[0],
-            Err((_, result)) => {
+        let raw = create_pipeline(device, module, layout, cache, specialization)
+            .inspect_err(|_| {
                 // SAFETY: the module is not used by any pipeline.
                 unsafe { device.destroy_shader_module(module, None) };
-                return check(Err(result), &format!("creating the pipeline of {name}"));
-            }
-        };
+            })
+            .map_err(|result| {
+                super::error::failure(result, &format!("creating the pipeline of {name}"))
+            })?;
         Ok(Arc::new(ComputePipeline {
             shared: ctx.shared.clone(),
             raw,
@@ -277,6 +229,77 @@ impl ComputePipeline {
     pub fn layout(&self) -> &Arc<PipelineLayout> {
         &self.layout
     }
+}
+
+/// The workgroup size of a kernel with `reflection` once specialized by
+/// `specialization`; an error for a constant the kernel does not have, or a size of zero.
+fn specialized_workgroup_size(
+    name: &str,
+    reflection: &Reflection,
+    specialization: &[Specialization],
+) -> Result<[u32; 3]> {
+    for s in specialization {
+        if !reflection.spec_constants.iter().any(|c| c.id == s.id) {
+            return Err(Error::Refused(format!(
+                "kernel {name} has no specialization constant {}",
+                s.id
+            )));
+        }
+    }
+    let size = reflection.workgroup_size;
+    let mut workgroup_size = size.default;
+    for (dim, id) in size.spec_ids.iter().enumerate() {
+        if let Some(s) = id.and_then(|id| specialization.iter().find(|s| s.id == id)) {
+            workgroup_size[dim] = s.value;
+        }
+    }
+    if workgroup_size.contains(&0) {
+        return Err(Error::Refused(format!(
+            "kernel {name}: workgroup size {workgroup_size:?} has a zero"
+        )));
+    }
+    Ok(workgroup_size)
+}
+
+/// The compute pipeline of `module` with `layout`, specialized, through `cache`.
+fn create_pipeline(
+    device: &ash::Device,
+    module: vk::ShaderModule,
+    layout: &PipelineLayout,
+    cache: &PipelineCache,
+    specialization: &[Specialization],
+) -> std::result::Result<vk::Pipeline, vk::Result> {
+    let entries: Vec<vk::SpecializationMapEntry> = specialization
+        .iter()
+        .enumerate()
+        .map(|(i, s)| vk::SpecializationMapEntry {
+            constant_id: s.id,
+            offset: 4 * i as u32,
+            size: 4,
+        })
+        .collect();
+    let data: Vec<u8> = specialization
+        .iter()
+        .flat_map(|s| s.value.to_ne_bytes())
+        .collect();
+    let spec_info = vk::SpecializationInfo::default()
+        .map_entries(&entries)
+        .data(&data);
+    let mut stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::COMPUTE)
+        .module(module)
+        .name(c"main");
+    if !specialization.is_empty() {
+        stage = stage.specialization_info(&spec_info);
+    }
+    let info = vk::ComputePipelineCreateInfo::default()
+        .stage(stage)
+        .layout(layout.raw);
+    // SAFETY: the module, layout and cache are live; the infos outlive the call.
+    let created = unsafe { device.create_compute_pipelines(cache.raw, &[info], None) };
+    created
+        .map(|pipelines| pipelines[0])
+        .map_err(|(_, result)| result)
 }
 
 impl Drop for ComputePipeline {
@@ -307,64 +330,8 @@ impl DescriptorSet {
         layout: &Arc<PipelineLayout>,
         buffers: &[(u32, &Arc<Buffer>)],
     ) -> Result<Arc<Self>> {
-        let n = layout.bindings.len();
-        let mut by_binding: Vec<Option<&Arc<Buffer>>> = vec![None; n];
-        for &(binding, buffer) in buffers {
-            match by_binding.get_mut(binding as usize) {
-                Some(slot @ None) => *slot = Some(buffer),
-                Some(Some(_)) => {
-                    return Err(Error::Refused(format!("binding {binding} is given twice")))
-                }
-                None => {
-                    return Err(Error::Refused(format!(
-                        "binding {binding} (`{}`) is not in the layout of {n} bindings",
-                        buffer.name()
-                    )))
-                }
-            }
-        }
-        let ordered: Vec<&Arc<Buffer>> = by_binding
-            .iter()
-            .enumerate()
-            .map(|(i, b)| b.ok_or_else(|| Error::Refused(format!("binding {i} has no buffer"))))
-            .collect::<Result<_>>()?;
-        if !Arc::ptr_eq(&layout.shared, &ctx.shared) {
-            return Err(Error::Refused(
-                "the descriptor set's layout was made on another device".into(),
-            ));
-        }
-        for (i, (buffer, &kind)) in ordered.iter().zip(&layout.bindings).enumerate() {
-            if !Arc::ptr_eq(&buffer.shared, &ctx.shared) {
-                return Err(Error::Refused(format!(
-                    "binding {i}: `{}` was made on another device",
-                    buffer.name()
-                )));
-            }
-            // The whole buffer is bound: it must fit the range the kind may address.
-            let (usage, limit, what) = match kind {
-                DescriptorKind::StorageBuffer => (
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                    ctx.info.max_storage_buffer_range,
-                    "a storage buffer",
-                ),
-                DescriptorKind::UniformBuffer => (
-                    vk::BufferUsageFlags::UNIFORM_BUFFER,
-                    ctx.info.max_uniform_buffer_range,
-                    "a uniform buffer",
-                ),
-            };
-            buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
-            if buffer.size > u64::from(limit) {
-                return Err(Error::Refused(format!(
-                    "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \
-                     bytes)",
-                    buffer.name(),
-                    buffer.size,
-                    ctx.info.name
-                )));
-            }
-        }
-
+        let ordered = in_binding_order(layout, buffers)?;
+        check_bindings(ctx, layout, &ordered)?;
         let device = ctx.device();
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
         for &kind in &layout.bindings {
@@ -432,6 +399,78 @@ impl DescriptorSet {
     pub fn layout(&self) -> &Arc<PipelineLayout> {
         &self.layout
     }
+}
+
+/// `buffers` (binding, buffer) in the order of `layout`'s bindings: an error unless every
+/// binding has exactly one.
+fn in_binding_order<'b>(
+    layout: &PipelineLayout,
+    buffers: &[(u32, &'b Arc<Buffer>)],
+) -> Result<Vec<&'b Arc<Buffer>>> {
+    let n = layout.bindings.len();
+    let mut by_binding: Vec<Option<&Arc<Buffer>>> = vec![None; n];
+    for &(binding, buffer) in buffers {
+        match by_binding.get_mut(binding as usize) {
+            Some(slot @ None) => *slot = Some(buffer),
+            Some(Some(_)) => {
+                return Err(Error::Refused(format!("binding {binding} is given twice")))
+            }
+            None => {
+                return Err(Error::Refused(format!(
+                    "binding {binding} (`{}`) is not in the layout of {n} bindings",
+                    buffer.name()
+                )))
+            }
+        }
+    }
+    let ordered: Vec<&Arc<Buffer>> = by_binding
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b.ok_or_else(|| Error::Refused(format!("binding {i} has no buffer"))))
+        .collect::<Result<_>>()?;
+    Ok(ordered)
+}
+
+/// Errors unless `ordered`'s buffers and `layout` are of `ctx`'s device, and each buffer
+/// may be bound whole as its binding's kind.
+fn check_bindings(ctx: &Context, layout: &PipelineLayout, ordered: &[&Arc<Buffer>]) -> Result<()> {
+    if !Arc::ptr_eq(&layout.shared, &ctx.shared) {
+        return Err(Error::Refused(
+            "the descriptor set's layout was made on another device".into(),
+        ));
+    }
+    for (i, (buffer, &kind)) in ordered.iter().zip(&layout.bindings).enumerate() {
+        if !Arc::ptr_eq(&buffer.shared, &ctx.shared) {
+            return Err(Error::Refused(format!(
+                "binding {i}: `{}` was made on another device",
+                buffer.name()
+            )));
+        }
+        // The whole buffer is bound: it must fit the range the kind may address.
+        let (usage, limit, what) = match kind {
+            DescriptorKind::StorageBuffer => (
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                ctx.info.max_storage_buffer_range,
+                "a storage buffer",
+            ),
+            DescriptorKind::UniformBuffer => (
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                ctx.info.max_uniform_buffer_range,
+                "a uniform buffer",
+            ),
+        };
+        buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
+        if buffer.size > u64::from(limit) {
+            return Err(Error::Refused(format!(
+                "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \
+                 bytes)",
+                buffer.name(),
+                buffer.size,
+                ctx.info.name
+            )));
+        }
+    }
+    Ok(())
 }
 
 impl Drop for DescriptorSet {

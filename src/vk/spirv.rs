@@ -197,6 +197,26 @@ enum Type {
     Pointer(u32),
 }
 
+impl Type {
+    /// The type a type-declaring instruction (`opcode` with `args`) declares.
+    fn read(
+        opcode: u32,
+        args: &[u32],
+        arg: impl Fn(usize) -> Result<u32, String>,
+    ) -> Result<Type, String> {
+        Ok(match opcode {
+            op::TYPE_BOOL => Type::Bool,
+            op::TYPE_INT | op::TYPE_FLOAT => Type::Scalar(arg(1)? / 8),
+            op::TYPE_VECTOR => Type::Vector(arg(1)?, arg(2)?),
+            op::TYPE_MATRIX => Type::Matrix,
+            op::TYPE_ARRAY => Type::Array(arg(1)?, arg(2)?),
+            op::TYPE_RUNTIME_ARRAY => Type::RuntimeArray(arg(1)?),
+            op::TYPE_STRUCT => Type::Struct(args[1..].to_vec()),
+            _ => Type::Pointer(arg(2)?),
+        })
+    }
+}
+
 /// Reads a nul-terminated literal string packed little-endian into words.
 fn literal_string(words: &[u32]) -> (String, usize) {
     let mut bytes = Vec::new();
@@ -213,29 +233,57 @@ fn literal_string(words: &[u32]) -> (String, usize) {
 
 /// Reflects a SPIR-V module; an error says what is malformed.
 pub fn reflect(words: &[u32]) -> Result<Reflection, String> {
-    if words.len() < 5 || words[0] != MAGIC {
-        return Err("not a SPIR-V module (bad magic number)".into());
-    }
-    let mut names: HashMap<u32, String> = HashMap::new();
-    let mut member_names: HashMap<(u32, u32), String> = HashMap::new();
-    let mut decorations: HashMap<u32, Vec<(u32, Vec<u32>)>> = HashMap::new();
-    let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut types: HashMap<u32, Type> = HashMap::new();
-    let mut constants: HashMap<u32, u32> = HashMap::new();
-    let mut composites: HashMap<u32, Vec<u32>> = HashMap::new();
-    let mut variables: Vec<(u32, u32, u32)> = Vec::new(); // (pointer type, id, storage)
-    let mut spec_defaults: Vec<(u32, u32)> = Vec::new(); // (id of the constant, default)
-    let mut local_size: Option<[u32; 3]> = None;
-    let mut local_size_ids: Option<[u32; 3]> = None;
+    let module = Module::parse(words)?;
+    let (bindings, push_constants) = module.interface()?;
+    Ok(Reflection {
+        bindings,
+        push_constants,
+        spec_constants: module.spec_constants(),
+        workgroup_size: module.workgroup_size()?,
+        structs: module.structs(),
+    })
+}
 
-    let mut at = 5;
-    while at < words.len() {
-        let count = (words[at] >> 16) as usize;
-        let opcode = words[at] & 0xffff;
-        if count == 0 || at + count > words.len() {
-            return Err(format!("truncated instruction at word {at}"));
+/// The instructions of a module that reflection reads, by the ids they define.
+#[derive(Default)]
+struct Module {
+    names: HashMap<u32, String>,
+    member_names: HashMap<(u32, u32), String>,
+    decorations: HashMap<u32, Vec<(u32, Vec<u32>)>>,
+    offsets: HashMap<(u32, u32), u32>,
+    types: HashMap<u32, Type>,
+    constants: HashMap<u32, u32>,
+    composites: HashMap<u32, Vec<u32>>,
+    /// (pointer type, id, storage class)
+    variables: Vec<(u32, u32, u32)>,
+    /// (id of the constant, default)
+    spec_defaults: Vec<(u32, u32)>,
+    local_size: Option<[u32; 3]>,
+    local_size_ids: Option<[u32; 3]>,
+}
+
+impl Module {
+    /// Reads every instruction after the header.
+    fn parse(words: &[u32]) -> Result<Module, String> {
+        if words.len() < 5 || words[0] != MAGIC {
+            return Err("not a SPIR-V module (bad magic number)".into());
         }
-        let args = &words[at + 1..at + count];
+        let mut module = Module::default();
+        let mut at = 5;
+        while at < words.len() {
+            let count = (words[at] >> 16) as usize;
+            let opcode = words[at] & 0xffff;
+            if count == 0 || at + count > words.len() {
+                return Err(format!("truncated instruction at word {at}"));
+            }
+            module.read(opcode, &words[at + 1..at + count], at)?;
+            at += count;
+        }
+        Ok(module)
+    }
+
+    /// Keeps what one instruction (`opcode` with `args`, at word `at`) says.
+    fn read(&mut self, opcode: u32, args: &[u32], at: usize) -> Result<(), String> {
         let arg = |i: usize| {
             args.get(i)
                 .copied()
@@ -243,116 +291,124 @@ pub fn reflect(words: &[u32]) -> Result<Reflection, String> {
         };
         match opcode {
             op::NAME => {
-                names.insert(arg(0)?, literal_string(&args[1..]).0);
+                self.names.insert(arg(0)?, literal_string(&args[1..]).0);
             }
             op::MEMBER_NAME => {
-                member_names.insert((arg(0)?, arg(1)?), literal_string(&args[2..]).0);
+                let member = (arg(0)?, arg(1)?);
+                self.member_names
+                    .insert(member, literal_string(&args[2..]).0);
             }
             op::EXECUTION_MODE if arg(1)? == MODE_LOCAL_SIZE => {
-                local_size = Some([arg(2)?, arg(3)?, arg(4)?]);
+                self.local_size = Some([arg(2)?, arg(3)?, arg(4)?]);
             }
             op::EXECUTION_MODE_ID if arg(1)? == MODE_LOCAL_SIZE_ID => {
-                local_size_ids = Some([arg(2)?, arg(3)?, arg(4)?]);
+                self.local_size_ids = Some([arg(2)?, arg(3)?, arg(4)?]);
             }
             op::DECORATE => {
-                decorations
-                    .entry(arg(0)?)
-                    .or_default()
-                    .push((arg(1)?, args[2..].to_vec()));
+                let entry = self.decorations.entry(arg(0)?).or_default();
+                entry.push((arg(1)?, args[2..].to_vec()));
             }
             op::MEMBER_DECORATE if arg(2)? == decoration::OFFSET => {
-                offsets.insert((arg(0)?, arg(1)?), arg(3)?);
+                self.offsets.insert((arg(0)?, arg(1)?), arg(3)?);
             }
-            op::TYPE_BOOL => {
-                types.insert(arg(0)?, Type::Bool);
-            }
-            op::TYPE_INT | op::TYPE_FLOAT => {
-                types.insert(arg(0)?, Type::Scalar(arg(1)? / 8));
-            }
-            op::TYPE_VECTOR => {
-                types.insert(arg(0)?, Type::Vector(arg(1)?, arg(2)?));
-            }
-            op::TYPE_MATRIX => {
-                types.insert(arg(0)?, Type::Matrix);
-            }
-            op::TYPE_ARRAY => {
-                types.insert(arg(0)?, Type::Array(arg(1)?, arg(2)?));
-            }
-            op::TYPE_RUNTIME_ARRAY => {
-                types.insert(arg(0)?, Type::RuntimeArray(arg(1)?));
-            }
-            op::TYPE_STRUCT => {
-                types.insert(arg(0)?, Type::Struct(args[1..].to_vec()));
-            }
-            op::TYPE_POINTER => {
-                types.insert(arg(0)?, Type::Pointer(arg(2)?));
+            op::TYPE_BOOL
+            | op::TYPE_INT
+            | op::TYPE_FLOAT
+            | op::TYPE_VECTOR
+            | op::TYPE_MATRIX
+            | op::TYPE_ARRAY
+            | op::TYPE_RUNTIME_ARRAY
+            | op::TYPE_STRUCT
+            | op::TYPE_POINTER => {
+                self.types.insert(arg(0)?, Type::read(opcode, args, arg)?);
             }
             op::CONSTANT => {
-                constants.insert(arg(1)?, arg(2)?);
+                self.constants.insert(arg(1)?, arg(2)?);
             }
-            op::SPEC_CONSTANT => {
-                constants.insert(arg(1)?, arg(2)?);
-                spec_defaults.push((arg(1)?, arg(2)?));
-            }
-            op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE => {
-                let value = u32::from(opcode == op::SPEC_CONSTANT_TRUE);
-                constants.insert(arg(1)?, value);
-                spec_defaults.push((arg(1)?, value));
+            op::SPEC_CONSTANT | op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE => {
+                let value = match opcode {
+                    op::SPEC_CONSTANT => arg(2)?,
+                    _ => u32::from(opcode == op::SPEC_CONSTANT_TRUE),
+                };
+                self.constants.insert(arg(1)?, value);
+                self.spec_defaults.push((arg(1)?, value));
             }
             op::SPEC_CONSTANT_COMPOSITE => {
-                composites.insert(arg(1)?, args[2..].to_vec());
+                self.composites.insert(arg(1)?, args[2..].to_vec());
             }
             op::VARIABLE => {
-                variables.push((arg(0)?, arg(1)?, arg(2)?));
+                self.variables.push((arg(0)?, arg(1)?, arg(2)?));
             }
             _ => {}
         }
-        at += count;
+        Ok(())
     }
 
-    let decorated = |id: u32, which: u32| -> Option<&[u32]> {
-        decorations
+    /// The operands of decoration `which` on `id`, if it has it.
+    fn decorated(&self, id: u32, which: u32) -> Option<&[u32]> {
+        self.decorations
             .get(&id)?
             .iter()
             .find(|(d, _)| *d == which)
             .map(|(_, v)| v.as_slice())
-    };
-    let spec_id_of = |id: u32| decorated(id, decoration::SPEC_ID).and_then(|v| v.first().copied());
+    }
 
-    // Type layouts, built recursively; depth-limited against malformed cycles.
-    fn layout_of(
-        id: u32,
-        depth: u32,
-        types: &HashMap<u32, Type>,
-        ctx: &dyn Fn(u32) -> Decorated,
-        constants: &HashMap<u32, u32>,
-    ) -> TypeLayout {
+    fn decoration_value(&self, id: u32, which: u32) -> Option<u32> {
+        self.decorated(id, which).and_then(|v| v.first().copied())
+    }
+
+    fn name(&self, id: u32) -> String {
+        self.names.get(&id).cloned().unwrap_or_default()
+    }
+
+    /// What the decorations and debug names say of type `id`.
+    fn decorated_type(&self, id: u32) -> Decorated {
+        let members = match self.types.get(&id) {
+            Some(Type::Struct(m)) => (0..m.len() as u32)
+                .map(|i| {
+                    (
+                        self.member_names.get(&(id, i)).cloned().unwrap_or_default(),
+                        self.offsets.get(&(id, i)).copied(),
+                    )
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        Decorated {
+            stride: self.decoration_value(id, decoration::ARRAY_STRIDE),
+            name: self.name(id),
+            members,
+        }
+    }
+
+    /// The layout of type `id`, built recursively; depth-limited against malformed cycles.
+    fn layout_of(&self, id: u32, depth: u32) -> TypeLayout {
         if depth > 32 {
             return TypeLayout::Other;
         }
-        match types.get(&id) {
+        match self.types.get(&id) {
             Some(Type::Bool) => TypeLayout::Plain { bytes: 0 },
             Some(Type::Scalar(bytes)) => TypeLayout::Plain { bytes: *bytes },
-            Some(Type::Vector(component, n)) => match types.get(component) {
+            Some(Type::Vector(component, n)) => match self.types.get(component) {
                 Some(Type::Scalar(bytes)) => TypeLayout::Plain { bytes: bytes * n },
                 _ => TypeLayout::Other,
             },
             Some(Type::Array(element, length)) => TypeLayout::Array {
-                element: Box::new(layout_of(*element, depth + 1, types, ctx, constants)),
-                length: constants.get(length).copied(),
-                stride: ctx(id).stride,
+                element: Box::new(self.layout_of(*element, depth + 1)),
+                length: self.constants.get(length).copied(),
+                stride: self.decorated_type(id).stride,
             },
             Some(Type::RuntimeArray(element)) => TypeLayout::Array {
-                element: Box::new(layout_of(*element, depth + 1, types, ctx, constants)),
+                element: Box::new(self.layout_of(*element, depth + 1)),
                 length: None,
-                stride: ctx(id).stride,
+                stride: self.decorated_type(id).stride,
             },
             Some(Type::Struct(members)) => {
                 let Decorated {
                     name,
                     members: member_info,
                     ..
-                } = ctx(id);
+                } = self.decorated_type(id);
                 TypeLayout::Struct(StructLayout {
                     name,
                     members: members
@@ -361,7 +417,7 @@ pub fn reflect(words: &[u32]) -> Result<Reflection, String> {
                         .map(|(&m, (name, offset))| MemberLayout {
                             name,
                             offset,
-                            layout: layout_of(m, depth + 1, types, ctx, constants),
+                            layout: self.layout_of(m, depth + 1),
                         })
                         .collect(),
                 })
@@ -369,140 +425,142 @@ pub fn reflect(words: &[u32]) -> Result<Reflection, String> {
             _ => TypeLayout::Other,
         }
     }
-    let ctx = |id: u32| {
-        let stride = decorated(id, decoration::ARRAY_STRIDE).and_then(|v| v.first().copied());
-        let name = names.get(&id).cloned().unwrap_or_default();
-        let members = match types.get(&id) {
-            Some(Type::Struct(m)) => (0..m.len() as u32)
-                .map(|i| {
-                    (
-                        member_names.get(&(id, i)).cloned().unwrap_or_default(),
-                        offsets.get(&(id, i)).copied(),
-                    )
-                })
-                .collect(),
-            _ => Vec::new(),
-        };
-        Decorated {
-            stride,
-            name,
-            members,
-        }
-    };
-    let struct_layout = |id: u32| match layout_of(id, 0, &types, &ctx, &constants) {
-        TypeLayout::Struct(s) => Some(s),
-        _ => None,
-    };
 
-    let mut bindings = Vec::new();
-    let mut push_constants = None;
-    for &(pointer, id, class) in &variables {
-        let Some(Type::Pointer(pointee)) = types.get(&pointer) else {
-            continue;
-        };
-        let pointee = *pointee;
-        match class {
-            storage::PUSH_CONSTANT => push_constants = struct_layout(pointee),
-            storage::UNIFORM | storage::STORAGE_BUFFER => {
-                let kind = if class == storage::STORAGE_BUFFER
-                    || decorated(pointee, decoration::BUFFER_BLOCK).is_some()
-                {
-                    DescriptorKind::StorageBuffer
-                } else if decorated(pointee, decoration::BLOCK).is_some() {
-                    DescriptorKind::UniformBuffer
-                } else {
-                    continue;
-                };
-                let (Some(set), Some(binding)) = (
-                    decorated(id, decoration::DESCRIPTOR_SET).and_then(|v| v.first().copied()),
-                    decorated(id, decoration::BINDING).and_then(|v| v.first().copied()),
-                ) else {
-                    return Err(format!(
-                        "buffer variable `{}` has no set or binding",
-                        names.get(&id).cloned().unwrap_or_default()
-                    ));
-                };
-                let block = struct_layout(pointee)
-                    .ok_or_else(|| format!("binding {binding} is not a block"))?;
-                bindings.push(BindingLayout {
-                    set,
-                    binding,
-                    kind,
-                    block,
-                });
-            }
-            _ => {}
+    fn struct_layout(&self, id: u32) -> Option<StructLayout> {
+        match self.layout_of(id, 0) {
+            TypeLayout::Struct(s) => Some(s),
+            _ => None,
         }
     }
-    bindings.sort_by_key(|b| (b.set, b.binding));
 
-    let mut spec_constants: Vec<SpecConstant> = spec_defaults
-        .iter()
-        .filter_map(|&(id, default)| {
-            spec_id_of(id).map(|spec| SpecConstant {
-                id: spec,
-                name: names.get(&id).cloned().unwrap_or_default(),
-                default,
-            })
-        })
-        .collect();
-    spec_constants.sort_by_key(|s| s.id);
-
-    // The workgroup size: a WorkgroupSize built-in overrides the execution mode; its
-    // constituents may be specialization constants (what `local_size_x_id` compiles to).
-    let builtin = composites
-        .keys()
-        .copied()
-        .find(|&id| decorated(id, decoration::BUILT_IN) == Some(&[BUILT_IN_WORKGROUP_SIZE]));
-    let from_ids = |ids: &[u32]| -> Option<WorkgroupSize> {
-        let mut size = WorkgroupSize {
-            default: [1; 3],
-            spec_ids: [None; 3],
-        };
-        for (i, &c) in ids.iter().take(3).enumerate() {
-            size.default[i] = *constants.get(&c)?;
-            size.spec_ids[i] = spec_id_of(c);
-        }
-        Some(size)
-    };
-    let workgroup_size = match (builtin, local_size_ids, local_size) {
-        (Some(id), _, _) => from_ids(&composites[&id]),
-        (None, Some(ids), _) => from_ids(&ids),
-        (None, None, Some(size)) => Some(WorkgroupSize {
-            default: size,
-            spec_ids: [None; 3],
-        }),
-        (None, None, None) => None,
-    }
-    .ok_or("no workgroup size (LocalSize or WorkgroupSize) in the module")?;
-
-    let mut structs: Vec<StructLayout> = types
-        .iter()
-        .filter(|(_, t)| matches!(t, Type::Struct(_)))
-        .filter_map(|(&id, _)| struct_layout(id))
-        .filter(|s| !s.name.is_empty())
-        .collect();
-    structs.sort_by(|a, b| a.name.cmp(&b.name));
-    // A struct used with two layouts (std140 and std430) appears twice under one name;
-    // keep the one laid out explicitly.
-    structs.dedup_by(|b, a| {
-        if a.name == b.name {
-            if a.members.iter().any(|m| m.offset.is_none()) {
-                std::mem::swap(a, b);
+    /// The descriptor bindings, in (set, binding) order, and the push-constant block.
+    fn interface(&self) -> Result<(Vec<BindingLayout>, Option<StructLayout>), String> {
+        let mut bindings = Vec::new();
+        let mut push_constants = None;
+        for &(pointer, id, class) in &self.variables {
+            let Some(Type::Pointer(pointee)) = self.types.get(&pointer) else {
+                continue;
+            };
+            match class {
+                storage::PUSH_CONSTANT => push_constants = self.struct_layout(*pointee),
+                storage::UNIFORM | storage::STORAGE_BUFFER => {
+                    bindings.extend(self.buffer_binding(id, *pointee, class)?);
+                }
+                _ => {}
             }
-            true
+        }
+        bindings.sort_by_key(|b| (b.set, b.binding));
+        Ok((bindings, push_constants))
+    }
+
+    /// The binding of buffer variable `id` (of block type `pointee`, in storage `class`),
+    /// or `None` for a variable that is not a block.
+    fn buffer_binding(
+        &self,
+        id: u32,
+        pointee: u32,
+        class: u32,
+    ) -> Result<Option<BindingLayout>, String> {
+        let kind = if class == storage::STORAGE_BUFFER
+            || self.decorated(pointee, decoration::BUFFER_BLOCK).is_some()
+        {
+            DescriptorKind::StorageBuffer
+        } else if self.decorated(pointee, decoration::BLOCK).is_some() {
+            DescriptorKind::UniformBuffer
         } else {
-            false
-        }
-    });
+            return Ok(None);
+        };
+        let (Some(set), Some(binding)) = (
+            self.decoration_value(id, decoration::DESCRIPTOR_SET),
+            self.decoration_value(id, decoration::BINDING),
+        ) else {
+            return Err(format!(
+                "buffer variable `{}` has no set or binding",
+                self.name(id)
+            ));
+        };
+        let block = self
+            .struct_layout(pointee)
+            .ok_or_else(|| format!("binding {binding} is not a block"))?;
+        Ok(Some(BindingLayout {
+            set,
+            binding,
+            kind,
+            block,
+        }))
+    }
 
-    Ok(Reflection {
-        bindings,
-        push_constants,
-        spec_constants,
-        workgroup_size,
-        structs,
-    })
+    /// The specialization constants, by id.
+    fn spec_constants(&self) -> Vec<SpecConstant> {
+        let mut spec_constants: Vec<SpecConstant> = self
+            .spec_defaults
+            .iter()
+            .filter_map(|&(id, default)| {
+                self.decoration_value(id, decoration::SPEC_ID)
+                    .map(|spec| SpecConstant {
+                        id: spec,
+                        name: self.name(id),
+                        default,
+                    })
+            })
+            .collect();
+        spec_constants.sort_by_key(|s| s.id);
+        spec_constants
+    }
+
+    /// The workgroup size: a WorkgroupSize built-in overrides the execution mode; its
+    /// constituents may be specialization constants (what `local_size_x_id` compiles to).
+    fn workgroup_size(&self) -> Result<WorkgroupSize, String> {
+        let builtin = self.composites.keys().copied().find(|&id| {
+            self.decorated(id, decoration::BUILT_IN) == Some(&[BUILT_IN_WORKGROUP_SIZE])
+        });
+        let from_ids = |ids: &[u32]| -> Option<WorkgroupSize> {
+            let mut size = WorkgroupSize {
+                default: [1; 3],
+                spec_ids: [None; 3],
+            };
+            for (i, &c) in ids.iter().take(3).enumerate() {
+                size.default[i] = *self.constants.get(&c)?;
+                size.spec_ids[i] = self.decoration_value(c, decoration::SPEC_ID);
+            }
+            Some(size)
+        };
+        match (builtin, self.local_size_ids, self.local_size) {
+            (Some(id), _, _) => from_ids(&self.composites[&id]),
+            (None, Some(ids), _) => from_ids(&ids),
+            (None, None, Some(size)) => Some(WorkgroupSize {
+                default: size,
+                spec_ids: [None; 3],
+            }),
+            (None, None, None) => None,
+        }
+        .ok_or_else(|| "no workgroup size (LocalSize or WorkgroupSize) in the module".into())
+    }
+
+    /// Every named struct type, by name.
+    fn structs(&self) -> Vec<StructLayout> {
+        let mut structs: Vec<StructLayout> = self
+            .types
+            .iter()
+            .filter(|(_, t)| matches!(t, Type::Struct(_)))
+            .filter_map(|(&id, _)| self.struct_layout(id))
+            .filter(|s| !s.name.is_empty())
+            .collect();
+        structs.sort_by(|a, b| a.name.cmp(&b.name));
+        // A struct used with two layouts (std140 and std430) appears twice under one name;
+        // keep the one laid out explicitly.
+        structs.dedup_by(|b, a| {
+            if a.name == b.name {
+                if a.members.iter().any(|m| m.offset.is_none()) {
+                    std::mem::swap(a, b);
+                }
+                true
+            } else {
+                false
+            }
+        });
+        structs
+    }
 }
 
 /// One member of a host struct that a kernel shares: its name (as the GLSL member is

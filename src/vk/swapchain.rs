@@ -196,80 +196,15 @@ impl Swapchain {
                 )?,
             )
         };
-        let extent = if caps.current_extent.width == u32::MAX {
-            vk::Extent2D {
-                width: size
-                    .0
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: size
-                    .1
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-            }
-        } else {
-            caps.current_extent
-        };
+        let extent = image_extent(&caps, size);
         // The old swapchain goes once the new one exists (or the window has no area).
         let old_raw = old.as_ref().map_or(vk::SwapchainKHR::null(), |o| o.raw);
         if extent.width == 0 || extent.height == 0 {
             return Ok(None);
         }
-        let (format, byte_order) = FORMATS
-            .iter()
-            .copied()
-            .find(|(f, _)| {
-                formats.iter().any(|sf| {
-                    sf.format == *f && sf.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
-                })
-            })
-            .ok_or_else(|| {
-                Error::Refused(format!(
-                    "the window offers none of the 8-bit RGBA formats paprsek presents in \
-                     (it offers {:?})",
-                    formats.iter().map(|f| f.format).collect::<Vec<_>>()
-                ))
-            })?;
-        if !caps
-            .supported_usage_flags
-            .contains(vk::ImageUsageFlags::TRANSFER_DST)
-        {
-            return Err(Error::Refused(
-                "the window's images cannot be written by a transfer (TRANSFER_DST usage)".into(),
-            ));
-        }
-        let readable = caps
-            .supported_usage_flags
-            .contains(vk::ImageUsageFlags::TRANSFER_SRC);
-        let mut usage = vk::ImageUsageFlags::TRANSFER_DST;
-        if readable {
-            usage |= vk::ImageUsageFlags::TRANSFER_SRC;
-        }
-        let mut count = caps.min_image_count + 1;
-        if caps.max_image_count > 0 {
-            count = count.min(caps.max_image_count);
-        }
-        let alpha = [
-            vk::CompositeAlphaFlagsKHR::OPAQUE,
-            vk::CompositeAlphaFlagsKHR::INHERIT,
-            vk::CompositeAlphaFlagsKHR::PRE_MULTIPLIED,
-            vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED,
-        ]
-        .into_iter()
-        .find(|a| caps.supported_composite_alpha.contains(*a))
-        .unwrap_or(vk::CompositeAlphaFlagsKHR::OPAQUE);
-        let info = vk::SwapchainCreateInfoKHR::default()
-            .surface(s)
-            .min_image_count(count)
-            .image_format(format)
-            .image_color_space(vk::ColorSpaceKHR::SRGB_NONLINEAR)
-            .image_extent(extent)
-            .image_array_layers(1)
-            .image_usage(usage)
-            .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .pre_transform(caps.current_transform)
-            .composite_alpha(alpha)
-            .present_mode(vk::PresentModeKHR::FIFO)
-            .clipped(true)
-            .old_swapchain(old_raw);
+        let (format, byte_order) = image_format(&formats)?;
+        let (usage, readable) = image_usage(&caps)?;
+        let info = create_info(s, &caps, (format, extent, usage), old_raw);
         let loader = ash::khr::swapchain::Device::new(&ctx.shared.instance, &ctx.shared.device);
         // SAFETY: valid create info; the old swapchain (if any) is retired by this call
         // and destroyed below, after the device is idle.
@@ -295,22 +230,29 @@ impl Swapchain {
             broken: Cell::new(false),
             queue: ctx.queue,
         };
+        chain.make_images_and_semaphores()?;
+        Ok(Some(chain))
+    }
+
+    /// Lists the new swapchain's images and makes its semaphores: one to acquire with, one
+    /// per image to present it when it is ready.
+    fn make_images_and_semaphores(&mut self) -> Result<()> {
         // SAFETY: plain calls on the new swapchain and device; what is made is destroyed
-        // by `chain`'s drop if a later step fails.
+        // by the swapchain's drop if a later step fails.
         unsafe {
-            chain.images = check(
-                chain.loader.get_swapchain_images(raw),
+            self.images = check(
+                self.loader.get_swapchain_images(self.raw),
                 "listing the swapchain's images",
             )?;
-            let d = &chain.shared.device;
+            let d = &self.shared.device;
             let info = vk::SemaphoreCreateInfo::default();
-            chain.acquire = check(d.create_semaphore(&info, None), "creating a semaphore")?;
-            for _ in 0..chain.images.len() {
+            self.acquire = check(d.create_semaphore(&info, None), "creating a semaphore")?;
+            for _ in 0..self.images.len() {
                 let s = check(d.create_semaphore(&info, None), "creating a semaphore")?;
-                chain.ready.push(s);
+                self.ready.push(s);
             }
         }
-        Ok(Some(chain))
+        Ok(())
     }
 
     /// Bytes of a buffer that holds one whole image.
@@ -379,110 +321,31 @@ impl Swapchain {
             .get(index as usize)
             .ok_or_else(|| Error::Refused(format!("no swapchain image {index}")))?;
         recorder.barrier(written_by, Access::TRANSFER_READ)?;
-        let (d, cmd) = recorder.recording("a swapchain copy")?;
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: 1,
+        let (device, cmd) = recorder.recording("a swapchain copy")?;
+        let commands = ImageCommands {
+            device,
+            cmd,
+            image,
+            extent: self.extent,
         };
-        let transition = |from: (vk::ImageLayout, vk::AccessFlags),
-                          to: (vk::ImageLayout, vk::AccessFlags)| {
-            vk::ImageMemoryBarrier::default()
-                .old_layout(from.0)
-                .src_access_mask(from.1)
-                .new_layout(to.0)
-                .dst_access_mask(to.1)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image)
-                .subresource_range(range)
-        };
-        let layers = vk::ImageSubresourceLayers {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let region = vk::BufferImageCopy::default()
-            .buffer_offset(0)
-            .buffer_row_length(0)
-            .buffer_image_height(0)
-            .image_subresource(layers)
-            .image_extent(vk::Extent3D {
-                width: self.extent.0,
-                height: self.extent.1,
-                depth: 1,
-            });
         let transfer = vk::PipelineStageFlags::TRANSFER;
-        let barrier = |from: vk::PipelineStageFlags,
-                       to: vk::PipelineStageFlags,
-                       memory: &[vk::MemoryBarrier],
-                       image: &[vk::ImageMemoryBarrier]| {
-            // SAFETY: the command buffer is recording; the image belongs to this live
-            // swapchain.
-            unsafe {
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    from,
-                    to,
-                    vk::DependencyFlags::empty(),
-                    memory,
-                    &[],
-                    image,
-                )
-            }
-        };
-        // The transition waits for the acquire semaphore, which the submission waits on at
-        // the transfer stage; the old contents are not needed.
-        barrier(
-            transfer,
-            transfer,
-            &[],
-            &[transition(
-                (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty()),
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                ),
-            )],
-        );
-        // SAFETY: recording; the image is in TRANSFER_DST_OPTIMAL (just above) and the
-        // buffer is large enough (checked above) and held below.
-        unsafe {
-            d.cmd_copy_buffer_to_image(
-                cmd,
-                texels.raw,
-                image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            )
-        };
-        let mut last = (
+        let written = (
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             vk::AccessFlags::TRANSFER_WRITE,
         );
+        // The transition waits for the acquire semaphore, which the submission waits on at
+        // the transfer stage; the old contents are not needed.
+        let undefined = (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty());
+        commands.transition((transfer, undefined), (transfer, written));
+        commands.copy_in(texels);
+        let mut last = written;
         if let Some(k) = keep {
             let readable = (
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 vk::AccessFlags::TRANSFER_READ,
             );
-            barrier(transfer, transfer, &[], &[transition(last, readable)]);
-            // SAFETY: as the copy in; the image is now in TRANSFER_SRC_OPTIMAL.
-            unsafe {
-                d.cmd_copy_image_to_buffer(
-                    cmd,
-                    image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    k.raw,
-                    &[region],
-                )
-            };
-            let to_host = vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ);
-            barrier(transfer, vk::PipelineStageFlags::HOST, &[to_host], &[]);
+            commands.transition((transfer, last), (transfer, readable));
+            commands.copy_out(k);
             // The transition to present only has to follow the read.
             last = (
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
@@ -490,14 +353,10 @@ impl Swapchain {
             );
         }
         // Presentation waits on the semaphore, which makes the writes visible to it.
-        barrier(
-            transfer,
-            vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-            &[],
-            &[transition(
-                last,
-                (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty()),
-            )],
+        let present = (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty());
+        commands.transition(
+            (transfer, last),
+            (vk::PipelineStageFlags::BOTTOM_OF_PIPE, present),
         );
         recorder.hold_buffer(texels);
         if let Some(k) = keep {
@@ -573,4 +432,201 @@ impl Drop for Swapchain {
             self.loader.destroy_swapchain(self.raw, None);
         }
     }
+}
+
+/// Commands on one swapchain image in a recording command buffer.
+struct ImageCommands<'a> {
+    device: &'a ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    extent: (u32, u32),
+}
+
+/// An image layout with the accesses made in it.
+type ImageState = (vk::ImageLayout, vk::AccessFlags);
+
+impl ImageCommands<'_> {
+    const RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+
+    /// The whole image as a copy region of a tightly packed buffer.
+    fn region(&self) -> vk::BufferImageCopy {
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        vk::BufferImageCopy::default()
+            .image_subresource(layers)
+            .image_extent(vk::Extent3D {
+                width: self.extent.0,
+                height: self.extent.1,
+                depth: 1,
+            })
+    }
+
+    /// The image from one layout (after `from`'s stage and accesses) to another (before
+    /// `to`'s).
+    fn transition(
+        &self,
+        from: (vk::PipelineStageFlags, ImageState),
+        to: (vk::PipelineStageFlags, ImageState),
+    ) {
+        let barrier = vk::ImageMemoryBarrier::default()
+            .old_layout(from.1 .0)
+            .src_access_mask(from.1 .1)
+            .new_layout(to.1 .0)
+            .dst_access_mask(to.1 .1)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.image)
+            .subresource_range(Self::RANGE);
+        // SAFETY: the command buffer is recording; the image belongs to a live swapchain.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                self.cmd,
+                from.0,
+                to.0,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[barrier],
+            )
+        }
+    }
+
+    /// The image's texels from `texels` (the image is in TRANSFER_DST_OPTIMAL, and the
+    /// buffer holds a whole image: the caller checked both).
+    fn copy_in(&self, texels: &Buffer) {
+        // SAFETY: recording; layout and size as the caller checked.
+        unsafe {
+            self.device.cmd_copy_buffer_to_image(
+                self.cmd,
+                texels.raw,
+                self.image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[self.region()],
+            )
+        };
+    }
+
+    /// The image's texels into `keep` (the image is in TRANSFER_SRC_OPTIMAL), for the
+    /// host to read.
+    fn copy_out(&self, keep: &Buffer) {
+        // SAFETY: as `copy_in`, the other way.
+        unsafe {
+            self.device.cmd_copy_image_to_buffer(
+                self.cmd,
+                self.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                keep.raw,
+                &[self.region()],
+            );
+            let to_host = vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ);
+            self.device.cmd_pipeline_barrier(
+                self.cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[to_host],
+                &[],
+                &[],
+            );
+        }
+    }
+}
+
+/// The swapchain of `surface` with `caps`: images of `format`, `extent` and `usage`, one
+/// more than the fewest the surface takes, FIFO presentation, opaque where it can be;
+/// `old` is the swapchain it replaces.
+fn create_info(
+    surface: vk::SurfaceKHR,
+    caps: &vk::SurfaceCapabilitiesKHR,
+    (format, extent, usage): (vk::Format, vk::Extent2D, vk::ImageUsageFlags),
+    old: vk::SwapchainKHR,
+) -> vk::SwapchainCreateInfoKHR<'static> {
+    let mut count = caps.min_image_count + 1;
+    if caps.max_image_count > 0 {
+        count = count.min(caps.max_image_count);
+    }
+    let alpha = [
+        vk::CompositeAlphaFlagsKHR::OPAQUE,
+        vk::CompositeAlphaFlagsKHR::INHERIT,
+        vk::CompositeAlphaFlagsKHR::PRE_MULTIPLIED,
+        vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED,
+    ]
+    .into_iter()
+    .find(|a| caps.supported_composite_alpha.contains(*a))
+    .unwrap_or(vk::CompositeAlphaFlagsKHR::OPAQUE);
+    vk::SwapchainCreateInfoKHR::default()
+        .surface(surface)
+        .min_image_count(count)
+        .image_format(format)
+        .image_color_space(vk::ColorSpaceKHR::SRGB_NONLINEAR)
+        .image_extent(extent)
+        .image_array_layers(1)
+        .image_usage(usage)
+        .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .pre_transform(caps.current_transform)
+        .composite_alpha(alpha)
+        .present_mode(vk::PresentModeKHR::FIFO)
+        .clipped(true)
+        .old_swapchain(old)
+}
+
+/// The images' size: the surface's, or the window's `size` within the surface's limits
+/// where the surface leaves it to the swapchain.
+fn image_extent(caps: &vk::SurfaceCapabilitiesKHR, size: (u32, u32)) -> vk::Extent2D {
+    if caps.current_extent.width != u32::MAX {
+        return caps.current_extent;
+    }
+    let (min, max) = (caps.min_image_extent, caps.max_image_extent);
+    vk::Extent2D {
+        width: size.0.clamp(min.width, max.width),
+        height: size.1.clamp(min.height, max.height),
+    }
+}
+
+/// The first of paprsek's formats the surface offers in sRGB, and its byte order.
+fn image_format(formats: &[vk::SurfaceFormatKHR]) -> Result<(vk::Format, ByteOrder)> {
+    FORMATS
+        .iter()
+        .copied()
+        .find(|(f, _)| {
+            formats
+                .iter()
+                .any(|sf| sf.format == *f && sf.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+        })
+        .ok_or_else(|| {
+            Error::Refused(format!(
+                "the window offers none of the 8-bit RGBA formats paprsek presents in \
+                 (it offers {:?})",
+                formats.iter().map(|f| f.format).collect::<Vec<_>>()
+            ))
+        })
+}
+
+/// The images' usage: written by transfers (which the surface must allow), and read by
+/// them where it allows that too (for screenshots); with whether they are readable.
+fn image_usage(caps: &vk::SurfaceCapabilitiesKHR) -> Result<(vk::ImageUsageFlags, bool)> {
+    let supported = caps.supported_usage_flags;
+    if !supported.contains(vk::ImageUsageFlags::TRANSFER_DST) {
+        return Err(Error::Refused(
+            "the window's images cannot be written by a transfer (TRANSFER_DST usage)".into(),
+        ));
+    }
+    let readable = supported.contains(vk::ImageUsageFlags::TRANSFER_SRC);
+    let mut usage = vk::ImageUsageFlags::TRANSFER_DST;
+    if readable {
+        usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+    }
+    Ok((usage, readable))
 }

@@ -19,40 +19,69 @@
 
 use bytemuck::Zeroable;
 
-use super::engine::{FrameRecording, LaunchLabel};
-use super::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
-use super::schedule::{
-    check_stream_depth, default_tile_budget, no_tile_fits, tile_pixels, FramePlan, FrameSpec,
-    PlannedBuffer, Schedule,
+use crate::constants::{
+    QUEUE_LEVEL_WORDS, QUEUE_SHADOW_ARGS, QUEUE_STATE_WORDS, QUEUE_TRACE_ARGS, RAY_LEVELS,
 };
-use crate::constants::{QUEUE_STATE_WORDS, RAY_LEVELS};
+use crate::gpu::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
+use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
+use crate::gpu::schedule::{
+    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
+};
 use crate::render::RayStats;
-use crate::vk::{Access, DeviceInfo};
+use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
 /// The wavefront schedule.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct WavefrontSchedule;
 
-const GENERATE: &str = "generate";
-const TRACE: &str = "trace";
-const SHADOW: &str = "shadow";
-const RESOLVE: &str = "resolve";
-const KERNELS: [&str; 4] = [GENERATE, TRACE, SHADOW, RESOLVE];
+static GENERATE: KernelDecl = KernelDecl {
+    path: "wavefront/generate",
+    reads: &[],
+    writes: &[Binding::QueueState],
+    indirect: None,
+};
+static TRACE: KernelDecl = KernelDecl {
+    path: "wavefront/trace",
+    reads: &[],
+    writes: &[
+        Binding::RayQueues,
+        Binding::ShadowQueue,
+        Binding::QueueState,
+        Binding::Accumulator,
+        Binding::RayCounters,
+    ],
+    indirect: Some(Binding::QueueState),
+};
+static SHADOW: KernelDecl = KernelDecl {
+    path: "wavefront/shadow",
+    reads: &[Binding::ShadowQueue],
+    writes: &[
+        Binding::QueueState,
+        Binding::Accumulator,
+        Binding::RayCounters,
+    ],
+    indirect: Some(Binding::QueueState),
+};
+static RESOLVE: KernelDecl = KernelDecl {
+    path: "wavefront/resolve",
+    reads: &[Binding::Accumulator],
+    writes: &[Binding::FrameBuffer],
+    indirect: None,
+};
 
-/// Invocations per workgroup (`WAVEFRONT_GROUP`); tiles are multiples of it.
-const GROUP: u64 = 64;
+static KERNELS: [&KernelDecl; 4] = [&GENERATE, &TRACE, &SHADOW, &RESOLVE];
+
 /// Bytes of the queue state, which does not grow with the tile.
 const QUEUE_STATE_BYTES: u64 = 4 * QUEUE_STATE_WORDS as u64;
 
-/// Word offsets in the queue state of a level's indirect dispatch sizes
-/// (glsl/wavefront/wavefront.glsl).
+/// Byte offsets in the queue state of a level's indirect dispatch sizes.
 fn trace_args(level: u32) -> u64 {
-    8 * u64::from(level)
+    4 * u64::from(QUEUE_LEVEL_WORDS * level + QUEUE_TRACE_ARGS)
 }
 
 fn shadow_args(level: u32) -> u64 {
-    8 * u64::from(level) + 4
+    4 * u64::from(QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_ARGS)
 }
 
 impl WavefrontSchedule {
@@ -86,52 +115,23 @@ impl WavefrontSchedule {
             (Binding::Accumulator, ACCUMULATOR_PIXEL_BYTES),
             (Binding::FrameBuffer, PIXEL_BYTES),
         ];
-        let all: u64 = per_pixel.iter().map(|(_, b)| b).sum();
-        let range = u64::from(device.max_storage_buffer_range);
-        let budget = budget.unwrap_or_else(|| default_tile_budget(device));
         // Queue capacities travel as u32 push constants.
-        let capacity_limit = u64::from(u32::MAX) / shadows_per_pixel;
-        let limit = per_pixel
-            .iter()
-            .map(|(_, b)| range / b)
-            .chain([
-                budget.saturating_sub(QUEUE_STATE_BYTES) / all,
-                u64::from(device.max_workgroup_count_x) * GROUP,
-                capacity_limit,
-            ])
-            .min()
-            .unwrap_or(0);
-        let pixels = frame.pixels();
-        let tile_pixels = tile_pixels(pixels, limit, GROUP);
-        if tile_pixels == 0 {
-            return Err(no_tile_fits(
-                device,
-                &format!("ray queues ({rays_per_pixel} rays)"),
-                &per_pixel,
-                GROUP,
-                budget,
-            ));
-        }
-        let tiles = pixels.div_ceil(tile_pixels);
-        let mut buffers: Vec<PlannedBuffer> = per_pixel
-            .iter()
-            .map(|&(binding, bytes)| PlannedBuffer {
-                binding,
-                bytes: tile_pixels * bytes,
-            })
-            .collect();
-        buffers.push(PlannedBuffer {
-            binding: Binding::QueueState,
-            bytes: QUEUE_STATE_BYTES,
-        });
+        let what = format!("ray queues ({rays_per_pixel} rays)");
+        let needs = TileNeeds {
+            what: &what,
+            per_pixel: &per_pixel,
+            fixed: &[(Binding::QueueState, QUEUE_STATE_BYTES)],
+            most_pixels: u64::from(u32::MAX) / shadows_per_pixel,
+        };
+        let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
         let shadow_launches = if frame.features.shadows { levels } else { 0 };
         Ok(FramePlan {
-            tile_pixels,
-            tiles,
-            buffers,
-            launches: tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
+            launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
             queue_rays_per_pixel: rays_per_pixel,
+            tile_pixels: tiling.tile_pixels,
+            tiles: tiling.tiles,
+            buffers: tiling.buffers,
         })
     }
 }
@@ -141,12 +141,12 @@ impl Schedule for WavefrontSchedule {
         "wavefront"
     }
 
-    fn kernels(&self) -> &'static [&'static str] {
+    fn kernels(&self) -> &'static [&'static KernelDecl] {
         &KERNELS
     }
 
-    fn ray_kernel(&self) -> &'static str {
-        TRACE
+    fn ray_kernel(&self) -> &'static KernelDecl {
+        &TRACE
     }
 
     fn plan(
@@ -173,12 +173,14 @@ impl Schedule for WavefrontSchedule {
             .then(|| self.plan_with(device, frame, budget, plan.queue_rays_per_pixel * 2))
     }
 
-    fn indirect_invocations(&self, kernel: &str, rays: &RayStats) -> u64 {
+    fn indirect_invocations(&self, kernel: &'static KernelDecl, rays: &RayStats) -> u64 {
         let r = rays.total();
-        match kernel {
-            TRACE => r.primary + r.reflected + r.refracted,
-            SHADOW => r.shadow,
-            _ => 0,
+        if kernel.is(&TRACE) {
+            r.primary + r.reflected + r.refracted
+        } else if kernel.is(&SHADOW) {
+            r.shadow
+        } else {
+            0
         }
     }
 
@@ -188,11 +190,8 @@ impl Schedule for WavefrontSchedule {
         frame: &FrameSpec,
         plan: &FramePlan,
     ) -> Result<()> {
-        let pixels = frame.pixels();
         let capacity = |n: u64| u32::try_from(n).map_err(|_| Error::Gpu(format!("{n} rays")));
-        for tile in 0..plan.tiles {
-            let tile_start = tile * plan.tile_pixels;
-            let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
+        for (tile, tile_start, tile_pixels) in plan.tile_spans(frame.pixels()) {
             let queue = tile_pixels * plan.queue_rays_per_pixel;
             let push = |level: u32, sample_index: u32| -> Result<StepParams> {
                 Ok(StepParams {
@@ -205,44 +204,20 @@ impl Schedule for WavefrontSchedule {
                     ..StepParams::zeroed()
                 })
             };
-            let label = |level: u32| LaunchLabel {
-                level,
-                tile: tile as u32,
-            };
-            let after_write = |r: &mut FrameRecording<'_>| -> Result<()> {
-                r.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
-                r.barrier(Access::COMPUTE_READ_WRITE, Access::INDIRECT_READ)
-            };
+            let label = |level: u32| LaunchLabel { level, tile };
             for sample in 0..frame.samples {
                 // `generate` zeroes the queue state, one invocation per word.
                 let generate = u64::from(QUEUE_STATE_WORDS);
-                recording.dispatch(GENERATE, &push(0, sample)?, generate, label(0))?;
-                after_write(recording)?;
+                recording.dispatch(&GENERATE, &push(0, sample)?, generate, label(0))?;
                 for level in 0..=frame.traced_depth() {
-                    recording.dispatch_indirect(
-                        TRACE,
-                        &push(level, sample)?,
-                        Binding::QueueState,
-                        4 * trace_args(level),
-                        label(level),
-                    )?;
-                    after_write(recording)?;
+                    let step = push(level, sample)?;
+                    recording.dispatch_indirect(&TRACE, &step, trace_args(level), label(level))?;
                     if frame.features.shadows {
-                        recording.dispatch_indirect(
-                            SHADOW,
-                            &push(level, sample)?,
-                            Binding::QueueState,
-                            4 * shadow_args(level),
-                            label(level),
-                        )?;
-                        after_write(recording)?;
+                        let at = shadow_args(level);
+                        recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;
                     }
                 }
-                recording.dispatch(RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;
-                // The next sample's `generate` rewrites what this one's indirect
-                // dispatches read, and its `resolve` adds to this one's pixels.
-                recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
-                recording.barrier(Access::INDIRECT_READ, Access::COMPUTE_READ_WRITE)?;
+                recording.dispatch(&RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;
             }
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;
         }

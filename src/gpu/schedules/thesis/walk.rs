@@ -9,7 +9,8 @@
 //! have left their final colour on top, `indirect_light` folds the three into one. The
 //! colour stack then never holds more than `2 d + 1` entries.
 
-use crate::gpu::layout::RayKind;
+use crate::gpu::layout::{Binding, RayKind};
+use crate::gpu::schedule::KernelDecl;
 
 /// The six kernels, named as in the thesis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -37,20 +38,57 @@ impl ThesisKernel {
         ThesisKernel::ALL.into_iter().find(|k| k.name() == name)
     }
 
+    /// Its declaration: its compiled kernel and what it touches.
+    pub fn decl(self) -> &'static KernelDecl {
+        KERNELS[self as usize]
+    }
+
     /// The name of the kernel file under `glsl/thesis/`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            ThesisKernel::PrimRays => "prim_rays",
-            ThesisKernel::FindIntersection => "find_intersection",
-            ThesisKernel::DirectLight => "direct_light",
-            ThesisKernel::ContinueRay => "continue_ray",
-            ThesisKernel::IndirectLight => "indirect_light",
-            ThesisKernel::FinalColor => "final_color",
-        }
+    pub fn name(self) -> &'static str {
+        self.decl().name()
     }
 }
 
-/// One kernel launch of the walk.
+/// The six kernels, in the order of [`ThesisKernel`].
+pub static KERNELS: [&KernelDecl; 6] = [
+    &KernelDecl {
+        path: "thesis/prim_rays",
+        reads: &[],
+        writes: &[Binding::HitStack],
+        indirect: None,
+    },
+    &KernelDecl {
+        path: "thesis/find_intersection",
+        reads: &[],
+        writes: &[Binding::HitStack, Binding::RayCounters],
+        indirect: None,
+    },
+    &KernelDecl {
+        path: "thesis/direct_light",
+        reads: &[Binding::HitStack],
+        writes: &[Binding::ColorStack, Binding::RayCounters],
+        indirect: None,
+    },
+    &KernelDecl {
+        path: "thesis/continue_ray",
+        reads: &[],
+        writes: &[Binding::HitStack],
+        indirect: None,
+    },
+    &KernelDecl {
+        path: "thesis/indirect_light",
+        reads: &[],
+        writes: &[Binding::ColorStack],
+        indirect: None,
+    },
+    &KernelDecl {
+        path: "thesis/final_color",
+        reads: &[Binding::ColorStack],
+        writes: &[Binding::FrameBuffer],
+        indirect: None,
+    },
+];
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Launch {
     pub kernel: ThesisKernel,

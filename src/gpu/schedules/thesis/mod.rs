@@ -6,10 +6,11 @@
 mod tiles;
 pub mod walk;
 
-use super::engine::{FrameRecording, LaunchLabel};
-use super::layout::StepParams;
-use super::schedule::{FramePlan, FrameSpec, Schedule};
-use crate::vk::{Access, DeviceInfo};
+use crate::gpu::layout::StepParams;
+use crate::gpu::schedule::{
+    FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
+};
+use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 pub use tiles::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
 use walk::{thesis_walk, ThesisKernel};
@@ -18,26 +19,17 @@ use walk::{thesis_walk, ThesisKernel};
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ThesisSchedule;
 
-const KERNELS: [&str; 6] = [
-    ThesisKernel::PrimRays.name(),
-    ThesisKernel::FindIntersection.name(),
-    ThesisKernel::DirectLight.name(),
-    ThesisKernel::ContinueRay.name(),
-    ThesisKernel::IndirectLight.name(),
-    ThesisKernel::FinalColor.name(),
-];
-
 impl Schedule for ThesisSchedule {
     fn name(&self) -> &'static str {
         "thesis"
     }
 
-    fn kernels(&self) -> &'static [&'static str] {
-        &KERNELS
+    fn kernels(&self) -> &'static [&'static KernelDecl] {
+        &walk::KERNELS
     }
 
-    fn ray_kernel(&self) -> &'static str {
-        ThesisKernel::FindIntersection.name()
+    fn ray_kernel(&self) -> &'static KernelDecl {
+        ThesisKernel::FindIntersection.decl()
     }
 
     fn plan(
@@ -66,11 +58,8 @@ impl Schedule for ThesisSchedule {
         frame: &FrameSpec,
         plan: &FramePlan,
     ) -> Result<()> {
-        let pixels = frame.pixels();
         let walk = thesis_walk(frame.traced_depth());
-        for tile in 0..plan.tiles {
-            let tile_start = tile * plan.tile_pixels;
-            let tile_pixels = plan.tile_pixels.min(pixels - tile_start);
+        for (tile, tile_start, tile_pixels) in plan.tile_spans(frame.pixels()) {
             for sample_index in 0..frame.samples {
                 for launch in &walk {
                     let push = StepParams {
@@ -86,12 +75,9 @@ impl Schedule for ThesisSchedule {
                     };
                     let label = LaunchLabel {
                         level: launch.level,
-                        tile: tile as u32,
+                        tile,
                     };
-                    recording.dispatch(launch.kernel.name(), &push, tile_pixels, label)?;
-                    // Every launch reads what the one before it wrote (stacks, frame
-                    // buffer), the next sample's too.
-                    recording.barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+                    recording.dispatch(launch.kernel.decl(), &push, tile_pixels, label)?;
                 }
             }
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;

@@ -1,0 +1,191 @@
+//! `paprsek check`: a scene validated, with what rendering it involves.
+
+use std::path::Path;
+
+use paprsek::scene::{thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
+use paprsek::Result;
+
+use super::output::*;
+
+pub(crate) fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<()> {
+    paprsek::scene::check_cutoff(cutoff)?;
+    let scene = load(path)?;
+    let settings = scene.settings_with(overrides)?;
+    println!("{}: a valid scene file, version 1.0", scene_label(path));
+    println!(
+        "objects: {} ({} spheres, {} triangles); lights: {}; materials: {}",
+        scene.object_count(),
+        scene.spheres.len(),
+        scene.triangles.len(),
+        scene.lights.len(),
+        scene.materials.len()
+    );
+    if !scene.meshes.is_empty() {
+        println!(
+            "meshes: {}, {} triangles from their OBJ files ({} of the file's own)",
+            scene.meshes.len(),
+            scene.mesh_triangle_count(),
+            scene.file_triangles().len()
+        );
+    }
+    let source = if scene.screen.is_some() {
+        "the Screen block"
+    } else {
+        "no Screen block: defaults"
+    };
+    let Screen {
+        width,
+        height,
+        depth,
+    } = scene.screen();
+    println!("file asks for {width}x{height}, depth {depth} ({source})");
+    print_render_plan(&scene, &settings, cutoff);
+    Ok(())
+}
+
+pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f32) {
+    println!(
+        "rendering at {}x{}, depth {}",
+        settings.width, settings.height, settings.depth
+    );
+    match scene.bounds() {
+        Some((lo, hi)) => println!(
+            "bounds: ({}, {}, {}) to ({}, {}, {})",
+            lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+        ),
+        None => println!("bounds: none (no objects)"),
+    }
+    let features = Features::of(scene, settings, cutoff);
+    println!("{}", features.summary());
+    let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
+        devices
+            .into_iter()
+            .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
+    });
+    if let Some(d) = &preferred {
+        let frame = paprsek::gpu::FrameSpec {
+            settings: *settings,
+            features,
+            lights: scene.lights.len() as u32,
+            objects: scene.object_count() as u32,
+            precision: paprsek::gpu::Precision::F32,
+            samples: 1,
+            accel: paprsek::bvh::Accel::Bvh,
+            bvh_nodes: 0,
+        };
+        // The device's cap on loop turns is measured only when it is opened: a CPU
+        // driver's is named, not assumed.
+        println!(
+            "schedule: auto picks the {} on {}{} (docs/gpu.md gives the rule)",
+            paprsek::gpu::pick(&frame, d.subgroup_arithmetic, None),
+            d.name,
+            if d.kind == "CPU" {
+                ", or the wavefront where the driver's cap on loop turns is below the \
+                 megakernel's bound"
+            } else {
+                ""
+            }
+        );
+    }
+    let depth = u64::from(settings.depth);
+    let bytes = thesis_stack_bytes(settings);
+    println!(
+        "thesis GPU stacks: {} hit nodes x 56 B + {} colour entries x 16 B per pixel = {} B; {:.1} MiB in all",
+        depth + 1,
+        2 * depth + 1,
+        (depth + 1) * 56 + (2 * depth + 1) * 16,
+        bytes as f64 / (1024.0 * 1024.0)
+    );
+    println!(
+        "thesis ray tree: {} segments per pixel (full binary tree of depth {})",
+        (2u128 << settings.depth) - 1,
+        settings.depth
+    );
+    if features.effective_depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
+        println!(
+            "note: the thesis schedule traces depths up to {}; the megakernel and wavefront \
+             schedules (and auto) go to 64",
+            paprsek::gpu::thesis::MAX_THESIS_DEPTH
+        );
+    }
+    print_frame_cost(scene, settings, cutoff, preferred.as_ref());
+}
+
+/// What a frame will cost: the CPU reference's time from a sample rendered now, the rays,
+/// and the thesis schedule's launches, memory and tiles on this machine's preferred device.
+pub(crate) fn print_frame_cost(
+    scene: &paprsek::Scene,
+    settings: &RenderSettings,
+    cutoff: f32,
+    preferred: Option<&paprsek::vk::DeviceInfo>,
+) {
+    use paprsek::gpu::layout::Binding;
+    use paprsek::gpu::thesis::{bytes_per_pixel, launches_per_tile, plan_tiles, MAX_THESIS_DEPTH};
+    let reference = paprsek::trace::CpuReference {
+        cutoff,
+        ..Default::default()
+    };
+    let e = paprsek::trace::estimate(scene, settings, reference);
+    let r = e.rays;
+    println!(
+        "cost, CPU reference: about {:.2} s on {} threads here (a {}x{} sample of this frame \
+         took {:.1} ms); {} rays ({} primary, {} shadow, {} reflected, {} refracted)",
+        e.seconds,
+        rayon::current_num_threads(),
+        e.sample.width,
+        e.sample.height,
+        e.sample_seconds * 1e3,
+        human(r.total() as f64),
+        human(r.primary as f64),
+        human(r.shadow as f64),
+        human(r.reflected as f64),
+        human(r.refracted as f64)
+    );
+    if settings.depth > MAX_THESIS_DEPTH {
+        return;
+    }
+    let pixels = settings.pixel_count() as u64;
+    let per_pixel: u64 = bytes_per_pixel(settings.depth, paprsek::gpu::Precision::F32)
+        .iter()
+        .map(|(_, b)| b)
+        .sum();
+    let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
+    println!(
+        "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
+         buffer per pixel, {:.1} MiB in all; it traces every segment of the full tree, {} \
+         segments and up to {} shadow rays ({}x the CPU reference's {} rays)",
+        launches_per_tile(settings.depth),
+        (pixels * per_pixel) as f64 / (1024.0 * 1024.0),
+        human(segments),
+        human(segments * scene.lights.len() as f64),
+        format_args!(
+            "{:.1}",
+            (segments * (1 + scene.lights.len()) as f64) / (r.total().max(1) as f64)
+        ),
+        human(r.total() as f64)
+    );
+    match preferred.map(|d| {
+        (
+            plan_tiles(
+                d,
+                pixels,
+                settings.depth,
+                paprsek::gpu::Precision::F32,
+                None,
+            ),
+            d,
+        )
+    }) {
+        Some((Ok(plan), d)) => println!(
+            "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
+            d.name,
+            d.kind,
+            count(plan.tiles, "tile", "tiles"),
+            plan.tile_pixels,
+            plan.launches,
+            plan.bytes(Binding::HitStack) as f64 / (1024.0 * 1024.0)
+        ),
+        Some((Err(e), d)) => println!("on {}: {e}", d.name),
+        None => println!("no Vulkan device here to plan the tiles on"),
+    }
+}

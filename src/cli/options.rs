@@ -1,0 +1,204 @@
+//! Argument groups that several commands share: sampling, acceleration, numerics, schedule, time limit, tile budget and scene overrides.
+
+use clap::{Args, ValueEnum};
+
+use paprsek::gpu::GpuRenderer;
+use paprsek::scene::Overrides;
+use paprsek::Result;
+
+/// Samples per pixel and the GPU's arithmetic precision (docs/ACCURACY.md).
+#[derive(Args)]
+pub(crate) struct SamplingArgs {
+    /// Samples per pixel: 1 traces each pixel's centre; more are stratified with a fixed
+    /// jitter (the same bits on every run) and box-filtered, in every renderer.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SAMPLES)))]
+    pub(crate) spp: u32,
+    /// The GPU kernels' arithmetic: f32 (the default) or f64, on devices with
+    /// shaderFloat64. The CPU reference is always f64.
+    #[arg(long, value_enum)]
+    pub(crate) precision: Option<PrecisionArg>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PrecisionArg {
+    F32,
+    F64,
+}
+
+impl SamplingArgs {
+    pub(crate) fn precision(&self) -> paprsek::gpu::Precision {
+        match self.precision {
+            Some(PrecisionArg::F64) => paprsek::gpu::Precision::F64,
+            _ => paprsek::gpu::Precision::F32,
+        }
+    }
+}
+
+/// How rays find what they meet, in every renderer (docs/bvh.md).
+#[derive(Args)]
+pub(crate) struct AccelArgs {
+    /// bvh: the bounding volume hierarchy, built on the host and shared by the CPU
+    /// reference and every GPU schedule; none: every object for every ray, as the thesis
+    /// does (kept for comparison).
+    #[arg(long, value_enum, default_value_t = AccelArg::Bvh)]
+    pub(crate) accel: AccelArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum AccelArg {
+    Bvh,
+    None,
+}
+
+impl AccelArgs {
+    pub(crate) fn get(&self) -> paprsek::bvh::Accel {
+        match self.accel {
+            AccelArg::Bvh => paprsek::bvh::Accel::Bvh,
+            AccelArg::None => paprsek::bvh::Accel::None,
+        }
+    }
+}
+
+/// The numerical methods, in every renderer (docs/shading.md).
+#[derive(Args)]
+pub(crate) struct NumericsArgs {
+    /// Ray-object tests: robust (stable sphere quadratic, watertight triangles, corrected
+    /// hit points) or the thesis's own.
+    #[arg(long, value_enum, default_value_t = Method::Robust)]
+    pub(crate) intersect: Method,
+    /// Ray offsets: robust (a few units in the last place of the hit point) or the
+    /// thesis's 1e-4 max(1, |P|).
+    #[arg(long, value_enum, default_value_t = Method::Robust)]
+    pub(crate) offset: Method,
+    /// Contribution cutoff: a reflected or refracted ray whose weight along its path is
+    /// below it is not traced; 0 traces every ray (docs/shading.md).
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF, allow_negative_numbers = true)]
+    pub(crate) cutoff: f32,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Method {
+    Thesis,
+    Robust,
+}
+
+impl NumericsArgs {
+    /// The cutoff, checked (0 to 1).
+    pub(crate) fn cutoff(&self) -> Result<f32> {
+        paprsek::scene::check_cutoff(self.cutoff)?;
+        Ok(self.cutoff)
+    }
+
+    pub(crate) fn get(&self) -> paprsek::scene::Numerics {
+        use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
+        Numerics {
+            intersect: match self.intersect {
+                Method::Thesis => IntersectMethod::Thesis,
+                Method::Robust => IntersectMethod::Robust,
+            },
+            offset: match self.offset {
+                Method::Thesis => OffsetMethod::Thesis,
+                Method::Robust => OffsetMethod::Robust,
+            },
+        }
+    }
+}
+
+/// The GPU schedule: how a frame's rays are organised into kernel launches.
+#[derive(Args)]
+pub(crate) struct ScheduleArg {
+    /// GPU schedule (the Vulkan backend): auto (the default: picks per frame, see
+    /// docs/gpu.md), megakernel, wavefront or thesis.
+    #[arg(long = "schedule")]
+    pub(crate) given: Option<String>,
+}
+
+impl ScheduleArg {
+    pub(crate) fn name(&self) -> &str {
+        self.given.as_deref().unwrap_or("auto")
+    }
+
+    /// Refuses an unknown name before any device is opened or work is done.
+    pub(crate) fn check(&self) -> Result<()> {
+        match self.name() {
+            "auto" => Ok(()),
+            name => paprsek::gpu::schedule(name).map(|_| ()),
+        }
+    }
+}
+
+/// A time limit on the whole command.
+#[derive(Args)]
+pub(crate) struct TimeoutArg {
+    /// Stop after this many seconds with exit code 1 and nothing unfinished written: every
+    /// wait for the GPU gives up at the limit, no GPU work starts after it, and the CPU's
+    /// work stops at its next row or frame.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub(crate) timeout: Option<std::time::Duration>,
+}
+
+/// A positive, finite number of seconds.
+pub(crate) fn parse_seconds(text: &str) -> std::result::Result<std::time::Duration, String> {
+    let seconds: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if !(seconds > 0.0) {
+        return Err(format!("{text}: the limit must be more than 0 seconds"));
+    }
+    std::time::Duration::try_from_secs_f64(seconds).map_err(|_| format!("{text}: too large"))
+}
+
+/// The per-tile memory the GPU may plan for.
+#[derive(Args)]
+pub(crate) struct TileBudgetArg {
+    /// Cap the memory of one tile's stacks and queues at MIB mebibytes: smaller tiles,
+    /// more of them. Default: half of what the device may use (its VK_EXT_memory_budget
+    /// budget where the driver reports one, else its largest device-local heap).
+    #[arg(long, value_name = "MIB", value_parser = parse_mebibytes)]
+    pub(crate) tile_budget: Option<u64>,
+}
+
+impl TileBudgetArg {
+    pub(crate) fn apply(&self, renderer: GpuRenderer) -> GpuRenderer {
+        match self.tile_budget {
+            Some(bytes) => renderer.with_stack_budget(bytes),
+            None => renderer,
+        }
+    }
+}
+
+/// A positive number of mebibytes (fractions too: 0.5 is 512 KiB), as bytes.
+pub(crate) fn parse_mebibytes(text: &str) -> std::result::Result<u64, String> {
+    let mib: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of mebibytes"))?;
+    let bytes = mib * (1u64 << 20) as f64;
+    if !(bytes >= 1.0 && bytes <= (1u64 << 50) as f64) {
+        return Err(format!("{text}: from 1 byte to 2^30 MiB"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Values that replace the Screen block's.
+#[derive(Args)]
+pub(crate) struct OverrideArgs {
+    /// Image width in pixels (keeps the file's horizontal field of view).
+    #[arg(long)]
+    pub(crate) width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    pub(crate) height: Option<u32>,
+    /// Ray-tracing depth (0 = ray casting).
+    #[arg(long)]
+    pub(crate) depth: Option<u32>,
+}
+
+impl OverrideArgs {
+    pub(crate) fn get(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            depth: self.depth,
+        }
+    }
+}

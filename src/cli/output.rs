@@ -1,0 +1,109 @@
+//! What the commands share for input and output: reading scenes, progress bars, counts and numbers in words, output files and folders.
+
+use std::path::{Path, PathBuf};
+
+use paprsek::image::check_output_path;
+use paprsek::scene::{self};
+use paprsek::{Error, Result};
+
+/// `n` with the noun in the number it needs: "1 launch", "31 launches".
+pub(crate) fn count(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// Reads a scene and prints its warnings.
+/// How messages name a scene argument: `<stdin>` for `-`.
+pub(crate) fn scene_label(path: &Path) -> String {
+    if path == Path::new("-") {
+        "<stdin>".to_owned()
+    } else {
+        path.display().to_string()
+    }
+}
+
+/// Reads a scene (`-`: standard input, named `<stdin>` in messages) and prints its
+/// warnings.
+pub(crate) fn load(path: &Path) -> Result<paprsek::Scene> {
+    let parsed = if path == Path::new("-") {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|source| {
+            Error::Read {
+                path: PathBuf::from("<stdin>"),
+                source,
+            }
+        })?;
+        // A mesh's OBJ is then found relative to the current folder.
+        let mut parsed = scene::parse_str(&text, "<stdin>")?;
+        scene::resolve_meshes(&mut parsed, Path::new(""))?;
+        parsed
+    } else {
+        scene::parse_file(path)?
+    };
+    for warning in &parsed.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(parsed.scene)
+}
+
+/// A progress bar on stderr with the time left, counting `unit`s; drawn only on a terminal
+/// and never with `--quiet`.
+pub(crate) fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(len), target);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} gone, {{eta}} left {{msg}}"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
+/// Checks, before the work, that the files of a run can be written into `dir`: an existing
+/// folder that takes new files, or a folder that can be made.
+pub(crate) fn check_output_folder(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        check_output_path(&dir.join("results.md"))
+    } else {
+        check_output_path(dir)
+    }
+}
+
+/// Writes `text` to `path` whole or not at all, and says so.
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
+    paprsek::image::write_atomically(path, |out| {
+        out.write_all(text.as_bytes()).map_err(|e| e.to_string())
+    })?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+pub(crate) fn default_output(scene: &Path) -> PathBuf {
+    let stem = match scene.file_stem() {
+        Some(stem) if scene != Path::new("-") => stem,
+        _ => "render".as_ref(),
+    };
+    let mut name = PathBuf::from(stem);
+    name.set_extension("png");
+    name
+}
+
+/// Millions, thousands or units, for counts a person reads.
+pub(crate) fn human(n: f64) -> String {
+    if n >= 1e12 {
+        format!("{n:.3e}")
+    } else if n >= 1e9 {
+        format!("{:.2} G", n / 1e9)
+    } else if n >= 1e6 {
+        format!("{:.2} M", n / 1e6)
+    } else if n >= 1e3 {
+        format!("{:.1} k", n / 1e3)
+    } else {
+        format!("{n:.0}")
+    }
+}

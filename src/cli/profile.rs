@@ -1,0 +1,98 @@
+//! `paprsek profile`: every GPU kernel's time over repeated frames.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use paprsek::gpu::GpuRenderer;
+use paprsek::image::check_output_path;
+use paprsek::Result;
+
+use super::options::*;
+use super::output::*;
+
+#[derive(Args)]
+pub(crate) struct ProfileArgs {
+    /// The scene file (- reads it from standard input).
+    pub(crate) scene: PathBuf,
+    /// Measured frames; the table shows medians over them.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub(crate) repeat: u32,
+    /// Frames rendered first and not measured (pipeline and cache warm-up).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    pub(crate) warmup: u32,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    /// Also write the numbers as JSON (docs/profile.md).
+    #[arg(long)]
+    pub(crate) json: Option<PathBuf>,
+    /// Also write the last frame as a Chrome trace (Perfetto, chrome://tracing).
+    #[arg(long)]
+    pub(crate) trace: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) schedule: ScheduleArg,
+    #[command(flatten)]
+    pub(crate) numerics: NumericsArgs,
+    #[command(flatten)]
+    pub(crate) accel: AccelArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    /// Run the kernels specialized without the ray counters (pure timing).
+    #[arg(long)]
+    pub(crate) no_ray_counts: bool,
+    #[command(flatten)]
+    pub(crate) overrides: OverrideArgs,
+    #[command(flatten)]
+    pub(crate) limit: TimeoutArg,
+    #[command(flatten)]
+    pub(crate) tiles: TileBudgetArg,
+}
+
+pub(crate) fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
+    args.schedule.check()?;
+    for path in args.json.iter().chain(&args.trace) {
+        check_output_path(path)?;
+    }
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let renderer = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
+        .with_schedule(args.schedule.name())?
+        .with_numerics(args.numerics.get())
+        .with_cutoff(args.numerics.cutoff()?)
+        .with_precision(args.sampling.precision())
+        .with_samples(args.sampling.spp)
+        .with_accel(args.accel.get())
+        .with_ray_counting(!args.no_ray_counts);
+    let mut renderer = args.tiles.apply(renderer);
+    // One upload; every frame, warm-up included, renders the same prepared scene.
+    let prepared = renderer.prepare(&scene)?;
+    let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames", quiet);
+    for _ in 0..args.warmup {
+        renderer.render_prepared(&prepared, &settings)?;
+        bar.inc(1);
+    }
+    let mut frames = Vec::new();
+    for _ in 0..args.repeat {
+        frames.push(renderer.render_prepared(&prepared, &settings)?.1);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let label = scene_label(&args.scene);
+    let report = paprsek::profile::aggregate(
+        &label,
+        &settings,
+        &frames,
+        args.warmup as usize,
+        prepared.upload_ms,
+    );
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        write_text(path, &report.to_json())?;
+    }
+    if let Some(path) = &args.trace {
+        let last = frames.last().expect("--repeat is at least 1");
+        write_text(path, &paprsek::profile::chrome_trace(last))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,279 @@
+//! `paprsek render`: a scene to an image, on the GPU or the CPU reference.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use paprsek::gpu::{FrameProfile, GpuRenderer};
+use paprsek::image::check_output_path;
+use paprsek::scene::{Features, RenderSettings};
+use paprsek::{Error, Result};
+
+use super::options::*;
+use super::output::*;
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Backend {
+    /// The f64 CPU reference tracer.
+    Cpu,
+    /// The GPU renderer on Vulkan compute.
+    Vulkan,
+}
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// The scene file (- reads it from standard input).
+    pub(crate) scene: PathBuf,
+    /// Output image (.png, .exr or .pfm; - writes a PNG to standard output). Default: the
+    /// scene's name with .png, in the current folder.
+    #[arg(short, long)]
+    pub(crate) output: Option<PathBuf>,
+    /// Which renderer to use.
+    #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
+    pub(crate) backend: Backend,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    #[command(flatten)]
+    pub(crate) schedule: ScheduleArg,
+    #[command(flatten)]
+    pub(crate) numerics: NumericsArgs,
+    #[command(flatten)]
+    pub(crate) accel: AccelArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    #[command(flatten)]
+    pub(crate) overrides: OverrideArgs,
+    #[command(flatten)]
+    pub(crate) limit: TimeoutArg,
+    #[command(flatten)]
+    pub(crate) tiles: TileBudgetArg,
+}
+
+pub(crate) fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
+    let output = match &args.output {
+        Some(path) => path.clone(),
+        None => default_output(&args.scene),
+    };
+    // `-o -`: a PNG on standard output, and the messages on stderr so that they stay out
+    // of the image.
+    let to_stdout = output == Path::new("-");
+    let say = |text: String| {
+        if to_stdout {
+            eprintln!("{text}");
+        } else {
+            println!("{text}");
+        }
+    };
+    check_before_rendering(args, &output, to_stdout)?;
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let cutoff = args.numerics.cutoff()?;
+    say(Features::of(&scene, &settings, cutoff).summary());
+    // What renders goes out before the work, so that a long render is not silent.
+    let image = match args.backend {
+        Backend::Cpu => render_on_cpu(args, &scene, &settings, quiet, &say)?,
+        Backend::Vulkan => render_on_gpu(args, &scene, &settings, quiet, &say)?,
+    };
+    if to_stdout {
+        image.write_png_to_stdout()?;
+    } else {
+        image.save(&output)?;
+    }
+    say(format!(
+        "{}: {}x{}, depth {}, {}",
+        scene_label(&args.scene),
+        settings.width,
+        settings.height,
+        settings.depth,
+        count(
+            u64::from(args.sampling.spp),
+            "sample per pixel",
+            "samples per pixel"
+        )
+    ));
+    say(format!(
+        "wrote {}",
+        if to_stdout {
+            "a PNG to standard output".to_owned()
+        } else {
+            output.display().to_string()
+        }
+    ));
+    Ok(())
+}
+
+/// Refuses an unknown output format or schedule, an output that cannot be written, or
+/// GPU options with the CPU backend, before spending time on the render.
+fn check_before_rendering(args: &RenderArgs, output: &Path, to_stdout: bool) -> Result<()> {
+    if !to_stdout {
+        paprsek::image::ImageFormat::from_path(output)?;
+        check_output_path(output)?;
+    }
+    args.schedule.check()?;
+    if args.backend == Backend::Cpu
+        && (args.device.is_some()
+            || args.schedule.given.is_some()
+            || args.sampling.precision.is_some())
+    {
+        return Err(Error::Invalid(
+            "--device, --schedule and --precision choose how the GPU renders; they do not \
+             apply to --backend cpu (always f64)"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The f64 CPU reference's picture, with its time and rays said.
+fn render_on_cpu(
+    args: &RenderArgs,
+    scene: &paprsek::Scene,
+    settings: &RenderSettings,
+    quiet: bool,
+    say: &dyn Fn(String),
+) -> Result<paprsek::Image> {
+    say(format!(
+        "backend: cpu (f64 reference, {} threads)",
+        rayon::current_num_threads()
+    ));
+    let start = Instant::now();
+    let bar = progress_bar(u64::from(settings.height), "rows", quiet);
+    let reference = paprsek::trace::CpuReference {
+        numerics: args.numerics.get(),
+        cutoff: args.numerics.cutoff()?,
+        samples: args.sampling.spp,
+        accel: args.accel.get(),
+    };
+    let (image, rays, bvh) =
+        paprsek::trace::render_reporting(scene, settings, reference, &|| bar.inc(1));
+    bar.finish_and_clear();
+    paprsek::error::check_deadline("rendering on the CPU")?;
+    say(paprsek::bvh::describe(bvh.as_ref()));
+    say(format!(
+        "render time {:.3} s",
+        start.elapsed().as_secs_f64()
+    ));
+    print_rays(&rays, settings, scene.lights.len() as u64, say);
+    Ok(image)
+}
+
+/// The GPU's picture, with the device, the schedule, the frame's cost and its rays said.
+fn render_on_gpu(
+    args: &RenderArgs,
+    scene: &paprsek::Scene,
+    settings: &RenderSettings,
+    quiet: bool,
+    say: &dyn Fn(String),
+) -> Result<paprsek::Image> {
+    let options = paprsek::gpu::context_options(args.device.clone());
+    let renderer = GpuRenderer::new(&options)?
+        .with_schedule(args.schedule.name())?
+        .with_numerics(args.numerics.get())
+        .with_cutoff(args.numerics.cutoff()?)
+        .with_precision(args.sampling.precision())
+        .with_samples(args.sampling.spp)
+        .with_accel(args.accel.get());
+    let mut renderer = args.tiles.apply(renderer);
+    let prepared = renderer.prepare(scene)?;
+    let chosen = renderer.schedule_for(&prepared, settings)?.name();
+    let d = renderer.device();
+    say(format!(
+        "backend: vulkan, {} schedule{}, {}; device {} ({}), driver {} {}",
+        chosen,
+        if args.schedule.name() == "auto" {
+            " (auto)"
+        } else {
+            ""
+        },
+        args.sampling.precision(),
+        d.name,
+        d.kind,
+        d.driver_name,
+        d.driver_info
+    ));
+    let bar = progress_bar(0, "launches", quiet);
+    let (image, profile) =
+        renderer.render_prepared_with_progress(&prepared, settings, &mut |done, all| {
+            bar.set_length(all);
+            bar.set_position(done);
+        })?;
+    bar.finish_and_clear();
+    say(paprsek::bvh::describe(prepared.bvh.as_ref()));
+    print_gpu_frame(&profile, say);
+    if profile.ray_counting {
+        print_rays(&profile.rays, settings, scene.lights.len() as u64, say);
+    }
+    Ok(image)
+}
+
+/// The rays traced, by kind and by level, and what they saved against the full tree.
+pub(crate) fn print_rays(
+    rays: &paprsek::render::RayStats,
+    settings: &RenderSettings,
+    lights: u64,
+    say: &dyn Fn(String),
+) {
+    let t = rays.total();
+    let full =
+        paprsek::render::full_tree_rays(settings.pixel_count() as u64, settings.depth, lights);
+    say(format!(
+        "rays: {} ({} primary, {} shadow, {} reflected, {} refracted); {:.2}% of the full \
+         tree's {} saved",
+        human(t.total() as f64),
+        human(t.primary as f64),
+        human(t.shadow as f64),
+        human(t.reflected as f64),
+        human(t.refracted as f64),
+        100.0 * (1.0 - t.total() as f64 / full),
+        human(full)
+    ));
+    for line in paprsek::profile::level_lines(&paprsek::profile::rays_by_level(rays)) {
+        say(format!("  {line}"));
+    }
+}
+
+pub(crate) fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
+    if let Some(asked) = profile.instead_of {
+        say(format!(
+            "the driver cut the {asked} schedule's loops short (its cap on loop turns); \
+             rendered again with the {}",
+            profile.schedule
+        ));
+    }
+    if profile.regrown > 0 {
+        say(format!(
+            "the {} queues overflowed; rendered again {} with {} rays per pixel per queue",
+            profile.schedule,
+            count(u64::from(profile.regrown), "time", "times"),
+            profile.plan.queue_rays_per_pixel
+        ));
+    }
+    if profile.plan.tiles > 1 {
+        say(format!(
+            "{} of {} pixels ({:.1} MiB of buffers each)",
+            count(profile.plan.tiles, "tile", "tiles"),
+            profile.plan.tile_pixels,
+            profile.plan.tile_bytes() as f64 / (1024.0 * 1024.0)
+        ));
+    }
+    match profile.frame_ms {
+        Some(frame) => {
+            say(format!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)"));
+            let shares: Vec<String> = profile
+                .kernel_totals()
+                .into_iter()
+                .map(|(name, total, launches)| {
+                    format!(
+                        "{name} {:.1}% ({})",
+                        100.0 * total / frame,
+                        count(launches as u64, "launch", "launches")
+                    )
+                })
+                .collect();
+            say(format!("kernels: {}", shares.join(", ")));
+        }
+        None => say("frame time unavailable: this device's queue has no timestamps".into()),
+    }
+}

@@ -1,0 +1,141 @@
+//! `paprsek scene`: scene files made (generated) or written out again (exported).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand, ValueEnum};
+
+use paprsek::image::check_output_path;
+use paprsek::scene::generate::{generate, GenerateOptions};
+use paprsek::scene::{self, RenderSettings};
+use paprsek::Result;
+
+use super::options::*;
+use super::output::*;
+
+#[derive(Subcommand)]
+pub(crate) enum SceneCommand {
+    /// Generate a deterministic scene for the thesis's measurement series.
+    Generate(GenerateArgs),
+    /// Write a scene in another renderer's format.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub(crate) struct ExportArgs {
+    /// The scene file (- reads it from standard input).
+    pub(crate) scene: PathBuf,
+    /// Write POV-Ray 3.7 SDL (the only format for now; docs/scene-format.md lists how its
+    /// shading differs).
+    #[arg(long, required = true)]
+    pub(crate) pov: bool,
+    /// Output file; default: standard output.
+    #[arg(short, long)]
+    pub(crate) output: Option<PathBuf>,
+    /// The contribution cutoff, written as POV-Ray's adc_bailout.
+    #[arg(long, default_value_t = paprsek::scene::DEFAULT_CUTOFF, allow_negative_numbers = true)]
+    pub(crate) cutoff: f32,
+    #[command(flatten)]
+    pub(crate) overrides: OverrideArgs,
+}
+
+#[derive(Args)]
+pub(crate) struct GenerateArgs {
+    /// Objects (spheres + triangles), the floor included.
+    #[arg(long, default_value_t = 111)]
+    pub(crate) objects: u32,
+    /// Point lights.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) lights: u32,
+    /// Only spheres (the thesis's CPU comparison scenes).
+    #[arg(long)]
+    pub(crate) spheres_only: bool,
+    #[arg(long, default_value_t = 700)]
+    pub(crate) width: u32,
+    #[arg(long, default_value_t = 700)]
+    pub(crate) height: u32,
+    #[arg(long, default_value_t = 4)]
+    pub(crate) depth: u32,
+    /// Seed of the deterministic generator.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Make a procedural mesh instead: a scene with one <Mesh> item, and its OBJ file
+    /// beside the scene (same name, .obj). Needs --output.
+    #[arg(long, value_enum, requires = "output")]
+    pub(crate) mesh: Option<MeshShapeArg>,
+    /// Triangles of the --mesh (the nearest the shape allows).
+    #[arg(long, default_value_t = 10_000, requires = "mesh")]
+    pub(crate) triangles: u32,
+    /// Where to write the scene; standard output when left out.
+    #[arg(short, long)]
+    pub(crate) output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum MeshShapeArg {
+    /// A displaced grid seen from above: fills the view at any size.
+    Terrain,
+    /// A latitude-longitude sphere.
+    Sphere,
+}
+
+pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
+    debug_assert!(args.pov, "clap requires --pov");
+    paprsek::scene::check_cutoff(args.cutoff)?;
+    if let Some(path) = &args.output {
+        check_output_path(path)?;
+    }
+    let scene = load(&args.scene)?;
+    let settings = scene.settings_with(&args.overrides.get())?;
+    let text = scene::write_pov(&scene, settings.depth, args.cutoff);
+    match &args.output {
+        Some(path) => write_text(path, &text)?,
+        None => print!("{text}"),
+    }
+    Ok(())
+}
+
+pub(crate) fn generate_scene(args: &GenerateArgs) -> Result<()> {
+    if let Some(path) = &args.output {
+        check_output_path(path)?;
+    }
+    let options = GenerateOptions {
+        objects: args.objects,
+        lights: args.lights,
+        spheres_only: args.spheres_only,
+        settings: RenderSettings {
+            width: args.width,
+            height: args.height,
+            depth: args.depth,
+        },
+        seed: args.seed,
+    };
+    if let (Some(shape), Some(path)) = (args.mesh, &args.output) {
+        use paprsek::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
+        let shape = match shape {
+            MeshShapeArg::Terrain => MeshShape::Terrain,
+            MeshShapeArg::Sphere => MeshShape::Sphere,
+        };
+        let mesh = generate_mesh(shape, args.triangles)?;
+        let obj_path = path.with_extension("obj");
+        let obj_name = obj_path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let scene = mesh_scene(shape, &mesh, &obj_name, &options.settings)?;
+        let comment = format!(
+            "paprsek scene generate --mesh {} --triangles {}: {} triangles",
+            shape.name(),
+            args.triangles,
+            mesh.faces.len()
+        );
+        // The OBJ first: a scene is never written without the file it names.
+        write_text(&obj_path, &mesh.to_obj(&comment))?;
+        return write_text(path, &scene::write_scene(&scene));
+    }
+    let text = scene::write_scene(&generate(&options)?);
+    match &args.output {
+        Some(path) => write_text(path, &text)?,
+        None => print!("{text}"),
+    }
+    Ok(())
+}

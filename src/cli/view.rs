@@ -1,0 +1,63 @@
+//! `paprsek view`: a scene in a window.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use paprsek::Result;
+
+use super::options::*;
+
+#[derive(Args)]
+pub(crate) struct ViewArgs {
+    /// The scene file; it is watched, and read again whenever it is saved.
+    pub(crate) scene: PathBuf,
+    /// Vulkan device: an index from `paprsek devices` or part of its name.
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    #[command(flatten)]
+    pub(crate) schedule: ScheduleArg,
+    #[command(flatten)]
+    pub(crate) accel: AccelArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    /// The window's first inner width in pixels (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    pub(crate) width: Option<u32>,
+    /// The window's first inner height in pixels (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    pub(crate) height: Option<u32>,
+    /// Ray-tracing depth (default: the Screen block's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(paprsek::scene::MAX_DEPTH)))]
+    pub(crate) depth: Option<u32>,
+    /// Render frame after frame, and end after this many are presented (for tests and
+    /// timing; without it a frame is rendered only when something changes).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) frames: Option<u64>,
+    /// When the view ends, write the last frame presented, as read back from the window's
+    /// swapchain image (.png, .exr or .pfm).
+    #[arg(long)]
+    pub(crate) screenshot: Option<PathBuf>,
+    /// A line on stderr for every frame presented, with its size, settings and GPU time.
+    #[arg(long)]
+    pub(crate) verbose: bool,
+}
+
+/// `paprsek view`: the window, until it is closed.
+pub(crate) fn view(args: ViewArgs) -> Result<()> {
+    args.schedule.check()?;
+    paprsek::view::run(paprsek::view::ViewOptions {
+        scene: args.scene,
+        context: paprsek::gpu::context_options(args.device),
+        schedule: args.schedule.name().to_owned(),
+        precision: args.sampling.precision(),
+        accel: args.accel.get(),
+        samples: args.sampling.spp,
+        depth: args.depth,
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        screenshot: args.screenshot,
+        verbose: args.verbose,
+    })
+}

@@ -1,0 +1,169 @@
+//! What a schedule is, and everything it works with: a schedule names its kernels
+//! ([`KernelDecl`], with the resources each touches), plans a frame's memory ([`tiles`]: the
+//! tiles and the buffers they need) and records its dispatches into a [`FrameRecording`],
+//! which places the barriers the kernels' accesses call for. The engine does the rest
+//! (pipelines, scene and frame buffers, timestamps, ray counters, submission, readback).
+//!
+//! This module sits below the schedules (`gpu::schedules`), which import it and nothing of
+//! each other's; the registry that constructs them sits above them.
+
+mod kernel;
+mod recording;
+pub mod tiles;
+
+pub use kernel::KernelDecl;
+pub use recording::{FrameRecording, LaunchLabel, Mark, RecordedFrame};
+
+use super::layout::{Binding, Precision};
+use crate::constants::MAX_STREAM_DEPTH;
+use crate::render::RayStats;
+use crate::scene::{Features, RenderSettings};
+use crate::vk::DeviceInfo;
+use crate::{Error, Result};
+
+/// A frame-owned buffer the schedule needs, bound at `binding`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PlannedBuffer {
+    pub binding: Binding,
+    pub bytes: u64,
+}
+
+/// What one frame is asked to do: the settings, the effects its scene calls for at them
+/// (with the effective depth, which schedules trace to, and the cutoff), the lights, the
+/// precision the kernels compute in and the samples per pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSpec {
+    pub settings: RenderSettings,
+    pub features: Features,
+    pub lights: u32,
+    /// Spheres and triangles of the scene.
+    pub objects: u32,
+    pub precision: Precision,
+    /// Samples per pixel: every schedule records each tile's work once per sample, and
+    /// the pixel's writer adds the sample in (`store_sample` in camera.glsl).
+    pub samples: u32,
+    /// How rays find what they meet: the scene was prepared with it.
+    pub accel: crate::bvh::Accel,
+    /// Nodes of the scene's BVH (0 without one), for bounds on a search's loop turns.
+    pub bvh_nodes: u64,
+}
+
+impl FrameSpec {
+    /// The depth the schedule traces: the deepest level a ray can reach.
+    pub fn traced_depth(&self) -> u32 {
+        self.features.effective_depth
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.settings.pixel_count() as u64
+    }
+}
+
+/// How a frame is cut into tiles and what memory each tile uses; frames with equal plans
+/// reuse the same buffers.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct FramePlan {
+    /// Pixels per tile (the last tile may have fewer), in row-major order.
+    pub tile_pixels: u64,
+    pub tiles: u64,
+    /// The per-tile buffers (stacks, queues, the tile's frame buffer).
+    pub buffers: Vec<PlannedBuffer>,
+    /// Kernel launches the whole frame records, every sample's (sizes its timestamp pool).
+    pub launches: u64,
+    /// Entries per pixel of the tile in each ray queue (0: the schedule has none).
+    pub queue_rays_per_pixel: u64,
+}
+
+impl FramePlan {
+    /// Bytes planned for `binding` (0 when the schedule does not use it).
+    pub fn bytes(&self, binding: Binding) -> u64 {
+        self.buffers
+            .iter()
+            .filter(|b| b.binding == binding)
+            .map(|b| b.bytes)
+            .sum()
+    }
+
+    /// Every tile of a frame of `pixels`: its number, its first pixel and its pixels.
+    pub fn tile_spans(&self, pixels: u64) -> impl Iterator<Item = (u32, u64, u64)> + '_ {
+        (0..self.tiles).map(move |tile| {
+            let start = tile * self.tile_pixels;
+            (tile as u32, start, self.tile_pixels.min(pixels - start))
+        })
+    }
+
+    /// Bytes of every per-tile buffer together.
+    pub fn tile_bytes(&self) -> u64 {
+        self.buffers.iter().map(|b| b.bytes).sum()
+    }
+}
+
+/// Refuses depths past what the stack and queue schedules keep counters for.
+pub fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
+    if frame.traced_depth() > MAX_STREAM_DEPTH {
+        return Err(Error::Invalid(format!(
+            "depth {}: the {schedule} schedule accepts depths up to {MAX_STREAM_DEPTH}",
+            frame.traced_depth()
+        )));
+    }
+    Ok(())
+}
+
+/// A way to organise a frame's work into kernel launches.
+pub trait Schedule {
+    /// The name `--schedule` takes.
+    fn name(&self) -> &'static str;
+
+    /// Its kernels, in the order reports list them: the engine makes one pipeline for each,
+    /// and the recording finds it by the kernel's declaration.
+    fn kernels(&self) -> &'static [&'static KernelDecl];
+
+    /// The kernel with one invocation per ray the schedule may trace: its invocations
+    /// against the rays traced say how much of the launched work was useful.
+    fn ray_kernel(&self) -> &'static KernelDecl;
+
+    /// The memory plan of a frame on `device`, within `budget` bytes of per-tile buffers
+    /// (default: the schedule's own share of device memory); an error when the frame is
+    /// beyond what the schedule can do.
+    fn plan(
+        &self,
+        device: &DeviceInfo,
+        frame: &FrameSpec,
+        budget: Option<u64>,
+    ) -> Result<FramePlan>;
+
+    /// Records the frame's work: every tile's dispatches and barriers, and the copy of
+    /// each tile's pixels into the frame's readback buffer.
+    fn record(
+        &self,
+        recording: &mut FrameRecording<'_>,
+        frame: &FrameSpec,
+        plan: &FramePlan,
+    ) -> Result<()>;
+
+    /// A plan with more room, after a frame with `plan` raised the overflow flag (its
+    /// queues could not hold the rays); `None` when the schedule has no larger plan.
+    fn grow(
+        &self,
+        _device: &DeviceInfo,
+        _frame: &FrameSpec,
+        _budget: Option<u64>,
+        _plan: &FramePlan,
+    ) -> Option<Result<FramePlan>> {
+        None
+    }
+
+    /// The schedule to render a frame with again when the driver cut this one's loops
+    /// short (its cap on an invocation's loop turns): one that does less in each
+    /// invocation, by the name the registry (`gpu::schedules`) knows it by. `None` where
+    /// each invocation already traces one ray, so no schedule could do less.
+    fn within_loop_cap(&self) -> Option<&'static str> {
+        None
+    }
+
+    /// Invocations of `kernel` in a frame that traced `rays`, for kernels whose sizes the
+    /// GPU wrote (indirect dispatches); 0 for the others.
+    fn indirect_invocations(&self, _kernel: &'static KernelDecl, _rays: &RayStats) -> u64 {
+        0
+    }
+}

@@ -4,6 +4,7 @@
 
 mod engine;
 mod environment;
+mod frame;
 pub mod kernels;
 pub mod layout;
 pub mod loop_cap;
@@ -12,8 +13,9 @@ mod renderer;
 pub mod schedule;
 pub mod schedules;
 
-pub use engine::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile, GpuEngine};
+pub use engine::GpuEngine;
 pub use environment::context_options;
+pub use frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 pub use layout::Precision;
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;

@@ -1,7 +1,8 @@
 //! The GPU renderer as the library's users see it: an engine on one device and the
 //! schedule it renders with.
 
-use super::engine::{DeviceFrame, FrameOptions, FrameProfile, GpuEngine};
+use super::engine::GpuEngine;
+use super::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use super::layout::Precision;
 use super::prepared::PreparedScene;
 use super::schedule::Schedule;

@@ -44,7 +44,10 @@ impl Schedule for ThesisSchedule {
                 "depth {depth}: the thesis schedule walks the full ray tree ({} kernel \
                  launches per tile) and accepts depths up to {MAX_THESIS_DEPTH}; the \
                  megakernel and wavefront schedules go to 64",
-                launches_per_tile(depth)
+                match launches_per_tile(depth) {
+                    u64::MAX => "more than 2^64".to_owned(),
+                    n => n.to_string(),
+                }
             )));
         }
         let mut plan = plan_tiles(device, frame.pixels(), depth, frame.precision, budget)?;

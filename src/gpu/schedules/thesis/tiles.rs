@@ -61,5 +61,5 @@ pub fn launches_per_tile(depth: u32) -> u64 {
     ThesisKernel::ALL
         .iter()
         .map(|&k| super::walk::launches_per_tile(k, depth))
-        .sum()
+        .fold(0, u64::saturating_add)
 }

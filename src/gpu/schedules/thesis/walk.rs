@@ -146,10 +146,11 @@ fn visit(depth: u32, level: u32, slot: u32, ray: RayKind, top: &mut u32, out: &m
     *top = pos + 1;
 }
 
-/// How many times the walk launches `kernel` per tile at `depth`.
+/// How many times the walk launches `kernel` per tile at `depth` (`u64::MAX` past what a
+/// u64 holds, for the message that refuses such a depth).
 pub fn launches_per_tile(kernel: ThesisKernel, depth: u32) -> u64 {
-    let nodes = (2u64 << depth) - 1;
-    let inner = (1u64 << depth) - 1;
+    let full = |levels: u32| 1u64.checked_shl(levels).map_or(u64::MAX, |n| n - 1);
+    let (nodes, inner) = (full(depth + 1), full(depth));
     match kernel {
         ThesisKernel::PrimRays | ThesisKernel::FinalColor => 1,
         ThesisKernel::FindIntersection | ThesisKernel::DirectLight => nodes,
@@ -160,6 +161,15 @@ pub fn launches_per_tile(kernel: ThesisKernel, depth: u32) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn launch_counts_past_a_u64_saturate_rather_than_wrap() {
+        let k = ThesisKernel::FindIntersection;
+        assert_eq!(launches_per_tile(k, 62), (1 << 63) - 1);
+        assert_eq!(launches_per_tile(k, 63), u64::MAX);
+        assert_eq!(launches_per_tile(k, 64), u64::MAX);
+        assert_eq!(super::super::launches_per_tile(64), u64::MAX);
+    }
 
     #[test]
     fn launch_counts_are_those_of_the_full_tree() {

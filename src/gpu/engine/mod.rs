@@ -1,0 +1,501 @@
+//! The GPU engine every schedule runs on: it opens the device, prepares scenes, keeps one
+//! pipeline per kernel variant (through a pipeline cache) and the frame resources of
+//! recent plans, and turns a schedule's recording into an image and a profile.
+//!
+//! ```text
+//! Scene --prepare--> PreparedScene --+
+//!                                    +--> Schedule::plan --> FramePlan
+//! RenderSettings --------------------+         |
+//!                               frame resources (reused per plan)
+//!                                              |
+//!                      Schedule::record --> Recording --> submit --> Image + FrameProfile
+//! ```
+
+mod resources;
+mod run;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use resources::FrameResources;
+use run::read_image;
+
+use crate::bvh::Accel;
+use crate::constants::{STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW};
+use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
+use crate::gpu::kernels::Kernel;
+use crate::gpu::layout::{
+    Binding, Precision, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS, SPEC_FRUGAL_LOOPS,
+    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
+    SPEC_SPECULAR, SPEC_STACK_SIZE,
+};
+use crate::gpu::loop_cap::{self, LoopCap};
+use crate::gpu::prepared::PreparedScene;
+use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
+use crate::gpu::schedules::frugal_loops;
+use crate::image::Image;
+use crate::scene::{
+    check_cutoff, check_samples, IntersectMethod, OffsetMethod, RenderSettings, Scene,
+};
+use crate::vk::{
+    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DeviceInfo,
+    KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder, Specialization,
+};
+use crate::{Error, Result};
+
+static NEXT_CONTEXT: AtomicU64 = AtomicU64::new(1);
+
+type PipelineKey = (&'static str, &'static str, Vec<Specialization>);
+
+/// Pipelines kept at most, the least recently used going first. Every scene, depth,
+/// precision and switch makes its own specializations, and on lavapipe compiled pipelines
+/// are large: an accuracy run over thirteen scenes that kept them all was killed for memory
+/// at 24 GiB; with this bound it stays under 4 GiB.
+const KEPT_PIPELINES: usize = 32;
+
+/// An open device with everything frames reuse.
+pub struct GpuEngine {
+    // Declared in drop order: the recorder waits for any pending work first.
+    recorder: Recorder,
+    frames: Vec<FrameResources>,
+    /// Each with the frame count at its last use, for evicting the least recently used.
+    pipelines: HashMap<PipelineKey, (Arc<ComputePipeline>, u64)>,
+    uses: u64,
+    /// The specialization-constant ids each kernel variant declares.
+    declared: HashMap<(&'static str, &'static str), Vec<u32>>,
+    layout: Arc<PipelineLayout>,
+    cache: PipelineCache,
+    /// The device's cap on loop turns, measured when the engine opens.
+    loop_cap: LoopCap,
+    ctx: Context,
+    id: u64,
+}
+
+impl GpuEngine {
+    /// Opens the device, with float64 arithmetic enabled where it has it (for
+    /// `Precision::F64`).
+    pub fn new(options: &ContextOptions) -> Result<Self> {
+        let mut options = options.clone();
+        options.where_present.float64 = true;
+        let ctx = Context::new(&options)?;
+        let push_bytes = std::mem::size_of::<super::layout::StepParams>() as u32;
+        let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
+        let mut recorder = Recorder::new(&ctx)?;
+        let loop_cap = loop_cap::measure(&ctx, &mut recorder)?;
+        let engine = GpuEngine {
+            recorder,
+            frames: Vec::new(),
+            pipelines: HashMap::new(),
+            uses: 0,
+            declared: HashMap::new(),
+            layout,
+            cache: PipelineCache::new(&ctx)?,
+            loop_cap,
+            ctx,
+            id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
+        };
+        engine.check_validation()?;
+        Ok(engine)
+    }
+
+    pub fn device(&self) -> &DeviceInfo {
+        &self.ctx.info
+    }
+
+    /// The open device, for work beside the frames that shares it (a window's swapchain).
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// The device's cap on the loop turns of one invocation, measured by a probe kernel
+    /// when the engine opened (`gpu::loop_cap`).
+    pub fn loop_cap(&self) -> LoopCap {
+        self.loop_cap
+    }
+
+    pub fn validation_enabled(&self) -> bool {
+        self.ctx.validation_enabled()
+    }
+
+    fn check_validation(&self) -> Result<()> {
+        let errors = self.ctx.take_validation_errors();
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::Validation(errors))
+        }
+    }
+
+    /// Lets go of every pipeline and frame buffer kept for later frames (they are made
+    /// again when needed): between pieces of work that share none, on a driver whose
+    /// pipelines are large.
+    pub fn release_cached(&mut self) {
+        self.pipelines.clear();
+        self.frames.clear();
+    }
+
+    /// Uploads `scene` once, for any number of frames computed in `precision`, with its
+    /// BVH built and uploaded when `accel` asks for one.
+    pub fn prepare(
+        &mut self,
+        scene: &Scene,
+        precision: Precision,
+        accel: Accel,
+    ) -> Result<PreparedScene> {
+        self.check_precision(precision)?;
+        let prepared = PreparedScene::upload(
+            &self.ctx,
+            self.id,
+            &mut self.recorder,
+            scene,
+            precision,
+            accel,
+        )?;
+        self.check_validation()?;
+        Ok(prepared)
+    }
+
+    /// Refuses a precision the device cannot compute in.
+    fn check_precision(&self, precision: Precision) -> Result<()> {
+        if precision == Precision::F64 && !self.ctx.enabled.float64 {
+            return Err(Error::Gpu(format!(
+                "--precision f64 needs shaderFloat64, which {} lacks; use --precision f32",
+                self.ctx.info.name
+            )));
+        }
+        Ok(())
+    }
+
+    /// The pipeline of `compiled` specialized by `spec`, made on first use.
+    fn pipeline(
+        &mut self,
+        compiled: &'static Kernel,
+        spec: &[Specialization],
+    ) -> Result<Arc<ComputePipeline>> {
+        let key = (compiled.name, compiled.variant, spec.to_vec());
+        self.uses += 1;
+        if let Some((p, last)) = self.pipelines.get_mut(&key) {
+            *last = self.uses;
+            return Ok(p.clone());
+        }
+        // A frame's switches apply to every kernel; one that does not use a switch (the
+        // compiler removed it) is specialized by the others alone.
+        let declared = match self.declared.get(&(compiled.name, compiled.variant)) {
+            Some(ids) => ids.clone(),
+            None => {
+                let ids: Vec<u32> = crate::vk::spirv::reflect(compiled.spirv)
+                    .map_err(|e| Error::Gpu(format!("kernel {}: {e}", compiled.name)))?
+                    .spec_constants
+                    .iter()
+                    .map(|d| d.id)
+                    .collect();
+                self.declared
+                    .insert((compiled.name, compiled.variant), ids.clone());
+                ids
+            }
+        };
+        let used: Vec<Specialization> = spec
+            .iter()
+            .copied()
+            .filter(|s| declared.contains(&s.id))
+            .collect();
+        let pipeline = ComputePipeline::new(
+            &self.ctx,
+            &self.layout,
+            &self.cache,
+            KernelCode {
+                name: compiled.name,
+                spirv: compiled.spirv,
+            },
+            &used,
+        )?;
+        self.check_validation()?;
+        while self.pipelines.len() >= KEPT_PIPELINES {
+            let oldest = self
+                .pipelines
+                .iter()
+                .min_by_key(|(_, (_, used))| *used)
+                .map(|(k, _)| k.clone())
+                .expect("the map is not empty");
+            self.pipelines.remove(&oldest);
+        }
+        self.pipelines.insert(key, (pipeline.clone(), self.uses));
+        Ok(pipeline)
+    }
+
+    fn buffer(
+        &self,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Arc<Buffer>> {
+        Ok(Arc::new(Buffer::new(
+            &self.ctx,
+            &BufferDesc {
+                name,
+                size,
+                usage,
+                location,
+            },
+        )?))
+    }
+
+    /// Renders `prepared` at `settings` with `schedule`. `progress`, if given, hears
+    /// (launches done, launches in all) about ten times a second while the GPU works, read
+    /// from the timestamps already written (nothing is when the queue has none).
+    ///
+    /// The kernels are specialized for the effects the scene calls for at these settings
+    /// (`scene::Features`) and trace to its effective depth. A frame whose queues overflow
+    /// is rendered again with the schedule's larger plan.
+    pub fn render(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
+    ) -> Result<(Image, FrameProfile)> {
+        let (frame, profile) = self.render_to(
+            prepared,
+            settings,
+            schedule,
+            options,
+            progress,
+            Destination::Host,
+        )?;
+        match frame {
+            Rendered::Host(image) => Ok((image, profile)),
+            Rendered::Device(_) => Err(Error::Gpu("a host frame stayed on the device".into())),
+        }
+    }
+
+    /// As [`GpuEngine::render`], leaving the frame in device memory for more GPU work (a
+    /// window's present) instead of reading it back; `download` reads it when wanted.
+    pub fn render_on_device(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+    ) -> Result<(DeviceFrame, FrameProfile)> {
+        let (frame, profile) = self.render_to(
+            prepared,
+            settings,
+            schedule,
+            options,
+            None,
+            Destination::Device,
+        )?;
+        match frame {
+            Rendered::Device(frame) => Ok((frame, profile)),
+            Rendered::Host(_) => Err(Error::Gpu("a device frame was read back".into())),
+        }
+    }
+
+    /// Reads a frame left on the device back to the host.
+    pub fn download(&mut self, frame: &DeviceFrame) -> Result<Image> {
+        let bytes = u64::from(frame.width) * u64::from(frame.height) * PIXEL_BYTES;
+        self.recorder.begin()?;
+        self.recorder
+            .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::TRANSFER_READ)?;
+        self.recorder
+            .copy(&frame.buffer, 0, &frame.readback, 0, bytes)?;
+        self.recorder
+            .barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        self.recorder.submit_and_wait()?;
+        self.check_validation()?;
+        let settings = RenderSettings {
+            width: frame.width,
+            height: frame.height,
+            depth: 0,
+        };
+        read_image(&frame.readback, &settings)
+    }
+
+    fn render_to(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        mut progress: Option<&mut dyn FnMut(u64, u64)>,
+        destination: Destination,
+    ) -> Result<(Rendered, FrameProfile)> {
+        settings.check()?;
+        check_cutoff(options.cutoff)?;
+        check_samples(options.samples)?;
+        if prepared.context_id != self.id {
+            return Err(Error::Gpu(
+                "the scene was prepared on another engine; prepare it on this one".into(),
+            ));
+        }
+        // `prepare` checked that the device computes in the scene's precision.
+        if prepared.precision != options.precision {
+            return Err(Error::Gpu(format!(
+                "the scene was prepared at {} and the frame asks for {}; prepare it at {}",
+                prepared.precision, options.precision, options.precision
+            )));
+        }
+        let host_start = Instant::now();
+        let frame = prepared.frame(settings, options.cutoff, options.samples);
+        let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
+        let mut regrown = 0;
+        loop {
+            let attempt = Attempt {
+                plan: &plan,
+                regrown,
+                host_start,
+                destination,
+            };
+            let (image, profile, status) = self.run_frame(
+                prepared,
+                &frame,
+                schedule,
+                attempt,
+                options,
+                progress.as_deref_mut(),
+            )?;
+            if status & STATUS_LOOPS_CUT != 0 {
+                return self.render_within_loop_cap(
+                    prepared,
+                    settings,
+                    schedule,
+                    options,
+                    progress,
+                    destination,
+                );
+            }
+            if status & STATUS_QUEUE_OVERFLOW == 0 {
+                return Ok((image, profile));
+            }
+            plan = match schedule.grow(&self.ctx.info, &frame, options.tile_budget, &plan) {
+                Some(next) => next?,
+                None => {
+                    return Err(Error::Gpu(format!(
+                        "the {} schedule's queues overflowed with {} rays per pixel, its \
+                         largest plan",
+                        schedule.name(),
+                        plan.queue_rays_per_pixel
+                    )))
+                }
+            };
+            regrown += 1;
+        }
+    }
+
+    /// A frame whose loops the driver cut short with `schedule`, rendered again with the
+    /// schedule that does less in each invocation, or refused: a cut frame is never
+    /// returned.
+    fn render_within_loop_cap(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
+        destination: Destination,
+    ) -> Result<(Rendered, FrameProfile)> {
+        let device = &self.ctx.info;
+        let cap = self
+            .loop_cap
+            .turns
+            .map_or("a number of".to_owned(), |n| n.to_string());
+        let advice = if prepared.accel == Accel::None {
+            "Use the BVH (--accel bvh), "
+        } else {
+            "Spread the objects that one ray meets (thousands of them in one place), "
+        };
+        let refusal = |why: String| {
+            Error::LoopsCut(format!(
+                "{} ({}) leaves every loop of an invocation after {cap} turns, and the {} \
+                 schedule's loops needed more for some rays of this frame{why}; the frame is \
+                 refused rather than returned incomplete. {advice}lower the depth, or render on \
+                 another device (docs/gpu.md, \"Loop turns\")",
+                device.name,
+                device.driver_name,
+                schedule.name()
+            ))
+        };
+        let Some(name) = schedule.within_loop_cap() else {
+            return Err(refusal(String::new()));
+        };
+        if !device.subgroup_arithmetic {
+            return Err(refusal(format!(
+                ", and the {name} schedule, which does less per invocation, needs subgroup \
+                 operations the device lacks"
+            )));
+        }
+        let other = super::schedules::schedule(name)?;
+        let (image, mut profile) =
+            self.render_to(prepared, settings, &*other, options, progress, destination)?;
+        profile.instead_of = Some(schedule.name());
+        Ok((image, profile))
+    }
+
+    /// The specialization of every kernel for `frame` and `options` on a device whose cap
+    /// on loop turns is `loop_cap`.
+    fn specialization(
+        frame: &FrameSpec,
+        options: &FrameOptions,
+        loop_cap: Option<u32>,
+    ) -> [Specialization; 10] {
+        let f = &frame.features;
+        let flag = |id, on: bool| Specialization {
+            id,
+            value: u32::from(on),
+        };
+        [
+            flag(SPEC_COUNT_RAYS, options.count_rays),
+            flag(
+                SPEC_INTERSECT_ROBUST,
+                options.numerics.intersect == IntersectMethod::Robust,
+            ),
+            flag(
+                SPEC_OFFSET_ROBUST,
+                options.numerics.offset == OffsetMethod::Robust,
+            ),
+            flag(SPEC_REFLECTION, f.reflection),
+            flag(SPEC_REFRACTION, f.refraction),
+            flag(SPEC_SHADOWS, f.shadows),
+            flag(SPEC_SPECULAR, f.specular),
+            Specialization {
+                id: SPEC_STACK_SIZE,
+                value: frame.traced_depth() + 1,
+            },
+            flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
+            flag(SPEC_FRUGAL_LOOPS, frugal_loops(frame, loop_cap)),
+        ]
+    }
+}
+
+/// Where a frame's pixels end up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Destination {
+    /// Read back into an `Image`.
+    Host,
+    /// Left in device memory (`DeviceFrame`).
+    Device,
+}
+
+enum Rendered {
+    Host(Image),
+    Device(DeviceFrame),
+}
+
+/// One try at rendering a frame: the plan, how many larger plans came before it, and when
+/// the frame's host work began (its profile's `host_ms` spans every try).
+struct Attempt<'a> {
+    plan: &'a FramePlan,
+    regrown: u32,
+    host_start: Instant,
+    destination: Destination,
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}

@@ -1,0 +1,320 @@
+//! One frame on the engine: planned (pipelines, resources, descriptor set), recorded,
+//! submitted, and collected into an image and a profile.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::{ms, Attempt, Destination, GpuEngine, Rendered};
+use crate::constants::{RAY_KINDS, RAY_LEVELS, STATUS_WORD};
+use crate::gpu::frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
+use crate::gpu::kernels::kernel;
+use crate::gpu::layout::{Binding, Precision, RayKind, RAY_COUNTER_BYTES};
+use crate::gpu::prepared::PreparedScene;
+use crate::gpu::schedule::{
+    FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
+};
+use crate::image::Image;
+use crate::render::{RayCounts, RayStats};
+use crate::scene::RenderSettings;
+use crate::vk::{
+    vk, Access, Buffer, ComputePipeline, DescriptorSet, Specialization, TimestampPool,
+};
+use crate::{Error, Result};
+
+impl GpuEngine {
+    /// One submission of `frame` with the attempt's plan: the image, its profile and the
+    /// frame's status word. Planned (pipelines, resources, descriptor set), recorded,
+    /// submitted, and collected.
+    pub(super) fn run_frame<'f>(
+        &mut self,
+        prepared: &PreparedScene,
+        frame_spec: &FrameSpec,
+        schedule: &dyn Schedule,
+        attempt: Attempt<'_>,
+        options: FrameOptions,
+        progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
+    ) -> Result<(Rendered, FrameProfile, u32)> {
+        let spec = Self::specialization(frame_spec, &options, self.loop_cap.turns);
+        let pipelines = self.pipelines_for(schedule, frame_spec.precision, &spec)?;
+        let index = self.resources_for(schedule, attempt.plan, frame_spec, attempt.destination)?;
+        let set = self.descriptor_set(index, prepared)?;
+        let target = self.frames[index].target(attempt.destination);
+        let params = prepared.frame_params(
+            &frame_spec.settings,
+            &frame_spec.features,
+            frame_spec.samples,
+        );
+        let (recorded, span) = self.record(
+            index,
+            Recording {
+                set: &set,
+                target: &target,
+                pipelines,
+                params: &params,
+            },
+            schedule,
+            frame_spec,
+            attempt.plan,
+        )?;
+        self.submit(index, recorded.marks.len() as u64, progress)?;
+        let finished = Finished {
+            index,
+            recorded,
+            span,
+            target,
+        };
+        self.collect(prepared, frame_spec, schedule, &attempt, options, finished)
+    }
+
+    /// The pipelines of `schedule`'s kernels in `precision`, specialized by `spec`, in
+    /// the schedule's order.
+    fn pipelines_for(
+        &mut self,
+        schedule: &dyn Schedule,
+        precision: Precision,
+        spec: &[Specialization],
+    ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
+        let variant = precision.variant();
+        let mut pipelines = Vec::new();
+        for &k in schedule.kernels() {
+            let compiled = kernel(k.path, variant).ok_or_else(|| {
+                Error::Gpu(format!(
+                    "kernel {} (variant `{variant}`) was not built",
+                    k.path
+                ))
+            })?;
+            pipelines.push((k, self.pipeline(compiled, spec)?));
+        }
+        Ok(pipelines)
+    }
+
+    /// Records the frame into the engine's recorder: its constants and zeroed counters,
+    /// the schedule's work, and the counters' copy for the host. Gives back the launches
+    /// and the frame's timestamps (opening, closing).
+    fn record(
+        &mut self,
+        index: usize,
+        with: Recording<'_>,
+        schedule: &dyn Schedule,
+        frame_spec: &FrameSpec,
+        plan: &FramePlan,
+    ) -> Result<(RecordedFrame, Option<(u32, u32)>)> {
+        let frame = &self.frames[index];
+        let recorder = &mut self.recorder;
+        recorder.begin()?;
+        if let Some(t) = &frame.timestamps {
+            recorder.reset_timestamps(t)?;
+        }
+        recorder.update(&frame.buffers[&Binding::Frame], 0, with.params)?;
+        recorder.fill(&frame.buffers[&Binding::RayCounters], 0)?;
+        // The kernels read the frame's constants and count into zeroed counters.
+        recorder.barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE)?;
+        let mut recording = FrameRecording::new(
+            recorder,
+            with.set,
+            with.pipelines,
+            frame.timestamps.as_ref(),
+            &frame.buffers,
+            with.target,
+        );
+        let frame_start = recording.stamp()?;
+        schedule.record(&mut recording, frame_spec, plan)?;
+        let (recorder, recorded) = recording.finish();
+        // The host reads the frame once the copies are done.
+        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        let frame_end = match &frame.timestamps {
+            Some(t) => Some(recorder.timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)?),
+            None => None,
+        };
+        // Outside the timed span: the ray counters, once the last kernel has counted.
+        recorder.barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        recorder.copy(
+            &frame.buffers[&Binding::RayCounters],
+            0,
+            &frame.counters_readback,
+            0,
+            RAY_COUNTER_BYTES,
+        )?;
+        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        Ok((recorded, frame_start.zip(frame_end)))
+    }
+
+    /// Submits the recorded frame of `launches` and waits for it, telling `progress` how
+    /// many launches are done while it waits.
+    fn submit<'f>(
+        &mut self,
+        index: usize,
+        launches: u64,
+        progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
+    ) -> Result<()> {
+        let recorder = &mut self.recorder;
+        match (progress, &self.frames[index].timestamps) {
+            (Some(report), Some(t)) => {
+                // Query 0 opens the frame; launch i is queries 2i + 1 and 2i + 2.
+                recorder.submit_and_poll(std::time::Duration::from_millis(100), || {
+                    if let Ok(written) = t.completed() {
+                        report(
+                            u64::from(written.saturating_sub(1) / 2).min(launches),
+                            launches,
+                        );
+                    }
+                })?;
+                report(launches, launches);
+            }
+            _ => recorder.submit_and_wait()?,
+        }
+        self.check_validation()
+    }
+
+    /// The frame's image (or its place on the device), profile and status word, once the
+    /// GPU is done with it.
+    fn collect(
+        &self,
+        prepared: &PreparedScene,
+        frame_spec: &FrameSpec,
+        schedule: &dyn Schedule,
+        attempt: &Attempt<'_>,
+        options: FrameOptions,
+        finished: Finished,
+    ) -> Result<(Rendered, FrameProfile, u32)> {
+        let Finished {
+            index,
+            recorded,
+            span,
+            target,
+        } = finished;
+        let frame = &self.frames[index];
+        let settings = &frame_spec.settings;
+        let (frame_ms, dispatches) = match &frame.timestamps {
+            Some(t) => read_timings(t, span, &recorded.marks)?,
+            None => (None, Vec::new()),
+        };
+        let download_start = Instant::now();
+        let image = match attempt.destination {
+            Destination::Host => Rendered::Host(read_image(&frame.readback, settings)?),
+            Destination::Device => Rendered::Device(DeviceFrame {
+                buffer: target,
+                readback: frame.readback.clone(),
+                width: settings.width,
+                height: settings.height,
+            }),
+        };
+        let download_ms = ms(download_start);
+        let (rays, status) = read_counters(&frame.counters_readback)?;
+        let kernels = schedule.kernels();
+        let invocations = kernels
+            .iter()
+            .zip(recorded.invocations)
+            .map(|(&k, n)| (k.name(), n + schedule.indirect_invocations(k, &rays)))
+            .collect();
+        let launches = kernels
+            .iter()
+            .map(|k| k.name())
+            .zip(recorded.launches)
+            .collect();
+        let info = &self.ctx.info;
+        let profile = FrameProfile {
+            device: info.name.clone(),
+            driver: format!("{} {}", info.driver_name, info.driver_info)
+                .trim()
+                .to_owned(),
+            schedule: schedule.name(),
+            frame_ms,
+            dispatches,
+            launches,
+            invocations,
+            ray_kernel: schedule.ray_kernel().name(),
+            plan: attempt.plan.clone(),
+            download_ms,
+            host_ms: ms(attempt.host_start),
+            ray_counting: options.count_rays,
+            numerics: options.numerics,
+            precision: frame_spec.precision,
+            accel: frame_spec.accel,
+            bvh: prepared.bvh,
+            samples: frame_spec.samples,
+            features: frame_spec.features,
+            lights: frame_spec.lights,
+            rays,
+            regrown: attempt.regrown,
+            instead_of: None,
+        };
+        Ok((image, profile, status))
+    }
+}
+
+/// A frame the GPU is done with: its resources, launches, timestamps and pixels.
+struct Finished {
+    index: usize,
+    recorded: RecordedFrame,
+    /// The timestamps opening and closing the frame.
+    span: Option<(u32, u32)>,
+    target: Arc<Buffer>,
+}
+
+/// What a frame is recorded with, besides the schedule and its plan.
+struct Recording<'a> {
+    set: &'a Arc<DescriptorSet>,
+    /// Where the schedule's copies put the finished pixels.
+    target: &'a Arc<Buffer>,
+    pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
+    /// The frame's constants.
+    params: &'a [u8],
+}
+
+fn read_timings(
+    t: &TimestampPool,
+    frame: Option<(u32, u32)>,
+    marks: &[Mark],
+) -> Result<(Option<f64>, Vec<DispatchTiming>)> {
+    let values = t.read()?;
+    let frame_ms = frame.map(|(a, b)| t.elapsed_ms(&values, a, b));
+    let dispatches = marks
+        .iter()
+        .filter_map(|m| {
+            m.span.map(|(a, b)| DispatchTiming {
+                kernel: m.kernel,
+                level: m.label.level,
+                tile: m.label.tile,
+                start_ms: frame.map_or(0.0, |(f, _)| t.elapsed_ms(&values, f, a)),
+                ms: t.elapsed_ms(&values, a, b),
+            })
+        })
+        .collect();
+    Ok((frame_ms, dispatches))
+}
+
+pub(super) fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result<Image> {
+    let floats: &[f32] = bytemuck::try_cast_slice(readback.read()?)
+        .map_err(|e| Error::Gpu(format!("reading the frame back: {e}")))?;
+    Ok(Image {
+        width: settings.width,
+        height: settings.height,
+        pixels: floats
+            .chunks_exact(3)
+            .take(settings.pixel_count())
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
+    })
+}
+
+/// The ray counts by level and kind, and the status word.
+fn read_counters(readback: &Buffer) -> Result<(RayStats, u32)> {
+    let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
+        .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
+    let levels = (0..RAY_LEVELS as usize)
+        .map(|level| {
+            let count = |k: RayKind| {
+                let i = 2 * (level * RAY_KINDS as usize + k as usize);
+                u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
+            };
+            RayCounts {
+                primary: count(RayKind::Primary),
+                shadow: count(RayKind::Shadow),
+                reflected: count(RayKind::Reflected),
+                refracted: count(RayKind::Refracted),
+            }
+        })
+        .collect();
+    Ok((RayStats { levels }.trimmed(), words[STATUS_WORD as usize]))
+}

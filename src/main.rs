@@ -12,7 +12,7 @@ use cli::accuracy::{accuracy, AccuracyArgs};
 use cli::bench::{bench_meshes, bench_plot, bench_thesis, BenchCommand};
 use cli::check::check;
 use cli::compare::{compare, CompareArgs};
-use cli::devices::devices;
+use cli::devices::{devices, DevicesArgs};
 use cli::options::OverrideArgs;
 use cli::profile::{profile, ProfileArgs};
 use cli::render::{render, RenderArgs};
@@ -52,7 +52,7 @@ enum Command {
         suite: BenchCommand,
     },
     /// List the Vulkan devices with what paprsek needs to know of them.
-    Devices,
+    Devices(DevicesArgs),
     /// Validate a scene file and report what rendering it involves.
     Check {
         /// The scene file (- reads it from standard input).
@@ -104,7 +104,7 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Render(args) => render(&args, cli.quiet),
-        Command::Devices => devices(),
+        Command::Devices(args) => devices(&args),
         Command::Compare(args) => return compare(&args),
         Command::Bench {
             suite: BenchCommand::Thesis(args),

@@ -237,6 +237,56 @@ fn devices_lists_what_the_renderer_needs_to_know() {
 
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn devices_json_lists_every_device_with_its_identity() {
+    let run = paprsek(&["devices", "--json"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let all: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let all = all.as_array().expect("an array of devices");
+    assert!(!all.is_empty());
+    for d in all {
+        for field in [
+            "index",
+            "name",
+            "kind",
+            "vendor",
+            "vendor_id",
+            "device_id",
+            "driver_name",
+            "driver_info",
+            "driver_version",
+            "vulkan",
+            "identity",
+            "timestamps",
+            "float64",
+            "subgroup_size",
+            "subgroup_arithmetic",
+            "max_storage_buffer_range",
+            "heaps",
+            "memory_budget",
+        ] {
+            assert!(d.get(field).is_some(), "no {field} in {d}");
+        }
+        assert_eq!(d["identity"]["device"], d["name"]);
+        let driver = format!(
+            "{} {}",
+            d["driver_name"].as_str().unwrap(),
+            d["driver_info"].as_str().unwrap()
+        );
+        assert_eq!(d["identity"]["driver"], driver.trim());
+        assert!(d["vulkan"].as_str().unwrap().starts_with("1."));
+    }
+    // lavapipe, where it is installed, is Mesa's.
+    if let Some(lavapipe) = all
+        .iter()
+        .find(|d| d["name"].as_str().unwrap().starts_with("llvmpipe"))
+    {
+        assert_eq!(lavapipe["vendor"], "Mesa");
+        assert_eq!(lavapipe["vendor_id"], 0x10005);
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn an_unknown_device_is_bad_input() {
     let run = paprsek(&[
         "render",

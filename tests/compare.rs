@@ -368,3 +368,115 @@ fn a_16_bit_png_is_reported_as_one() {
     assert!(text(&run).contains("64x48, 8-bit PNG"), "{}", text(&run));
     assert!(text(&run).contains("64x48, 16-bit PNG"), "{}", text(&run));
 }
+
+#[test]
+fn several_metrics_are_held_in_one_call_and_all_must_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.pfm"));
+    let reference = render_small("house0");
+    reference.save(&a).unwrap();
+    let mut changed = reference.clone();
+    for p in changed.pixels.iter_mut().take(600) {
+        *p = [1.0, 0.0, 1.0];
+    }
+    changed.save(&b).unwrap();
+    let both = ["--metric", "flip-mean=0.01", "--metric", "flip-p99=0.1"];
+    let same = paprsek(&[&["compare", arg(&a), arg(&a)][..], &both].concat());
+    assert_eq!(same.status.code(), Some(0), "{}", text(&same));
+    for line in ["pass: flip-mean 0.000000", "pass: flip-p99 0.000000"] {
+        assert!(
+            text(&same).contains(line),
+            "{line:?} not in:\n{}",
+            text(&same)
+        );
+    }
+    // One passes and one fails: the pair fails, and each says how it came out.
+    let mixed = ["--metric", "over-tolerance=0.5", "--metric", "psnr=60"];
+    let run = paprsek(&[&["compare", arg(&a), arg(&b)][..], &mixed].concat());
+    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    assert!(text(&run).contains("pass: over-tolerance") && text(&run).contains("FAIL: psnr"));
+    // `--threshold` sets a single metric's threshold, never several.
+    for extra in [&["--threshold", "0.5"][..], &["--metric", "rmse=x"]] {
+        let run = paprsek(&[&["compare", arg(&a), arg(&b)][..], &mixed, extra].concat());
+        assert_eq!(run.status.code(), Some(2), "{extra:?}: {}", text(&run));
+    }
+    let run = paprsek(&[
+        "compare",
+        arg(&a),
+        arg(&b),
+        "--metric",
+        "psnr",
+        "--threshold",
+        "1",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+}
+
+#[test]
+fn compare_json_has_every_metric_and_each_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, json) = (
+        dir.path().join("a.png"),
+        dir.path().join("b.exr"),
+        dir.path().join("c.json"),
+    );
+    let reference = render_small("house0");
+    reference.save(&a).unwrap();
+    let mut changed = reference.clone();
+    changed.pixels[0] = [0.5, 0.25, 2.0];
+    changed.save(&b).unwrap();
+    let checks = ["--metric", "max-diff", "--metric", "over-tolerance"];
+    // To a file, with the report on stdout; to stdout, with the report on stderr.
+    let run = paprsek(
+        &[
+            &["compare", arg(&a), arg(&b), "--json", arg(&json)][..],
+            &checks,
+        ]
+        .concat(),
+    );
+    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    let from_file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let run = paprsek(&[&["compare", arg(&a), arg(&b), "--json", "-"][..], &checks].concat());
+    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert!(String::from_utf8_lossy(&run.stderr).contains("FLIP mean"));
+    assert_eq!(v, from_file);
+    for field in [
+        "version",
+        "reference",
+        "test",
+        "pixels",
+        "flip_mean",
+        "flip_p50",
+        "flip_p90",
+        "flip_p99",
+        "rmse",
+        "psnr",
+        "max_difference",
+        "max_difference_8bit",
+        "tolerance",
+        "over_tolerance",
+        "over_tolerance_share",
+        "non_finite_reference",
+        "non_finite_test",
+        "checks",
+        "pass",
+    ] {
+        assert!(v.get(field).is_some(), "no {field} in {v}");
+    }
+    assert_eq!(v["pixels"], 64 * 48);
+    assert_eq!(v["test"]["width"], 64);
+    assert_eq!(v["pass"], false);
+    let checks = v["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 2);
+    assert_eq!(checks[0]["metric"], "max-diff");
+    assert_eq!(checks[0]["pass"], false);
+    assert_eq!(checks[1]["metric"], "over-tolerance");
+    assert_eq!(checks[1]["pass"], true, "one pixel in 3072 is under 0.1%");
+    assert_eq!(checks[1]["relation"], "<=");
+    // PSNR of equal images is infinite: null in JSON, which has no infinity.
+    let run = paprsek(&["compare", arg(&a), arg(&a), "--json", "-"]);
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert!(v["psnr"].is_null() && v["pass"] == true, "{v}");
+}

@@ -66,6 +66,96 @@ impl Comparison {
     }
 }
 
+/// A metric held to a threshold: `name<=threshold` (or `>=` for PSNR).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Check {
+    pub metric: Metric,
+    pub threshold: f64,
+}
+
+impl Check {
+    /// A check from `NAME` (its default threshold) or `NAME=THRESHOLD`; an error names the
+    /// metrics, or says why the threshold means nothing for its metric.
+    pub fn parse(text: &str) -> Result<Check> {
+        let (name, threshold) = match text.split_once('=') {
+            Some((name, value)) => {
+                let threshold = value.trim().parse::<f64>().map_err(|_| {
+                    Error::Invalid(format!(
+                        "`{text}`: expected METRIC=THRESHOLD with a number after `=`"
+                    ))
+                })?;
+                (name.trim(), Some(threshold))
+            }
+            None => (text.trim(), None),
+        };
+        let metric = Metric::from_name(name).ok_or_else(|| {
+            let names: Vec<_> = Metric::ALL.iter().map(|m| m.name()).collect();
+            Error::Invalid(format!(
+                "unknown metric `{name}`; the metrics are {}",
+                names.join(", ")
+            ))
+        })?;
+        let threshold = threshold.unwrap_or(metric.default_threshold());
+        metric.check_threshold(threshold)?;
+        Ok(Check { metric, threshold })
+    }
+
+    /// `<=`, or `>=` for a metric where higher is better.
+    pub fn relation(&self) -> &'static str {
+        if self.metric.higher_is_better() {
+            ">="
+        } else {
+            "<="
+        }
+    }
+}
+
+/// A number for JSON: null where it is not finite (PSNR of equal images is infinite).
+fn finite(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        v.into()
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+impl Comparison {
+    /// Every metric of the comparison, and how each of `checks` came out, as JSON
+    /// (docs/regression-testing.md lists the fields).
+    pub fn to_json(&self, checks: &[Check]) -> serde_json::Value {
+        let results: Vec<serde_json::Value> = checks
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "metric": c.metric.name(),
+                    "value": finite(self.value(c.metric)),
+                    "relation": c.relation(),
+                    "threshold": c.threshold,
+                    "pass": self.passes(c.metric, c.threshold),
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "pixels": self.pixels,
+            "flip_mean": f64::from(self.flip_mean),
+            "flip_p50": f64::from(self.flip_p50),
+            "flip_p90": f64::from(self.flip_p90),
+            "flip_p99": f64::from(self.flip_p99),
+            "rmse": self.rmse,
+            "psnr": finite(self.psnr),
+            "max_difference": f64::from(self.max_difference),
+            "max_difference_8bit": self.max_difference_8bit,
+            "tolerance": self.tolerance,
+            "over_tolerance": self.over_tolerance(),
+            "over_tolerance_share": self.value(Metric::OverTolerance),
+            "non_finite_reference": self.non_finite.0,
+            "non_finite_test": self.non_finite.1,
+            "checks": results,
+            "pass": checks.iter().all(|c| self.passes(c.metric, c.threshold)),
+        })
+    }
+}
+
 /// What `--threshold` is applied to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Metric {

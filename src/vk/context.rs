@@ -109,6 +109,10 @@ pub struct Faults {
 pub struct DeviceInfo {
     pub index: usize,
     pub name: String,
+    /// The PCI vendor id (0x10de NVIDIA, 0x1002 AMD, 0x8086 Intel), or a Khronos vendor id
+    /// for a driver of no hardware vendor (0x10005 Mesa: lavapipe).
+    pub vendor_id: u32,
+    pub device_id: u32,
     /// "discrete GPU", "integrated GPU", "virtual GPU", "CPU" or "other".
     pub kind: &'static str,
     pub driver_name: String,
@@ -143,6 +147,29 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// The vendor's name, from its id ("unknown" for one this layer does not know).
+    pub fn vendor(&self) -> &'static str {
+        match self.vendor_id {
+            0x10de => "NVIDIA",
+            0x1002 => "AMD",
+            0x8086 => "Intel",
+            0x13b5 => "ARM",
+            0x5143 => "Qualcomm",
+            0x106b => "Apple",
+            0x1010 => "Imagination",
+            0x10005 => "Mesa",
+            _ => "unknown",
+        }
+    }
+
+    /// The driver as one string: its name and its information (llvmpipe's names Mesa's
+    /// version and LLVM's).
+    pub fn driver(&self) -> String {
+        format!("{} {}", self.driver_name, self.driver_info)
+            .trim()
+            .to_owned()
+    }
+
     /// `major.minor.patch` of the Vulkan version the device supports.
     pub fn api_string(&self) -> String {
         let v = self.api_version;
@@ -429,6 +456,8 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             driver_info,
             driver_version: props.driver_version,
             api_version: props.api_version,
+            vendor_id: props.vendor_id,
+            device_id: props.device_id,
             timestamp_period: props.limits.timestamp_period,
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
             features: DeviceFeatures {

@@ -17,6 +17,7 @@ pub mod error;
 pub mod gpu;
 pub mod image;
 pub mod profile;
+pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod trace;

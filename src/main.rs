@@ -17,6 +17,7 @@ use cli::options::OverrideArgs;
 use cli::profile::{profile, ProfileArgs};
 use cli::render::{render, RenderArgs};
 use cli::scene::{export_scene, generate_scene, SceneCommand};
+use cli::test::{test, TestArgs};
 use cli::view::{view, ViewArgs};
 use paprsek::Error;
 
@@ -68,6 +69,9 @@ enum Command {
         #[command(subcommand)]
         action: SceneCommand,
     },
+    /// Hold a suite of scenes to their golden images: exit 0 all passed, 1 one changed, 2
+    /// the suite is broken (docs/regression-testing.md).
+    Test(TestArgs),
     /// Show a scene in a window, rendered again whenever the file is saved, the window
     /// resized, a key pressed or the camera dragged (docs/view.md; press H for the keys).
     View(ViewArgs),
@@ -91,6 +95,7 @@ fn main() -> ExitCode {
         Command::Render(a) => a.limit.timeout,
         Command::Profile(a) => a.limit.timeout,
         Command::Accuracy(a) => a.limit.timeout,
+        Command::Test(a) => a.limit.timeout,
         Command::Bench {
             suite: BenchCommand::Thesis(a),
         } => a.limit.timeout,
@@ -129,6 +134,7 @@ fn main() -> ExitCode {
             action: SceneCommand::Export(args),
         } => export_scene(&args),
         Command::View(args) => view(args),
+        Command::Test(args) => return test(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

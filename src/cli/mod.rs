@@ -12,6 +12,7 @@ pub(crate) mod output;
 pub(crate) mod profile;
 pub(crate) mod render;
 pub(crate) mod scene;
+pub(crate) mod test;
 pub(crate) mod view;
 
 /// How long past its `--timeout` a command may take to stop on its own (the GPU's waits

@@ -386,6 +386,25 @@ pub fn compare(reference: &Image, test: &Image, tolerance: u8) -> Result<Compari
 }
 
 /// The FLIP error map in the magma colour map (black: no error; yellow-white: the most).
+/// The scale of [`flip_image`]'s colours: FLIP error 0 at the left to 1 at the right, in
+/// `width` x `height` pixels.
+pub fn flip_scale_image(width: u32, height: u32) -> Image {
+    let row: Vec<f32> = (0..width)
+        .map(|x| x as f32 / (width.max(2) - 1) as f32)
+        .collect();
+    let values: Vec<f32> = (0..height).flat_map(|_| row.iter().copied()).collect();
+    let map = nv_flip::FlipImageFloat::with_data(width, height, &values);
+    let colored = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    Image {
+        width,
+        height,
+        pixels: colored
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]].map(|v| f32::from(v) / 255.0))
+            .collect(),
+    }
+}
+
 pub fn flip_image(comparison: &Comparison, width: u32, height: u32) -> Image {
     let map = nv_flip::FlipImageFloat::with_data(width, height, &comparison.flip_map);
     let colored = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();

@@ -15,7 +15,8 @@ use common::{arg, paprsek, stderr};
 use paprsek::compare::{compare, compare_floats};
 use paprsek::Image;
 
-/// The golden images' bounds for drivers other than the blessing one (tests/golden.rs).
+/// The bounds a screenshot is held to against the frame it shows (8-bit, through the
+/// window's format): FLIP's mean and 99th percentile.
 const FLIP_MEAN: f32 = 0.01;
 const FLIP_P99: f32 = 0.1;
 /// Longest wait for one thing the view should do (lavapipe frames under validation, on a

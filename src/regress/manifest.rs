@@ -42,6 +42,7 @@ pub struct Skip {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CaseSettings {
+    /// The width; with no height, the height follows the scene's own aspect.
     pub width: Option<u32>,
     pub height: Option<u32>,
     pub depth: Option<u32>,
@@ -78,6 +79,9 @@ impl CaseSettings {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
+    /// The folder the cases' scene files are in, relative to the suite (by default the
+    /// suite's own): a suite can hold the goldens of scenes kept elsewhere.
+    pub scenes: Option<std::path::PathBuf>,
     #[serde(default)]
     pub defaults: CaseSettings,
     /// By case name: the scene's path under the suite, without `.txt`.

@@ -67,8 +67,12 @@ impl Suite {
             )));
         }
         let manifest = Manifest::read(&dir.join(MANIFEST))?;
+        let root = manifest
+            .scenes
+            .as_ref()
+            .map_or(dir.to_owned(), |s| dir.join(s));
         let mut scenes = Vec::new();
-        collect_scenes(dir, dir, &mut scenes)?;
+        collect_scenes(&root, &root, dir, &mut scenes)?;
         scenes.sort();
         if scenes.is_empty() {
             return Err(Error::Invalid(format!(
@@ -130,8 +134,14 @@ impl Suite {
     }
 }
 
-/// Every `*.txt` under `dir` (not under `golden/` or a hidden folder) as (case name, path).
-fn collect_scenes(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<()> {
+/// Every `*.txt` under `dir`, below `root`, as (case name, path), but none under a hidden
+/// folder or the goldens of the suite in `suite`.
+fn collect_scenes(
+    root: &Path,
+    dir: &Path,
+    suite: &Path,
+    out: &mut Vec<(String, PathBuf)>,
+) -> Result<()> {
     let entries = std::fs::read_dir(dir).map_err(|source| Error::Read {
         path: dir.to_owned(),
         source,
@@ -146,9 +156,9 @@ fn collect_scenes(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> 
         let file = path.file_name().map(|n| n.to_string_lossy().into_owned());
         let file = file.unwrap_or_default();
         if path.is_dir() {
-            let skipped = file.starts_with('.') || (dir == root && file == GOLDEN_DIR);
+            let skipped = file.starts_with('.') || (dir == suite && file == GOLDEN_DIR);
             if !skipped {
-                collect_scenes(root, &path, out)?;
+                collect_scenes(root, &path, suite, out)?;
             }
         } else if let Some(stem) = file.strip_suffix(".txt") {
             let relative = path.parent().and_then(|p| p.strip_prefix(root).ok());

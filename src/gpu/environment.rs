@@ -72,3 +72,17 @@ fn withheld_from_env() -> DeviceFeatures {
         int64_atomics: has("int64_atomics"),
     }
 }
+
+/// The folder the pipeline cache is kept in between processes: `PAPRSEK_PIPELINE_CACHE`
+/// (`off` keeps none), else `$XDG_CACHE_HOME/paprsek`, else `$HOME/.cache/paprsek`.
+pub fn pipeline_cache_dir() -> Option<std::path::PathBuf> {
+    let from = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    match from("PAPRSEK_PIPELINE_CACHE") {
+        Some(v) if v == "off" => None,
+        Some(v) => Some(v.into()),
+        None => from("XDG_CACHE_HOME")
+            .map(std::path::PathBuf::from)
+            .or_else(|| from("HOME").map(|h| std::path::PathBuf::from(h).join(".cache")))
+            .map(|base| base.join("paprsek")),
+    }
+}

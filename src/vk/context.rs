@@ -113,6 +113,9 @@ pub struct DeviceInfo {
     /// for a driver of no hardware vendor (0x10005 Mesa: lavapipe).
     pub vendor_id: u32,
     pub device_id: u32,
+    /// The driver's identity for its pipeline caches: data saved from a cache of another
+    /// UUID is of no use to this driver.
+    pub pipeline_cache_uuid: [u8; 16],
     /// "discrete GPU", "integrated GPU", "virtual GPU", "CPU" or "other".
     pub kind: &'static str,
     pub driver_name: String,
@@ -458,6 +461,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             api_version: props.api_version,
             vendor_id: props.vendor_id,
             device_id: props.device_id,
+            pipeline_cache_uuid: props.pipeline_cache_uuid,
             timestamp_period: props.limits.timestamp_period,
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
             features: DeviceFeatures {

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::context::{Context, Shared};
+use super::context::{Context, DeviceInfo, Shared};
 use super::error::check;
 use super::error::{Error, Result};
 use super::spirv::{self, DescriptorKind, Reflection};
@@ -105,18 +105,54 @@ pub struct PipelineCache {
 
 impl PipelineCache {
     pub fn new(ctx: &Context) -> Result<Self> {
-        // SAFETY: an empty cache on a live device.
+        PipelineCache::with_data(ctx, &[])
+    }
+
+    /// A cache that starts from `data`, saved earlier by [`PipelineCache::data`], where it
+    /// is this device's ([`PipelineCache::fits`]); else an empty one.
+    pub fn with_data(ctx: &Context, data: &[u8]) -> Result<Self> {
+        let initial = if PipelineCache::fits(&ctx.info, data) {
+            data
+        } else {
+            &[]
+        };
+        let info = vk::PipelineCacheCreateInfo::default().initial_data(initial);
+        // SAFETY: a live device; the initial data (if any) carries this device's header.
         let raw = check(
-            unsafe {
-                ctx.device()
-                    .create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None)
-            },
+            unsafe { ctx.device().create_pipeline_cache(&info, None) },
             "creating the pipeline cache",
         )?;
         Ok(PipelineCache {
             shared: ctx.shared.clone(),
             raw,
         })
+    }
+
+    /// Whether `data` begins with the header of a cache of `device`'s driver
+    /// (`VkPipelineCacheHeaderVersionOne`: its size, version 1, the vendor and device ids
+    /// and the driver's cache UUID): the driver checks it too, but not every driver
+    /// survives data it did not write.
+    pub fn fits(device: &DeviceInfo, data: &[u8]) -> bool {
+        let word = |i: usize| {
+            data.get(4 * i..4 * i + 4)
+                .map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+        };
+        data.len() >= 32
+            && word(0) == Some(32)
+            && word(1) == Some(1)
+            && word(2) == Some(device.vendor_id)
+            && word(3) == Some(device.device_id)
+            && data[16..32] == device.pipeline_cache_uuid
+    }
+
+    /// What the cache holds now, to start a later one from.
+    pub fn data(&self) -> Result<Vec<u8>> {
+        // SAFETY: the cache is live; no pipeline is being made from it concurrently
+        // (pipelines are made through `&mut` engine calls).
+        check(
+            unsafe { self.shared.device.get_pipeline_cache_data(self.raw) },
+            "reading the pipeline cache",
+        )
     }
 }
 

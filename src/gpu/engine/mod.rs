@@ -15,11 +15,15 @@ mod resources;
 mod run;
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
 use resources::FrameResources;
+
+use crate::gpu::environment::pipeline_cache_dir;
+use crate::gpu::pipeline_store;
 use run::read_image;
 
 use crate::bvh::Accel;
@@ -67,6 +71,12 @@ pub struct GpuEngine {
     declared: HashMap<(&'static str, &'static str), Vec<u32>>,
     layout: Arc<PipelineLayout>,
     cache: PipelineCache,
+    /// Where the cache is kept between processes (`gpu::pipeline_store`), the fingerprint
+    /// of what was read from it, and whether a pipeline was made since: the file is
+    /// written again only when its data changed.
+    cache_file: Option<PathBuf>,
+    cache_read: Option<u64>,
+    made_pipelines: bool,
     /// The device's cap on loop turns, measured when the engine opens.
     loop_cap: LoopCap,
     ctx: Context,
@@ -84,6 +94,9 @@ impl GpuEngine {
         let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
         let mut recorder = Recorder::new(&ctx)?;
         let loop_cap = loop_cap::measure(&ctx, &mut recorder)?;
+        let cache_file = pipeline_cache_dir().map(|dir| pipeline_store::path_for(&dir, &ctx.info));
+        let stored = cache_file.as_deref().and_then(pipeline_store::load);
+        let cache = PipelineCache::with_data(&ctx, stored.as_deref().unwrap_or_default())?;
         let engine = GpuEngine {
             recorder,
             frames: Vec::new(),
@@ -91,7 +104,10 @@ impl GpuEngine {
             uses: 0,
             declared: HashMap::new(),
             layout,
-            cache: PipelineCache::new(&ctx)?,
+            cache,
+            cache_file,
+            cache_read: stored.as_deref().map(pipeline_store::fingerprint),
+            made_pipelines: false,
             loop_cap,
             ctx,
             id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
@@ -212,6 +228,7 @@ impl GpuEngine {
             &used,
         )?;
         self.check_validation()?;
+        self.made_pipelines = true;
         while self.pipelines.len() >= KEPT_PIPELINES {
             let oldest = self
                 .pipelines
@@ -470,6 +487,19 @@ impl GpuEngine {
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
             flag(SPEC_FRUGAL_LOOPS, frugal_loops(frame, loop_cap)),
         ]
+    }
+}
+
+/// The pipeline cache goes to disk for the next process, if this one compiled anything.
+impl Drop for GpuEngine {
+    fn drop(&mut self) {
+        if let (true, Some(path)) = (self.made_pipelines, &self.cache_file) {
+            if let Ok(data) = self.cache.data() {
+                if self.cache_read != Some(pipeline_store::fingerprint(&data)) {
+                    pipeline_store::save(path, &data);
+                }
+            }
+        }
     }
 }
 

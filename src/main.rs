@@ -134,7 +134,10 @@ fn main() -> ExitCode {
             action: SceneCommand::Export(args),
         } => export_scene(&args),
         Command::View(args) => view(args),
-        Command::Test(args) => return test(&args, cli.quiet),
+        Command::Test(args) => match test(&args, cli.quiet) {
+            Ok(code) => return ExitCode::from(code),
+            Err(error) => Err(error),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

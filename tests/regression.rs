@@ -27,6 +27,15 @@ fn four_scene_suite(dir: &Path) {
     .unwrap();
 }
 
+/// The four-scene suite in `dir/suite`, blessed on this device.
+fn blessed_four_scene_suite(dir: &Path) -> std::path::PathBuf {
+    let suite = dir.join("suite");
+    four_scene_suite(&suite);
+    let bless = paprsek(&["test", arg(&suite), "--bless", "--quiet"]);
+    assert_eq!(bless.status.code(), Some(0), "{}", stderr(&bless));
+    suite
+}
+
 fn json_of(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -50,10 +59,7 @@ fn outcomes(json: &serde_json::Value) -> Vec<(String, String)> {
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_blessed_suite_passes_and_a_changed_glass_fails_in_that_case_only() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = dir.path().join("suite");
-    four_scene_suite(&suite);
-    let bless = paprsek(&["test", arg(&suite), "--bless", "--quiet"]);
-    assert_eq!(bless.status.code(), Some(0), "{}", stderr(&bless));
+    let suite = blessed_four_scene_suite(dir.path());
     assert!(suite.join("golden/glass/test.exr").is_file());
     assert!(std::fs::read_to_string(suite.join("golden/blessed.toml"))
         .unwrap()
@@ -335,10 +341,7 @@ fn the_rule_for_other_drivers_passes_rounding_and_fails_real_changes() {
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn the_report_renders_in_headless_chromium_with_every_image() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = dir.path().join("suite");
-    four_scene_suite(&suite);
-    let run = paprsek(&["test", arg(&suite), "--bless", "--quiet"]);
-    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    let suite = blessed_four_scene_suite(dir.path());
     let report = dir.path().join("report");
     let run = paprsek(&["test", arg(&suite), "--report", arg(&report), "--quiet"]);
     assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));

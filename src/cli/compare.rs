@@ -96,13 +96,12 @@ fn described(path: &Path, image: &Image, kind: &str) -> serde_json::Value {
 
 pub(crate) fn compare_images(args: &CompareArgs) -> Result<bool> {
     let checks = checks(args)?;
-    for path in args.diff.iter().chain(args.json.iter()) {
-        if path != Path::new("-") {
-            if Some(path) == args.diff.as_ref() {
-                ImageFormat::from_path(path)?;
-            }
-            paprsek::image::check_output_path(path)?;
-        }
+    if let Some(diff) = &args.diff {
+        ImageFormat::from_path(diff)?;
+        paprsek::image::check_output_path(diff)?;
+    }
+    if let Some(json) = args.json.as_deref().filter(|p| *p != Path::new("-")) {
+        paprsek::image::check_output_path(json)?;
     }
     // With the JSON on standard output, the report goes to standard error.
     let to_stdout = args.json.as_deref() == Some(Path::new("-"));

@@ -1,7 +1,6 @@
 //! `paprsek test`: a suite of the user's scenes held to their goldens (docs/regression-testing.md).
 
-use std::path::PathBuf;
-use std::process::ExitCode;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
@@ -61,19 +60,9 @@ pub(crate) struct TestArgs {
     pub(crate) limit: TimeoutArg,
 }
 
-/// `paprsek test`: 0 when every case passed (or was blessed), 1 when one changed, 2 when
-/// the suite itself is broken; the summary goes to stderr either way.
-pub(crate) fn test(args: &TestArgs, quiet: bool) -> ExitCode {
-    match run(args, quiet) {
-        Ok(code) => ExitCode::from(code),
-        Err(error) => {
-            eprintln!("error: {error}");
-            ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
-        }
-    }
-}
-
-fn run(args: &TestArgs, quiet: bool) -> Result<u8> {
+/// `paprsek test`: the exit code of the run (0 when every case passed or was blessed, 1 when
+/// one changed, 2 when the suite itself is broken); the summary goes to stderr either way.
+pub(crate) fn test(args: &TestArgs, quiet: bool) -> Result<u8> {
     for path in [&args.junit, &args.json].into_iter().flatten() {
         paprsek::image::check_output_path(path)?;
     }
@@ -107,11 +96,7 @@ fn run(args: &TestArgs, quiet: bool) -> Result<u8> {
         println!("{line}");
     }
     if let Some(path) = &args.json {
-        let json = regress::json(&suite, args.shard, &results);
-        write_text(
-            path,
-            &(serde_json::to_string_pretty(&json).expect("plain data") + "\n"),
-        )?;
+        write_json(path, &regress::json(&suite, args.shard, &results))?;
     }
     if let Some(path) = &args.junit {
         write_text(path, &regress::junit(&suite, &results))?;
@@ -128,6 +113,13 @@ fn run(args: &TestArgs, quiet: bool) -> Result<u8> {
     Ok(summary.exit_code())
 }
 
+fn write_json(path: &Path, json: &serde_json::Value) -> Result<()> {
+    write_text(
+        path,
+        &(serde_json::to_string_pretty(json).expect("plain data") + "\n"),
+    )
+}
+
 /// `--merge`: the shards' JSON as one run.
 fn merge(args: &TestArgs) -> Result<u8> {
     let mut runs = Vec::new();
@@ -142,10 +134,7 @@ fn merge(args: &TestArgs) -> Result<u8> {
     }
     let merged = regress::merge(&runs)?;
     if let Some(path) = &args.json {
-        write_text(
-            path,
-            &(serde_json::to_string_pretty(&merged).expect("plain data") + "\n"),
-        )?;
+        write_json(path, &merged)?;
     }
     if let Some(path) = &args.junit {
         write_text(path, &regress::junit_of(&merged))?;

@@ -393,20 +393,16 @@ pub fn flip_scale_image(width: u32, height: u32) -> Image {
         .map(|x| x as f32 / (width.max(2) - 1) as f32)
         .collect();
     let values: Vec<f32> = (0..height).flat_map(|_| row.iter().copied()).collect();
-    let map = nv_flip::FlipImageFloat::with_data(width, height, &values);
-    let colored = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();
-    Image {
-        width,
-        height,
-        pixels: colored
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]].map(|v| f32::from(v) / 255.0))
-            .collect(),
-    }
+    magma(width, height, &values)
 }
 
 pub fn flip_image(comparison: &Comparison, width: u32, height: u32) -> Image {
-    let map = nv_flip::FlipImageFloat::with_data(width, height, &comparison.flip_map);
+    magma(width, height, &comparison.flip_map)
+}
+
+/// FLIP errors (`width` x `height`, 0 to 1) in the magma colour map.
+fn magma(width: u32, height: u32, values: &[f32]) -> Image {
+    let map = nv_flip::FlipImageFloat::with_data(width, height, values);
     let colored = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();
     Image {
         width,

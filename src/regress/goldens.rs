@@ -21,6 +21,14 @@ pub struct Identity {
 }
 
 impl Identity {
+    /// The identity of a Vulkan device.
+    pub fn of_device(device: &crate::vk::DeviceInfo) -> Identity {
+        Identity {
+            device: device.name.clone(),
+            driver: device.driver(),
+        }
+    }
+
     /// The identity of the f64 CPU reference, which renders the same bits everywhere.
     pub fn cpu_reference() -> Identity {
         Identity {

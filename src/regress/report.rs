@@ -48,18 +48,36 @@ impl std::fmt::Display for Summary {
     }
 }
 
-pub fn summary(results: &[CaseResult]) -> Summary {
-    let mut s = Summary::default();
-    for r in results {
-        match r.outcome {
-            Outcome::Passed => s.passed += 1,
-            Outcome::Failed { .. } => s.failed += 1,
-            Outcome::Skipped { .. } => s.skipped += 1,
-            Outcome::Blessed { .. } => s.blessed += 1,
-            Outcome::Broken { .. } => s.broken += 1,
+impl Summary {
+    /// The counts of outcomes named as `Outcome::name` names them.
+    fn of_names<'a>(names: impl Iterator<Item = &'a str>) -> Summary {
+        let mut s = Summary::default();
+        for name in names {
+            match name {
+                "passed" => s.passed += 1,
+                "failed" => s.failed += 1,
+                "skipped" => s.skipped += 1,
+                "blessed" => s.blessed += 1,
+                _ => s.broken += 1,
+            }
         }
+        s
     }
-    s
+
+    fn to_json(self) -> serde_json::Value {
+        serde_json::json!({
+            "passed": self.passed,
+            "failed": self.failed,
+            "skipped": self.skipped,
+            "blessed": self.blessed,
+            "broken": self.broken,
+            "exit_code": self.exit_code(),
+        })
+    }
+}
+
+pub fn summary(results: &[CaseResult]) -> Summary {
+    Summary::of_names(results.iter().map(|r| r.outcome.name()))
 }
 
 /// What the outcome says beyond its name.
@@ -106,14 +124,7 @@ pub fn json(suite: &Suite, shard: Option<Shard>, results: &[CaseResult]) -> serd
         "version": 1,
         "suite": suite.dir.display().to_string(),
         "shard": shard.map(|s| s.to_string()),
-        "summary": {
-            "passed": s.passed,
-            "failed": s.failed,
-            "skipped": s.skipped,
-            "blessed": s.blessed,
-            "broken": s.broken,
-            "exit_code": s.exit_code(),
-        },
+        "summary": s.to_json(),
         "cases": cases,
     })
 }
@@ -146,7 +157,11 @@ pub fn junit(suite: &Suite, results: &[CaseResult]) -> String {
 /// JUnit XML of a run's JSON (`json`, or shards merged by [`merge`]).
 pub fn junit_of(run: &serde_json::Value) -> String {
     let cases = run["cases"].as_array().map_or(&[][..], |c| c.as_slice());
-    let count = |outcome: &str| cases.iter().filter(|c| c["outcome"] == outcome).count();
+    let s = Summary::of_names(
+        cases
+            .iter()
+            .map(|c| c["outcome"].as_str().unwrap_or_default()),
+    );
     let suite = run["suite"].as_str().unwrap_or("suite");
     let name = xml(std::path::Path::new(suite)
         .file_name()
@@ -156,9 +171,9 @@ pub fn junit_of(run: &serde_json::Value) -> String {
     let totals = format!(
         "tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{seconds:.3}\"",
         cases.len(),
-        count("failed"),
-        count("broken"),
-        count("skipped")
+        s.failed,
+        s.broken,
+        s.skipped
     );
     let mut out = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"paprsek test\" {totals}>\n  \
@@ -243,27 +258,17 @@ pub fn merge(runs: &[(String, serde_json::Value)]) -> crate::Result<serde_json::
         }
     }
     cases.sort_by(|a, b| a["name"].as_str().cmp(&b["name"].as_str()));
-    let count = |outcome: &str| cases.iter().filter(|c| c["outcome"] == outcome).count();
-    let s = Summary {
-        passed: count("passed"),
-        failed: count("failed"),
-        skipped: count("skipped"),
-        blessed: count("blessed"),
-        broken: count("broken"),
-    };
+    let s = Summary::of_names(
+        cases
+            .iter()
+            .map(|c| c["outcome"].as_str().unwrap_or_default()),
+    );
     Ok(serde_json::json!({
         "version": 1,
         "suite": suite.unwrap_or_default(),
         "shard": null,
         "merged": runs.len(),
-        "summary": {
-            "passed": s.passed,
-            "failed": s.failed,
-            "skipped": s.skipped,
-            "blessed": s.blessed,
-            "broken": s.broken,
-            "exit_code": s.exit_code(),
-        },
+        "summary": s.to_json(),
         "cases": cases,
     }))
 }

@@ -103,13 +103,7 @@ impl Renderers<'_> {
     fn identity(&mut self, backend: Backend) -> Result<Identity> {
         Ok(match backend {
             Backend::Cpu => Identity::cpu_reference(),
-            Backend::Vulkan => {
-                let d = self.gpu()?.device();
-                Identity {
-                    device: d.name.clone(),
-                    driver: d.driver(),
-                }
-            }
+            Backend::Vulkan => Identity::of_device(self.gpu()?.device()),
         })
     }
 }

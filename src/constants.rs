@@ -78,6 +78,8 @@ pub const BVH_STACK_SIZE: u32 = 64;
 /// (glsl/common/shading.glsl): up to this many, its product is the same bits as brute
 /// force's; past it, later crossings are multiplied in the order the tree finds them.
 pub const MAX_SORTED_CROSSINGS: u32 = 8;
+// glsl/common/bvh.glsl sorts them with a network made for exactly 8.
+const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 
 /// The macros every kernel is compiled with: name and value.
 pub const GLSL_DEFINES: [(&str, u32); 25] = [

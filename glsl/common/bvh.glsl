@@ -19,8 +19,13 @@
 real object_t(real3 origin, real3 direction, uint o, int leaving) {
     if (o < frame.size.z) {
         real4 cr = spheres[o].center_radius;
-        return INTERSECT_ROBUST && int(o) == leaving ? sphere_left_again(origin, direction, cr)
-                                                     : sphere_nearest_any(origin, direction, cr);
+        if (!INTERSECT_ROBUST) return sphere_nearest(origin, direction, cr);
+        // The roots once, for both answers: a driver that takes both sides of a branch
+        // (llvmpipe) would otherwise find them twice.
+        real near, far;
+        bool meets = sphere_roots(origin, direction, cr, near, far);
+        if (int(o) == leaving) return left_again(origin, direction, cr, meets, far);
+        return meets ? nearest_root(near, far) : -1.0;
     }
     // A ray never meets the plane it leaves again.
     if (INTERSECT_ROBUST && int(o) == leaving) return -1.0;
@@ -33,11 +38,17 @@ real crossing_factor(real3 origin, real3 direction, real reach, uint o, int leav
     if (o < frame.size.z) {
         real4 cr = spheres[o].center_radius;
         int crossings;
-        if (INTERSECT_ROBUST && int(o) == leaving) {
-            real t = sphere_left_again(origin, direction, cr);
-            crossings = int(t > 0.0 && t < reach);
+        if (!INTERSECT_ROBUST) {
+            crossings = sphere_crossings(origin, direction, cr, reach);
         } else {
-            crossings = sphere_crossings_any(origin, direction, cr, reach);
+            real near, far;
+            bool meets = sphere_roots(origin, direction, cr, near, far);
+            if (int(o) == leaving) {
+                real t = left_again(origin, direction, cr, meets, far);
+                crossings = int(t > 0.0 && t < reach);
+            } else {
+                crossings = meets ? roots_within(near, far, reach) : 0;
+            }
         }
         if (crossings == 0) return 1.0;
         real wt = materials[spheres[o].material].weights.z;
@@ -94,20 +105,118 @@ bool box_enter(BoxRay r, vec3 lo, vec3 hi, real limit, out real near) {
     return near <= min(far, limit) * FAR_SCALE;
 }
 
-// A shadow ray's transparent crossings in object order, and what it has found so far.
+// What a walk looks for: the nearest hit, or a shadow ray's crossings (see Crossings).
+const uint WALK_NEAREST = 0u;
+const uint WALK_SHADOW = 1u;
+const uint WALK_SHADOW_SORTED = 2u;
+
+// A shadow ray's transparent crossings, and what it has found so far. Their product must
+// be the same bits as brute force's, which multiplies them in object order, and the tree
+// finds them in its own. The first walk (WALK_SHADOW) multiplies them as found while they
+// come in object order, and gives up at the first that does not, or at more than
+// MAX_SORTED_CROSSINGS: then a second walk (WALK_SHADOW_SORTED) keeps the first
+// MAX_SORTED_CROSSINGS as found, sorts them into object order when it is done, and
+// multiplies the rest as found. Most shadow rays cross at most one transparent object, and
+// storing crossings costs every step of a walk on a driver that does not jump over
+// branches (llvmpipe): 20% of a shadow ray for 8 of them. The arrays are indexed only by
+// constants (every loop over them is unrolled), so that compilers keep them in registers:
+// on llvmpipe an array indexed by a variable lives in memory.
 struct Crossings {
-    uint count;
-    uint object[MAX_SORTED_CROSSINGS];
-    real factor[MAX_SORTED_CROSSINGS];
-    real unsorted;   // crossings past MAX_SORTED_CROSSINGS, multiplied as found
     bool opaque;     // an opaque crossing: no light arrives
+    uint count;
+    // WALK_SHADOW
+    real kept;       // the product so far
+    uint last;       // the object last crossed
+    bool unsorted;   // a crossing out of object order, or too many: walk again, sorted
+    // WALK_SHADOW_SORTED
+    uint object[MAX_SORTED_CROSSINGS];  // NO_CROSSING past `count`
+    real factor[MAX_SORTED_CROSSINGS];
+    real later;      // crossings past MAX_SORTED_CROSSINGS, multiplied as found
 };
 
-// Object o of a leaf, for the nearest hit (`shadow` false: `limit`, `best_object`) or for
-// a shadow ray (`shadow` true: `c`); nothing once the shadow ray is known to be opaque.
-void visit_object(bool shadow, uint o, real3 origin, real3 direction, int leaving, real reach,
+// Above every object number, so that unused entries sort last.
+const uint NO_CROSSING = 0xFFFFFFFFu;
+
+Crossings no_crossings() {
+    Crossings c;
+    c.opaque = false;
+    c.count = 0u;
+    c.kept = 1.0;
+    c.last = 0u;
+    c.unsorted = false;
+    [[unroll]] for (uint k = 0u; k < MAX_SORTED_CROSSINGS; ++k) {
+        c.object[k] = NO_CROSSING;
+        c.factor[k] = 1.0;
+    }
+    c.later = 1.0;
+    return c;
+}
+
+// Adds crossing (o, factor) to what `walk` keeps of them; false when the walk need go no
+// further (WALK_SHADOW has found them out of order).
+bool add_crossing(uint walk, inout Crossings c, uint o, real factor) {
+    if (walk == WALK_SHADOW) {
+        c.unsorted = (c.count > 0u && o < c.last) || c.count == MAX_SORTED_CROSSINGS;
+        c.kept *= factor;
+        c.last = o;
+        ++c.count;
+        return !c.unsorted;
+    }
+    if (c.count == MAX_SORTED_CROSSINGS) {
+        c.later *= factor;
+        return true;
+    }
+    // The first free entry.
+    [[unroll]] for (uint k = 0u; k < MAX_SORTED_CROSSINGS; ++k) {
+        if (k == c.count) {
+            c.object[k] = o;
+            c.factor[k] = factor;
+        }
+    }
+    ++c.count;
+    return true;
+}
+
+// Entries i and j of the crossings in object order.
+void order_pair(inout Crossings c, uint i, uint j) {
+    bool swap = c.object[j] < c.object[i];
+    uint object_i = c.object[i];
+    real factor_i = c.factor[i];
+    c.object[i] = swap ? c.object[j] : object_i;
+    c.factor[i] = swap ? c.factor[j] : factor_i;
+    c.object[j] = swap ? object_i : c.object[j];
+    c.factor[j] = swap ? factor_i : c.factor[j];
+}
+
+// The light WALK_SHADOW_SORTED's crossings leave: the kept ones multiplied in object
+// order (Batcher's odd-even merge sort of 8 entries, 19 comparisons, puts them there;
+// src/constants.rs holds MAX_SORTED_CROSSINGS to 8), then the later ones' product. Objects
+// are distinct (a tree holds each object once), and unused entries sort last and multiply
+// by 1.
+real sorted_product(Crossings c) {
+    if (c.count > 1u) {
+        order_pair(c, 0u, 1u); order_pair(c, 2u, 3u); order_pair(c, 4u, 5u); order_pair(c, 6u, 7u);
+        order_pair(c, 0u, 2u); order_pair(c, 1u, 3u); order_pair(c, 4u, 6u); order_pair(c, 5u, 7u);
+        order_pair(c, 1u, 2u); order_pair(c, 5u, 6u);
+        order_pair(c, 0u, 4u); order_pair(c, 1u, 5u); order_pair(c, 2u, 6u); order_pair(c, 3u, 7u);
+        order_pair(c, 2u, 4u); order_pair(c, 3u, 5u);
+        order_pair(c, 1u, 2u); order_pair(c, 3u, 4u); order_pair(c, 5u, 6u);
+    }
+    // Once the product is 0 it stays 0 (every factor is finite and positive), so
+    // multiplying on gives the bits an early return would.
+    real kept = 1.0;
+    [[unroll]] for (uint k = 0u; k < MAX_SORTED_CROSSINGS; ++k) {
+        if (k < c.count) kept *= c.factor[k];
+    }
+    return kept * c.later;
+}
+
+// Object o of a leaf, for the nearest hit (`walk` WALK_NEAREST: `limit`, `best_object`)
+// or for a shadow ray (`c`); nothing once the shadow ray's answer is known, when `limit`
+// becomes -1, which ends the walk.
+void visit_object(uint walk, uint o, real3 origin, real3 direction, int leaving, real reach,
                   inout real limit, inout int best_object, inout Crossings c) {
-    if (!shadow) {
+    if (walk == WALK_NEAREST) {
         real t = object_t(origin, direction, o, leaving);
         if (nearer(t, o, limit, best_object)) {
             limit = t;
@@ -115,125 +224,78 @@ void visit_object(bool shadow, uint o, real3 origin, real3 direction, int leavin
         }
         return;
     }
-    if (c.opaque) return;
+    if (limit < 0.0) return;
     real factor = crossing_factor(origin, direction, reach, o, leaving);
     if (factor == 1.0) return;
     if (factor == 0.0) {
         c.opaque = true;
-        limit = -1.0;  // nothing later can change the answer
-        return;
-    }
-    if (c.count == MAX_SORTED_CROSSINGS) {
-        c.unsorted *= factor;
-        return;
-    }
-    // Insertion in object order.
-    uint at = c.count;
-    while (at > 0u && c.object[at - 1u] > o) {
-        c.object[at] = c.object[at - 1u];
-        c.factor[at] = c.factor[at - 1u];
-        --at;
-    }
-    c.object[at] = o;
-    c.factor[at] = factor;
-    ++c.count;
-}
-
-// Visits the objects of the leaf [first, first + count) (see visit_object); `limit` is
-// what later boxes are tested against. With FRUGAL_LOOPS the first OBJECTS_PER_TURN
-// objects take no loop turn (an unrolled loop): a leaf holds that many, but for a few of
-// identical objects.
-void visit_leaf(bool shadow, uint first, uint count, real3 origin, real3 direction, int leaving,
-                real reach, inout real limit, inout int best_object, inout Crossings c) {
-    if (FRUGAL_LOOPS) {
-        [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-            if (k < count) {
-                visit_object(shadow, bvh_objects[first + k], origin, direction, leaving,
-                             reach, limit, best_object, c);
-            }
-        }
-        for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
-            visit_object(shadow, bvh_objects[k], origin, direction, leaving, reach, limit,
-                         best_object, c);
-        }
-        return;
-    }
-    // visit_object's steps written out: on llvmpipe this form (a `continue` per object, a
-    // `return` that ends the leaf at an opaque crossing) is 6% of a thesis frame faster
-    // than a call of visit_object per object (docs/BENCHMARKS.md, "Loop guards").
-    for (uint k = first; k < first + count; ++k) {
-        uint o = bvh_objects[k];
-        if (!shadow) {
-            real t = object_t(origin, direction, o, leaving);
-            if (nearer(t, o, limit, best_object)) {
-                limit = t;
-                best_object = int(o);
-            }
-            continue;
-        }
-        real factor = crossing_factor(origin, direction, reach, o, leaving);
-        if (factor == 1.0) continue;
-        if (factor == 0.0) {
-            c.opaque = true;
-            limit = -1.0;  // nothing later can change the answer
-            return;
-        }
-        if (c.count == MAX_SORTED_CROSSINGS) {
-            c.unsorted *= factor;
-            continue;
-        }
-        // Insertion in object order.
-        uint at = c.count;
-        while (at > 0u && c.object[at - 1u] > o) {
-            c.object[at] = c.object[at - 1u];
-            c.factor[at] = c.factor[at - 1u];
-            --at;
-        }
-        c.object[at] = o;
-        c.factor[at] = factor;
-        ++c.count;
+        limit = -1.0;
+    } else if (!add_crossing(walk, c, o, factor)) {
+        limit = -1.0;
     }
 }
 
-// Walks the tree, nearest child first, for the nearest hit or a shadow ray (see
-// visit_leaf); `limit` starts as FAR (nearest) or the shadow ray's reach.
-void walk_bvh(bool shadow, real3 origin, real3 direction, int leaving, real reach,
-              inout real limit, inout int best_object, inout Crossings c) {
+// The children of BVH node `node` that the segment t in (0, limit] may touch, the nearer
+// first: x the child (a node, or a leaf's first entry of bvh_objects), y its count (0 for
+// a node), z 1 when the segment may touch it.
+void node_children(BoxRay r, uint node, real limit, out uvec3 first, out uvec3 second) {
+    BvhNode n = bvh_nodes[node];
+    real near_a, near_b;
+    bool a = !(n.count_a == 0u && n.child_a == 0u)
+          && box_enter(r, n.lo_a, n.hi_a, limit, near_a);
+    bool b = !(n.count_b == 0u && n.child_b == 0u)
+          && box_enter(r, n.lo_b, n.hi_b, limit, near_b);
+    first = uvec3(n.child_a, n.count_a, uint(a));
+    second = uvec3(n.child_b, n.count_b, uint(b));
+    if (a && b && near_b < near_a) {
+        first = uvec3(n.child_b, n.count_b, 1u);
+        second = uvec3(n.child_a, n.count_a, 1u);
+    } else if (!a) {
+        first = second;
+        second.z = 0u;
+    }
+}
+
+// A leaf's objects for FRUGAL_LOOPS: the first OBJECTS_PER_TURN without a loop turn (an
+// unrolled loop); a leaf holds that many, but for a few of identical objects.
+void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 direction,
+                       int leaving, real reach, inout real limit, inout int best_object,
+                       inout Crossings c) {
+    [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+        if (k < count) {
+            visit_object(walk, bvh_objects[first + k], origin, direction, leaving, reach,
+                         limit, best_object, c);
+        }
+    }
+    for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
+        visit_object(walk, bvh_objects[k], origin, direction, leaving, reach, limit,
+                     best_object, c);
+    }
+}
+
+// The walk of FRUGAL_LOOPS: a loop turn per node, whose leaves are visited within it.
+void walk_bvh_frugal(uint walk, real3 origin, real3 direction, int leaving, real reach,
+                     inout real limit, inout int best_object, inout Crossings c) {
     BoxRay r = box_ray(origin, direction);
     uint stack[BVH_STACK_SIZE];
     uint top = 0u;
     uint node = 0u;
     while (true) {
-        BvhNode n = bvh_nodes[node];
-        real near_a, near_b;
-        bool a = !(n.count_a == 0u && n.child_a == 0u)
-              && box_enter(r, n.lo_a, n.hi_a, limit, near_a);
-        bool b = !(n.count_b == 0u && n.child_b == 0u)
-              && box_enter(r, n.lo_b, n.hi_b, limit, near_b);
-        // The nearer child first; the farther one waits on the stack.
-        uvec2 first = uvec2(n.child_a, n.count_a);
-        uvec2 second = uvec2(n.child_b, n.count_b);
-        if (a && b && near_b < near_a) {
-            first = uvec2(n.child_b, n.count_b);
-            second = uvec2(n.child_a, n.count_a);
-        } else if (!a) {
-            first = second;
-            a = b;
-            b = false;
-        }
+        uvec3 first, second;
+        node_children(r, node, limit, first, second);
         uint next = 0u;
-        if (a) {
+        if (first.z != 0u) {
             if (first.y > 0u) {
-                visit_leaf(shadow, first.x, first.y, origin, direction, leaving, reach, limit,
-                           best_object, c);
+                visit_leaf_frugal(walk, first.x, first.y, origin, direction, leaving, reach,
+                                  limit, best_object, c);
             } else {
                 next = first.x;
             }
         }
-        if (b) {
+        if (second.z != 0u) {
             if (second.y > 0u) {
-                visit_leaf(shadow, second.x, second.y, origin, direction, leaving, reach, limit,
-                           best_object, c);
+                visit_leaf_frugal(walk, second.x, second.y, origin, direction, leaving,
+                                  reach, limit, best_object, c);
             } else if (next == 0u) {
                 next = second.x;
             } else if (top < BVH_STACK_SIZE) {
@@ -246,6 +308,74 @@ void walk_bvh(bool shadow, real3 origin, real3 direction, int leaving, real reac
             break;
         } else {
             node = stack[--top];
+        }
+    }
+}
+
+const uint NO_NODE = 0xFFFFFFFFu;
+
+// Walks the tree, nearest child first, for the nearest hit or a shadow ray (see
+// visit_object); `limit` starts as FAR (nearest) or the shadow ray's reach.
+//
+// One loop, each turn one step: the next object of the current leaf, or else the next
+// node, which names up to two leaves to visit and the node after them. A driver that runs
+// lanes in SIMD and does not jump over a branch no lane takes (llvmpipe) pays every turn
+// for a node and an object either way; a loop per leaf cost it an object more per leaf
+// and per node, for the turn that finds the leaf done (docs/BENCHMARKS.md, "One loop per
+// walk"). The objects are met in the order of a walk that visits a node's leaves within
+// its turn, so the crossings past MAX_SORTED_CROSSINGS multiply in the same order.
+void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
+              inout real limit, inout int best_object, inout Crossings c) {
+    if (FRUGAL_LOOPS) {
+        walk_bvh_frugal(walk, origin, direction, leaving, reach, limit, best_object, c);
+        return;
+    }
+    BoxRay r = box_ray(origin, direction);
+    uint stack[BVH_STACK_SIZE];
+    uint top = 0u;
+    uint node = 0u;               // the next node to open; NO_NODE when none is left
+    uvec2 leaf = uvec2(0u);       // entries [x, y) of bvh_objects still to visit
+    uvec2 next_leaf = uvec2(0u);  // the second leaf of the node last opened
+    while (leaf.x < leaf.y || node != NO_NODE) {
+        if (leaf.x < leaf.y) {
+            visit_object(walk, bvh_objects[leaf.x], origin, direction, leaving, reach,
+                         limit, best_object, c);
+            ++leaf.x;
+            if (limit < 0.0) {
+                // The answer is known: nothing is left to visit.
+                node = NO_NODE;
+                next_leaf = uvec2(0u);
+                leaf = uvec2(0u);
+            } else if (leaf.x == leaf.y) {
+                leaf = next_leaf;
+                next_leaf = uvec2(0u);
+            }
+        } else {
+            uvec3 first, second;
+            node_children(r, node, limit, first, second);
+            node = NO_NODE;
+            if (first.z != 0u) {
+                if (first.y > 0u) {
+                    leaf = uvec2(first.x, first.x + first.y);
+                } else {
+                    node = first.x;
+                }
+            }
+            if (second.z != 0u) {
+                if (second.y > 0u) {
+                    uvec2 range = uvec2(second.x, second.x + second.y);
+                    if (leaf.x < leaf.y) {
+                        next_leaf = range;
+                    } else {
+                        leaf = range;
+                    }
+                } else if (node == NO_NODE) {
+                    node = second.x;
+                } else if (top < BVH_STACK_SIZE) {
+                    stack[top++] = second.x;
+                }
+            }
+            if (node == NO_NODE && top > 0u) node = stack[--top];
         }
     }
 }
@@ -265,9 +395,8 @@ int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
     real best_t = FAR;
     int best_object = NO_OBJECT;
     if (ACCEL_BVH) {
-        Crossings unused;
-        unused.count = 0u;
-        walk_bvh(false, origin, direction, leaving, FAR, best_t, best_object, unused);
+        Crossings unused = no_crossings();
+        walk_bvh(WALK_NEAREST, origin, direction, leaving, FAR, best_t, best_object, unused);
     } else {
         // With FRUGAL_LOOPS, OBJECTS_PER_TURN objects a turn, then the rest one by one:
         // each turn counts against a driver's cap on loop turns (loop_guard.glsl).
@@ -311,19 +440,17 @@ real transmission(real3 origin, real3 direction, real reach, int leaving) {
         }
         return kept;
     }
-    Crossings c;
-    c.count = 0u;
-    c.unsorted = 1.0;
-    c.opaque = false;
+    Crossings c = no_crossings();
     real limit = reach;
     int unused = NO_OBJECT;
-    walk_bvh(true, origin, direction, leaving, reach, limit, unused, c);
+    walk_bvh(WALK_SHADOW, origin, direction, leaving, reach, limit, unused, c);
     if (c.opaque) return 0.0;
-    for (uint k = 0u; k < c.count; ++k) {
-        kept *= c.factor[k];
-        if (kept == 0.0) return 0.0;
-    }
-    return kept * c.unsorted;
+    // 1 * f1 * ... * fn in object order: the bits of the sorted product.
+    if (!c.unsorted) return c.kept;
+    c = no_crossings();
+    limit = reach;
+    walk_bvh(WALK_SHADOW_SORTED, origin, direction, leaving, reach, limit, unused, c);
+    return c.opaque ? 0.0 : sorted_product(c);
 }
 
 #endif

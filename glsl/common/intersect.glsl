@@ -1,5 +1,6 @@
 // Ray-object intersection: the thesis's tests (SPEC section 1) and the robust ones, the
-// float32 twins of src/trace/intersect.rs. `*_any` choose by INTERSECT_ROBUST.
+// float32 twins of src/trace/intersect.rs. `triangle_any` chooses by INTERSECT_ROBUST; the
+// sphere's choice is object_t's and crossing_factor's (bvh.glsl).
 
 #ifndef PAPRSEK_INTERSECT_GLSL
 #define PAPRSEK_INTERSECT_GLSL
@@ -121,16 +122,14 @@ bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real n
     return true;
 }
 
-real sphere_nearest_robust(real3 origin, real3 direction, real4 center_radius) {
-    real near, far;
-    if (!sphere_roots(origin, direction, center_radius, near, far)) return -1.0;
+// The nearest of sphere_roots's roots ahead, or -1.
+real nearest_root(real near, real far) {
     if (near > 0.0) return near;
     return far > 0.0 ? far : -1.0;
 }
 
-int sphere_crossings_robust(real3 origin, real3 direction, real4 center_radius, real reach) {
-    real near, far;
-    if (!sphere_roots(origin, direction, center_radius, near, far)) return 0;
+// How many of sphere_roots's roots lie in (0, reach).
+int roots_within(real near, real far, real reach) {
     return int(near > 0.0 && near < reach) + int(far > 0.0 && far < reach);
 }
 
@@ -212,22 +211,12 @@ real triangle_watertight(real3 origin, real3 direction, Triangle tri, out real3 
 }
 
 // Robust only: for the sphere a ray leaves, the hit geometry allows: none when it leaves
-// outwards, the far side when inwards.
-real sphere_left_again(real3 origin, real3 direction, real4 center_radius) {
-    real near, far;
+// outwards, the far side when inwards. `meets` and `far` are sphere_roots's answers for
+// this ray and sphere (its callers find the roots once for every answer they give).
+real left_again(real3 origin, real3 direction, real4 center_radius, bool meets, real far) {
     bool outward = dot(direction, origin - center_radius.xyz) >= 0.0;
-    if (outward || !sphere_roots(origin, direction, center_radius, near, far)) return -1.0;
+    if (outward || !meets) return -1.0;
     return far > 0.0 ? far : -1.0;
-}
-
-real sphere_nearest_any(real3 origin, real3 direction, real4 center_radius) {
-    return INTERSECT_ROBUST ? sphere_nearest_robust(origin, direction, center_radius)
-                            : sphere_nearest(origin, direction, center_radius);
-}
-
-int sphere_crossings_any(real3 origin, real3 direction, real4 center_radius, real reach) {
-    return INTERSECT_ROBUST ? sphere_crossings_robust(origin, direction, center_radius, reach)
-                            : sphere_crossings(origin, direction, center_radius, reach);
 }
 
 // True when the triangle's plane lies behind the origin (t < 0): the robust test skips the

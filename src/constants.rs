@@ -81,8 +81,13 @@ pub const MAX_SORTED_CROSSINGS: u32 = 8;
 // glsl/common/bvh.glsl sorts them with a network made for exactly 8.
 const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 
+/// Bytes of each scene array's uniform block in the kernels' `uniform` variants
+/// (`gpu::SceneMemory::Uniform`): the largest range every device this matters on (lavapipe,
+/// and most others) binds, though Vulkan promises only 16 KiB.
+pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
+
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 25] = [
+pub const GLSL_DEFINES: [(&str, u32); 26] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
     ("RAY_PRIMARY", RAY_PRIMARY),
     ("RAY_SHADOW", RAY_SHADOW),
@@ -108,6 +113,7 @@ pub const GLSL_DEFINES: [(&str, u32); 25] = [
     ("OBJECTS_PER_TURN", OBJECTS_PER_TURN),
     ("LOOP_GUARD_END", LOOP_GUARD_END),
     ("MAX_STREAM_DEPTH", MAX_STREAM_DEPTH),
+    ("UNIFORM_BLOCK_BYTES", UNIFORM_BLOCK_BYTES),
 ];
 
 #[cfg(test)]

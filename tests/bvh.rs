@@ -8,38 +8,12 @@ mod common;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 
-use common::{bits, renderer};
+use common::{bits, committed_scenes, renderer};
 use paprsek::bvh::Accel;
 use paprsek::gpu::{Precision, SCHEDULES};
-use paprsek::scene::{parse_file, IntersectMethod, Numerics, OffsetMethod};
 use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
+use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
 use paprsek::trace::{self, CpuReference};
-
-/// Every scene under scenes/ (the meshes' OBJ files resolved).
-fn committed_scenes() -> Vec<(String, Scene)> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut paths = Vec::new();
-    let mut dirs = vec![root];
-    while let Some(dir) = dirs.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                dirs.push(path);
-            } else if path.extension().is_some_and(|e| e == "txt") {
-                paths.push(path);
-            }
-        }
-    }
-    paths.sort();
-    assert!(paths.len() >= 20, "only {} scenes found", paths.len());
-    paths
-        .into_iter()
-        .map(|p| {
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            (name, parse_file(&p).unwrap().scene)
-        })
-        .collect()
-}
 
 fn small(scene: &Scene, width: u32) -> RenderSettings {
     let file = scene.settings();

@@ -263,12 +263,12 @@ void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 di
                        inout Crossings c) {
     [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
         if (k < count) {
-            visit_object(walk, bvh_objects[first + k], origin, direction, leaving, reach,
+            visit_object(walk, bvh_object(first + k), origin, direction, leaving, reach,
                          limit, best_object, c);
         }
     }
     for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
-        visit_object(walk, bvh_objects[k], origin, direction, leaving, reach, limit,
+        visit_object(walk, bvh_object(k), origin, direction, leaving, reach, limit,
                      best_object, c);
     }
 }
@@ -338,7 +338,7 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
     uvec2 next_leaf = uvec2(0u);  // the second leaf of the node last opened
     while (leaf.x < leaf.y || node != NO_NODE) {
         if (leaf.x < leaf.y) {
-            visit_object(walk, bvh_objects[leaf.x], origin, direction, leaving, reach,
+            visit_object(walk, bvh_object(leaf.x), origin, direction, leaving, reach,
                          limit, best_object, c);
             ++leaf.x;
             if (limit < 0.0) {

@@ -85,10 +85,37 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
     real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
 
+// The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or uniform blocks of
+// UNIFORM_BLOCK_BYTES in the `uniform` variant of every kernel (SCENE_IN_UNIFORMS, the
+// host's `SceneMemory::Uniform`): a small scene on a driver that reads uniform blocks
+// faster. llvmpipe (lavapipe) reads a storage buffer lane by lane, a bounds check and a
+// branch per lane and word, and a uniform block by a gather. The layouts are the same
+// (every struct is a multiple of 16 bytes), but for the object numbers of the BVH's
+// leaves, four to a uvec4 in a uniform block (bvh_object reads either).
+#ifdef SCENE_IN_UNIFORMS
+#ifdef PRECISION_F64
+#define REAL_BYTES 8
+#else
+#define REAL_BYTES 4
+#endif
+layout(std140, set = 0, binding = 1) uniform Spheres {
+    Sphere spheres[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
+};
+layout(std140, set = 0, binding = 2) uniform Triangles {
+    Triangle triangles[UNIFORM_BLOCK_BYTES / (20 * REAL_BYTES)];
+};
+layout(std140, set = 0, binding = 3) uniform Materials {
+    Material materials[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
+};
+layout(std140, set = 0, binding = 4) uniform Lights {
+    Light lights[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
+};
+#else
 layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Triangles { Triangle triangles[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
+#endif
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
 // The tile's pixels as linear RGB, three floats each (no padding: the frame is copied to
@@ -137,9 +164,20 @@ struct BvhNode {
     vec3 hi_b;
     uint count_b;
 };
+// Object numbers (spheres, then triangles) in leaf order: entry k is bvh_object(k).
+#ifdef SCENE_IN_UNIFORMS
+layout(std140, set = 0, binding = 13) uniform BvhNodes {
+    BvhNode bvh_nodes[UNIFORM_BLOCK_BYTES / 64];
+};
+layout(std140, set = 0, binding = 14) uniform BvhObjects {
+    uvec4 bvh_object_quads[UNIFORM_BLOCK_BYTES / 16];
+};
+uint bvh_object(uint k) { return bvh_object_quads[k / 4u][k % 4u]; }
+#else
 layout(std430, set = 0, binding = 13) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
-// Object numbers (spheres, then triangles) in leaf order.
 layout(std430, set = 0, binding = 14) readonly buffer BvhObjects { uint bvh_objects[]; };
+uint bvh_object(uint k) { return bvh_objects[k]; }
+#endif
 
 // Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the
 // counters' atomics would only add cost.

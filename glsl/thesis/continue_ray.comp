@@ -6,6 +6,8 @@
 // along the mirror direction.
 // Reads: hit-stack slot `step.slot`, scene. Writes: slots `step.slot` and `step.slot + 1`.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

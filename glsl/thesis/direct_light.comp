@@ -5,6 +5,8 @@
 // Reads: hit-stack slot `step.slot`, scene. Writes: colour-stack entry `step.color_pos`,
 // the shadow-ray counter.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

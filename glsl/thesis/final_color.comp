@@ -2,6 +2,8 @@
 // stack to the tile's frame buffer (linear RGBA real).
 // Reads: colour-stack entry 0. Writes: frame buffer.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

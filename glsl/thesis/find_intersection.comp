@@ -5,6 +5,8 @@
 // point in place of the origin, t, normal, object), the counter of the ray's kind.
 // INTERSECT_ROBUST picks the robust tests and corrected hit points (intersect.glsl).
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -4,6 +4,8 @@
 // entries at color_pos, +1, +2 become one at color_pos.
 // Reads and writes: colour-stack entries `step.color_pos` .. `step.color_pos + 2`.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -1,6 +1,8 @@
 // Thesis step 1, kernel primRays: the primary ray of every pixel of the tile.
 // Reads: frame (camera). Writes: hit-stack slot 0 (ray, weight 1).
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -2,6 +2,8 @@
 // invocation per pixel of the tile: level 0's trace makes the primary rays itself).
 // Writes: QueueState.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -3,6 +3,8 @@
 // ray's pixel.
 // Reads: the shadow queue, QueueState, scene. Writes: Accumulator.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -6,6 +6,8 @@
 // Reads: level `step.level`'s queue, scene. Writes: the next level's queue, the shadow
 // queue, QueueState, Accumulator, the ray counters.
 // variant f64: PRECISION_F64
+// variant uniform: SCENE_IN_UNIFORMS
+// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use crate::gpu::layout::SceneMemory;
 use crate::vk::{ContextOptions, DeviceFeatures, Faults};
 
 /// The options every command opens its device with: `PAPRSEK_VALIDATION=1` (validation,
@@ -71,6 +72,17 @@ fn withheld_from_env() -> DeviceFeatures {
         int64: has("int64"),
         int64_atomics: has("int64_atomics"),
     }
+}
+
+/// Where scenes keep their arrays when the caller does not say: `PAPRSEK_SCENE_MEMORY`
+/// (`storage` or `uniform`, for measuring and testing both on one device), else None, the
+/// device's preference (`SceneMemory::choose`). Another value is reported and ignored.
+pub fn scene_memory() -> Option<SceneMemory> {
+    let text = std::env::var("PAPRSEK_SCENE_MEMORY").ok()?;
+    text.trim()
+        .parse()
+        .inspect_err(|e| eprintln!("warning: PAPRSEK_SCENE_MEMORY: {e}; it is ignored"))
+        .ok()
 }
 
 /// The folder the pipeline cache is kept in between processes: `PAPRSEK_PIPELINE_CACHE`

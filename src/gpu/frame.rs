@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use crate::bvh::Accel;
-use crate::gpu::layout::Precision;
+use crate::gpu::layout::{Precision, SceneMemory};
 use crate::gpu::schedule::FramePlan;
 use crate::render::RayStats;
 use crate::scene::{Features, Numerics, DEFAULT_CUTOFF};
@@ -50,6 +50,8 @@ pub struct FrameProfile {
     pub samples: u32,
     /// How rays found what they met, and what the scene's tree is (built at prepare).
     pub accel: Accel,
+    /// Where the kernels read the scene's arrays from.
+    pub scene_memory: SceneMemory,
     pub bvh: Option<crate::bvh::BvhStats>,
     /// The effects the frame ran with, its effective depth and cutoff.
     pub features: Features,
@@ -100,6 +102,9 @@ pub struct FrameOptions {
     pub samples: u32,
     /// How rays find what they meet; scenes are prepared with it.
     pub accel: Accel,
+    /// Where scenes are prepared to keep their arrays; None: where the device reads them
+    /// fastest (`SceneMemory::choose`), or `PAPRSEK_SCENE_MEMORY=storage|uniform`.
+    pub scene_memory: Option<SceneMemory>,
 }
 
 impl Default for FrameOptions {
@@ -112,6 +117,7 @@ impl Default for FrameOptions {
             precision: Precision::F32,
             samples: 1,
             accel: Accel::Bvh,
+            scene_memory: None,
         }
     }
 }

@@ -8,7 +8,7 @@
 
 use crate::constants::{
     ACCUMULATOR_PIXEL_WORDS, COUNTER_WORDS, PIXEL_FLOATS, QUEUE_STATE_WORDS, RAY_PRIMARY,
-    RAY_REFLECTED, RAY_REFRACTED, RAY_SHADOW,
+    RAY_REFLECTED, RAY_REFRACTED, RAY_SHADOW, UNIFORM_BLOCK_BYTES,
 };
 use crate::vk::spirv::{HostMember, HostStruct, ShaderStruct};
 use crate::vk::DescriptorKind;
@@ -95,14 +95,6 @@ impl Precision {
         }
     }
 
-    /// The kernel variant compiled for it (`// variant f64: PRECISION_F64`).
-    pub fn variant(self) -> &'static str {
-        match self {
-            Precision::F32 => "",
-            Precision::F64 => "f64",
-        }
-    }
-
     /// Bytes of one hit-stack node (`Node`).
     pub fn node_bytes(self) -> u64 {
         match self {
@@ -155,6 +147,76 @@ impl Precision {
 impl std::fmt::Display for Precision {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// Where the kernels read the scene's arrays (spheres, triangles, materials, lights, the
+/// BVH) from: storage buffers, or uniform blocks of `UNIFORM_BLOCK_BYTES` each in every
+/// kernel's `uniform` variant (`SCENE_IN_UNIFORMS`). The pictures are the same bits;
+/// the speed is the driver's: llvmpipe reads a uniform block by a gather and a storage
+/// buffer lane by lane with a bounds check per word, while a GPU's uniform path serialises
+/// lanes that read different addresses. `SceneMemory::choose` decides.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SceneMemory {
+    #[default]
+    Storage,
+    Uniform,
+}
+
+impl SceneMemory {
+    pub const ALL: [SceneMemory; 2] = [SceneMemory::Storage, SceneMemory::Uniform];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SceneMemory::Storage => "storage",
+            SceneMemory::Uniform => "uniform",
+        }
+    }
+
+    /// The memory for a scene whose largest array takes `largest` bytes (in its uniform
+    /// layout) on a device of `kind` that binds up to `max_uniform_range` bytes of a
+    /// uniform buffer: uniform blocks on a CPU device (llvmpipe) when every array fits one,
+    /// else storage buffers; `asked` overrides the device's preference but never the fit.
+    pub fn choose(
+        asked: Option<SceneMemory>,
+        cpu_device: bool,
+        largest: u64,
+        max_uniform_range: u64,
+    ) -> SceneMemory {
+        let fits = largest <= u64::from(UNIFORM_BLOCK_BYTES)
+            && max_uniform_range >= u64::from(UNIFORM_BLOCK_BYTES);
+        let wanted = asked.unwrap_or(if cpu_device {
+            SceneMemory::Uniform
+        } else {
+            SceneMemory::Storage
+        });
+        if fits {
+            wanted
+        } else {
+            SceneMemory::Storage
+        }
+    }
+}
+
+impl std::str::FromStr for SceneMemory {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        SceneMemory::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("`{s}` is not a scene memory: storage or uniform"))
+    }
+}
+
+/// The compiled variant of a kernel for `precision` and `memory` (its file's `// variant`
+/// lines): "", "f64", "uniform" or "f64_uniform".
+pub fn kernel_variant(precision: Precision, memory: SceneMemory) -> &'static str {
+    match (precision, memory) {
+        (Precision::F32, SceneMemory::Storage) => "",
+        (Precision::F64, SceneMemory::Storage) => "f64",
+        (Precision::F32, SceneMemory::Uniform) => "uniform",
+        (Precision::F64, SceneMemory::Uniform) => "f64_uniform",
     }
 }
 
@@ -403,6 +465,16 @@ pub enum Element {
     Plain { bytes: u32 },
 }
 
+impl Element {
+    /// Bytes of one element: the array's stride.
+    pub fn bytes(self) -> u32 {
+        match self {
+            Element::Struct(s) => s.size,
+            Element::Plain { bytes } => bytes,
+        }
+    }
+}
+
 /// The descriptor bindings of set 0, shared by every kernel; the value is the binding
 /// number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -448,9 +520,23 @@ impl Binding {
         self as u32
     }
 
-    pub fn kind(self) -> DescriptorKind {
+    /// Whether the binding is one of the scene's arrays, which `SceneMemory` places.
+    pub fn is_scene(self) -> bool {
+        matches!(
+            self,
+            Binding::Spheres
+                | Binding::Triangles
+                | Binding::Materials
+                | Binding::Lights
+                | Binding::BvhNodes
+                | Binding::BvhObjects
+        )
+    }
+
+    pub fn kind(self, memory: SceneMemory) -> DescriptorKind {
         match self {
             Binding::Frame => DescriptorKind::UniformBuffer,
+            b if b.is_scene() && memory == SceneMemory::Uniform => DescriptorKind::UniformBuffer,
             _ => DescriptorKind::StorageBuffer,
         }
     }
@@ -476,14 +562,19 @@ impl Binding {
         }
     }
 
-    /// What the block holds when the kernels compute in `precision`.
-    pub fn contents(self, precision: Precision) -> BlockContents {
+    /// What the block holds when the kernels compute in `precision` with the scene in
+    /// `memory`: a uniform block's arrays fill `UNIFORM_BLOCK_BYTES`.
+    pub fn contents(self, precision: Precision, memory: SceneMemory) -> BlockContents {
         let real = precision.layouts();
-        let array = |member, element| BlockContents::Array {
+        let uniform = self.is_scene() && memory == SceneMemory::Uniform;
+        let array = |member, element: Element| BlockContents::Array {
             member,
             element,
-            length: None,
+            length: uniform.then(|| UNIFORM_BLOCK_BYTES / element.bytes()),
         };
+        if uniform && self == Binding::BvhObjects {
+            return array("bvh_object_quads", Element::Plain { bytes: 16 });
+        }
         match self {
             Binding::Frame => BlockContents::Struct(real.frame),
             Binding::Spheres => array("spheres", Element::Struct(real.sphere)),
@@ -520,8 +611,8 @@ impl Binding {
     }
 
     /// The descriptor kinds in binding order: the pipeline layout.
-    pub fn layout() -> Vec<DescriptorKind> {
-        Binding::ALL.iter().map(|b| b.kind()).collect()
+    pub fn layout(memory: SceneMemory) -> Vec<DescriptorKind> {
+        Binding::ALL.iter().map(|b| b.kind(memory)).collect()
     }
 }
 
@@ -554,12 +645,16 @@ mod tests {
         out
     }
 
-    fn binding_differences(b: Binding, precision: Precision, r: &BindingLayout) -> Vec<String> {
+    fn binding_differences(
+        b: Binding,
+        (precision, memory): (Precision, SceneMemory),
+        r: &BindingLayout,
+    ) -> Vec<String> {
         let mut out = Vec::new();
-        if r.kind != b.kind() {
+        if r.kind != b.kind(memory) {
             out.push(format!(
                 "{b:?}: {:?} on the host, {:?} in the kernel",
-                b.kind(),
+                b.kind(memory),
                 r.kind
             ));
         }
@@ -570,7 +665,7 @@ mod tests {
                 r.block.name
             ));
         }
-        match b.contents(precision) {
+        match b.contents(precision, memory) {
             BlockContents::Struct(host) => out.extend(struct_differences(&host, &r.block)),
             BlockContents::Array {
                 member,
@@ -634,9 +729,10 @@ mod tests {
         let mut variants = std::collections::BTreeSet::new();
         for k in render_kernels() {
             let r = reflect(k.spirv).unwrap();
-            let precision = Precision::ALL
+            let (precision, memory) = Precision::ALL
                 .into_iter()
-                .find(|p| p.variant() == k.variant)
+                .flat_map(|p| SceneMemory::ALL.map(|m| (p, m)))
+                .find(|&(p, m)| kernel_variant(p, m) == k.variant)
                 .unwrap_or_else(|| panic!("{} variant `{}`: which precision?", k.name, k.variant));
             variants.insert(k.variant);
             for b in &r.bindings {
@@ -650,9 +746,9 @@ mod tests {
                 };
                 bound.insert(host);
                 problems.extend(
-                    binding_differences(host, precision, b)
+                    binding_differences(host, (precision, memory), b)
                         .into_iter()
-                        .map(|p| format!("{} ({precision}): {p}", k.name)),
+                        .map(|p| format!("{} ({precision}, {}): {p}", k.name, memory.name())),
                 );
             }
             if let Some(push) = &r.push_constants {
@@ -680,8 +776,8 @@ mod tests {
         assert!(checked >= 6, "only {checked} kernels checked");
         assert_eq!(
             variants.len(),
-            Precision::ALL.len(),
-            "both precisions are checked"
+            Precision::ALL.len() * SceneMemory::ALL.len(),
+            "both precisions are checked, with the scene in either memory"
         );
         // A binding the host declares that no kernel uses is a host-only addition.
         for b in Binding::ALL {
@@ -770,7 +866,8 @@ mod tests {
                     .cloned()
             })
             .unwrap();
-        assert!(binding_differences(Binding::Spheres, Precision::F32, &binding).is_empty());
-        assert!(!binding_differences(Binding::Triangles, Precision::F32, &binding).is_empty());
+        let f32_storage = (Precision::F32, SceneMemory::Storage);
+        assert!(binding_differences(Binding::Spheres, f32_storage, &binding).is_empty());
+        assert!(!binding_differences(Binding::Triangles, f32_storage, &binding).is_empty());
     }
 }

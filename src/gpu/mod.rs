@@ -17,7 +17,7 @@ pub mod schedules;
 pub use engine::GpuEngine;
 pub use environment::context_options;
 pub use frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
-pub use layout::Precision;
+pub use layout::{Precision, SceneMemory};
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
 pub use schedule::{FramePlan, FrameRecording, FrameSpec, LaunchLabel, PlannedBuffer, Schedule};

@@ -5,9 +5,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::layout::Precision;
+use super::layout::{Precision, SceneMemory};
 use super::schedule::FrameSpec;
 use crate::bvh::{Accel, Bvh, BvhStats};
+use crate::constants::UNIFORM_BLOCK_BYTES;
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
 use crate::Result;
@@ -26,6 +27,9 @@ pub struct PreparedScene {
     effects: SceneEffects,
     /// The precision of the uploaded buffers, which the kernels must compute in.
     pub precision: Precision,
+    /// Where the kernels read the scene's arrays: the kernel variants and pipeline layout
+    /// its frames take.
+    pub memory: SceneMemory,
     pub(super) spheres: Arc<Buffer>,
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
@@ -206,10 +210,25 @@ fn fits_one_buffer(ctx: &Context, precision: Precision, what: &str, bytes: usize
     Ok(())
 }
 
-/// A device-local storage buffer called `name` for `data`, and the staging buffer that
-/// holds `data` until it is copied over.
-fn staged(ctx: &Context, name: &str, data: &[u8]) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
-    let size = data.len() as u64;
+/// A device-local buffer called `name` for `data` in `memory` (a storage buffer, or a
+/// uniform block of `UNIFORM_BLOCK_BYTES`, the size the kernels declare, zeros past the
+/// data), and the staging buffer that holds `data` until it is copied over.
+fn staged(
+    ctx: &Context,
+    memory: SceneMemory,
+    name: &str,
+    data: &[u8],
+) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
+    let (size, usage) = match memory {
+        SceneMemory::Storage => (data.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
+        SceneMemory::Uniform => (
+            u64::from(UNIFORM_BLOCK_BYTES),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        ),
+    };
+    let mut data = data.to_vec();
+    data.resize(size as usize, 0);
+    let data = &data;
     let mut staging = Buffer::new(
         ctx,
         &BufferDesc {
@@ -225,7 +244,7 @@ fn staged(ctx: &Context, name: &str, data: &[u8]) -> Result<(Arc<Buffer>, Arc<Bu
         &BufferDesc {
             name,
             size,
-            usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            usage: usage | vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuOnly,
         },
     )?;
@@ -237,14 +256,16 @@ static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 impl PreparedScene {
     /// Uploads `scene` through staging buffers in one submission on `recorder`, rebased on
     /// its camera in f64 first: the kernels see coordinates relative to the eye, as small
-    /// as the scene around it, wherever the scene sits.
+    /// as the scene around it, wherever the scene sits. Its arrays go where
+    /// `SceneMemory::choose` says for this device, `asked` overriding the device's
+    /// preference.
     pub(super) fn upload(
         ctx: &Context,
         context_id: u64,
         recorder: &mut Recorder,
         scene: &Scene,
-        precision: Precision,
-        accel: Accel,
+        (precision, accel): (Precision, Accel),
+        asked: Option<SceneMemory>,
     ) -> Result<PreparedScene> {
         let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
@@ -266,7 +287,21 @@ impl PreparedScene {
             None => (&[], &[]),
         };
         fits("BVH nodes", bvh_nodes.len())?;
-        let upload = |name: &str, data: &[u8]| staged(ctx, name, data);
+        let arrays = [
+            gpu.spheres.len(),
+            gpu.triangles.len(),
+            gpu.materials.len(),
+            gpu.lights.len(),
+            bvh_nodes.len(),
+            bvh_objects.len(),
+        ];
+        let memory = SceneMemory::choose(
+            asked,
+            ctx.info.kind == "CPU",
+            arrays.into_iter().max().unwrap_or(0) as u64,
+            u64::from(ctx.info.max_uniform_buffer_range),
+        );
+        let upload = |name: &str, data: &[u8]| staged(ctx, memory, name, data);
         let uploads = [
             upload("spheres", &gpu.spheres)?,
             upload("triangles", &gpu.triangles)?,
@@ -291,6 +326,7 @@ impl PreparedScene {
             screen: scene.screen(),
             effects,
             precision,
+            memory,
             counts: gpu.counts,
             spheres,
             triangles,

@@ -165,8 +165,12 @@ impl GpuRenderer {
     /// Uploads `scene` to the device once, at the renderer's precision, for any number of
     /// frames.
     pub fn prepare(&mut self, scene: &Scene) -> Result<PreparedScene> {
+        let memory = self
+            .options
+            .scene_memory
+            .or_else(super::environment::scene_memory);
         self.engine
-            .prepare(scene, self.options.precision, self.options.accel)
+            .prepare(scene, self.options.precision, self.options.accel, memory)
     }
 
     /// One frame of a prepared scene.

@@ -193,3 +193,29 @@ pub fn record_seed(target: &str, input: &[u8]) {
     std::fs::write(dir.join(format!("test-{:016x}", hasher.finish())), input)
         .expect("writing a seed");
 }
+
+/// Every scene under scenes/ (the meshes' OBJ files resolved).
+pub fn committed_scenes() -> Vec<(String, paprsek::Scene)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut paths = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "txt") {
+                paths.push(path);
+            }
+        }
+    }
+    paths.sort();
+    assert!(paths.len() >= 20, "only {} scenes found", paths.len());
+    paths
+        .into_iter()
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, paprsek::scene::parse_file(&p).unwrap().scene)
+        })
+        .collect()
+}

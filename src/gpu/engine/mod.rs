@@ -31,9 +31,9 @@ use crate::constants::{STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW};
 use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::kernels::Kernel;
 use crate::gpu::layout::{
-    Binding, Precision, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS, SPEC_FRUGAL_LOOPS,
-    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
-    SPEC_SPECULAR, SPEC_STACK_SIZE,
+    Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
+    SPEC_FRUGAL_LOOPS, SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION,
+    SPEC_SHADOWS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::prepared::PreparedScene;
@@ -69,7 +69,9 @@ pub struct GpuEngine {
     uses: u64,
     /// The specialization-constant ids each kernel variant declares.
     declared: HashMap<(&'static str, &'static str), Vec<u32>>,
-    layout: Arc<PipelineLayout>,
+    /// One pipeline layout per place of the scene's arrays (`SceneMemory`), in `ALL`'s
+    /// order.
+    layouts: [Arc<PipelineLayout>; 2],
     cache: PipelineCache,
     /// Where the cache is kept between processes (`gpu::pipeline_store`), the fingerprint
     /// of what was read from it, and whether a pipeline was made since: the file is
@@ -91,7 +93,10 @@ impl GpuEngine {
         options.where_present.float64 = true;
         let ctx = Context::new(&options)?;
         let push_bytes = std::mem::size_of::<super::layout::StepParams>() as u32;
-        let layout = PipelineLayout::new(&ctx, &Binding::layout(), push_bytes)?;
+        let layouts = [
+            PipelineLayout::new(&ctx, &Binding::layout(SceneMemory::Storage), push_bytes)?,
+            PipelineLayout::new(&ctx, &Binding::layout(SceneMemory::Uniform), push_bytes)?,
+        ];
         let mut recorder = Recorder::new(&ctx)?;
         let loop_cap = loop_cap::measure(&ctx, &mut recorder)?;
         let cache_file = pipeline_cache_dir().map(|dir| pipeline_store::path_for(&dir, &ctx.info));
@@ -103,7 +108,7 @@ impl GpuEngine {
             pipelines: HashMap::new(),
             uses: 0,
             declared: HashMap::new(),
-            layout,
+            layouts,
             cache,
             cache_file,
             cache_read: stored.as_deref().map(pipeline_store::fingerprint),
@@ -153,12 +158,14 @@ impl GpuEngine {
     }
 
     /// Uploads `scene` once, for any number of frames computed in `precision`, with its
-    /// BVH built and uploaded when `accel` asks for one.
+    /// BVH built and uploaded when `accel` asks for one, and its arrays where `memory`
+    /// asks (None: where this device reads them fastest, `SceneMemory::choose`).
     pub fn prepare(
         &mut self,
         scene: &Scene,
         precision: Precision,
         accel: Accel,
+        memory: Option<SceneMemory>,
     ) -> Result<PreparedScene> {
         self.check_precision(precision)?;
         let prepared = PreparedScene::upload(
@@ -166,8 +173,8 @@ impl GpuEngine {
             self.id,
             &mut self.recorder,
             scene,
-            precision,
-            accel,
+            (precision, accel),
+            memory,
         )?;
         self.check_validation()?;
         Ok(prepared)
@@ -184,10 +191,20 @@ impl GpuEngine {
         Ok(())
     }
 
-    /// The pipeline of `compiled` specialized by `spec`, made on first use.
+    /// The pipeline layout of frames whose scene is in `memory`.
+    fn layout(&self, memory: SceneMemory) -> &Arc<PipelineLayout> {
+        match memory {
+            SceneMemory::Storage => &self.layouts[0],
+            SceneMemory::Uniform => &self.layouts[1],
+        }
+    }
+
+    /// The pipeline of `compiled` (a variant for the scene in `memory`) specialized by
+    /// `spec`, made on first use.
     fn pipeline(
         &mut self,
         compiled: &'static Kernel,
+        memory: SceneMemory,
         spec: &[Specialization],
     ) -> Result<Arc<ComputePipeline>> {
         let key = (compiled.name, compiled.variant, spec.to_vec());
@@ -219,7 +236,7 @@ impl GpuEngine {
             .collect();
         let pipeline = ComputePipeline::new(
             &self.ctx,
-            &self.layout,
+            self.layout(memory),
             &self.cache,
             KernelCode {
                 name: compiled.name,

@@ -95,7 +95,7 @@ impl GpuEngine {
         }
         // Bindings the schedule does not use still need a buffer in the set.
         for b in Binding::ALL {
-            if !buffers.contains_key(&b) && !is_scene_binding(b) {
+            if !buffers.contains_key(&b) && !b.is_scene() {
                 buffers.insert(
                     b,
                     self.buffer(
@@ -192,6 +192,7 @@ impl GpuEngine {
         index: usize,
         prepared: &PreparedScene,
     ) -> Result<Arc<DescriptorSet>> {
+        let layout = self.layout(prepared.memory).clone();
         let frame = &mut self.frames[index];
         if let Some((id, set)) = &frame.set {
             if *id == prepared.id {
@@ -211,21 +212,8 @@ impl GpuEngine {
             .map(|(b, buf)| (b.number(), *buf))
             .collect();
         all.extend(frame.buffers.iter().map(|(b, buf)| (b.number(), buf)));
-        let set = DescriptorSet::new(&self.ctx, &self.layout, &all)?;
+        let set = DescriptorSet::new(&self.ctx, &layout, &all)?;
         frame.set = Some((prepared.id, set.clone()));
         Ok(set)
     }
-}
-
-/// The bindings a prepared scene provides.
-fn is_scene_binding(b: Binding) -> bool {
-    matches!(
-        b,
-        Binding::Spheres
-            | Binding::Triangles
-            | Binding::Materials
-            | Binding::Lights
-            | Binding::BvhNodes
-            | Binding::BvhObjects
-    )
 }

@@ -8,7 +8,9 @@ use super::{ms, Attempt, Destination, GpuEngine, Rendered};
 use crate::constants::{RAY_KINDS, RAY_LEVELS, STATUS_WORD};
 use crate::gpu::frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 use crate::gpu::kernels::kernel;
-use crate::gpu::layout::{Binding, Precision, RayKind, RAY_COUNTER_BYTES};
+use crate::gpu::layout::{
+    kernel_variant, Binding, Precision, RayKind, SceneMemory, RAY_COUNTER_BYTES,
+};
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
     FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
@@ -35,7 +37,8 @@ impl GpuEngine {
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
     ) -> Result<(Rendered, FrameProfile, u32)> {
         let spec = Self::specialization(frame_spec, &options, self.loop_cap.turns);
-        let pipelines = self.pipelines_for(schedule, frame_spec.precision, &spec)?;
+        let pipelines =
+            self.pipelines_for(schedule, frame_spec.precision, prepared.memory, &spec)?;
         let index = self.resources_for(schedule, attempt.plan, frame_spec, attempt.destination)?;
         let set = self.descriptor_set(index, prepared)?;
         let target = self.frames[index].target(attempt.destination);
@@ -66,15 +69,16 @@ impl GpuEngine {
         self.collect(prepared, frame_spec, schedule, &attempt, options, finished)
     }
 
-    /// The pipelines of `schedule`'s kernels in `precision`, specialized by `spec`, in
-    /// the schedule's order.
+    /// The pipelines of `schedule`'s kernels in `precision` with the scene in `memory`,
+    /// specialized by `spec`, in the schedule's order.
     fn pipelines_for(
         &mut self,
         schedule: &dyn Schedule,
         precision: Precision,
+        memory: SceneMemory,
         spec: &[Specialization],
     ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
-        let variant = precision.variant();
+        let variant = kernel_variant(precision, memory);
         let mut pipelines = Vec::new();
         for &k in schedule.kernels() {
             let compiled = kernel(k.path, variant).ok_or_else(|| {
@@ -83,7 +87,7 @@ impl GpuEngine {
                     k.path
                 ))
             })?;
-            pipelines.push((k, self.pipeline(compiled, spec)?));
+            pipelines.push((k, self.pipeline(compiled, memory, spec)?));
         }
         Ok(pipelines)
     }
@@ -231,6 +235,7 @@ impl GpuEngine {
             numerics: options.numerics,
             precision: frame_spec.precision,
             accel: frame_spec.accel,
+            scene_memory: prepared.memory,
             bvh: prepared.bvh,
             samples: frame_spec.samples,
             features: frame_spec.features,

@@ -46,7 +46,7 @@ mod tests {
     use super::*;
     use crate::constants::WORKGROUP_WIDTH;
     use crate::gpu::kernels::kernel;
-    use crate::gpu::layout::Precision;
+    use crate::gpu::layout::{kernel_variant, Precision, SceneMemory};
 
     #[test]
     fn every_schedule_is_registered_once_under_its_name() {
@@ -77,8 +77,11 @@ mod tests {
                     "{} twice in {name}",
                     k.path
                 );
-                for precision in [Precision::F32, Precision::F64] {
-                    let compiled = kernel(k.path, precision.variant())
+                for (precision, memory) in Precision::ALL
+                    .into_iter()
+                    .flat_map(|p| SceneMemory::ALL.map(|m| (p, m)))
+                {
+                    let compiled = kernel(k.path, kernel_variant(precision, memory))
                         .unwrap_or_else(|| panic!("{} ({precision}) was not built", k.path));
                     // What the tile planner and the dispatch sizes count in (the SPIR-V's
                     // own workgroup size, as reflected at build time).

@@ -120,7 +120,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 38] = [
+const FIELDS: [(&str, &str); 39] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -130,6 +130,7 @@ const FIELDS: [(&str, &str); 38] = [
     ("precision", "string"),
     ("samples", "integer"),
     ("accel", "string"),
+    ("scene_memory", "string"),
     ("bvh", "object"),
     ("width", "integer"),
     ("height", "integer"),
@@ -247,6 +248,9 @@ fn check_thesis_profile_json(p: &serde_json::Value) {
     }
     assert_eq!(p["version"], PROFILE_VERSION);
     assert_eq!(p["repeats"], 3);
+    // time.txt's 111 objects fit uniform blocks, which a CPU device takes.
+    let cpu = p["device"].as_str().is_some_and(|d| d.contains("llvmpipe"));
+    assert_eq!(p["scene_memory"], if cpu { "uniform" } else { "storage" });
     let kernels = p["kernels"].as_array().unwrap();
     let names: Vec<_> = kernels
         .iter()

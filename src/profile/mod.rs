@@ -13,7 +13,7 @@ use crate::scene::RenderSettings;
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 5;
+pub const PROFILE_VERSION: u32 = 6;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -128,6 +128,8 @@ pub struct Profile {
     pub samples: u32,
     /// How rays found what they met (`--accel`): "bvh" or "none".
     pub accel: crate::bvh::Accel,
+    /// Where the kernels read the scene's arrays: "storage" or "uniform" (docs/gpu.md).
+    pub scene_memory: crate::gpu::SceneMemory,
     /// The scene's tree, built once on the host before the frames: its objects, nodes,
     /// depth, bytes, build time and SAH cost. Null with `--accel none`.
     pub bvh: Option<crate::bvh::BvhStats>,
@@ -318,6 +320,7 @@ pub fn aggregate(
         precision: last.precision,
         samples: last.samples,
         accel: last.accel,
+        scene_memory: last.scene_memory,
         bvh: last.bvh,
         width: settings.width,
         height: settings.height,

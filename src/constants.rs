@@ -27,10 +27,10 @@ pub const LOOP_GUARD_SEED: u32 = 2;
 pub const LOOP_GUARD_END: u32 = 26;
 /// The guard's turns from its seed to its end: one turn fewer means the driver cut it.
 pub const LOOP_GUARD_TURNS: u32 = 2;
-/// Objects tested per loop turn, by brute force and in a BVH leaf (an unrolled inner loop):
-/// every turn counts against a driver's cap on loop turns, and these are the longest loops
-/// a ray takes. The BVH's leaves hold at most `bvh::MAX_LEAF` (4) objects, so a leaf
-/// takes no turn at all.
+/// Objects tested per loop turn with `FRUGAL_LOOPS`, by brute force and in a BVH leaf (an
+/// unrolled inner loop): every turn counts against a driver's cap on loop turns, and these
+/// are the longest loops a ray takes. The BVH's leaves hold at most `bvh::MAX_LEAF` (4)
+/// objects, so a leaf takes no turn at all.
 pub const OBJECTS_PER_TURN: u32 = 4;
 /// Words of the counters buffer in all (the status word padded to 16 bytes).
 pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 4;
@@ -75,15 +75,15 @@ pub const OFFSET_DIVISOR: u32 = 10_000;
 /// one per level below the root is enough, and the builder keeps every path shorter.
 pub const BVH_STACK_SIZE: u32 = 64;
 /// Transparent crossings a shadow ray keeps in object order before it multiplies them
-/// (glsl/common/shading.glsl): up to this many, its product is the same bits as brute
+/// (glsl/common/bvh.glsl): up to this many, its product is the same bits as brute
 /// force's; past it, later crossings are multiplied in the order the tree finds them.
 pub const MAX_SORTED_CROSSINGS: u32 = 8;
 // glsl/common/bvh.glsl sorts them with a network made for exactly 8.
 const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 
-/// Bytes of each scene array's uniform block in the kernels' `uniform` variants
-/// (`gpu::SceneMemory::Uniform`): the largest range every device this matters on (lavapipe,
-/// and most others) binds, though Vulkan promises only 16 KiB.
+/// Bytes each scene array's uniform block is declared with in the kernels' `uniform`
+/// variants (`gpu::SceneMemory::Uniform`), the most a scene may put in one: the range
+/// lavapipe and most devices bind, though Vulkan promises only 16 KiB.
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
 /// The macros every kernel is compiled with: name and value.

@@ -12,7 +12,7 @@ use common::{bits, committed_scenes, renderer};
 use paprsek::bvh::Accel;
 use paprsek::gpu::{Precision, SCHEDULES};
 use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
-use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
+use paprsek::scene::{Features, IntersectMethod, Numerics, OffsetMethod, DEFAULT_CUTOFF};
 use paprsek::trace::{self, CpuReference};
 
 fn small(scene: &Scene, width: u32) -> RenderSettings {
@@ -245,6 +245,19 @@ fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
         let settings = scene.settings();
         scenes.push((format!("random {seed}"), scene, settings));
     }
+    // Scenes that call for the same effects to the same depth share their pipelines, and
+    // next to each other they still find them kept: lavapipe compiles every
+    // specialization anew, which is most of this test's time.
+    scenes.sort_by_key(|(_, scene, settings)| {
+        let f = Features::of(scene, settings, DEFAULT_CUTOFF);
+        (
+            f.reflection,
+            f.refraction,
+            f.shadows,
+            f.specular,
+            f.effective_depth,
+        )
+    });
     for schedule in gpu_schedules() {
         let mut gpu = renderer().with_schedule(schedule).unwrap();
         let float64 = gpu.device().features.float64;

@@ -8,7 +8,6 @@ use std::time::Instant;
 use super::layout::{Precision, SceneMemory};
 use super::schedule::FrameSpec;
 use crate::bvh::{Accel, Bvh, BvhStats};
-use crate::constants::UNIFORM_BLOCK_BYTES;
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
 use crate::Result;
@@ -211,24 +210,20 @@ fn fits_one_buffer(ctx: &Context, precision: Precision, what: &str, bytes: usize
 }
 
 /// A device-local buffer called `name` for `data` in `memory` (a storage buffer, or a
-/// uniform block of `UNIFORM_BLOCK_BYTES`, the size the kernels declare, zeros past the
-/// data), and the staging buffer that holds `data` until it is copied over.
+/// uniform buffer of the data's own size: the kernels declare blocks of
+/// `UNIFORM_BLOCK_BYTES` and read only the entries the scene has), and the staging buffer
+/// that holds `data` until it is copied over.
 fn staged(
     ctx: &Context,
     memory: SceneMemory,
     name: &str,
     data: &[u8],
 ) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
-    let (size, usage) = match memory {
-        SceneMemory::Storage => (data.len() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
-        SceneMemory::Uniform => (
-            u64::from(UNIFORM_BLOCK_BYTES),
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-        ),
+    let size = data.len() as u64;
+    let usage = match memory {
+        SceneMemory::Storage => vk::BufferUsageFlags::STORAGE_BUFFER,
+        SceneMemory::Uniform => vk::BufferUsageFlags::UNIFORM_BUFFER,
     };
-    let mut data = data.to_vec();
-    data.resize(size as usize, 0);
-    let data = &data;
     let mut staging = Buffer::new(
         ctx,
         &BufferDesc {

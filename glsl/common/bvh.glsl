@@ -118,7 +118,7 @@ const uint WALK_SHADOW_SORTED = 2u;
 // MAX_SORTED_CROSSINGS as found, sorts them into object order when it is done, and
 // multiplies the rest as found. Most shadow rays cross at most one transparent object, and
 // storing crossings costs every step of a walk on a driver that does not jump over
-// branches (llvmpipe): 20% of a shadow ray for 8 of them. The arrays are indexed only by
+// branches (llvmpipe): 17% of a shadow ray for 8 of them. The arrays are indexed only by
 // constants (every loop over them is unrolled), so that compilers keep them in registers:
 // on llvmpipe an array indexed by a variable lives in memory.
 struct Crossings {

@@ -8,21 +8,12 @@ mod common;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 
-use common::{bits, committed_scenes, renderer};
+use common::{bits, committed_scenes, renderer, small};
 use paprsek::bvh::Accel;
 use paprsek::gpu::{Precision, SCHEDULES};
 use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
 use paprsek::scene::{Features, IntersectMethod, Numerics, OffsetMethod, DEFAULT_CUTOFF};
 use paprsek::trace::{self, CpuReference};
-
-fn small(scene: &Scene, width: u32) -> RenderSettings {
-    let file = scene.settings();
-    RenderSettings {
-        width,
-        height: (width * file.height / file.width).max(1),
-        depth: file.depth,
-    }
-}
 
 const METHODS: [Numerics; 2] = [
     Numerics {

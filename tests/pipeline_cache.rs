@@ -2,11 +2,16 @@
 //! a process that compiled pipelines, read by the next, and a damaged or foreign file
 //! passed over and replaced, never a failure.
 
+mod common;
+
+use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Output};
 
-/// `paprsek render` of a small frame with the cache in `cache` (`off`: none).
-fn render(cache: &str, out: &Path) -> Output {
+use paprsek::gpu::pipeline_store;
+
+/// `paprsek render` of a small frame, with validation and `env` (the cache's place).
+fn render(env: &[(&str, &OsStr)], out: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_paprsek"))
         .args([
             "render",
@@ -19,9 +24,14 @@ fn render(cache: &str, out: &Path) -> Output {
         .arg("-o")
         .arg(out)
         .env("PAPRSEK_VALIDATION", "1")
-        .env("PAPRSEK_PIPELINE_CACHE", cache)
+        .envs(env.iter().copied())
         .output()
         .expect("the paprsek binary runs")
+}
+
+/// `render` with the cache in `cache`.
+fn render_cached(cache: &Path, out: &Path) -> Output {
+    render(&[("PAPRSEK_PIPELINE_CACHE", cache.as_os_str())], out)
 }
 
 /// The cache files in `dir`.
@@ -39,11 +49,7 @@ fn cache_files(dir: &Path) -> Vec<std::path::PathBuf> {
 }
 
 fn assert_ok(run: &Output) {
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert!(run.status.success(), "{}", common::stderr(run));
 }
 
 #[test]
@@ -52,7 +58,7 @@ fn a_process_leaves_its_pipelines_for_the_next_and_survives_a_damaged_file() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
     let out = dir.path().join("a.pfm");
-    assert_ok(&render(cache.to_str().unwrap(), &out));
+    assert_ok(&render_cached(&cache, &out));
     let files = cache_files(&cache);
     assert_eq!(files.len(), 1, "{files:?}");
     let stored = std::fs::read(&files[0]).unwrap();
@@ -61,7 +67,7 @@ fn a_process_leaves_its_pipelines_for_the_next_and_survives_a_damaged_file() {
     let first = std::fs::read(&out).unwrap();
 
     // Warm: the same picture, and the file is kept.
-    assert_ok(&render(cache.to_str().unwrap(), &out));
+    assert_ok(&render_cached(&cache, &out));
     assert_eq!(std::fs::read(&out).unwrap(), first);
 
     // Truncated, one byte changed, or a whole file of another device's driver: passed over,
@@ -70,22 +76,11 @@ fn a_process_leaves_its_pipelines_for_the_next_and_survives_a_damaged_file() {
     *flipped.last_mut().unwrap() ^= 0xff;
     let mut foreign = stored[..24 + 32].to_vec();
     foreign[24 + 8] ^= 0xff; // the vendor id in the driver's header
-    let foreign = {
-        // Rewrapped with a right checksum, so that only the driver's header is wrong.
-        let payload = &foreign[24..];
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for &b in payload {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-        let mut file = b"PAPRSEK\x01".to_vec();
-        file.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        file.extend_from_slice(&hash.to_le_bytes());
-        file.extend_from_slice(payload);
-        file
-    };
+                             // Rewrapped with a right checksum, so that only the driver's header is wrong.
+    let foreign = pipeline_store::wrap(&foreign[24..]);
     for damaged in [stored[..stored.len() / 2].to_vec(), flipped, foreign] {
         std::fs::write(&files[0], &damaged).unwrap();
-        assert_ok(&render(cache.to_str().unwrap(), &out));
+        assert_ok(&render_cached(&cache, &out));
         assert_eq!(std::fs::read(&out).unwrap(), first);
         let again = std::fs::read(&files[0]).unwrap();
         assert!(again.starts_with(b"PAPRSEK\x01") && again.len() >= 24 + 32);
@@ -95,22 +90,14 @@ fn a_process_leaves_its_pipelines_for_the_next_and_survives_a_damaged_file() {
     // `off`: no file at all.
     let none = dir.path().join("none");
     std::fs::create_dir_all(&none).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_paprsek"))
-        .args([
-            "render",
-            "scenes/thesis/example.txt",
-            "--width",
-            "16",
-            "--height",
-            "12",
-        ])
-        .arg("-o")
-        .arg(&out)
-        .env("PAPRSEK_PIPELINE_CACHE", "off")
-        .env("XDG_CACHE_HOME", &none)
-        .env("HOME", &none)
-        .output()
-        .unwrap();
+    let run = render(
+        &[
+            ("PAPRSEK_PIPELINE_CACHE", OsStr::new("off")),
+            ("XDG_CACHE_HOME", none.as_os_str()),
+            ("HOME", none.as_os_str()),
+        ],
+        &out,
+    );
     assert_ok(&run);
     // (Mesa keeps its own shader cache under XDG_CACHE_HOME; paprsek writes nothing.)
     assert!(!none.join("paprsek").exists() && cache_files(&none).is_empty());

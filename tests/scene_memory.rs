@@ -4,18 +4,9 @@
 
 mod common;
 
-use common::{bits, committed_scenes, renderer};
+use common::{bits, committed_scenes, renderer, small};
 use paprsek::gpu::{Precision, SceneMemory};
-use paprsek::scene::{RenderSettings, Scene};
-
-fn small(scene: &Scene, width: u32) -> RenderSettings {
-    let file = scene.settings();
-    RenderSettings {
-        width,
-        height: (width * file.height / file.width).max(1),
-        depth: file.depth.min(6),
-    }
-}
+use paprsek::scene::Scene;
 
 /// Renders `scene` with its arrays in each memory; returns the memories the frames used.
 fn both_memories(
@@ -24,7 +15,9 @@ fn both_memories(
     scene: &Scene,
     precision: Precision,
 ) -> [SceneMemory; 2] {
-    let settings = small(scene, 40);
+    let mut settings = small(scene, 40);
+    // The thesis's schedule walks the full tree: it stops at depth 12.
+    settings.depth = settings.depth.min(6);
     let mut render = |memory| {
         let options = gpu.options_mut();
         options.scene_memory = Some(memory);

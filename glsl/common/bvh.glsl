@@ -20,11 +20,8 @@ real object_t(real3 origin, real3 direction, uint o, int leaving) {
     if (o < frame.size.z) {
         real4 cr = spheres[o].center_radius;
         if (!INTERSECT_ROBUST) return sphere_nearest(origin, direction, cr);
-        // The roots once, for both answers: a driver that takes both sides of a branch
-        // (llvmpipe) would otherwise find them twice.
         real near, far;
-        bool meets = sphere_roots(origin, direction, cr, near, far);
-        if (int(o) == leaving) return left_again(origin, direction, cr, meets, far);
+        bool meets = allowed_roots(origin, direction, cr, int(o) == leaving, near, far);
         return meets ? nearest_root(near, far) : -1.0;
     }
     // A ray never meets the plane it leaves again.
@@ -42,13 +39,8 @@ real crossing_factor(real3 origin, real3 direction, real reach, uint o, int leav
             crossings = sphere_crossings(origin, direction, cr, reach);
         } else {
             real near, far;
-            bool meets = sphere_roots(origin, direction, cr, near, far);
-            if (int(o) == leaving) {
-                real t = left_again(origin, direction, cr, meets, far);
-                crossings = int(t > 0.0 && t < reach);
-            } else {
-                crossings = meets ? roots_within(near, far, reach) : 0;
-            }
+            bool meets = allowed_roots(origin, direction, cr, int(o) == leaving, near, far);
+            crossings = meets ? roots_within(near, far, reach) : 0;
         }
         if (crossings == 0) return 1.0;
         real wt = materials[spheres[o].material].weights.z;

@@ -212,11 +212,24 @@ real triangle_watertight(real3 origin, real3 direction, Triangle tri, out real3 
 
 // Robust only: for the sphere a ray leaves, the hit geometry allows: none when it leaves
 // outwards, the far side when inwards. `meets` and `far` are sphere_roots's answers for
-// this ray and sphere (its callers find the roots once for every answer they give).
+// this ray and sphere.
 real left_again(real3 origin, real3 direction, real4 center_radius, bool meets, real far) {
     bool outward = dot(direction, origin - center_radius.xyz) >= 0.0;
     if (outward || !meets) return -1.0;
     return far > 0.0 ? far : -1.0;
+}
+
+// The roots of the robust sphere test that a ray may find: both of sphere_roots's, or for
+// the sphere the ray leaves (`leaves`) only left_again's far root, near -1; false when the
+// line misses. Found once for every answer: a driver that takes both sides of a branch
+// (llvmpipe) would otherwise find them twice.
+bool allowed_roots(real3 origin, real3 direction, real4 center_radius, bool leaves,
+                   out real near, out real far) {
+    bool meets = sphere_roots(origin, direction, center_radius, near, far);
+    if (!leaves) return meets;
+    far = left_again(origin, direction, center_radius, meets, far);
+    near = -1.0;
+    return true;
 }
 
 // True when the triangle's plane lies behind the origin (t < 0): the robust test skips the

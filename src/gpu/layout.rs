@@ -151,8 +151,8 @@ impl std::fmt::Display for Precision {
 }
 
 /// Where the kernels read the scene's arrays (spheres, triangles, materials, lights, the
-/// BVH) from: storage buffers, or uniform blocks of `UNIFORM_BLOCK_BYTES` each in every
-/// kernel's `uniform` variant (`SCENE_IN_UNIFORMS`). The pictures are the same bits;
+/// BVH) from: storage buffers, or uniform blocks (declared `UNIFORM_BLOCK_BYTES` long) in
+/// every kernel's `uniform` variant (`SCENE_IN_UNIFORMS`). The pictures are the same bits;
 /// the speed is the driver's: llvmpipe reads a uniform block by a gather and a storage
 /// buffer lane by lane with a bounds check per word, while a GPU's uniform path serialises
 /// lanes that read different addresses. `SceneMemory::choose` decides.
@@ -174,28 +174,26 @@ impl SceneMemory {
         }
     }
 
-    /// The memory for a scene whose largest array takes `largest` bytes (in its uniform
-    /// layout) on a device of `kind` that binds up to `max_uniform_range` bytes of a
-    /// uniform buffer: uniform blocks on a CPU device (llvmpipe) when every array fits one,
-    /// else storage buffers; `asked` overrides the device's preference but never the fit.
+    /// The memory for a scene whose largest array takes `largest` bytes, on a device (a CPU
+    /// one, or not) that binds up to `max_uniform_range` bytes of a uniform buffer:
+    /// uniform blocks on a CPU device (llvmpipe) when every array fits one, else storage
+    /// buffers; `asked` overrides the device's preference but never the fit.
     pub fn choose(
         asked: Option<SceneMemory>,
         cpu_device: bool,
         largest: u64,
         max_uniform_range: u64,
     ) -> SceneMemory {
-        let fits = largest <= u64::from(UNIFORM_BLOCK_BYTES)
-            && max_uniform_range >= u64::from(UNIFORM_BLOCK_BYTES);
-        let wanted = asked.unwrap_or(if cpu_device {
+        let block = u64::from(UNIFORM_BLOCK_BYTES);
+        if largest > block || max_uniform_range < block {
+            return SceneMemory::Storage;
+        }
+        let preferred = if cpu_device {
             SceneMemory::Uniform
         } else {
             SceneMemory::Storage
-        });
-        if fits {
-            wanted
-        } else {
-            SceneMemory::Storage
-        }
+        };
+        asked.unwrap_or(preferred)
     }
 }
 

@@ -8,7 +8,7 @@ mod frame;
 pub mod kernels;
 pub mod layout;
 pub mod loop_cap;
-mod pipeline_store;
+pub mod pipeline_store;
 mod prepared;
 mod renderer;
 pub mod schedule;

@@ -246,14 +246,47 @@ fn staged(
     Ok((Arc::new(staging), Arc::new(device)))
 }
 
+/// The scene's arrays (name, bytes) placed where `SceneMemory::choose` says for this device
+/// (`asked` overriding its preference) and copied to the device in one submission on
+/// `recorder`: the memory, and a device buffer per array, in order.
+fn upload_arrays(
+    ctx: &Context,
+    recorder: &mut Recorder,
+    arrays: &[(&str, &[u8]); 6],
+    asked: Option<SceneMemory>,
+) -> Result<(SceneMemory, [Arc<Buffer>; 6])> {
+    let largest = arrays.iter().map(|(_, data)| data.len() as u64).max();
+    let memory = SceneMemory::choose(
+        asked,
+        ctx.info.kind == "CPU",
+        largest.unwrap_or(0),
+        u64::from(ctx.info.max_uniform_buffer_range),
+    );
+    let uploads = arrays
+        .iter()
+        .map(|&(name, data)| staged(ctx, memory, name, data))
+        .collect::<Result<Vec<_>>>()?;
+    recorder.begin()?;
+    for (staging, device) in &uploads {
+        // An empty list still gets a (minimal) buffer; there is nothing to copy.
+        let size = staging.size.min(device.size);
+        recorder.copy(staging, 0, device, 0, size)?;
+    }
+    recorder.submit_and_wait()?;
+    let devices: Vec<Arc<Buffer>> = uploads.into_iter().map(|(_, device)| device).collect();
+    let Ok(devices) = <[Arc<Buffer>; 6]>::try_from(devices) else {
+        unreachable!("one buffer per array")
+    };
+    Ok((memory, devices))
+}
+
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 impl PreparedScene {
     /// Uploads `scene` through staging buffers in one submission on `recorder`, rebased on
     /// its camera in f64 first: the kernels see coordinates relative to the eye, as small
     /// as the scene around it, wherever the scene sits. Its arrays go where
-    /// `SceneMemory::choose` says for this device, `asked` overriding the device's
-    /// preference.
+    /// `upload_arrays` places them.
     pub(super) fn upload(
         ctx: &Context,
         context_id: u64,
@@ -282,38 +315,16 @@ impl PreparedScene {
             None => (&[], &[]),
         };
         fits("BVH nodes", bvh_nodes.len())?;
-        let arrays = [
-            gpu.spheres.len(),
-            gpu.triangles.len(),
-            gpu.materials.len(),
-            gpu.lights.len(),
-            bvh_nodes.len(),
-            bvh_objects.len(),
+        let arrays: [(&str, &[u8]); 6] = [
+            ("spheres", &gpu.spheres),
+            ("triangles", &gpu.triangles),
+            ("materials", &gpu.materials),
+            ("lights", &gpu.lights),
+            ("BVH nodes", bvh_nodes),
+            ("BVH objects", bvh_objects),
         ];
-        let memory = SceneMemory::choose(
-            asked,
-            ctx.info.kind == "CPU",
-            arrays.into_iter().max().unwrap_or(0) as u64,
-            u64::from(ctx.info.max_uniform_buffer_range),
-        );
-        let upload = |name: &str, data: &[u8]| staged(ctx, memory, name, data);
-        let uploads = [
-            upload("spheres", &gpu.spheres)?,
-            upload("triangles", &gpu.triangles)?,
-            upload("materials", &gpu.materials)?,
-            upload("lights", &gpu.lights)?,
-            upload("BVH nodes", bvh_nodes)?,
-            upload("BVH objects", bvh_objects)?,
-        ];
-        recorder.begin()?;
-        for (staging, device) in &uploads {
-            // An empty list still gets a (minimal) buffer; there is nothing to copy.
-            let size = staging.size.min(device.size);
-            recorder.copy(staging, 0, device, 0, size)?;
-        }
-        recorder.submit_and_wait()?;
-        let [spheres, triangles, materials, lights, bvh_nodes, bvh_objects] =
-            uploads.map(|(_, device)| device);
+        let (memory, [spheres, triangles, materials, lights, bvh_nodes, bvh_objects]) =
+            upload_arrays(ctx, recorder, &arrays, asked)?;
         Ok(PreparedScene {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             context_id,

@@ -109,7 +109,7 @@ impl PipelineCache {
     }
 
     /// A cache that starts from `data`, saved earlier by [`PipelineCache::data`], where it
-    /// is this device's ([`PipelineCache::fits`]); else an empty one.
+    /// is this device's (`fits`); else an empty one.
     pub fn with_data(ctx: &Context, data: &[u8]) -> Result<Self> {
         let initial = if PipelineCache::fits(&ctx.info, data) {
             data
@@ -132,7 +132,7 @@ impl PipelineCache {
     /// (`VkPipelineCacheHeaderVersionOne`: its size, version 1, the vendor and device ids
     /// and the driver's cache UUID): the driver checks it too, but not every driver
     /// survives data it did not write.
-    pub fn fits(device: &DeviceInfo, data: &[u8]) -> bool {
+    fn fits(device: &DeviceInfo, data: &[u8]) -> bool {
         let word = |i: usize| {
             data.get(4 * i..4 * i + 4)
                 .map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]))

@@ -194,6 +194,16 @@ pub fn record_seed(target: &str, input: &[u8]) {
         .expect("writing a seed");
 }
 
+/// The scene's own aspect and depth at `width` pixels wide.
+pub fn small(scene: &paprsek::Scene, width: u32) -> paprsek::RenderSettings {
+    let file = scene.settings();
+    paprsek::RenderSettings {
+        width,
+        height: (width * file.height / file.width).max(1),
+        depth: file.depth,
+    }
+}
+
 /// Every scene under scenes/ (the meshes' OBJ files resolved).
 pub fn committed_scenes() -> Vec<(String, paprsek::Scene)> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");

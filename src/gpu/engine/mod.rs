@@ -21,13 +21,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use resources::FrameResources;
-
-use crate::gpu::environment::pipeline_cache_dir;
-use crate::gpu::pipeline_store;
 use run::read_image;
 
 use crate::bvh::Accel;
 use crate::constants::{STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW};
+use crate::gpu::environment::pipeline_cache_dir;
 use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::kernels::Kernel;
 use crate::gpu::layout::{
@@ -36,6 +34,7 @@ use crate::gpu::layout::{
     SPEC_SHADOWS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
+use crate::gpu::pipeline_store;
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::gpu::schedules::frugal_loops;

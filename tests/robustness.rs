@@ -298,8 +298,10 @@ fn a_submission_past_its_limit_is_abandoned_and_reported() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
-    // render: a frame that takes seconds on lavapipe, stopped at 1 s (by the GPU's wait, or
-    // by the watchdog while a pipeline compiles); the old output stays.
+    // render: a frame that takes over 15 s on lavapipe (16 samples a pixel; one sample
+    // alone, with the pipelines cached, ends in about 1.5 s, too near the limit), stopped at
+    // 1 s (by the GPU's wait, or by the watchdog while a pipeline compiles or a long
+    // dispatch runs); the old output stays.
     let (dir, old) = folder_with_an_old_output();
     let run = run_render(
         &[],
@@ -311,6 +313,8 @@ fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
             "1200",
             "--depth",
             "8",
+            "--spp",
+            "16",
             "--timeout",
             "1",
         ],

@@ -150,6 +150,20 @@ impl View {
         self.wait_for(&format!("frame {n}"), |l| l.starts_with(&prefix))
     }
 
+    /// The next presented frame whose line `wanted` accepts. A window system may ask for
+    /// presents of its own (an expose, a resize told twice), so a test that acts waits for
+    /// the frame its act makes rather than for a frame's number.
+    #[track_caller]
+    fn frame_where(&mut self, what: &str, wanted: impl Fn(&str) -> bool) -> String {
+        self.wait_for(what, |l| l.starts_with("paprsek view: frame ") && wanted(l))
+    }
+
+    /// The first frame presented that was rendered after render `r`.
+    #[track_caller]
+    fn rendered_after(&mut self, r: u64, what: &str) -> String {
+        self.frame_where(what, |l| render_number(l) > r)
+    }
+
     /// Lines that arrive within `time`, without waiting for any in particular.
     fn lines_within(&mut self, time: Duration) -> Vec<String> {
         let end = Instant::now() + time;
@@ -303,6 +317,14 @@ fn assert_same_frame(shown: &Image, rendered: &Image) {
     );
 }
 
+/// The count of frames rendered, which ends a presented frame's line.
+fn render_number(line: &str) -> u64 {
+    line.rsplit(" · render ")
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no render count in {line:?}"))
+}
+
 fn frame_size(line: &str) -> &str {
     line.split("presented: ")
         .nth(1)
@@ -394,7 +416,7 @@ fn saving_the_scene_shows_it_and_a_broken_file_keeps_the_last_frame() {
     let scene = dir.path().join("knot.txt");
     let shot = dir.path().join("shot.png");
     let first = std::fs::read_to_string(&scene).unwrap();
-    view.frame(1);
+    let shown_first = view.frame(1);
 
     // Nothing changes: the view sleeps, rendering nothing and spinning no loop.
     let cpu = |pid: u32| -> f64 {
@@ -439,7 +461,7 @@ fn saving_the_scene_shows_it_and_a_broken_file_keeps_the_last_frame() {
     view.wait_for("the reload", |l| {
         l.contains("reloaded") && l.contains("(fixed)")
     });
-    view.frame(2);
+    view.rendered_after(render_number(&shown_first), "the fixed scene's frame");
     view.stop();
 
     let shown = Image::load(&shot).unwrap();
@@ -477,12 +499,13 @@ fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
     let id = window(&view);
 
     view.xdotool(&["windowsize", &id, "200", "150"]);
-    assert_eq!(frame_size(&view.frame(2)), "200x150");
+    view.frame_where("a frame at the new size", |l| frame_size(l) == "200x150");
 
     // Keys go to the focused window (xdotool's synthetic events to others are ignored).
     view.xdotool(&["windowfocus", "--sync", &id]);
     view.xdotool(&["key", "Down"]);
-    assert!(view.frame(3).contains("depth 3"));
+    let deeper = view.frame_where("a frame at depth 3", |l| l.contains(" · depth 3 · "));
+    assert_eq!(frame_size(&deeper), "200x150", "{deeper}");
     // The title: the scene, size, settings and the GPU's frame time.
     view.title(|t| {
         t.starts_with("paprsek view — knot.txt — 200x150 · depth 3 · auto: ")
@@ -490,10 +513,10 @@ fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
             && t.ends_with(" ms GPU")
     });
 
-    // Drag to orbit: one frame from a new place.
+    // Drag to orbit: a frame rendered from a new place.
     view.xdotool(&["mousemove", "--window", &id, "50", "50", "mousedown", "1"]);
     view.xdotool(&["mousemove", "--window", &id, "110", "70", "mouseup", "1"]);
-    view.frame(4);
+    let orbited = view.rendered_after(render_number(&deeper), "the orbit's frame");
 
     // The frame as files, and the camera into the scene file, which is then read again.
     view.xdotool(&["key", "w"]);
@@ -505,7 +528,7 @@ fn resizes_keys_and_the_mouse_render_again_and_the_camera_is_written_back() {
         l.contains("wrote the camera into")
     });
     view.wait_for("the reload", |l| l.contains("reloaded"));
-    view.frame(5);
+    view.rendered_after(render_number(&orbited), "the reloaded scene's frame");
     view.stop();
 
     let written = std::fs::read_to_string(&scene).unwrap();

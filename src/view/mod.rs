@@ -247,6 +247,9 @@ struct App {
     stale_upload: bool,
     occluded: bool,
     presented: u64,
+    /// Frames rendered: a window system may ask for a present again with nothing changed,
+    /// which shows the last frame again without rendering it.
+    rendered: u64,
     /// Presents that failed since the last one that did not.
     failed_presents: u32,
     reload_at: Option<Instant>,
@@ -287,6 +290,7 @@ impl App {
             stale_upload: true,
             occluded: false,
             presented: 0,
+            rendered: 0,
             failed_presents: 0,
             reload_at: None,
             drag: None,
@@ -426,6 +430,7 @@ impl App {
             let (frame, profile) = renderer.render_on_device(prepared, &settings)?;
             self.frame = Some(frame);
             self.profile = Some(profile);
+            self.rendered += 1;
             self.dirty = false;
             self.shown_settings = self.settings;
         }
@@ -437,9 +442,10 @@ impl App {
                 self.update_title();
                 if self.options.verbose {
                     eprintln!(
-                        "paprsek view: frame {} presented: {}",
+                        "paprsek view: frame {} presented: {} · render {}",
                         self.presented,
-                        self.status()
+                        self.status(),
+                        self.rendered
                     );
                 }
                 if let Some(n) = self.options.frames {

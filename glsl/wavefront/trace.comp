@@ -19,7 +19,7 @@ void trace_queued_ray() {
     uint i = gl_GlobalInvocationID.x;
     uint level = step.level;
     // Invocations without a ray stay to the end: the queues' entries are taken by the
-    // whole subgroup together (take_entries).
+    // whole subgroup together (take_block).
     bool has_ray = i < min(queue_state[ray_count_word(level)], step.queue_capacity);
     QueuedRay ray;
     Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
@@ -59,9 +59,10 @@ void trace_queued_ray() {
 
     if (SHADOWS) {
         // First count the lights that can light the hit, since the subgroup takes all its
-        // entries at once; then visit them again to fill one entry each. The second visit
-        // redoes a few dot products per light instead of holding every light's shadow
-        // ray, for any number of lights, in registers.
+        // entries at once; then visit them again, light by light, so that the subgroup's
+        // shadow rays to one light lie side by side in the queue (run_entry). The second
+        // visit redoes a few dot products per light instead of holding every light's
+        // shadow ray, for any number of lights, in registers.
         real3 mirrored = shaded ? reflect(ray.direction, facing) : real3(0.0);
         real3 origin = shaded ? leave(hit.point, facing) : real3(0.0);
         uint lit = 0u;
@@ -74,23 +75,24 @@ void trace_queued_ray() {
             }
             count_rays(RAY_SHADOW, level, lit);
         }
-        uint entry = take_entries(shadow_count_word(level), shadow_args(level),
-                                  step.shadow_capacity, lit);
-        if (shaded) {
-            for (uint j = 0u; j < frame.counts.x && lit > 0u; ++j) {
-                real3 l, share;
-                real reach;
-                if (!light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
-                                 share)) {
-                    continue;
-                }
-                if (entry < step.shadow_capacity) {
-                    shadows[entry] = ShadowRay(real4(origin, reach), l, hit.object, path * share,
-                                               ray.pixel);
-                }
-                entry += 1u;
-                lit -= 1u;
+        uint lit_in_subgroup = subgroupAdd(lit);
+        uint first = take_block(shadow_count_word(level), shadow_args(level),
+                                step.shadow_capacity, lit_in_subgroup);
+        // Every invocation takes every turn (the ballots are the subgroup's), while any
+        // of its shadow rays is still to be queued.
+        for (uint j = 0u; j < frame.counts.x && lit_in_subgroup > 0u; ++j) {
+            real3 l, share;
+            real reach;
+            bool to_light = shaded && light_share(hit.point, facing, mirrored, origin, surface,
+                                                  m, j, l, reach, share);
+            uint queued_now;
+            uint entry = run_entry(first, to_light, queued_now);
+            if (to_light && entry < step.shadow_capacity) {
+                shadows[entry] = ShadowRay(real4(origin, reach), l, hit.object, path * share,
+                                           ray.pixel);
             }
+            first += queued_now;
+            lit_in_subgroup -= queued_now;
         }
     }
 
@@ -99,17 +101,20 @@ void trace_queued_ray() {
     float wr = spawns && REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
     float wt = spawns && REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
     uint next = level + 1u;
-    uint wanted = (wr > 0.0 ? 1u : 0u) + (wt > 0.0 ? 1u : 0u);
-    uint entry = take_entries(ray_count_word(next), trace_args(next), step.queue_capacity, wanted);
+    // The subgroup's reflected rays side by side, then its refracted ones (run_entry).
+    uint wanted = subgroupAdd((wr > 0.0 ? 1u : 0u) + (wt > 0.0 ? 1u : 0u));
+    uint first = take_block(ray_count_word(next), trace_args(next), step.queue_capacity,
+                            wanted);
+    uint reflected;
+    uint entry = run_entry(first, wr > 0.0, reflected);
     real3 origin, direction;
-    if (wr > 0.0) {
-        if (entry < step.queue_capacity) {
-            reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
-            queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wr), direction, hit.object,
-                                                       ray.pixel, RAY_REFLECTED);
-        }
-        entry += 1u;
+    if (wr > 0.0 && entry < step.queue_capacity) {
+        reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
+        queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wr), direction, hit.object,
+                                                   ray.pixel, RAY_REFLECTED);
     }
+    uint refracted;
+    entry = run_entry(first + reflected, wt > 0.0, refracted);
     if (wt > 0.0 && entry < step.queue_capacity) {
         refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
         queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wt), direction, hit.object,

@@ -30,16 +30,14 @@ uint shadow_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SH
 // The queue entry `i` of level `level`'s ray queue.
 uint queue_slot(uint level, uint i) { return (level % 2u) * step.queue_capacity + i; }
 
-// Takes `n` consecutive free entries of the queue whose fill count is at `count_word` and
-// whose dispatch size is at `args_word`, for every active invocation of the subgroup at
-// once: one atomic per subgroup instead of one per entry, since thousands of invocations
-// filling one queue would otherwise queue up on its counter. Returns the first of this
-// invocation's entries; the caller writes those below `capacity`. An entry at or past
-// `capacity` raises the overflow flag, so the host renders the frame again with larger
-// queues. Every active invocation of the subgroup must call it together.
-uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
-    uint total = subgroupAdd(n);
-    uint before = subgroupExclusiveAdd(n);
+// Takes `total` consecutive free entries of the queue whose fill count is at `count_word`
+// and whose dispatch size is at `args_word`, for the whole subgroup at once: one atomic per
+// subgroup instead of one per entry, since thousands of invocations filling one queue
+// would otherwise queue up on its counter. Returns the first of them, the same in every
+// invocation; the caller writes those below `capacity`. An entry at or past `capacity`
+// raises the overflow flag, so the host renders the frame again with larger queues. Every
+// active invocation of the subgroup must call it together, with the same `total`.
+uint take_block(uint count_word, uint args_word, uint capacity, uint total) {
     uint base = 0u;
     if (subgroupElect() && total > 0u) {
         base = atomicAdd(queue_state[count_word], total);
@@ -49,7 +47,18 @@ uint take_entries(uint count_word, uint args_word, uint capacity, uint n) {
             atomicMax(queue_state[args_word], (end - 1u) / WORKGROUP_WIDTH + 1u);
         }
     }
-    return subgroupBroadcastFirst(base) + before;
+    return subgroupBroadcastFirst(base);
+}
+
+// Where each of a subgroup's invocations puts one entry of a run it is adding to where
+// `wants` holds, and the run's length: its entries lie side by side, in lane order, from
+// `first`. Lanes that trace side by side walk alike when their rays are alike (the same
+// light's shadow rays from neighbouring pixels, or their mirror rays), and a SIMD group
+// walks as long as its longest ray.
+uint run_entry(uint first, bool wants, out uint length) {
+    uvec4 ballot = subgroupBallot(wants);
+    length = subgroupBallotBitCount(ballot);
+    return first + subgroupBallotExclusiveBitCount(ballot);
 }
 
 // Channel value v (0 or more) as a 64-bit fixed-point number, 32 integer and 32 fraction

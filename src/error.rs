@@ -26,6 +26,12 @@ pub enum Error {
     #[error("cannot write {}: {reason}", path.display())]
     Write { path: PathBuf, reason: String },
 
+    /// An output names a place that cannot take it (its folder is missing, is a file or
+    /// takes no new files, or the output is a folder itself): found before any work, so
+    /// it is the caller's input, like a bad option.
+    #[error("cannot write {}: {reason}", path.display())]
+    Unwritable { path: PathBuf, reason: String },
+
     /// A render produced NaN or infinite values; such an image is never written.
     #[error("the image has {count} NaN or infinite channel values; nothing was written")]
     NonFinite { count: usize },
@@ -100,7 +106,11 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::Scene(_) | Error::Read { .. } | Error::Invalid(_) | Error::TooLarge(_)
+            Error::Scene(_)
+                | Error::Read { .. }
+                | Error::Unwritable { .. }
+                | Error::Invalid(_)
+                | Error::TooLarge(_)
         )
     }
 

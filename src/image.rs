@@ -229,11 +229,11 @@ fn reason(e: &std::io::Error) -> String {
 }
 
 /// Checks, before any work is done, that `path` can be written: its folder exists, a file
-/// can be made in it, and `path` is not a folder. The error names `path` and says what is
-/// wrong with it.
+/// can be made in it, and `path` is not a folder. The error ([`Error::Unwritable`], bad
+/// input) names `path` and says what is wrong with it.
 pub fn check_output_path(path: &Path) -> Result<()> {
     let fail = |reason: String| {
-        Err(Error::Write {
+        Err(Error::Unwritable {
             path: path.to_owned(),
             reason,
         })

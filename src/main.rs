@@ -30,9 +30,13 @@ use paprsek::Error;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// No progress display on stderr (it is shown only on a terminal anyway).
-    #[arg(long, global = true)]
+    /// Only errors and warnings on stderr: no progress, no account of the run.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
     quiet: bool,
+    /// The detail on stderr too: the rays by level, the kernels' times, the tree, the
+    /// effects the scene calls for (and in `view`, a line per frame).
+    #[arg(short, long, global = true)]
+    verbose: bool,
 }
 
 #[derive(Subcommand)]
@@ -77,20 +81,17 @@ enum Command {
     View(ViewArgs),
 }
 
-/// Rust ignores SIGPIPE, so a closed pipe (`paprsek devices | head -1`) makes the next
-/// print panic. Unix tools end quietly instead: restore the default action.
-fn end_quietly_on_closed_pipes() {
-    #[cfg(unix)]
-    // SAFETY: called first thing in main, before any thread exists; setting a signal's
-    // disposition to SIG_DFL has no other effect on the process.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
-}
-
 fn main() -> ExitCode {
-    end_quietly_on_closed_pipes();
+    // Rust ignores SIGPIPE, so a reader that hangs up is an error on the next write to
+    // stdout, which `cli::say::data` takes as the end of the data, not of the work.
     let cli = Cli::parse();
+    cli::say::set_verbosity(if cli.quiet {
+        cli::say::Verbosity::Quiet
+    } else if cli.verbose {
+        cli::say::Verbosity::Verbose
+    } else {
+        cli::say::Verbosity::Normal
+    });
     let timeout = match &cli.command {
         Command::Render(a) => a.limit.timeout,
         Command::Profile(a) => a.limit.timeout,
@@ -108,20 +109,20 @@ fn main() -> ExitCode {
         cli::start_the_clock(limit);
     }
     let result = match cli.command {
-        Command::Render(args) => render(&args, cli.quiet),
+        Command::Render(args) => render(&args),
         Command::Devices(args) => devices(&args),
         Command::Compare(args) => return compare(&args),
         Command::Bench {
             suite: BenchCommand::Thesis(args),
-        } => bench_thesis(&args, cli.quiet),
+        } => bench_thesis(&args),
         Command::Bench {
             suite: BenchCommand::Meshes(args),
-        } => bench_meshes(&args, cli.quiet),
+        } => bench_meshes(&args),
         Command::Bench {
             suite: BenchCommand::Plot(args),
         } => bench_plot(&args),
-        Command::Profile(args) => profile(&args, cli.quiet),
-        Command::Accuracy(args) => accuracy(&args, cli.quiet),
+        Command::Profile(args) => profile(&args),
+        Command::Accuracy(args) => accuracy(&args),
         Command::Check {
             scene,
             overrides,
@@ -134,7 +135,7 @@ fn main() -> ExitCode {
             action: SceneCommand::Export(args),
         } => export_scene(&args),
         Command::View(args) => view(args),
-        Command::Test(args) => match test(&args, cli.quiet) {
+        Command::Test(args) => match test(&args) {
             Ok(code) => return ExitCode::from(code),
             Err(error) => Err(error),
         },

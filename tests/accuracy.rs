@@ -136,9 +136,9 @@ fn a_quick_run_writes_every_file_and_repeats_itself_from_the_cache() {
     let second = accuracy(&again_args, &[]);
     assert!(second.status.success(), "{}", stderr(&second));
     assert!(
-        stdout(&second).contains("Read from the cache"),
+        stderr(&second).contains("Read from the cache"),
         "{}",
-        stdout(&second)
+        stderr(&second)
     );
     let repeated = json(&again_out.join("test").join("accuracy.json"));
     assert_eq!(

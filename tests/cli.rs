@@ -46,9 +46,9 @@ fn time_renders_on_the_cpu_at_700x700() {
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(
-        stdout(&run).contains("700x700, depth 4"),
+        stderr(&run).contains("700x700, depth 4"),
         "{}",
-        stdout(&run)
+        stderr(&run)
     );
     let image = image::open(&out).unwrap();
     assert_eq!((image.width(), image.height()), (700, 700));
@@ -190,9 +190,10 @@ fn vulkan_is_the_default_backend_and_reports_frame_time_and_device() {
         "70",
         "-o",
         arg(&out),
+        "-v",
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
-    let text = stdout(&run);
+    let text = stderr(&run);
     assert!(
         text.contains("backend: vulkan, wavefront schedule (auto), f32; device "),
         "{text}"
@@ -324,7 +325,7 @@ fn no_vulkan_driver_is_a_clear_runtime_failure() {
 }
 
 #[test]
-fn an_unwritable_output_is_a_runtime_failure() {
+fn a_missing_output_folder_is_bad_input() {
     let dir = scratch();
     let out = dir.path().join("missing-folder").join("out.png");
     let run = paprsek(&[
@@ -337,7 +338,7 @@ fn an_unwritable_output_is_a_runtime_failure() {
         "-o",
         arg(&out),
     ]);
-    assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
     assert!(stderr(&run).contains("cannot write"), "{}", stderr(&run));
     assert_only(dir.path(), &[]);
 }
@@ -497,7 +498,7 @@ fn outputs_are_checked_before_the_work_and_named_as_given() {
             arg(&out),
         ]);
         let err = stderr(&run);
-        assert_eq!(run.status.code(), Some(1), "{}: {err}", out.display());
+        assert_eq!(run.status.code(), Some(2), "{}: {err}", out.display());
         assert!(
             err.contains(&format!("cannot write {}", out.display())),
             "{err}"
@@ -507,9 +508,9 @@ fn outputs_are_checked_before_the_work_and_named_as_given() {
             "the temporary file is not the user's: {err}"
         );
         assert!(
-            !stdout(&run).contains("render time"),
+            !stderr(&run).contains("render time"),
             "the render ran first: {}",
-            stdout(&run)
+            stderr(&run)
         );
     }
     assert_only(dir.path(), &["file", "folder.png"]);
@@ -521,7 +522,7 @@ fn outputs_are_checked_before_the_work_and_named_as_given() {
         vec!["scene", "generate", "-o", arg(&missing)],
     ] {
         let run = paprsek(&args);
-        assert_eq!(run.status.code(), Some(1), "{args:?}: {}", stderr(&run));
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
         assert!(stderr(&run).contains("does not exist"), "{}", stderr(&run));
     }
 }
@@ -578,7 +579,7 @@ fn a_scene_can_come_from_standard_input() {
         .unwrap();
     let run = child.wait_with_output().unwrap();
     assert!(run.status.success(), "{}", stderr(&run));
-    assert!(stdout(&run).contains("<stdin>: 40x30"), "{}", stdout(&run));
+    assert!(stderr(&run).contains("<stdin>: 40x30"), "{}", stderr(&run));
     assert!(out.exists());
     // Errors in it are located as <stdin>:line:column, exit 2.
     let mut child = Command::new(env!("CARGO_BIN_EXE_paprsek"))
@@ -767,6 +768,7 @@ fn the_cpu_reference_prints_its_rays_by_level_and_honours_the_cutoff() {
     let counts = |cutoff: &str| {
         let run = paprsek(&[
             "render",
+            "-v",
             "scenes/thesis/test.txt",
             "--backend",
             "cpu",
@@ -780,7 +782,7 @@ fn the_cpu_reference_prints_its_rays_by_level_and_honours_the_cutoff() {
             arg(&out),
         ]);
         assert!(run.status.success(), "{}", stderr(&run));
-        stdout(&run)
+        stderr(&run)
     };
     let all = counts("0");
     let cut = counts("0.5");
@@ -832,7 +834,7 @@ fn float64_without_the_feature_fails_at_run_time_and_writes_nothing() {
         arg(&out),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
-    assert!(stdout(&run).contains(", f64;") && stdout(&run).contains("4 samples per pixel"));
+    assert!(stderr(&run).contains(", f64;") && stderr(&run).contains("4 samples per pixel"));
 }
 
 #[test]
@@ -866,8 +868,221 @@ fn samples_and_precision_are_checked_before_any_work() {
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(
-        stdout(&run).contains("3 samples per pixel"),
+        stderr(&run).contains("3 samples per pixel"),
         "{}",
-        stdout(&run)
+        stderr(&run)
     );
+}
+
+#[test]
+fn messages_go_to_stderr_as_much_as_quiet_and_verbose_ask() {
+    let dir = scratch();
+    let out = dir.path().join("e.png");
+    let render = |extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            "scenes/thesis/example.txt",
+            "--backend",
+            "cpu",
+            "--width",
+            "40",
+            "-o",
+            arg(&out),
+        ];
+        args.extend(extra);
+        let run = paprsek(&args);
+        assert!(run.status.success(), "{extra:?}: {}", stderr(&run));
+        // A render prints no data: stdout stays empty at every verbosity.
+        assert_eq!(stdout(&run), "", "{extra:?}");
+        stderr(&run)
+    };
+    let normal = render(&[]);
+    assert!(normal.contains("backend: cpu"), "{normal}");
+    assert!(normal.contains("40x30, depth 3"), "{normal}");
+    assert!(!normal.contains("level  0:"), "{normal}");
+    let quiet = render(&["-q"]);
+    assert_eq!(quiet, "", "-q leaves errors and warnings only");
+    let verbose = render(&["-v"]);
+    for part in [
+        "effects: ",
+        "bvh: 3 objects, 1 node,",
+        "rays: ",
+        "level  0:",
+    ] {
+        assert!(verbose.contains(part), "{part:?} not in:\n{verbose}");
+    }
+    // Warnings stay with -q: an OBJ whose material file is missing.
+    let obj = std::fs::read_to_string("scenes/meshes/knot.obj").unwrap();
+    std::fs::write(
+        dir.path().join("knot.obj"),
+        format!("mtllib gone.mtl\n{obj}"),
+    )
+    .unwrap();
+    std::fs::copy("scenes/meshes/knot.txt", dir.path().join("knot.txt")).unwrap();
+    let run = paprsek(&["check", "-q", arg(&dir.path().join("knot.txt"))]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("warning: ") && stderr(&run).contains("gone.mtl"),
+        "{}",
+        stderr(&run)
+    );
+    // -q and -v together are refused.
+    let run = paprsek(&["render", "scenes/thesis/example.txt", "-q", "-v"]);
+    assert_eq!(run.status.code(), Some(2));
+}
+
+#[test]
+fn a_reader_that_hangs_up_ends_the_data_not_the_work() {
+    let dir = scratch();
+    let out = dir.path().join("p.png");
+    let json = dir.path().join("p.json");
+    let bin = env!("CARGO_BIN_EXE_paprsek");
+    // render prints nothing on stdout; profile's table is cut short by head, and its JSON
+    // is written all the same.
+    let script = format!(
+        "set -o pipefail; '{bin}' render scenes/thesis/example.txt --backend cpu --width 40 \
+         -o '{}' | head -1; echo render=$?; '{bin}' profile scenes/thesis/example.txt \
+         --width 16 --repeat 1 --warmup 0 --json '{}' | head -1 > /dev/null; echo profile=$?",
+        out.display(),
+        json.display()
+    );
+    let run = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let said = stdout(&run);
+    assert!(said.contains("render=0"), "{said}{}", stderr(&run));
+    assert!(out.exists());
+    if !cfg!(paprsek_no_gpu) {
+        assert!(said.contains("profile=0"), "{said}{}", stderr(&run));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert!(v.is_object());
+    }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn profile_json_dash_writes_json_to_stdout_and_the_table_to_stderr() {
+    let run = paprsek(&[
+        "profile",
+        "scenes/thesis/example.txt",
+        "--width",
+        "16",
+        "--repeat",
+        "1",
+        "--warmup",
+        "0",
+        "--json",
+        "-",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("stdout is JSON");
+    assert!(v.is_object());
+    assert!(stderr(&run).contains("frame time"), "{}", stderr(&run));
+    assert!(!Path::new("-").exists(), "no file named -");
+    let both = paprsek(&[
+        "profile",
+        "scenes/thesis/example.txt",
+        "--json",
+        "-",
+        "--trace",
+        "-",
+    ]);
+    assert_eq!(both.status.code(), Some(2), "{}", stderr(&both));
+}
+
+#[test]
+fn one_side_alone_keeps_the_aspect_in_every_command() {
+    let dir = scratch();
+    let out = dir.path().join("a.png");
+    // example.txt has no Screen block: 800x600.
+    for (args, size) in [
+        (["--width", "320"], (320, 240)),
+        (["--height", "60"], (80, 60)),
+    ] {
+        let mut all = vec![
+            "render",
+            "scenes/thesis/example.txt",
+            "--backend",
+            "cpu",
+            "-o",
+            arg(&out),
+        ];
+        all.extend(args);
+        let run = paprsek(&all);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let image = image::open(&out).unwrap();
+        assert_eq!((image.width(), image.height()), size, "{args:?}");
+        let check = paprsek(&["check", "scenes/thesis/example.txt", args[0], args[1]]);
+        let text = stdout(&check);
+        assert!(
+            text.contains(&format!("{}x{}", size.0, size.1)),
+            "check {args:?}: {text}"
+        );
+    }
+}
+
+#[test]
+fn every_command_refuses_a_missing_output_folder_with_exit_2_before_the_work() {
+    let dir = scratch();
+    let missing = dir.path().join("missing").join("deeper");
+    let file = missing.join("x.png");
+    let json = missing.join("x.json");
+    let folder = missing.join("out");
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["render", "scenes/thesis/example.txt", "-o", arg(&file)],
+        vec!["profile", "scenes/thesis/example.txt", "--json", arg(&json)],
+        vec![
+            "profile",
+            "scenes/thesis/example.txt",
+            "--trace",
+            arg(&json),
+        ],
+        vec![
+            "compare",
+            "scenes/thesis/example.txt",
+            "scenes/thesis/example.txt",
+            "--diff",
+            arg(&file),
+        ],
+        vec![
+            "accuracy",
+            "scenes/thesis/example.txt",
+            "--quick",
+            "-o",
+            arg(&folder),
+        ],
+        vec!["bench", "thesis", "--quick", "--out", arg(&folder)],
+        vec!["bench", "meshes", "--out", arg(&folder)],
+        vec![
+            "bench",
+            "plot",
+            "docs/bench/h100/measurements.csv",
+            "--out",
+            arg(&folder),
+        ],
+        vec!["scene", "generate", "-o", arg(&file)],
+        vec![
+            "scene",
+            "export",
+            "scenes/thesis/example.txt",
+            "--pov",
+            "-o",
+            arg(&file),
+        ],
+        vec!["test", "tests/golden", "--json", arg(&json)],
+        vec!["test", "tests/golden", "--junit", arg(&json)],
+        vec!["test", "tests/golden", "--report", arg(&folder)],
+        vec![
+            "view",
+            "scenes/thesis/example.txt",
+            "--screenshot",
+            arg(&file),
+        ],
+    ];
+    for args in runs {
+        let run = paprsek(&args);
+        let said = stderr(&run);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {said}");
+        assert!(said.contains("does not exist"), "{args:?}: {said}");
+    }
+    assert_only(dir.path(), &[]);
 }

@@ -425,6 +425,7 @@ fn render_reports_the_tree_or_brute_force() {
             "32",
             "--height",
             "24",
+            "-v",
             "-o",
             arg(&out),
         ]);

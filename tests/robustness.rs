@@ -192,7 +192,7 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
     let run = run_render(
         &[("PAPRSEK_MEMORY_BUDGET", "65536")],
         tight.path(),
-        &["--schedule", "wavefront"],
+        &["--schedule", "wavefront", "-v"],
     );
     assert!(run.status.success(), "{}", stderr(&run));
     let said = format!("{}{}", common::stdout(&run), stderr(&run));
@@ -530,10 +530,14 @@ fn a_read_only_or_missing_folder_is_refused_before_the_work() {
             .to_vec()
         });
         let message = stderr(&t.run);
-        assert_eq!(t.run.status.code(), Some(1), "{message}");
+        // Bad input, found before the work.
+        assert_eq!(t.run.status.code(), Some(2), "{message}");
         assert!(message.contains("cannot write"), "{message}");
         // Refused before rendering: nothing about the render was printed.
-        assert!(!common::stdout(&t.run).contains("wrote"), "{message}");
+        assert!(
+            !message.contains("wrote") && !message.contains("backend:"),
+            "{message}"
+        );
         assert_eq!(t.old, OLD_OUTPUT);
         assert_eq!(t.names, ["out.png"]);
     }

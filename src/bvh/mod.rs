@@ -179,9 +179,11 @@ pub struct BvhStats {
 pub fn describe(bvh: Option<&BvhStats>) -> String {
     match bvh {
         Some(b) => format!(
-            "bvh: {} objects, {} nodes, depth {}, {:.2} MiB, built in {:.1} ms on the host",
+            "bvh: {} object{}, {} node{}, depth {}, {:.2} MiB, built in {:.1} ms on the host",
             b.objects,
+            if b.objects == 1 { "" } else { "s" },
             b.nodes,
+            if b.nodes == 1 { "" } else { "s" },
             b.depth,
             b.bytes as f64 / (1024.0 * 1024.0),
             b.build_ms

@@ -10,6 +10,7 @@ use paprsek::Result;
 
 use super::options::*;
 use super::output::*;
+use super::say::{data_line, note};
 
 #[derive(Args)]
 pub(crate) struct AccuracyArgs {
@@ -59,7 +60,7 @@ struct Job {
     height: u32,
 }
 
-pub(crate) fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
+pub(crate) fn accuracy(args: &AccuracyArgs) -> Result<()> {
     check_output_folder(&args.output)?;
     // Every scene is read and sized before any work, so a bad one costs nothing.
     let jobs = args
@@ -77,7 +78,7 @@ pub(crate) fn accuracy(args: &AccuracyArgs, quiet: bool) -> Result<()> {
         )
     };
     if args.references_only {
-        return build_references(args, &jobs, cache.as_deref(), quiet);
+        return build_references(args, &jobs, cache.as_deref());
     }
     let mut gpu = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?;
     let mut summary = format!(
@@ -94,7 +95,7 @@ Device: {} ({} {}); {}.
         paprsek::accuracy::report::SUMMARY_HEADER
     );
     for job in &jobs {
-        summary.push_str(&measure(args, job, &mut gpu, cache.clone(), quiet)?);
+        summary.push_str(&measure(args, job, &mut gpu, cache.clone())?);
         summary.push('\n');
     }
     let path = args.output.join("summary.md");
@@ -106,21 +107,17 @@ Device: {} ({} {}); {}.
 /// most 96 pixels wide in a quick run, its aspect kept).
 fn job(args: &AccuracyArgs, path: &Path) -> Result<Job> {
     let scene = load(path)?;
-    let file = scene.settings();
-    let width = args.width.unwrap_or(if args.quick {
-        96.min(file.width)
-    } else {
-        file.width
-    });
-    let height = args.height.unwrap_or_else(|| {
-        ((u64::from(width) * u64::from(file.height) + u64::from(file.width) / 2)
-            / u64::from(file.width))
-        .max(1) as u32
-    });
+    let screen = scene.screen();
+    // A quick run is at most 96 pixels wide unless a side is given.
+    let width = match (args.width, args.height) {
+        (None, None) if args.quick => Some(96.min(screen.width)),
+        (w, _) => w,
+    };
+    let (width, height) = screen.size_for(width, args.height);
     RenderSettings {
         width,
         height,
-        depth: file.depth,
+        depth: screen.depth,
     }
     .check()?;
     let stem = path
@@ -136,15 +133,10 @@ fn job(args: &AccuracyArgs, path: &Path) -> Result<Job> {
 }
 
 /// `--references-only`: each scene's converged reference, built (or found) and explained.
-fn build_references(
-    args: &AccuracyArgs,
-    jobs: &[Job],
-    cache: Option<&Path>,
-    quiet: bool,
-) -> Result<()> {
+fn build_references(args: &AccuracyArgs, jobs: &[Job], cache: Option<&Path>) -> Result<()> {
     let convergence = paprsek::accuracy::Convergence::of_run(args.quick);
     for job in jobs {
-        let bar = progress_bar(0, "steps", quiet);
+        let bar = progress_bar(0, "steps");
         let reference = paprsek::accuracy::converged_reference(
             &job.scene,
             job.width,
@@ -154,7 +146,7 @@ fn build_references(
             &mut |what| bar.set_message(format!("{}: {what}", job.stem)),
         )?;
         bar.finish_and_clear();
-        println!("{}: {}", job.stem, reference.info.explain());
+        note(format_args!("{}: {}", job.stem, reference.info.explain()));
     }
     Ok(())
 }
@@ -166,7 +158,6 @@ fn measure(
     job: &Job,
     gpu: &mut GpuRenderer,
     cache: Option<PathBuf>,
-    quiet: bool,
 ) -> Result<String> {
     use paprsek::accuracy::{self, Progress, SceneRun};
     let stem = &job.stem;
@@ -177,12 +168,12 @@ fn measure(
         repeat: args.repeat.unwrap_or(if args.quick { 1 } else { 3 }),
         cache,
     };
-    let bar = progress_bar(0, "settings", quiet);
+    let bar = progress_bar(0, "settings");
     bar.set_message(format!("{stem}: reference"));
     let result = accuracy::measure_scene(gpu, &job.scene, &job.label, &run, &mut |p| match p {
         Progress::Reference(what) => bar.set_message(format!("{stem}: {what}")),
         Progress::ReferenceReady(info) => {
-            bar.suspend(|| println!("{stem}: {}", info.explain()));
+            bar.suspend(|| note(format_args!("{stem}: {}", info.explain())));
         }
         Progress::Setting { done, all, label } => {
             bar.set_length(all as u64);
@@ -193,7 +184,7 @@ fn measure(
     bar.finish_and_clear();
     let written = accuracy::write_outputs(&args.output.join(stem), &result)?;
     for line in result.answer_lines() {
-        println!("{stem}: {line}");
+        data_line(format_args!("{stem}: {line}"));
     }
     let failed = result
         .rows
@@ -201,10 +192,12 @@ fn measure(
         .filter(|r| r.measured().is_none())
         .count();
     if failed > 0 {
-        println!("{stem}: {failed} setting(s) failed; the table says why");
+        data_line(format_args!(
+            "{stem}: {failed} setting(s) failed; the table says why"
+        ));
     }
     for path in written {
-        println!("wrote {}", path.display());
+        note(format_args!("wrote {}", path.display()));
     }
     Ok(result.summary_row())
 }

@@ -10,6 +10,7 @@ use paprsek::{Error, Result};
 
 use super::options::*;
 use super::output::*;
+use super::say::{note, warn};
 
 #[derive(Subcommand)]
 pub(crate) enum BenchCommand {
@@ -94,7 +95,7 @@ pub(crate) struct BenchArgs {
     pub(crate) limit: TimeoutArg,
 }
 
-pub(crate) fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
+pub(crate) fn bench_thesis(args: &BenchArgs) -> Result<()> {
     use paprsek::bench::{self, BenchConfig};
     args.schedule.check()?;
     check_output_folder(&args.out)?;
@@ -113,7 +114,7 @@ pub(crate) fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
         .with_accel(args.accel.get())
         .with_ray_counting(false);
     let device = gpu.device().clone();
-    let bar = progress_bar(bench::point_count(&config) as u64, "points", quiet);
+    let bar = progress_bar(bench::point_count(&config) as u64, "points");
     let measurements = bench::run(&mut gpu, &config, args.scenes.as_deref(), |m| {
         bar.set_message(format!(
             "{} {}: {:.1} ms",
@@ -136,16 +137,20 @@ pub(crate) fn bench_thesis(args: &BenchArgs, quiet: bool) -> Result<()> {
     };
     let (written, warnings) = bench::write_report(&args.out, &measurements, &context)?;
     for w in &warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
-    println!("{} points measured on {}", measurements.len(), device.name);
+    note(format_args!(
+        "{} points measured on {}",
+        measurements.len(),
+        device.name
+    ));
     for path in written {
-        println!("wrote {}", path.display());
+        note(format_args!("wrote {}", path.display()));
     }
     Ok(())
 }
 
-pub(crate) fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
+pub(crate) fn bench_meshes(args: &MeshBenchArgs) -> Result<()> {
     use paprsek::bench::meshes::{self, MeshBenchConfig};
     args.schedule.check()?;
     check_output_folder(&args.out)?;
@@ -176,7 +181,7 @@ pub(crate) fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
     let mut gpu = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?;
     let device = gpu.device().clone();
-    let bar = progress_bar(0, "steps", quiet);
+    let bar = progress_bar(0, "steps");
     let bench = meshes::run(&mut gpu, &config, |step| {
         bar.set_message(step.to_owned());
         bar.inc(1);
@@ -193,7 +198,7 @@ pub(crate) fn bench_meshes(args: &MeshBenchArgs, quiet: bool) -> Result<()> {
         quick: false,
     };
     for path in meshes::write_report(&args.out, &bench, &context, settings)? {
-        println!("wrote {}", path.display());
+        note(format_args!("wrote {}", path.display()));
     }
     Ok(())
 }
@@ -211,9 +216,10 @@ pub(crate) fn bench_plot(args: &PlotArgs) -> Result<()> {
             .filter(|p| !p.as_os_str().is_empty())
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     });
+    check_output_folder(&dir)?;
     let (written, warnings) = paprsek::bench::write_figures(&dir, &measurements)?;
     for path in &written {
-        println!("wrote {}", path.display());
+        note(format_args!("wrote {}", path.display()));
     }
     if !warnings.is_empty() {
         // Drawing the figures is this command's whole job: a figure missing is a failure

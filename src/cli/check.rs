@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use super::say::data_line;
 use paprsek::scene::{thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
 use paprsek::Result;
 
@@ -11,22 +12,25 @@ pub(crate) fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<(
     paprsek::scene::check_cutoff(cutoff)?;
     let scene = load(path)?;
     let settings = scene.settings_with(overrides)?;
-    println!("{}: a valid scene file, version 1.0", scene_label(path));
-    println!(
+    data_line(format_args!(
+        "{}: a valid scene file, version 1.0",
+        scene_label(path)
+    ));
+    data_line(format_args!(
         "objects: {} ({} spheres, {} triangles); lights: {}; materials: {}",
         scene.object_count(),
         scene.spheres.len(),
         scene.triangles.len(),
         scene.lights.len(),
         scene.materials.len()
-    );
+    ));
     if !scene.meshes.is_empty() {
-        println!(
+        data_line(format_args!(
             "meshes: {}, {} triangles from their OBJ files ({} of the file's own)",
             scene.meshes.len(),
             scene.mesh_triangle_count(),
             scene.file_triangles().len()
-        );
+        ));
     }
     let source = if scene.screen.is_some() {
         "the Screen block"
@@ -38,25 +42,27 @@ pub(crate) fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<(
         height,
         depth,
     } = scene.screen();
-    println!("file asks for {width}x{height}, depth {depth} ({source})");
+    data_line(format_args!(
+        "file asks for {width}x{height}, depth {depth} ({source})"
+    ));
     print_render_plan(&scene, &settings, cutoff);
     Ok(())
 }
 
 pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSettings, cutoff: f32) {
-    println!(
+    data_line(format_args!(
         "rendering at {}x{}, depth {}",
         settings.width, settings.height, settings.depth
-    );
+    ));
     match scene.bounds() {
-        Some((lo, hi)) => println!(
+        Some((lo, hi)) => data_line(format_args!(
             "bounds: ({}, {}, {}) to ({}, {}, {})",
             lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
-        ),
-        None => println!("bounds: none (no objects)"),
+        )),
+        None => data_line("bounds: none (no objects)"),
     }
     let features = Features::of(scene, settings, cutoff);
-    println!("{}", features.summary());
+    data_line(format_args!("{}", features.summary()));
     let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
         devices
             .into_iter()
@@ -75,7 +81,7 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
         };
         // The device's cap on loop turns is measured only when it is opened: a CPU
         // driver's is named, not assumed.
-        println!(
+        data_line(format_args!(
             "schedule: auto picks the {} on {}{} (docs/gpu.md gives the rule)",
             paprsek::gpu::pick(&frame, d.subgroup_arithmetic, None),
             d.name,
@@ -85,28 +91,28 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
             } else {
                 ""
             }
-        );
+        ));
     }
     let depth = u64::from(settings.depth);
     let bytes = thesis_stack_bytes(settings);
-    println!(
+    data_line(format_args!(
         "thesis GPU stacks: {} hit nodes x 56 B + {} colour entries x 16 B per pixel = {} B; {:.1} MiB in all",
         depth + 1,
         2 * depth + 1,
         (depth + 1) * 56 + (2 * depth + 1) * 16,
         bytes as f64 / (1024.0 * 1024.0)
-    );
-    println!(
+    ));
+    data_line(format_args!(
         "thesis ray tree: {} segments per pixel (full binary tree of depth {})",
         (2u128 << settings.depth) - 1,
         settings.depth
-    );
+    ));
     if features.effective_depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
-        println!(
+        data_line(format_args!(
             "note: the thesis schedule traces depths up to {}; the megakernel and wavefront \
              schedules (and auto) go to 64",
             paprsek::gpu::thesis::MAX_THESIS_DEPTH
-        );
+        ));
     }
     print_frame_cost(scene, settings, cutoff, preferred.as_ref());
 }
@@ -127,7 +133,7 @@ pub(crate) fn print_frame_cost(
     };
     let e = paprsek::trace::estimate(scene, settings, reference);
     let r = e.rays;
-    println!(
+    data_line(format_args!(
         "cost, CPU reference: about {:.2} s on {} threads here (a {}x{} sample of this frame \
          took {:.1} ms); {} rays ({} primary, {} shadow, {} reflected, {} refracted)",
         e.seconds,
@@ -140,7 +146,7 @@ pub(crate) fn print_frame_cost(
         human(r.shadow as f64),
         human(r.reflected as f64),
         human(r.refracted as f64)
-    );
+    ));
     if settings.depth > MAX_THESIS_DEPTH {
         return;
     }
@@ -150,7 +156,7 @@ pub(crate) fn print_frame_cost(
         .map(|(_, b)| b)
         .sum();
     let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
-    println!(
+    data_line(format_args!(
         "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
          buffer per pixel, {:.1} MiB in all; it traces every segment of the full tree, {} \
          segments and up to {} shadow rays ({}x the CPU reference's {} rays)",
@@ -163,7 +169,7 @@ pub(crate) fn print_frame_cost(
             (segments * (1 + scene.lights.len()) as f64) / (r.total().max(1) as f64)
         ),
         human(r.total() as f64)
-    );
+    ));
     match preferred.map(|d| {
         (
             plan_tiles(
@@ -176,7 +182,7 @@ pub(crate) fn print_frame_cost(
             d,
         )
     }) {
-        Some((Ok(plan), d)) => println!(
+        Some((Ok(plan), d)) => data_line(format_args!(
             "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
             d.name,
             d.kind,
@@ -184,8 +190,8 @@ pub(crate) fn print_frame_cost(
             plan.tile_pixels,
             plan.launches,
             plan.bytes(Binding::HitStack) as f64 / (1024.0 * 1024.0)
-        ),
-        Some((Err(e), d)) => println!("on {}: {e}", d.name),
-        None => println!("no Vulkan device here to plan the tiles on"),
+        )),
+        Some((Err(e), d)) => data_line(format_args!("on {}: {e}", d.name)),
+        None => data_line("no Vulkan device here to plan the tiles on"),
     }
 }

@@ -107,9 +107,9 @@ pub(crate) fn compare_images(args: &CompareArgs) -> Result<bool> {
     let to_stdout = args.json.as_deref() == Some(Path::new("-"));
     let say = |text: String| {
         if to_stdout {
-            eprintln!("{text}");
+            super::say::note(text);
         } else {
-            println!("{text}");
+            super::say::data_line(text);
         }
     };
     let (reference, reference_kind) = Image::load_described(&args.reference)?;
@@ -148,7 +148,7 @@ pub(crate) fn compare_images(args: &CompareArgs) -> Result<bool> {
         json["test"] = described(&args.test, &test, &test_kind);
         let text = serde_json::to_string_pretty(&json).expect("plain data serializes") + "\n";
         if to_stdout {
-            print!("{text}");
+            super::say::data(text);
         } else {
             paprsek::image::write_atomically(path, |out| {
                 out.write_all(text.as_bytes()).map_err(|e| e.to_string())

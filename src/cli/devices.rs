@@ -2,6 +2,7 @@
 
 use clap::Args;
 
+use super::say::data_line;
 use paprsek::vk::DeviceInfo;
 use paprsek::Result;
 
@@ -17,44 +18,44 @@ pub(crate) fn devices(args: &DevicesArgs) -> Result<()> {
     if args.json {
         let all: Vec<serde_json::Value> = devices.iter().map(as_json).collect();
         let text = serde_json::to_string_pretty(&all).expect("plain data serializes");
-        println!("{text}");
+        data_line(&text);
         return Ok(());
     }
     for d in devices {
-        println!("{}: {} ({})", d.index, d.name, d.kind);
-        println!(
+        data_line(format_args!("{}: {} ({})", d.index, d.name, d.kind));
+        data_line(format_args!(
             "   driver {} {} (version {:#x}), Vulkan {}",
             d.driver_name,
             d.driver_info,
             d.driver_version,
             d.api_string()
-        );
+        ));
         if d.has_timestamps() {
-            println!(
+            data_line(format_args!(
                 "   timestamps: {} valid bits, period {} ns",
                 d.timestamp_valid_bits, d.timestamp_period
-            );
+            ));
         } else {
-            println!("   timestamps: not supported on the compute queue");
+            data_line("   timestamps: not supported on the compute queue");
         }
-        println!(
+        data_line(format_args!(
             "   float64: {}; maxStorageBufferRange {} bytes",
             if d.features.float64 { "yes" } else { "no" },
             d.max_storage_buffer_range
-        );
-        println!(
+        ));
+        data_line(format_args!(
             "   subgroups: {} invocations; arithmetic and ballot in compute: {}",
             d.subgroup_size,
             if d.subgroup_arithmetic { "yes" } else { "no" }
-        );
+        ));
         for (i, (size, local)) in d.heaps.iter().enumerate() {
-            println!(
+            data_line(format_args!(
                 "   heap {i}: {:.1} MiB{}",
                 *size as f64 / (1024.0 * 1024.0),
                 if *local { ", device-local" } else { "" }
-            );
+            ));
         }
-        println!(
+        data_line(format_args!(
             "   memory budget: {}",
             match d.memory_budget {
                 Some(bytes) => format!(
@@ -63,7 +64,7 @@ pub(crate) fn devices(args: &DevicesArgs) -> Result<()> {
                 ),
                 None => "not reported; tiles are planned from the heap size".into(),
             }
-        );
+        ));
     }
     Ok(())
 }

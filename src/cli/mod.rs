@@ -11,6 +11,7 @@ pub(crate) mod options;
 pub(crate) mod output;
 pub(crate) mod profile;
 pub(crate) mod render;
+pub(crate) mod say;
 pub(crate) mod scene;
 pub(crate) mod test;
 pub(crate) mod view;

@@ -182,10 +182,12 @@ pub(crate) fn parse_mebibytes(text: &str) -> std::result::Result<u64, String> {
 /// Values that replace the Screen block's.
 #[derive(Args)]
 pub(crate) struct OverrideArgs {
-    /// Image width in pixels (keeps the file's horizontal field of view).
+    /// Image width in pixels (keeps the file's horizontal field of view). Given alone,
+    /// the height follows in the Screen block's aspect. Default: the Screen block's.
     #[arg(long)]
     pub(crate) width: Option<u32>,
-    /// Image height in pixels.
+    /// Image height in pixels. Given alone, the width follows in the Screen block's
+    /// aspect. Default: the Screen block's.
     #[arg(long)]
     pub(crate) height: Option<u32>,
     /// Ray-tracing depth (0 = ray casting).

@@ -40,19 +40,26 @@ pub(crate) fn load(path: &Path) -> Result<paprsek::Scene> {
         scene::parse_file(path)?
     };
     for warning in &parsed.warnings {
-        eprintln!("warning: {warning}");
+        super::say::warn(warning);
     }
     Ok(parsed.scene)
 }
 
-/// A progress bar on stderr with the time left, counting `unit`s; drawn only on a terminal
-/// and never with `--quiet`.
-pub(crate) fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+/// How often a progress bar on a stderr that is not a terminal (a CI log) says where it is.
+const PROGRESS_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// A progress bar on stderr with the time left, counting `unit`s, never with `-q`: drawn on
+/// a terminal, and elsewhere (a CI log) a line every [`PROGRESS_LINE_EVERY`], so that a
+/// long run is not silent for minutes.
+pub(crate) fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
     use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    let target = if quiet {
-        ProgressDrawTarget::hidden()
-    } else {
+    use std::io::IsTerminal;
+    let shown = super::say::shows_progress();
+    let terminal = std::io::stderr().is_terminal();
+    let target = if shown && terminal {
         ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
     };
     let bar = ProgressBar::with_draw_target(Some(len), target);
     bar.set_style(
@@ -61,7 +68,34 @@ pub(crate) fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::Prog
         ))
         .expect("a valid template"),
     );
+    if shown && !terminal {
+        progress_lines(&bar, unit);
+    }
     bar
+}
+
+/// Says where `bar` is every [`PROGRESS_LINE_EVERY`] until it is finished or dropped.
+fn progress_lines(bar: &indicatif::ProgressBar, unit: &str) {
+    let weak = bar.downgrade();
+    let unit = unit.to_owned();
+    let _ = std::thread::Builder::new()
+        .name("progress lines".into())
+        .spawn(move || loop {
+            std::thread::sleep(PROGRESS_LINE_EVERY);
+            let Some(bar) = weak.upgrade() else { return };
+            if bar.is_finished() {
+                return;
+            }
+            let message = bar.message();
+            super::say::note(format_args!(
+                "progress: {}/{} {unit}, {} s gone{}{}",
+                bar.position(),
+                bar.length().unwrap_or(0),
+                bar.elapsed().as_secs(),
+                if message.is_empty() { "" } else { ", " },
+                message
+            ));
+        });
 }
 
 /// Checks, before the work, that the files of a run can be written into `dir`: an existing
@@ -74,12 +108,32 @@ pub(crate) fn check_output_folder(dir: &Path) -> Result<()> {
     }
 }
 
-/// Writes `text` to `path` whole or not at all, and says so.
+/// Whether an output named `path` is standard output (`-`).
+pub(crate) fn is_stdout(path: &Path) -> bool {
+    path == Path::new("-")
+}
+
+/// Checks, before the work, that a text output can be written (`-`, standard output,
+/// always can).
+pub(crate) fn check_output(path: &Path) -> Result<()> {
+    if is_stdout(path) {
+        Ok(())
+    } else {
+        check_output_path(path)
+    }
+}
+
+/// Writes `text` to `path` whole or not at all, and says so; `-` writes it to standard
+/// output.
 pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
+    if is_stdout(path) {
+        super::say::data(text);
+        return Ok(());
+    }
     paprsek::image::write_atomically(path, |out| {
         out.write_all(text.as_bytes()).map_err(|e| e.to_string())
     })?;
-    println!("wrote {}", path.display());
+    super::say::note(format_args!("wrote {}", path.display()));
     Ok(())
 }
 

@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use clap::Args;
 
 use paprsek::gpu::GpuRenderer;
-use paprsek::image::check_output_path;
-use paprsek::Result;
+use paprsek::{Error, Result};
 
 use super::options::*;
 use super::output::*;
+use super::say::{data, note};
 
 #[derive(Args)]
 pub(crate) struct ProfileArgs {
@@ -24,10 +24,12 @@ pub(crate) struct ProfileArgs {
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
     pub(crate) device: Option<String>,
-    /// Also write the numbers as JSON (docs/profile.md).
+    /// Also write the numbers as JSON (docs/profile.md); - writes them to standard
+    /// output, and the table to standard error.
     #[arg(long)]
     pub(crate) json: Option<PathBuf>,
-    /// Also write the last frame as a Chrome trace (Perfetto, chrome://tracing).
+    /// Also write the last frame as a Chrome trace (Perfetto, chrome://tracing); - as
+    /// --json.
     #[arg(long)]
     pub(crate) trace: Option<PathBuf>,
     #[command(flatten)]
@@ -49,10 +51,17 @@ pub(crate) struct ProfileArgs {
     pub(crate) tiles: TileBudgetArg,
 }
 
-pub(crate) fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
+pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     args.schedule.check()?;
-    for path in args.json.iter().chain(&args.trace) {
-        check_output_path(path)?;
+    let outputs: Vec<&PathBuf> = args.json.iter().chain(&args.trace).collect();
+    for path in &outputs {
+        check_output(path)?;
+    }
+    let on_stdout = outputs.iter().filter(|p| is_stdout(p)).count();
+    if on_stdout > 1 {
+        return Err(Error::Invalid(
+            "--json - and --trace - would both write to standard output: give one a file".into(),
+        ));
     }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
@@ -67,7 +76,7 @@ pub(crate) fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
     let mut renderer = args.tiles.apply(renderer);
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
-    let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames", quiet);
+    let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames");
     for _ in 0..args.warmup {
         renderer.render_prepared(&prepared, &settings)?;
         bar.inc(1);
@@ -86,7 +95,12 @@ pub(crate) fn profile(args: &ProfileArgs, quiet: bool) -> Result<()> {
         args.warmup as usize,
         prepared.upload_ms,
     );
-    print!("{}", report.table());
+    // The table is the data, unless the JSON or the trace takes standard output.
+    if on_stdout == 0 {
+        data(report.table());
+    } else {
+        note(report.table().trim_end());
+    }
     if let Some(path) = &args.json {
         write_text(path, &report.to_json())?;
     }

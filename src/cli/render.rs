@@ -12,6 +12,7 @@ use paprsek::{Error, Result};
 
 use super::options::*;
 use super::output::*;
+use super::say::{detail, note};
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum Backend {
@@ -51,38 +52,31 @@ pub(crate) struct RenderArgs {
     pub(crate) tiles: TileBudgetArg,
 }
 
-pub(crate) fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
+/// Renders and writes the image. Everything it says is a message, on stderr (`say`): with
+/// `-o -` stdout holds the PNG alone.
+pub(crate) fn render(args: &RenderArgs) -> Result<()> {
     let output = match &args.output {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
     };
-    // `-o -`: a PNG on standard output, and the messages on stderr so that they stay out
-    // of the image.
     let to_stdout = output == Path::new("-");
-    let say = |text: String| {
-        if to_stdout {
-            eprintln!("{text}");
-        } else {
-            println!("{text}");
-        }
-    };
     check_before_rendering(args, &output, to_stdout)?;
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let cutoff = args.numerics.cutoff()?;
-    say(Features::of(&scene, &settings, cutoff).summary());
+    detail(Features::of(&scene, &settings, cutoff).summary());
     // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
-        Backend::Cpu => render_on_cpu(args, &scene, &settings, quiet, &say)?,
-        Backend::Vulkan => render_on_gpu(args, &scene, &settings, quiet, &say)?,
+        Backend::Cpu => render_on_cpu(args, &scene, &settings)?,
+        Backend::Vulkan => render_on_gpu(args, &scene, &settings)?,
     };
     if to_stdout {
         image.write_png_to_stdout()?;
     } else {
         image.save(&output)?;
     }
-    say(format!(
-        "{}: {}x{}, depth {}, {}",
+    note(format!(
+        "{}: {}x{}, depth {}, {}; wrote {}",
         scene_label(&args.scene),
         settings.width,
         settings.height,
@@ -91,10 +85,7 @@ pub(crate) fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
             u64::from(args.sampling.spp),
             "sample per pixel",
             "samples per pixel"
-        )
-    ));
-    say(format!(
-        "wrote {}",
+        ),
         if to_stdout {
             "a PNG to standard output".to_owned()
         } else {
@@ -131,15 +122,13 @@ fn render_on_cpu(
     args: &RenderArgs,
     scene: &paprsek::Scene,
     settings: &RenderSettings,
-    quiet: bool,
-    say: &dyn Fn(String),
 ) -> Result<paprsek::Image> {
-    say(format!(
+    note(format!(
         "backend: cpu (f64 reference, {} threads)",
         rayon::current_num_threads()
     ));
     let start = Instant::now();
-    let bar = progress_bar(u64::from(settings.height), "rows", quiet);
+    let bar = progress_bar(u64::from(settings.height), "rows");
     let reference = paprsek::trace::CpuReference {
         numerics: args.numerics.get(),
         cutoff: args.numerics.cutoff()?,
@@ -150,12 +139,12 @@ fn render_on_cpu(
         paprsek::trace::render_reporting(scene, settings, reference, &|| bar.inc(1));
     bar.finish_and_clear();
     paprsek::error::check_deadline("rendering on the CPU")?;
-    say(paprsek::bvh::describe(bvh.as_ref()));
-    say(format!(
+    detail(paprsek::bvh::describe(bvh.as_ref()));
+    note(format!(
         "render time {:.3} s",
         start.elapsed().as_secs_f64()
     ));
-    print_rays(&rays, settings, scene.lights.len() as u64, say);
+    print_rays(&rays, settings, scene.lights.len() as u64);
     Ok(image)
 }
 
@@ -164,8 +153,6 @@ fn render_on_gpu(
     args: &RenderArgs,
     scene: &paprsek::Scene,
     settings: &RenderSettings,
-    quiet: bool,
-    say: &dyn Fn(String),
 ) -> Result<paprsek::Image> {
     let options = paprsek::gpu::context_options(args.device.clone());
     let renderer = GpuRenderer::new(&options)?
@@ -179,7 +166,7 @@ fn render_on_gpu(
     let prepared = renderer.prepare(scene)?;
     let chosen = renderer.schedule_for(&prepared, settings)?.name();
     let d = renderer.device();
-    say(format!(
+    note(format!(
         "backend: vulkan, {} schedule{}, {}; device {} ({}), driver {} {}",
         chosen,
         if args.schedule.name() == "auto" {
@@ -193,32 +180,28 @@ fn render_on_gpu(
         d.driver_name,
         d.driver_info
     ));
-    let bar = progress_bar(0, "launches", quiet);
+    let bar = progress_bar(0, "launches");
     let (image, profile) =
         renderer.render_prepared_with_progress(&prepared, settings, &mut |done, all| {
             bar.set_length(all);
             bar.set_position(done);
         })?;
     bar.finish_and_clear();
-    say(paprsek::bvh::describe(prepared.bvh.as_ref()));
-    print_gpu_frame(&profile, say);
+    detail(paprsek::bvh::describe(prepared.bvh.as_ref()));
+    print_gpu_frame(&profile);
     if profile.ray_counting {
-        print_rays(&profile.rays, settings, scene.lights.len() as u64, say);
+        print_rays(&profile.rays, settings, scene.lights.len() as u64);
     }
     Ok(image)
 }
 
-/// The rays traced, by kind and by level, and what they saved against the full tree.
-pub(crate) fn print_rays(
-    rays: &paprsek::render::RayStats,
-    settings: &RenderSettings,
-    lights: u64,
-    say: &dyn Fn(String),
-) {
+/// The rays traced, by kind and by level, and what they saved against the full tree (the
+/// detail, with `-v`).
+pub(crate) fn print_rays(rays: &paprsek::render::RayStats, settings: &RenderSettings, lights: u64) {
     let t = rays.total();
     let full =
         paprsek::render::full_tree_rays(settings.pixel_count() as u64, settings.depth, lights);
-    say(format!(
+    detail(format!(
         "rays: {} ({} primary, {} shadow, {} reflected, {} refracted); {:.2}% of the full \
          tree's {} saved",
         human(t.total() as f64),
@@ -230,20 +213,22 @@ pub(crate) fn print_rays(
         human(full)
     ));
     for line in paprsek::profile::level_lines(&paprsek::profile::rays_by_level(rays)) {
-        say(format!("  {line}"));
+        detail(format!("  {line}"));
     }
 }
 
-pub(crate) fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
+/// What the frame cost: a schedule rendered again is said (`note`), the tiles and the
+/// kernels' shares are the detail; the frame time is said either way.
+pub(crate) fn print_gpu_frame(profile: &FrameProfile) {
     if let Some(asked) = profile.instead_of {
-        say(format!(
+        note(format!(
             "the driver cut the {asked} schedule's loops short (its cap on loop turns); \
              rendered again with the {}",
             profile.schedule
         ));
     }
     if profile.regrown > 0 {
-        say(format!(
+        note(format!(
             "the {} queues overflowed; rendered again {} with {} rays per pixel per queue",
             profile.schedule,
             count(u64::from(profile.regrown), "time", "times"),
@@ -251,7 +236,7 @@ pub(crate) fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
         ));
     }
     if profile.plan.tiles > 1 {
-        say(format!(
+        detail(format!(
             "{} of {} pixels ({:.1} MiB of buffers each)",
             count(profile.plan.tiles, "tile", "tiles"),
             profile.plan.tile_pixels,
@@ -260,7 +245,7 @@ pub(crate) fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
     }
     match profile.frame_ms {
         Some(frame) => {
-            say(format!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)"));
+            note(format!("frame time {frame:.3} ms (first kernel to frame buffer on the host, GPU timestamps)"));
             let shares: Vec<String> = profile
                 .kernel_totals()
                 .into_iter()
@@ -272,8 +257,8 @@ pub(crate) fn print_gpu_frame(profile: &FrameProfile, say: &dyn Fn(String)) {
                     )
                 })
                 .collect();
-            say(format!("kernels: {}", shares.join(", ")));
+            detail(format!("kernels: {}", shares.join(", ")));
         }
-        None => say("frame time unavailable: this device's queue has no timestamps".into()),
+        None => note("frame time unavailable: this device's queue has no timestamps"),
     }
 }

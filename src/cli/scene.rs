@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand, ValueEnum};
 
-use paprsek::image::check_output_path;
 use paprsek::scene::generate::{generate, GenerateOptions};
 use paprsek::scene::{self, RenderSettings};
 use paprsek::Result;
@@ -82,21 +81,26 @@ pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
     debug_assert!(args.pov, "clap requires --pov");
     paprsek::scene::check_cutoff(args.cutoff)?;
     if let Some(path) = &args.output {
-        check_output_path(path)?;
+        check_output(path)?;
     }
     let scene = load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let text = scene::write_pov(&scene, settings.depth, args.cutoff);
     match &args.output {
         Some(path) => write_text(path, &text)?,
-        None => print!("{text}"),
+        None => super::say::data(&text),
     }
     Ok(())
 }
 
 pub(crate) fn generate_scene(args: &GenerateArgs) -> Result<()> {
     if let Some(path) = &args.output {
-        check_output_path(path)?;
+        if args.mesh.is_some() && is_stdout(path) {
+            return Err(paprsek::Error::Invalid(
+                "--mesh writes an OBJ file beside the scene file: give -o a file, not -".into(),
+            ));
+        }
+        check_output(path)?;
     }
     let options = GenerateOptions {
         objects: args.objects,
@@ -135,7 +139,7 @@ pub(crate) fn generate_scene(args: &GenerateArgs) -> Result<()> {
     let text = scene::write_scene(&generate(&options)?);
     match &args.output {
         Some(path) => write_text(path, &text)?,
-        None => print!("{text}"),
+        None => super::say::data(&text),
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ use paprsek::{Error, Result};
 
 use super::options::*;
 use super::output::*;
+use super::say::{data_line, note};
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum BackendArg {
@@ -38,10 +39,10 @@ pub(crate) struct TestArgs {
     /// Write a static HTML report (index.html and its images) into DIR.
     #[arg(long, value_name = "DIR")]
     pub(crate) report: Option<PathBuf>,
-    /// Write JUnit XML, one testcase per case.
+    /// Write JUnit XML, one testcase per case (- writes it to standard output).
     #[arg(long, value_name = "FILE")]
     pub(crate) junit: Option<PathBuf>,
-    /// Write every case's numbers as JSON.
+    /// Write every case's numbers as JSON (- writes it to standard output).
     #[arg(long, value_name = "FILE")]
     pub(crate) json: Option<PathBuf>,
     /// Run only the Kth of N disjoint parts of the suite (1/2 and 2/2 make the whole).
@@ -62,9 +63,20 @@ pub(crate) struct TestArgs {
 
 /// `paprsek test`: the exit code of the run (0 when every case passed or was blessed, 1 when
 /// one changed, 2 when the suite itself is broken); the summary goes to stderr either way.
-pub(crate) fn test(args: &TestArgs, quiet: bool) -> Result<u8> {
-    for path in [&args.junit, &args.json].into_iter().flatten() {
-        paprsek::image::check_output_path(path)?;
+pub(crate) fn test(args: &TestArgs) -> Result<u8> {
+    let outputs: Vec<&PathBuf> = [&args.junit, &args.json].into_iter().flatten().collect();
+    for path in &outputs {
+        check_output(path)?;
+    }
+    // A case's line is the data, unless the JSON or the JUnit takes standard output.
+    let on_stdout = outputs.iter().filter(|p| is_stdout(p)).count();
+    if on_stdout > 1 {
+        return Err(Error::Invalid(
+            "--json - and --junit - would both write to standard output: give one a file".into(),
+        ));
+    }
+    if let Some(dir) = &args.report {
+        check_output_folder(dir)?;
     }
     let Some(suite_dir) = &args.suite else {
         return merge(args);
@@ -79,7 +91,7 @@ pub(crate) fn test(args: &TestArgs, quiet: bool) -> Result<u8> {
         }),
         context: paprsek::gpu::context_options(args.device.clone()),
     };
-    let bar = progress_bar(suite.cases.len() as u64, "cases", quiet);
+    let bar = progress_bar(suite.cases.len() as u64, "cases");
     let results = regress::run(&suite, &options, &mut |done, _, case| {
         bar.set_position(done as u64);
         bar.set_message(case.to_owned());
@@ -93,7 +105,11 @@ pub(crate) fn test(args: &TestArgs, quiet: bool) -> Result<u8> {
             Outcome::Blessed { path } => format!("blessed {}: {}", r.name, path.display()),
             Outcome::Broken { error } => format!("BROKEN  {}: {error}", r.name),
         };
-        println!("{line}");
+        if on_stdout == 0 {
+            data_line(line);
+        } else {
+            note(line);
+        }
     }
     if let Some(path) = &args.json {
         write_json(path, &regress::json(&suite, args.shard, &results))?;
@@ -103,7 +119,7 @@ pub(crate) fn test(args: &TestArgs, quiet: bool) -> Result<u8> {
     }
     if let Some(dir) = &args.report {
         let index = regress::write_report(dir, &suite, &results)?;
-        println!("wrote {}", index.display());
+        note(format_args!("wrote {}", index.display()));
     }
     let summary = regress::summary(&results);
     let shard = args

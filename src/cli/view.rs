@@ -38,9 +38,6 @@ pub(crate) struct ViewArgs {
     /// swapchain image (.png, .exr or .pfm).
     #[arg(long)]
     pub(crate) screenshot: Option<PathBuf>,
-    /// A line on stderr for every frame presented, with its size, settings and GPU time.
-    #[arg(long)]
-    pub(crate) verbose: bool,
 }
 
 /// `paprsek view`: the window, until it is closed.
@@ -58,6 +55,7 @@ pub(crate) fn view(args: ViewArgs) -> Result<()> {
         height: args.height,
         frames: args.frames,
         screenshot: args.screenshot,
-        verbose: args.verbose,
+        // -v, the global flag: a line on stderr per presented frame.
+        verbose: super::say::verbosity() == super::say::Verbosity::Verbose,
     })
 }

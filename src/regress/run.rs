@@ -304,15 +304,10 @@ fn render(
     let s = &case.settings;
     let parsed = crate::scene::parse_file(&case.scene)?;
     let scene = parsed.scene;
-    // A width alone keeps the scene's aspect.
-    let file = scene.settings();
-    let height = s.height.or(s.width.map(|w| {
-        let h = u64::from(w) * u64::from(file.height) / u64::from(file.width.max(1));
-        u32::try_from(h.max(1)).unwrap_or(u32::MAX)
-    }));
+    // One side alone keeps the scene's aspect (Screen::size_for).
     let settings = scene.settings_with(&Overrides {
         width: s.width,
-        height,
+        height: s.height,
         depth: s.depth,
     })?;
     let spp = s.spp.unwrap_or(1);

@@ -62,11 +62,11 @@ impl RenderSettings {
 impl Scene {
     /// The file's settings with `overrides` applied, checked against the limits.
     pub fn settings_with(&self, overrides: &Overrides) -> Result<RenderSettings> {
-        let file = self.settings();
+        let (width, height) = self.screen().size_for(overrides.width, overrides.height);
         let settings = RenderSettings {
-            width: overrides.width.unwrap_or(file.width),
-            height: overrides.height.unwrap_or(file.height),
-            depth: overrides.depth.unwrap_or(file.depth),
+            width,
+            height,
+            depth: overrides.depth.unwrap_or(self.screen().depth),
         };
         settings.check()?;
         Ok(settings)
@@ -75,6 +75,27 @@ impl Scene {
     /// The camera as seen at `settings`' resolution.
     pub fn view(&self, settings: &RenderSettings) -> View {
         View::new(&self.camera, self.screen(), settings)
+    }
+}
+
+impl Screen {
+    /// The size of a render asked for `width` and `height`, either of which may be
+    /// missing: both as given; one alone, the other in this block's aspect (to the nearest
+    /// pixel, at least 1, at most u32::MAX for the limits to refuse); neither, the block's.
+    /// Every command sizes its renders by it.
+    pub fn size_for(&self, width: Option<u32>, height: Option<u32>) -> (u32, u32) {
+        // `a * num / den` to the nearest integer, halves up, in integers.
+        let scaled = |a: u32, num: u32, den: u32| -> u32 {
+            let den = u64::from(den.max(1));
+            let v = (u64::from(a) * u64::from(num) + den / 2) / den;
+            u32::try_from(v.max(1)).unwrap_or(u32::MAX)
+        };
+        match (width, height) {
+            (Some(w), Some(h)) => (w, h),
+            (Some(w), None) => (w, scaled(w, self.height, self.width)),
+            (None, Some(h)) => (scaled(h, self.width, self.height), h),
+            (None, None) => (self.width, self.height),
+        }
     }
 }
 
@@ -119,5 +140,33 @@ impl View {
         let dx = f64::from(x) - f64::from(self.width) / 2.0 + sx;
         let dy = f64::from(self.height) / 2.0 - f64::from(y) - sy;
         (self.forward + self.right * dx + self.up * dy).normalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_side_given_keeps_the_screen_blocks_aspect() {
+        let screen = Screen {
+            width: 640,
+            height: 480,
+            depth: 3,
+        };
+        assert_eq!(screen.size_for(None, None), (640, 480));
+        assert_eq!(screen.size_for(Some(160), None), (160, 120));
+        assert_eq!(screen.size_for(None, Some(120)), (160, 120));
+        assert_eq!(screen.size_for(Some(100), Some(50)), (100, 50));
+        assert_eq!(screen.size_for(Some(1), None), (1, 1));
+        // To the nearest pixel: 101 * 3 / 4 = 75.75.
+        assert_eq!(screen.size_for(Some(101), None), (101, 76));
+        // Past u32 the limits refuse it, never a wrapped size.
+        let tall = Screen {
+            width: 1,
+            height: 16_384,
+            depth: 3,
+        };
+        assert_eq!(tall.size_for(Some(u32::MAX), None), (u32::MAX, u32::MAX));
     }
 }

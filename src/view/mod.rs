@@ -119,18 +119,6 @@ fn read_scene(path: &Path) -> Result<Vec<u8>> {
     })
 }
 
-/// The window's first size: as given, with a missing side in the Screen block's aspect.
-fn window_size(width: Option<u32>, height: Option<u32>, screen: scene::Screen) -> (u32, u32) {
-    let aspect = f64::from(screen.height) / f64::from(screen.width);
-    let side = |v: f64| v.round().max(1.0) as u32;
-    match (width, height) {
-        (Some(w), Some(h)) => (w, h),
-        (Some(w), None) => (w, side(f64::from(w) * aspect)),
-        (None, Some(h)) => (side(f64::from(h) / aspect), h),
-        (None, None) => (screen.width, screen.height),
-    }
-}
-
 /// The event loop, or a clear error where there is no display to open a window on.
 fn open_event_loop() -> Result<EventLoop<Wake>> {
     #[cfg(all(unix, not(target_os = "macos")))]
@@ -308,7 +296,10 @@ impl App {
 
     /// Opens the window, the device with a surface on it, and the swapchain.
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
-        let (w, h) = window_size(self.options.width, self.options.height, self.scene.screen());
+        let (w, h) = self
+            .scene
+            .screen()
+            .size_for(self.options.width, self.options.height);
         let attributes = Window::default_attributes()
             .with_title(format!("paprsek view — {}", self.name()))
             .with_inner_size(PhysicalSize::new(w, h));
@@ -857,24 +848,5 @@ impl ApplicationHandler<Wake> for App {
             Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
             None => event_loop.set_control_flow(ControlFlow::Wait),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn one_side_given_keeps_the_screen_blocks_aspect() {
-        let screen = scene::Screen {
-            width: 640,
-            height: 480,
-            depth: 3,
-        };
-        assert_eq!(window_size(None, None, screen), (640, 480));
-        assert_eq!(window_size(Some(160), None, screen), (160, 120));
-        assert_eq!(window_size(None, Some(120), screen), (160, 120));
-        assert_eq!(window_size(Some(100), Some(50), screen), (100, 50));
-        assert_eq!(window_size(Some(1), None, screen), (1, 1));
     }
 }

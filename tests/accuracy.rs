@@ -90,7 +90,7 @@ fn a_quick_run_writes_every_file_and_repeats_itself_from_the_cache() {
     );
 
     let report = json(&out.join("test").join("accuracy.json"));
-    assert_eq!(report["version"], 1);
+    assert_eq!(report["version"], 2);
     assert_eq!(
         (report["width"].as_u64(), report["height"].as_u64()),
         (Some(24), Some(21))

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::{Measured, ReferenceInfo, Row};
 
 /// Version of the JSON layout (`version` in accuracy.json).
-pub const JSON_VERSION: u32 = 1;
+pub const JSON_VERSION: u32 = 2;
 
 /// Everything one scene's run found.
 #[derive(Debug, Clone, Serialize)]
@@ -75,8 +75,66 @@ pub struct Answers {
     pub no_cutoff: Option<Trade>,
     /// The thesis's numerics against the robust default.
     pub thesis_numerics: Option<Trade>,
-    /// The fastest setting within FLIP mean 0.01 of the converged picture, and its time.
-    pub cheapest_within_flip_001: Option<(String, f64, f64)>,
+    /// The fastest setting within FLIP mean 0.01 of the converged picture, and those that
+    /// cannot be told from it by their times.
+    pub cheapest_within_flip_001: Option<Cheapest>,
+}
+
+/// The recommendation: of the settings within FLIP mean 0.01, the fastest, unless others
+/// are within its measured noise (their timed frames' ranges overlap its): then the first
+/// of them in the grid's order (the default first), so that runs whose timings differ by
+/// their noise give the same answer, and the others are named.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cheapest {
+    pub label: String,
+    /// Its median frame time and FLIP mean.
+    pub frame_ms: f64,
+    pub flip_mean: f64,
+    /// The other settings within FLIP 0.01 whose times are within the measured noise.
+    pub within_noise: Vec<String>,
+}
+
+/// The shortest and longest of a setting's timed frames.
+fn time_range(m: &Measured) -> (f64, f64) {
+    let lo = m.frames_ms.iter().copied().fold(m.frame_ms, f64::min);
+    let hi = m.frames_ms.iter().copied().fold(m.frame_ms, f64::max);
+    (lo, hi)
+}
+
+/// The recommendation among `rows` (see [`Cheapest`]).
+fn cheapest(rows: &[Row]) -> Option<Cheapest> {
+    let good: Vec<(&Row, &Measured)> = rows
+        .iter()
+        .filter_map(|r| r.measured().map(|m| (r, m)))
+        .filter(|(_, m)| m.flip_mean <= 0.01)
+        .collect();
+    let (_, fastest) = good
+        .iter()
+        .min_by(|x, y| x.1.frame_ms.total_cmp(&y.1.frame_ms))?;
+    let (lo, hi) = time_range(fastest);
+    let tied: Vec<&(&Row, &Measured)> = good
+        .iter()
+        .filter(|(_, m)| {
+            let (l, h) = time_range(m);
+            l <= hi && lo <= h
+        })
+        .collect();
+    // The grid lists the default first: it wins a tie, then the grid's order.
+    let (chosen, m) = tied
+        .iter()
+        .find(|(r, _)| r.setting.is_default)
+        .or_else(|| tied.first())
+        .map(|(r, m)| (*r, *m))?;
+    Some(Cheapest {
+        label: chosen.setting.label.clone(),
+        frame_ms: m.frame_ms,
+        flip_mean: m.flip_mean,
+        within_noise: tied
+            .iter()
+            .filter(|(r, _)| r.setting.label != chosen.setting.label)
+            .map(|(r, _)| r.setting.label.clone())
+            .collect(),
+    })
 }
 
 /// The answers the rows give.
@@ -112,12 +170,7 @@ pub fn answers(rows: &[Row], reference: &ReferenceInfo) -> Answers {
             && r.setting.knobs.numerics.offset != d.numerics.offset
     })
     .map(|m| Trade::between(base, m));
-    a.cheapest_within_flip_001 = rows
-        .iter()
-        .filter_map(|r| r.measured().map(|m| (r, m)))
-        .filter(|(_, m)| m.flip_mean <= 0.01)
-        .min_by(|x, y| x.1.frame_ms.total_cmp(&y.1.frame_ms))
-        .map(|(r, m)| (r.setting.label.clone(), m.frame_ms, m.flip_mean));
+    a.cheapest_within_flip_001 = cheapest(rows);
     a
 }
 
@@ -288,9 +341,20 @@ impl AccuracyReport {
             ));
         }
         match &a.cheapest_within_flip_001 {
-            Some((label, ms, flip)) => out.push(format!(
-                "cheapest within FLIP 0.01 of the converged picture: {label} ({ms:.3} ms, \
-                 FLIP {flip:.4})"
+            Some(c) => out.push(format!(
+                "cheapest within FLIP 0.01 of the converged picture: {} ({:.3} ms, FLIP \
+                 {:.4}){}",
+                c.label,
+                c.frame_ms,
+                c.flip_mean,
+                if c.within_noise.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; within its measured noise (timed frames that overlap): {}",
+                        c.within_noise.join(", ")
+                    )
+                }
             )),
             None => out.push("no setting came within FLIP 0.01 of the converged picture".into()),
         }
@@ -339,8 +403,16 @@ impl AccuracyReport {
             )),
             a.cheapest_within_flip_001
                 .as_ref()
-                .map_or("none".into(), |(l, ms, f)| format!(
-                    "{l} ({ms:.2} ms, {f:.4})"
+                .map_or("none".into(), |c| format!(
+                    "{} ({:.2} ms, {:.4}){}",
+                    c.label,
+                    c.frame_ms,
+                    c.flip_mean,
+                    if c.within_noise.is_empty() {
+                        String::new()
+                    } else {
+                        format!(", {} more within noise", c.within_noise.len())
+                    }
                 ))
         )
     }
@@ -447,7 +519,7 @@ mod tests {
             r.answers
                 .cheapest_within_flip_001
                 .as_ref()
-                .map(|c| c.0.as_str()),
+                .map(|c| c.label.as_str()),
             Some(r.rows[2].setting.label.as_str())
         );
         assert!(r.summary_row().starts_with("| s |"));
@@ -455,5 +527,64 @@ mod tests {
             r.summary_row().matches('|').count(),
             SUMMARY_HEADER.lines().next().unwrap().matches('|').count()
         );
+    }
+
+    /// Row `i` of the quick grid measured with timed frames `frames` and FLIP `flip`.
+    fn measured_rows(rows: &[(f64, &[f64])]) -> Vec<Row> {
+        grid(3, 5, true)
+            .into_iter()
+            .zip(rows)
+            .map(|(setting, (flip, frames))| {
+                let mut sorted = frames.to_vec();
+                sorted.sort_by(f64::total_cmp);
+                Row {
+                    setting,
+                    outcome: Outcome::Ok(Measured {
+                        schedule: "wavefront",
+                        frame_ms: sorted[sorted.len() / 2],
+                        frames_ms: frames.to_vec(),
+                        flip_mean: *flip,
+                        flip_p99: 0.1,
+                        rmse: 0.01,
+                        max_difference: 0.5,
+                        share_over_1_255: 0.1,
+                        rays: 100,
+                        against_cpu: None,
+                    }),
+                    pareto: false,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn settings_within_the_measured_noise_give_the_same_recommendation() {
+        // Row 0 is the default. Rows 0, 2 and 3 are good (FLIP <= 0.01); 3 is the fastest
+        // by its median, and its frames overlap 0's: a tie, which the default wins, with 3
+        // named. Row 2 is slower than every frame of 3.
+        let run = |three: &[f64]| {
+            let rows = measured_rows(&[
+                (0.005, &[10.0, 10.4, 10.8]),
+                (0.05, &[1.0, 1.0, 1.0]),
+                (0.008, &[14.0, 14.1, 14.2]),
+                (0.009, three),
+            ]);
+            cheapest(&rows).unwrap()
+        };
+        let first = run(&[9.7, 9.9, 10.1]);
+        let again = run(&[10.5, 10.6, 10.7]);
+        assert_eq!(first.label, grid(3, 5, true)[0].label);
+        assert_eq!(
+            first,
+            Cheapest {
+                frame_ms: first.frame_ms,
+                ..again.clone()
+            }
+        );
+        assert_eq!(first.within_noise, [grid(3, 5, true)[3].label.clone()]);
+        // Clearly faster than every frame of the default: it is the answer, alone.
+        let faster = run(&[5.0, 5.1, 5.2]);
+        assert_eq!(faster.label, grid(3, 5, true)[3].label);
+        assert!(faster.within_noise.is_empty());
     }
 }

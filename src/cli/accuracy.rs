@@ -23,18 +23,20 @@ pub(crate) struct AccuracyArgs {
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
     pub(crate) device: Option<String>,
-    /// A reduced grid at 96 pixels wide (unless --width says otherwise), one timed
-    /// frame per setting, references up to 64 samples: seconds, for a first look and CI.
+    /// A reduced grid at most 96 pixels wide (unless --width or --height says otherwise),
+    /// references up to 64 samples: seconds, for a first look.
     #[arg(long)]
     pub(crate) quick: bool,
-    /// Image width (default: the scene's own, 96 with --quick); the height follows the
-    /// scene's aspect unless --height is given.
-    #[arg(long)]
+    /// Image width (default: the scene's own, at most 96 with --quick); given alone, the
+    /// height follows in the scene's aspect.
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) width: Option<u32>,
-    #[arg(long)]
+    /// Image height; given alone, the width follows in the scene's aspect.
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) height: Option<u32>,
-    /// Timed frames per setting (default 3, 1 with --quick); the median is reported.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    /// Timed frames per setting (default 3); the median is reported, and their spread is
+    /// the noise within which two settings' times cannot be told apart.
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, 1000))]
     pub(crate) repeat: Option<u32>,
     /// Where converged references are cached (default ~/.cache/paprsek/references).
     #[arg(long)]
@@ -165,7 +167,7 @@ fn measure(
         width: job.width,
         height: job.height,
         quick: args.quick,
-        repeat: args.repeat.unwrap_or(if args.quick { 1 } else { 3 }),
+        repeat: args.repeat.unwrap_or(3),
         cache,
     };
     let bar = progress_bar(0, "settings");

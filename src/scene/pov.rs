@@ -58,18 +58,66 @@ pub fn write_pov(scene: &Scene, depth: u32, cutoff: f32) -> String {
             texture(s.color, &scene.materials[s.material])
         );
     }
-    for t in &scene.triangles {
-        let [a, b, c] = t.vertices;
+    // The file's own triangles, then each mesh's (Scene::meshes says how many).
+    let from_meshes: usize = scene.meshes.iter().map(|m| m.triangles).sum();
+    let own = scene.triangles.len().saturating_sub(from_meshes);
+    for t in &scene.triangles[..own] {
         let _ = writeln!(
             w,
-            "triangle {{ {}, {}, {} {} }}",
-            v(a),
-            v(b),
-            v(c),
+            "triangle {{ {} {} }}",
+            corners(t),
             texture(t.color, &scene.materials[t.material])
         );
     }
+    let mut start = own;
+    for mesh in &scene.meshes {
+        let end = (start + mesh.triangles).min(scene.triangles.len());
+        write_mesh(w, scene, &scene.triangles[start..end]);
+        start = end;
+    }
     out
+}
+
+/// A triangle's corners as SDL.
+fn corners(t: &super::model::Triangle) -> String {
+    let [a, b, c] = t.vertices;
+    format!("{}, {}, {}", v(a), v(b), v(c))
+}
+
+/// Not parallel to any face a modeller is likely to make (axis-aligned or at 45 degrees):
+/// POV-Ray tells a mesh's inside from the faces a ray along it crosses.
+const INSIDE_VECTOR: &str = "<0.2831, 0.8513, 0.4419>";
+
+/// A mesh's triangles as one POV-Ray `mesh` per look (colour and material) in the order
+/// the looks first appear, each with `inside_vector`: a solid object, so that a glass mesh
+/// refracts into it and out of it as paprsek does, where separate triangles with an
+/// `interior` each are no solid; and the look written once, not per triangle.
+fn write_mesh(w: &mut String, scene: &Scene, triangles: &[super::model::Triangle]) {
+    type Look = (usize, [u64; 3]);
+    let look =
+        |t: &super::model::Triangle| -> Look { (t.material, t.color.to_array().map(f64::to_bits)) };
+    // Each look's triangles, the looks in the order they first appear.
+    let mut groups: Vec<Vec<&super::model::Triangle>> = Vec::new();
+    let mut index: std::collections::HashMap<Look, usize> = std::collections::HashMap::new();
+    for t in triangles {
+        let at = *index.entry(look(t)).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[at].push(t);
+    }
+    for group in groups {
+        let _ = writeln!(w, "mesh {{");
+        for t in &group {
+            let _ = writeln!(w, "  triangle {{ {} }}", corners(t));
+        }
+        let t = group[0];
+        let _ = writeln!(
+            w,
+            "  inside_vector {INSIDE_VECTOR} {}\n}}",
+            texture(t.color, &scene.materials[t.material])
+        );
+    }
 }
 
 /// POV-Ray scales a surface's own light by 1 - transmit and adds reflection on top; our
@@ -119,5 +167,38 @@ mod tests {
         assert_eq!(pov.matches("light_source {").count(), scene.lights.len());
         assert!(pov.contains("max_trace_level 5 adc_bailout 0.00390625"));
         assert!(!pov.contains("NaN") && !pov.contains("inf"));
+        assert!(!pov.contains("mesh {"), "a scene without meshes has none");
+    }
+
+    #[test]
+    fn a_mesh_is_one_solid_per_look_with_its_texture_once() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes");
+        let scene = crate::scene::parse_file(&dir.join("knot.txt"))
+            .unwrap()
+            .scene;
+        let pov = write_pov(&scene, 4, 1.0 / 256.0);
+        let from_meshes: usize = scene.meshes.iter().map(|m| m.triangles).sum();
+        let own = scene.triangles.len() - from_meshes;
+        assert!(from_meshes > 1000);
+        // The knot and its plinth group: two looks, two solids.
+        assert_eq!(pov.matches("mesh {").count(), 2);
+        assert_eq!(pov.matches("inside_vector").count(), 2);
+        assert_eq!(pov.matches("triangle {").count(), scene.triangles.len());
+        // A texture per solid, per own triangle and per sphere: not per mesh triangle.
+        assert_eq!(
+            pov.matches("texture {").count(),
+            2 + own + scene.spheres.len()
+        );
+        // Every mesh triangle is inside a mesh block.
+        let meshes: usize = pov
+            .split("mesh {")
+            .skip(1)
+            .map(|block| {
+                block[..block.find("inside_vector").unwrap()]
+                    .matches("triangle {")
+                    .count()
+            })
+            .sum();
+        assert_eq!(meshes, from_meshes);
     }
 }

@@ -34,13 +34,41 @@ impl fmt::Display for Diagnostic {
     }
 }
 
-/// A scene file that cannot be used. Rendering never starts from one.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct SceneError(pub Box<Diagnostic>);
+/// A scene file that cannot be used, with the mistakes found in it: the first, and those
+/// after it up to [`MAX_SCENE_ERRORS`] in all, so that one run shows what to fix. Rendering
+/// never starts from one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SceneError(pub Box<Diagnostic>, pub Vec<Diagnostic>);
+
+/// The most mistakes a scene error names; the parser stops looking after them.
+pub const MAX_SCENE_ERRORS: usize = 20;
 
 impl SceneError {
+    pub fn new(first: Diagnostic) -> SceneError {
+        SceneError(Box::new(first), Vec::new())
+    }
+
+    /// The first mistake.
     pub fn diagnostic(&self) -> &Diagnostic {
         &self.0
     }
+
+    /// Every mistake found, in file order.
+    pub fn all(&self) -> impl Iterator<Item = &Diagnostic> {
+        std::iter::once(&*self.0).chain(&self.1)
+    }
 }
+
+/// The first mistake, and each further one on a line of its own as `error: ...`, the way
+/// the command line prints the first.
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)?;
+        for more in &self.1 {
+            write!(f, "\nerror: {more}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneError {}

@@ -127,7 +127,7 @@ fn main() -> ExitCode {
             scene,
             overrides,
             cutoff,
-        } => check(&scene, &overrides.get(), cutoff),
+        } => check(&scene, &overrides, cutoff),
         Command::Scene {
             action: SceneCommand::Generate(args),
         } => generate_scene(&args),
@@ -150,4 +150,62 @@ fn main() -> ExitCode {
 fn failure(error: &Error) -> ExitCode {
     eprintln!("error: {error}");
     ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every option and argument of every command, with the command's path.
+    fn every_arg(cmd: &clap::Command, path: &str, out: &mut Vec<(String, clap::Arg)>) {
+        let path = format!("{path} {}", cmd.get_name());
+        for arg in cmd.get_arguments() {
+            out.push((path.clone(), arg.clone()));
+        }
+        for sub in cmd.get_subcommands() {
+            every_arg(sub, &path, out);
+        }
+    }
+
+    #[test]
+    fn every_option_of_every_command_says_what_it_does() {
+        let mut all = Vec::new();
+        every_arg(&Cli::command(), "", &mut all);
+        assert!(all.len() > 100, "{}", all.len());
+        let silent: Vec<String> = all
+            .iter()
+            .filter(|(_, a)| !matches!(a.get_id().as_str(), "help" | "version"))
+            .filter(|(_, a)| a.get_help().is_none())
+            .map(|(path, a)| format!("{path} {}", a.get_id()))
+            .collect();
+        assert!(silent.is_empty(), "options without help: {silent:?}");
+    }
+
+    #[test]
+    fn numbers_given_wrong_are_said_in_words() {
+        for (args, said) in [
+            (
+                vec!["paprsek", "render", "s.txt", "--spp", "-1"],
+                "expected a whole number from 1 to 4096, found -1, which is negative",
+            ),
+            (
+                vec!["paprsek", "view", "s.txt", "--frames", "0"],
+                "expected a whole number 1 or more, found 0",
+            ),
+            (
+                vec!["paprsek", "compare", "a.png", "b.png", "--tolerance", "0.5"],
+                "expected a whole number from 0 to 255, found 0.5, which has a fraction",
+            ),
+            (
+                vec!["paprsek", "render", "s.txt", "--width", "wide"],
+                "found wide, which is not a number",
+            ),
+        ] {
+            let error = Cli::try_parse_from(&args).err().expect("refused");
+            assert_eq!(error.exit_code(), 2, "{args:?}");
+            let text = error.to_string();
+            assert!(text.contains(said), "{args:?}: {text}");
+        }
+    }
 }

@@ -349,7 +349,7 @@ fn check_reports_counts_memory_and_effects() {
     assert!(run.status.success(), "{}", stderr(&run));
     let text = stdout(&run);
     for part in [
-        "objects: 3 (1 spheres, 2 triangles); lights: 1; materials: 2",
+        "objects: 3 (1 sphere, 2 triangles); lights: 1; materials: 2",
         "800x600, depth 3 (no Screen block: defaults)",
         "bounds: (-90, -100, -150) to (100, 10, -50)",
         "effects: reflection, refraction, shadows, specular; depth 3 traced of 3 asked",
@@ -446,6 +446,14 @@ fn generate_writes_the_same_scene_to_a_file_and_to_stdout() {
     assert!(to_file.status.success(), "{}", stderr(&to_file));
     let to_stdout = paprsek(&args);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), stdout(&to_stdout));
+    // No negative zero: `right direction: 1, 0, 0`, not `1, -0, 0`.
+    let text = stdout(&to_stdout);
+    let negative_zero = text
+        .split([',', ';', '\n', ':'])
+        .map(str::trim)
+        .any(|n| n == "-0");
+    assert!(!negative_zero, "{text}");
+    assert!(text.contains("right direction: 1, 0, 0"), "{text}");
     let check = paprsek(&["check", arg(&file)]);
     assert!(stdout(&check).contains("objects: 40"), "{}", stdout(&check));
     assert!(stdout(&check).contains("lights: 2"));
@@ -1085,4 +1093,87 @@ fn every_command_refuses_a_missing_output_folder_with_exit_2_before_the_work() {
         assert!(said.contains("does not exist"), "{args:?}: {said}");
     }
     assert_only(dir.path(), &[]);
+}
+
+#[test]
+fn the_camera_from_the_command_line_is_the_look_at_form() {
+    let dir = scratch();
+    let text = std::fs::read_to_string("scenes/thesis/example.txt").unwrap();
+    let start = text.find("<Camera>").unwrap();
+    let end = start + text[start..].find("<end>").unwrap();
+    let look_at = format!(
+        "{}<Camera>\n  position: 30, 40, 900\n  look at: 0, -20, -100\n  up: 0, 1, 0\n  field of view: 20\n{}",
+        &text[..start],
+        &text[end..]
+    );
+    let file = dir.path().join("look.txt");
+    std::fs::write(&file, look_at).unwrap();
+    let render = |scene: &Path, extra: &[&str], out: &str| {
+        let out = dir.path().join(out);
+        let mut args = vec![
+            "render",
+            arg(scene),
+            "--backend",
+            "cpu",
+            "--width",
+            "40",
+            "-o",
+            arg(&out),
+        ];
+        args.extend(extra);
+        let run = paprsek(&args);
+        assert!(run.status.success(), "{extra:?}: {}", stderr(&run));
+        std::fs::read(out).unwrap()
+    };
+    let from_file = render(&file, &[], "file.pfm");
+    let options = [
+        "--position",
+        "30,40,900",
+        "--look-at",
+        "0, -20, -100",
+        "--up",
+        "0,1,0",
+        "--fov",
+        "20",
+    ];
+    let from_options = render(
+        Path::new("scenes/thesis/example.txt"),
+        &options,
+        "options.pfm",
+    );
+    assert_eq!(from_file, from_options, "the same camera, the same bits");
+    let original = render(Path::new("scenes/thesis/example.txt"), &[], "original.pfm");
+    assert_ne!(original, from_options);
+    // Only the field of view: the camera stays where it was, looking the same way.
+    let narrow = render(
+        Path::new("scenes/thesis/example.txt"),
+        &["--fov", "5"],
+        "narrow.pfm",
+    );
+    assert_ne!(narrow, original);
+    for (args, said) in [
+        (
+            vec!["--fov", "200"],
+            "--fov: expected a horizontal field of view between 0 and 180",
+        ),
+        (
+            vec!["--look-at", "0,0,1000"],
+            "--look-at: expected a point other than",
+        ),
+        (
+            vec!["--up", "0,0,-1"],
+            "--up: expected a vector that is not along the view",
+        ),
+        (
+            vec!["--position", "1,2"],
+            "expected three numbers X,Y,Z, found 1,2",
+        ),
+    ] {
+        let mut all = vec!["render", "scenes/thesis/example.txt", "-o", "x.png"];
+        all.extend(&args);
+        let run = paprsek(&all);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
+        assert!(stderr(&run).contains(said), "{args:?}: {}", stderr(&run));
+    }
+    assert!(!Path::new("x.png").exists());
 }

@@ -59,8 +59,9 @@ fn error_of(text: &str) -> Diagnostic {
             } else {
                 format!("; {}", d.hint)
             };
+            // The first mistake is the message's first line; any others follow it.
             assert_eq!(
-                e.to_string(),
+                e.to_string().lines().next().unwrap(),
                 format!(
                     "bad.txt:{}:{}: expected {}, found {}{hint}",
                     d.line, d.column, d.expected, d.found
@@ -659,6 +660,13 @@ fn misspellings_get_a_did_you_mean() {
         ),
         ("<Sphere>", "<sphere>", "did you mean <Sphere>?"),
         ("<Light>", "<Lihgt>", "did you mean <Light>?"),
+        // Other tools' names, too far for the edit distance.
+        ("  zoom: 100", "  fov: 50", "did you mean `field of view`?"),
+        (
+            "  radius: 1",
+            "  center: 1, 2, 3",
+            "did you mean `position`?",
+        ),
     ] {
         let d = error_of(&with(from, to));
         assert_eq!(d.hint, hint, "{d}");
@@ -768,4 +776,46 @@ fn the_two_camera_forms_do_not_mix_and_are_checked() {
     let end = at + fov[at..].find('\n').unwrap();
     let d = error_of(&format!("{}180{}", &fov[..at], &fov[end..]));
     assert!(d.expected.contains("between 0 and 180 degrees"), "{d}");
+}
+
+#[test]
+fn every_mistake_is_named_at_once_up_to_a_limit() {
+    // Three mistakes: two in the sphere (a misspelt and a bad value), one in the light.
+    let text = with("  radius: 1", "  raduis: 1\n  color: red").replacen(
+        "  color: 1, 1, 1",
+        "  color: 1, 1",
+        1,
+    );
+    common::record_seed("scene", text.as_bytes());
+    let e = parse_str(&text, "bad.txt").unwrap_err();
+    let lines: Vec<(usize, usize)> = e.all().map(|d| (d.line, d.column)).collect();
+    assert_eq!(lines, [(16, 3), (17, 10), (30, 10)], "{e}");
+    let said = e.to_string();
+    assert_eq!(said.lines().count(), 3, "{said}");
+    assert!(
+        said.lines()
+            .skip(1)
+            .all(|l| l.starts_with("error: bad.txt:")),
+        "{said}"
+    );
+    // No echo of them: the counts (2 objects, 1 light) are not checked once one is wrong.
+    assert!(!said.contains("as the header says"), "{said}");
+    // A line that opens no block is one mistake; the blocks after it are still read.
+    let stray = VALID
+        .replacen("<Sphere>", "radius: 1\n<Sphere>", 1)
+        .replacen("  shininess: 10", "  shininess: ten", 1);
+    let e = parse_str(&stray, "bad.txt").unwrap_err();
+    assert_eq!(e.all().count(), 2, "{e}");
+    // At most MAX_SCENE_ERRORS.
+    let many = VALID.replacen(
+        "  zoom: 100",
+        &"  zoom: x\n".repeat(paprsek::diagnostic::MAX_SCENE_ERRORS + 5),
+        1,
+    );
+    let e = parse_str(&many, "bad.txt").unwrap_err();
+    assert_eq!(
+        e.all().count(),
+        paprsek::diagnostic::MAX_SCENE_ERRORS,
+        "{e}"
+    );
 }

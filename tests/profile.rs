@@ -120,7 +120,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 39] = [
+const FIELDS: [(&str, &str); 40] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -149,6 +149,7 @@ const FIELDS: [(&str, &str); 39] = [
     ("frame_max_ms", "number"),
     ("levels", "array"),
     ("useful_share", "number"),
+    ("rays_per_invocation", "number"),
     ("kernels_ms", "number"),
     ("scene_upload_ms", "number"),
     ("download_ms", "number"),
@@ -290,6 +291,7 @@ fn check_thesis_profile_json(p: &serde_json::Value) {
         (useful - traced as f64 / (31.0 * 48.0 * 48.0)).abs() < 1e-12,
         "{useful}"
     );
+    assert_eq!(p["rays_per_invocation"], p["useful_share"]);
     assert_eq!(p["schedule"], "thesis");
     assert_eq!(p["ray_counting"], true);
     // The levels' rays add up to the totals.
@@ -339,4 +341,36 @@ fn bad_profile_arguments_exit_2() {
         let run = paprsek(args);
         assert_eq!(run.status.code(), Some(2), "{args:?}: {}", stderr(&run));
     }
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_megakernel_reports_rays_per_invocation_not_a_share() {
+    let run = paprsek(&[
+        "profile",
+        "scenes/thesis/example.txt",
+        "--width",
+        "32",
+        "--repeat",
+        "1",
+        "--warmup",
+        "0",
+        "--schedule",
+        "megakernel",
+        "--json",
+        "-",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let p: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert!(p["useful_share"].is_null(), "{}", p["useful_share"]);
+    let traced = p["rays"]["primary"].as_u64().unwrap()
+        + p["rays"]["reflected"].as_u64().unwrap()
+        + p["rays"]["refracted"].as_u64().unwrap();
+    // One invocation per pixel, each tracing its pixel's whole tree.
+    let per = p["rays_per_invocation"].as_f64().unwrap();
+    assert!((per - traced as f64 / (32.0 * 24.0)).abs() < 1e-12, "{per}");
+    assert!(per > 1.0, "{per}");
+    let table = stderr(&run);
+    assert!(table.contains("rays per invocation: "), "{table}");
+    assert!(!table.contains("useful work"), "{table}");
 }

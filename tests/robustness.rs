@@ -196,7 +196,7 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
     );
     assert!(run.status.success(), "{}", stderr(&run));
     let said = format!("{}{}", common::stdout(&run), stderr(&run));
-    assert!(said.contains("24 tiles of 64 pixels"), "{said}");
+    assert!(said.contains("24 tiles of up to 64 pixels"), "{said}");
     assert_eq!(
         std::fs::read(plenty.path().join("out.png")).unwrap(),
         std::fs::read(tight.path().join("out.png")).unwrap()

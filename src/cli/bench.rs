@@ -28,30 +28,31 @@ pub(crate) enum BenchCommand {
 
 #[derive(Args)]
 pub(crate) struct MeshBenchArgs {
-    /// Folder for meshes.md, meshes.csv and meshes.svg/png.
-    #[arg(long, default_value = "bench-meshes")]
+    /// Folder for meshes.md, meshes.csv and meshes.svg/png (--out, as before, too).
+    #[arg(short, long = "output", alias = "out", default_value = "bench-meshes")]
     pub(crate) out: PathBuf,
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
     pub(crate) device: Option<String>,
     #[command(flatten)]
     pub(crate) schedule: ScheduleArg,
-    /// The terrain's frames.
-    #[arg(long, default_value_t = 1024)]
+    /// The width of the terrain's frames.
+    #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) width: u32,
-    #[arg(long, default_value_t = 768)]
+    /// The height of the terrain's frames.
+    #[arg(long, default_value_t = 768, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) height: u32,
     /// The largest terrain (half-decades from 100 up to it).
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, default_value_t = 1_000_000, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(u32::MAX)))]
     pub(crate) max_triangles: u32,
     /// Brute force is timed up to this many triangles.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(u32::MAX)))]
     pub(crate) brute_max: u32,
     /// Timed frames per point after one warm-up; the median counts.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<u32>(1, 1000))]
     pub(crate) repeat: u32,
-    /// Time the scene files too (the built-in time.txt and scenes/meshes/knot.txt when it
-    /// is found); off, only the terrain.
+    /// Time only the terrain, leaving out the scene files that are timed by default (the
+    /// built-in time.txt, and scenes/meshes/knot.txt where it is found).
     #[arg(long)]
     pub(crate) no_scenes: bool,
     #[command(flatten)]
@@ -62,8 +63,8 @@ pub(crate) struct MeshBenchArgs {
 pub(crate) struct PlotArgs {
     /// The measurements.csv a `bench thesis` run wrote.
     pub(crate) csv: PathBuf,
-    /// Folder for the figures; default: the folder of the CSV.
-    #[arg(long)]
+    /// Folder for the figures (--out, as before, too); default: the folder of the CSV.
+    #[arg(short, long = "output", alias = "out")]
     pub(crate) out: Option<PathBuf>,
 }
 
@@ -73,10 +74,10 @@ pub(crate) struct BenchArgs {
     #[arg(long)]
     pub(crate) quick: bool,
     /// Frames per point after one warm-up; the median counts. Default 3 (1 with --quick).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, 1000))]
     pub(crate) repeat: Option<u32>,
-    /// Folder for results.md, measurements.csv and the figures.
-    #[arg(long, default_value = "bench-thesis")]
+    /// Folder for results.md, measurements.csv and the figures (--out, as before, too).
+    #[arg(short, long = "output", alias = "out", default_value = "bench-thesis")]
     pub(crate) out: PathBuf,
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]

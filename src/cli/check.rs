@@ -3,24 +3,26 @@
 use std::path::Path;
 
 use super::say::data_line;
-use paprsek::scene::{thesis_stack_bytes, Features, Overrides, RenderSettings, Screen};
+use paprsek::scene::{thesis_stack_bytes, Features, RenderSettings, Screen};
 use paprsek::Result;
 
+use super::options::OverrideArgs;
 use super::output::*;
 
-pub(crate) fn check(path: &Path, overrides: &Overrides, cutoff: f32) -> Result<()> {
+pub(crate) fn check(path: &Path, overrides: &OverrideArgs, cutoff: f32) -> Result<()> {
     paprsek::scene::check_cutoff(cutoff)?;
-    let scene = load(path)?;
-    let settings = scene.settings_with(overrides)?;
+    let mut scene = load(path)?;
+    overrides.apply_camera(&mut scene)?;
+    let settings = scene.settings_with(&overrides.get())?;
     data_line(format_args!(
         "{}: a valid scene file, version 1.0",
         scene_label(path)
     ));
     data_line(format_args!(
-        "objects: {} ({} spheres, {} triangles); lights: {}; materials: {}",
+        "objects: {} ({}, {}); lights: {}; materials: {}",
         scene.object_count(),
-        scene.spheres.len(),
-        scene.triangles.len(),
+        count(scene.spheres.len() as u64, "sphere", "spheres"),
+        count(scene.triangles.len() as u64, "triangle", "triangles"),
         scene.lights.len(),
         scene.materials.len()
     ));
@@ -85,7 +87,7 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
             "schedule: auto picks the {} on {}{} (docs/gpu.md gives the rule)",
             paprsek::gpu::pick(&frame, d.subgroup_arithmetic, None),
             d.name,
-            if d.kind == "CPU" {
+            if d.is_cpu() {
                 ", or the wavefront where the driver's cap on loop turns is below the \
                  megakernel's bound"
             } else {
@@ -183,7 +185,7 @@ pub(crate) fn print_frame_cost(
         )
     }) {
         Some((Ok(plan), d)) => data_line(format_args!(
-            "on {} ({}): {} of {} pixels, {} launches; hit stack {:.1} MiB per tile",
+            "on {} ({}): {} of up to {} pixels, {} launches; hit stack {:.1} MiB per tile",
             d.name,
             d.kind,
             count(plan.tiles, "tile", "tiles"),

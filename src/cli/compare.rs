@@ -26,8 +26,8 @@ pub(crate) struct CompareArgs {
     /// The threshold of a single `--metric NAME` (the same as `--metric NAME=THRESHOLD`).
     #[arg(long, allow_negative_numbers = true)]
     pub(crate) threshold: Option<f64>,
-    /// Per-channel tolerance in 8-bit steps for counting differing pixels.
-    #[arg(long, default_value_t = 2)]
+    /// Per-channel tolerance in 8-bit steps for counting differing pixels (0 to 255).
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = super::options::whole::<u8>(0, 255))]
     pub(crate) tolerance: u8,
     /// Write a difference image for a person to look at.
     #[arg(long)]

@@ -11,7 +11,7 @@ use paprsek::Result;
 pub(crate) struct SamplingArgs {
     /// Samples per pixel: 1 traces each pixel's centre; more are stratified with a fixed
     /// jitter (the same bits on every run) and box-filtered, in every renderer.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SAMPLES)))]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SAMPLES)))]
     pub(crate) spp: u32,
     /// The GPU kernels' arithmetic: f32 (the default) or f64, on devices with
     /// shaderFloat64. The CPU reference is always f64.
@@ -127,6 +127,44 @@ impl ScheduleArg {
     }
 }
 
+/// A parser of a whole number from `min` to `max`, inclusive, whose error says in words
+/// what was expected and what was found: `--spp -1` reads "expected a whole number from 1
+/// to 4096, found -1" where clap alone says "unexpected argument '-1'" (an option that
+/// takes it must allow negative numbers), and `--tolerance 0.5` "... found 0.5, which has a
+/// fraction" where it says "invalid digit found in string".
+pub(crate) fn whole<T>(
+    min: u64,
+    max: u64,
+) -> impl Fn(&str) -> std::result::Result<T, String> + Clone + Send + Sync + 'static
+where
+    T: TryFrom<u64> + Clone + Send + Sync + 'static,
+{
+    move |text: &str| {
+        let range = if max == u64::MAX {
+            format!("{min} or more")
+        } else {
+            format!("from {min} to {max}")
+        };
+        let found = text.trim();
+        match found.parse::<u64>() {
+            Ok(n) if (min..=max).contains(&n) => {
+                T::try_from(n).map_err(|_| format!("{found} does not fit"))
+            }
+            _ => {
+                let why = match found.parse::<f64>() {
+                    Ok(x) if x.is_finite() && x.fract() != 0.0 => ", which has a fraction",
+                    Ok(x) if x < 0.0 => ", which is negative",
+                    Ok(_) => "",
+                    Err(_) => ", which is not a number",
+                };
+                Err(format!(
+                    "expected a whole number {range}, found {found}{why}"
+                ))
+            }
+        }
+    }
+}
+
 /// A time limit on the whole command.
 #[derive(Args)]
 pub(crate) struct TimeoutArg {
@@ -184,18 +222,81 @@ pub(crate) fn parse_mebibytes(text: &str) -> std::result::Result<u64, String> {
 pub(crate) struct OverrideArgs {
     /// Image width in pixels (keeps the file's horizontal field of view). Given alone,
     /// the height follows in the Screen block's aspect. Default: the Screen block's.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) width: Option<u32>,
     /// Image height in pixels. Given alone, the width follows in the Screen block's
     /// aspect. Default: the Screen block's.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) height: Option<u32>,
-    /// Ray-tracing depth (0 = ray casting).
-    #[arg(long)]
+    /// Ray-tracing depth (0 = ray casting). Default: the Screen block's.
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(paprsek::scene::MAX_DEPTH)))]
     pub(crate) depth: Option<u32>,
+    /// The camera's position, X,Y,Z, as the scene file's look-at form has it. Default:
+    /// the scene's; given without --look-at, the camera looks the way it did.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_point)]
+    pub(crate) position: Option<glam::DVec3>,
+    /// The point the camera looks at, X,Y,Z. Default: straight ahead, as in the scene.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_point)]
+    pub(crate) look_at: Option<glam::DVec3>,
+    /// Upwards for the camera, X,Y,Z: any vector not along the view. Default: the scene's.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_point)]
+    pub(crate) up: Option<glam::DVec3>,
+    /// Horizontal field of view in degrees, between 0 and 180. Default: the scene's.
+    #[arg(long, value_name = "DEGREES")]
+    pub(crate) fov: Option<f64>,
+}
+
+/// Three finite numbers, `X,Y,Z` (spaces allowed).
+pub(crate) fn parse_point(text: &str) -> std::result::Result<glam::DVec3, String> {
+    let numbers: Vec<f64> = text
+        .split(',')
+        .map(|n| n.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| format!("expected three numbers X,Y,Z, found {text}"))?;
+    match numbers[..] {
+        [x, y, z] if numbers.iter().all(|n| n.is_finite()) => Ok(glam::DVec3::new(x, y, z)),
+        [_, _, _] => Err(format!("expected three finite numbers X,Y,Z, found {text}")),
+        _ => Err(format!("expected three numbers X,Y,Z, found {text}")),
+    }
 }
 
 impl OverrideArgs {
+    /// The scene seen from the camera the options ask for (the look-at form's rules, in
+    /// the options' words); the scene as it was when none is given.
+    pub(crate) fn apply_camera(&self, scene: &mut paprsek::Scene) -> Result<()> {
+        if self.position.is_none()
+            && self.look_at.is_none()
+            && self.up.is_none()
+            && self.fov.is_none()
+        {
+            return Ok(());
+        }
+        let bad = |text: String| Err(paprsek::Error::Invalid(text));
+        let camera = scene.camera;
+        let width = scene.screen().width;
+        let position = self.position.unwrap_or(camera.position);
+        let target = self
+            .look_at
+            .unwrap_or(position + camera.direction.normalize());
+        let up = self.up.unwrap_or(camera.up);
+        let degrees = self.fov.unwrap_or_else(|| camera.field_of_view(width));
+        let view = target - position;
+        if !(view.length_squared() > 0.0) {
+            return bad("--look-at: expected a point other than the camera's position".into());
+        }
+        let sine = view.normalize().cross(up.normalize_or_zero()).length();
+        if !(sine > paprsek::scene::CAMERA_COSINE_TOLERANCE) {
+            return bad("--up: expected a vector that is not along the view (from the position to the point looked at)".into());
+        }
+        if !(degrees > 0.0 && degrees < 180.0) {
+            return bad(format!(
+                "--fov: expected a horizontal field of view between 0 and 180 degrees, found {degrees}"
+            ));
+        }
+        scene.camera = paprsek::scene::Camera::looking_at(position, target, up, degrees, width);
+        Ok(())
+    }
+
     pub(crate) fn get(&self) -> Overrides {
         Overrides {
             width: self.width,

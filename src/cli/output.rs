@@ -147,17 +147,6 @@ pub(crate) fn default_output(scene: &Path) -> PathBuf {
     name
 }
 
-/// Millions, thousands or units, for counts a person reads.
-pub(crate) fn human(n: f64) -> String {
-    if n >= 1e12 {
-        format!("{n:.3e}")
-    } else if n >= 1e9 {
-        format!("{:.2} G", n / 1e9)
-    } else if n >= 1e6 {
-        format!("{:.2} M", n / 1e6)
-    } else if n >= 1e3 {
-        format!("{:.1} k", n / 1e3)
-    } else {
-        format!("{n:.0}")
-    }
-}
+/// Millions, thousands or units, for counts a person reads: one notation for every
+/// report (`paprsek::profile::human`).
+pub(crate) use paprsek::profile::human;

@@ -16,10 +16,10 @@ pub(crate) struct ProfileArgs {
     /// The scene file (- reads it from standard input).
     pub(crate) scene: PathBuf,
     /// Measured frames; the table shows medians over them.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = whole::<u32>(1, 10_000))]
     pub(crate) repeat: u32,
     /// Frames rendered first and not measured (pipeline and cache warm-up).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = whole::<u32>(0, 10_000))]
     pub(crate) warmup: u32,
     /// Vulkan device: an index from `paprsek devices` or part of its name.
     #[arg(long)]
@@ -63,7 +63,8 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
             "--json - and --trace - would both write to standard output: give one a file".into(),
         ));
     }
-    let scene = load(&args.scene)?;
+    let mut scene = load(&args.scene)?;
+    args.overrides.apply_camera(&mut scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let renderer = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?

@@ -61,7 +61,8 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
     };
     let to_stdout = output == Path::new("-");
     check_before_rendering(args, &output, to_stdout)?;
-    let scene = load(&args.scene)?;
+    let mut scene = load(&args.scene)?;
+    args.overrides.apply_camera(&mut scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let cutoff = args.numerics.cutoff()?;
     detail(Features::of(&scene, &settings, cutoff).summary());
@@ -180,6 +181,14 @@ fn render_on_gpu(
         d.driver_name,
         d.driver_info
     ));
+    if d.is_cpu() {
+        // Measured, not assumed: docs/BENCHMARKS.md holds the runs.
+        note(
+            "note: this Vulkan device runs on the CPU, where `--backend cpu` (the f64 \
+             reference) is faster today: 2.3x to 3.2x on the bench scenes at 700x700 \
+             (docs/BENCHMARKS.md)",
+        );
+    }
     let bar = progress_bar(0, "launches");
     let (image, profile) =
         renderer.render_prepared_with_progress(&prepared, settings, &mut |done, all| {
@@ -237,7 +246,7 @@ pub(crate) fn print_gpu_frame(profile: &FrameProfile) {
     }
     if profile.plan.tiles > 1 {
         detail(format!(
-            "{} of {} pixels ({:.1} MiB of buffers each)",
+            "{} of up to {} pixels ({:.1} MiB of buffers each)",
             count(profile.plan.tiles, "tile", "tiles"),
             profile.plan.tile_pixels,
             profile.plan.tile_bytes() as f64 / (1024.0 * 1024.0)

@@ -40,29 +40,32 @@ pub(crate) struct ExportArgs {
 #[derive(Args)]
 pub(crate) struct GenerateArgs {
     /// Objects (spheres + triangles), the floor included.
-    #[arg(long, default_value_t = 111)]
+    #[arg(long, default_value_t = 111, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(u32::MAX)))]
     pub(crate) objects: u32,
     /// Point lights.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(u32::MAX)))]
     pub(crate) lights: u32,
     /// Only spheres (the thesis's CPU comparison scenes).
     #[arg(long)]
     pub(crate) spheres_only: bool,
-    #[arg(long, default_value_t = 700)]
+    /// The Screen block's width.
+    #[arg(long, default_value_t = 700, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) width: u32,
-    #[arg(long, default_value_t = 700)]
+    /// The Screen block's height.
+    #[arg(long, default_value_t = 700, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) height: u32,
-    #[arg(long, default_value_t = 4)]
+    /// The Screen block's depth.
+    #[arg(long, default_value_t = 4, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(paprsek::scene::MAX_DEPTH)))]
     pub(crate) depth: u32,
     /// Seed of the deterministic generator.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = whole::<u64>(0, u64::MAX))]
     pub(crate) seed: u64,
     /// Make a procedural mesh instead: a scene with one <Mesh> item, and its OBJ file
     /// beside the scene (same name, .obj). Needs --output.
     #[arg(long, value_enum, requires = "output")]
     pub(crate) mesh: Option<MeshShapeArg>,
     /// Triangles of the --mesh (the nearest the shape allows).
-    #[arg(long, default_value_t = 10_000, requires = "mesh")]
+    #[arg(long, default_value_t = 10_000, requires = "mesh", allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(u32::MAX)))]
     pub(crate) triangles: u32,
     /// Where to write the scene; standard output when left out.
     #[arg(short, long)]
@@ -83,7 +86,8 @@ pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
     if let Some(path) = &args.output {
         check_output(path)?;
     }
-    let scene = load(&args.scene)?;
+    let mut scene = load(&args.scene)?;
+    args.overrides.apply_camera(&mut scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let text = scene::write_pov(&scene, settings.depth, args.cutoff);
     match &args.output {

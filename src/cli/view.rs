@@ -22,17 +22,17 @@ pub(crate) struct ViewArgs {
     #[command(flatten)]
     pub(crate) sampling: SamplingArgs,
     /// The window's first inner width in pixels (default: the Screen block's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) width: Option<u32>,
     /// The window's first inner height in pixels (default: the Screen block's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(paprsek::scene::MAX_SIDE)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, u64::from(paprsek::scene::MAX_SIDE)))]
     pub(crate) height: Option<u32>,
     /// Ray-tracing depth (default: the Screen block's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(paprsek::scene::MAX_DEPTH)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u64::from(paprsek::scene::MAX_DEPTH)))]
     pub(crate) depth: Option<u32>,
     /// Render frame after frame, and end after this many are presented (for tests and
     /// timing; without it a frame is rendered only when something changes).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>(1, u64::MAX))]
     pub(crate) frames: Option<u64>,
     /// When the view ends, write the last frame presented, as read back from the window's
     /// swapchain image (.png, .exr or .pfm).

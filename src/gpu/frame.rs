@@ -35,8 +35,11 @@ pub struct FrameProfile {
     pub launches: Vec<(&'static str, usize)>,
     /// Invocations of each kernel in the frame (the items its launches covered), same order.
     pub invocations: Vec<(&'static str, u64)>,
-    /// The schedule's kernel that runs once per ray slot ([`Schedule::ray_kernel`]).
+    /// The schedule's kernel that traces its rays ([`Schedule::ray_kernel`]).
     pub ray_kernel: &'static str,
+    /// Whether each of its invocations traces at most one ray
+    /// ([`Schedule::one_ray_per_invocation`]).
+    pub one_ray_per_invocation: bool,
     pub plan: FramePlan,
     /// Host wall time of reading the frame back into an Image.
     pub download_ms: f64,

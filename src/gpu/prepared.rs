@@ -258,7 +258,7 @@ fn upload_arrays(
     let largest = arrays.iter().map(|(_, data)| data.len() as u64).max();
     let memory = SceneMemory::choose(
         asked,
-        ctx.info.kind == "CPU",
+        ctx.info.is_cpu(),
         largest.unwrap_or(0),
         u64::from(ctx.info.max_uniform_buffer_range),
     );

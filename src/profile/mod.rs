@@ -13,7 +13,7 @@ use crate::scene::RenderSettings;
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 6;
+pub const PROFILE_VERSION: u32 = 7;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -159,8 +159,13 @@ pub struct Profile {
     /// GPU time by depth level of the rays worked on.
     pub levels: Vec<LevelStats>,
     /// Rays traced (primary, reflected, refracted) over the invocations of the schedule's
-    /// ray kernel: the share of its launched work that was a ray. Null without ray counts.
+    /// ray kernel: the share of its launched work that was a ray. Null without ray counts,
+    /// and for a schedule whose invocation traces a pixel's whole tree (the megakernel),
+    /// where it is no share.
     pub useful_share: Option<f64>,
+    /// Rays traced over the ray kernel's invocations, for every schedule. Null without ray
+    /// counts.
+    pub rays_per_invocation: Option<f64>,
     /// Sum of the kernels' median totals. Within each frame the launches fit in the frame
     /// (the rest is barriers and copies); this sum of medians can pass the median frame.
     pub kernels_ms: Option<f64>,
@@ -309,7 +314,9 @@ pub fn aggregate(
         u64::from(last.lights),
     );
     let slots = invocations_of(last, last.ray_kernel);
-    let useful_share = (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
+    let rays_per_invocation =
+        (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
+    let useful_share = rays_per_invocation.filter(|_| last.one_ray_per_invocation);
     Profile {
         version: PROFILE_VERSION,
         scene: scene.to_owned(),
@@ -340,6 +347,7 @@ pub fn aggregate(
         frame_max_ms: spread(f64::max),
         levels,
         useful_share,
+        rays_per_invocation,
         kernels_ms,
         scene_upload_ms,
         download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
@@ -569,18 +577,27 @@ impl Profile {
             if let Some(saved) = self.rays_saved_share {
                 let _ = writeln!(
                     w,
-                    "rays saved: {:.2}% of the full tree's {:.4e} (depth {})",
+                    "rays saved: {:.2}% of the full tree's {} (depth {})",
                     100.0 * saved,
-                    self.full_tree_rays,
+                    human(self.full_tree_rays),
                     self.depth
                 );
             }
-            if let Some(useful) = self.useful_share {
-                let _ = writeln!(
-                    w,
-                    "useful work: {:.1}% of the ray slots launched held a ray",
-                    100.0 * useful
-                );
+            match (self.useful_share, self.rays_per_invocation) {
+                (Some(useful), _) => {
+                    let _ = writeln!(
+                        w,
+                        "useful work: {:.1}% of the ray slots launched held a ray",
+                        100.0 * useful
+                    );
+                }
+                (None, Some(per)) => {
+                    let _ = writeln!(
+                        w,
+                        "rays per invocation: {per:.2} (each invocation traces a pixel's tree)"
+                    );
+                }
+                (None, None) => {}
             }
             if let Some(rps) = self.rays_per_second {
                 let _ = writeln!(w, "rays per second: {:.2} M", rps / 1e6);
@@ -613,5 +630,20 @@ impl Profile {
                 String::new()
             }
         );
+    }
+}
+
+/// Millions, thousands or units, for counts a person reads.
+pub fn human(n: f64) -> String {
+    if n >= 1e12 {
+        format!("{n:.3e}")
+    } else if n >= 1e9 {
+        format!("{:.2} G", n / 1e9)
+    } else if n >= 1e6 {
+        format!("{:.2} M", n / 1e6)
+    } else if n >= 1e3 {
+        format!("{:.1} k", n / 1e3)
+    } else {
+        format!("{n:.0}")
     }
 }

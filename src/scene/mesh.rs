@@ -100,7 +100,54 @@ struct Obj {
     materials: Vec<String>,
     /// The material files the OBJ names (`mtllib`), with the line naming each.
     libraries: Vec<(String, usize)>,
+    /// Statements that are no OBJ statement (`vx 1 2`, a typing slip): each keyword once,
+    /// with its first line, and how many statements in all.
+    unknown: Vec<(String, usize)>,
+    unknown_count: usize,
 }
+
+/// The OBJ statements read for nothing but their place: normals, texture coordinates,
+/// smoothing, lines, points, free-form geometry and render attributes (the OBJ
+/// specification's keywords).
+const OBJ_STATEMENTS_PASSED_OVER: [&str; 34] = [
+    "vn",
+    "vt",
+    "vp",
+    "s",
+    "l",
+    "p",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "mg",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "usemap",
+    "maplib",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
+    "call",
+    "csh",
+    "res",
+];
+
+/// At most this many unknown statements are named in warnings; the rest are counted.
+const UNKNOWN_STATEMENTS_NAMED: usize = 5;
 
 /// A mistake in an OBJ file: where and what.
 #[derive(Debug)]
@@ -198,8 +245,8 @@ fn statements(text: &str) -> Vec<Statement> {
 }
 
 /// Reads the statements of an OBJ that make geometry and looks: `v`, `f`, `g`, `o`,
-/// `usemtl` and `mtllib`. Every other statement (`vn`, `vt`, `s`, `l`, `p`, ...) is passed
-/// over.
+/// `usemtl` and `mtllib`. Every other OBJ statement (`vn`, `vt`, `s`, `l`, `p`, ...) is
+/// passed over, and a word that is no OBJ statement is kept for a warning.
 fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
     let mut obj = Obj {
         positions: Vec::new(),
@@ -207,6 +254,8 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
         groups: vec![String::new()],
         materials: vec![String::new()],
         libraries: Vec::new(),
+        unknown: Vec::new(),
+        unknown_count: 0,
     };
     let statements = statements(text);
     // For the message of a face that names a vertex defined only below it.
@@ -251,7 +300,16 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
                     group = index_of(&mut obj.groups, name);
                 }
             }
-            _ => {}
+            other if OBJ_STATEMENTS_PASSED_OVER.contains(&other) => {}
+            other => {
+                obj.unknown_count += 1;
+                if obj.unknown.len() < UNKNOWN_STATEMENTS_NAMED
+                    && !obj.unknown.iter().any(|(k, _)| k == other)
+                {
+                    obj.unknown
+                        .push((other.to_owned(), statement.position(keyword_at).0));
+                }
+            }
         }
     }
     Ok(obj)
@@ -677,6 +735,7 @@ pub fn resolve_meshes_with(
     for (mesh, site) in scene.meshes.iter_mut().zip(mesh_sites.iter()) {
         let source = MeshSource::new(folder, mesh, site);
         let obj = source.read_obj(&mut read)?;
+        source.warn_of_unknown_statements(&obj, warnings);
         let library = source.read_libraries(&obj, &mut read, warnings)?;
         let looks = source.looks(mesh, &obj)?;
         let made_before = scene.materials.len();
@@ -745,14 +804,14 @@ impl<'a> MeshSource<'a> {
 
     /// An error at the mesh's `file:` property in the scene.
     fn scene_error(&self, found: String, expected: String, hint: String) -> Error {
-        Error::Scene(SceneError(Box::new(Diagnostic {
+        Error::Scene(SceneError::new(Diagnostic {
             file: self.site.scene_file.clone(),
             line: self.site.line,
             column: self.site.column,
             found,
             expected,
             hint,
-        })))
+        }))
     }
 
     /// A diagnostic at `line` of `file` (the OBJ or one of its material files), hinting at
@@ -772,7 +831,30 @@ impl<'a> MeshSource<'a> {
     fn obj_error(&self, file: &str, e: ObjError) -> Error {
         let mut d = self.at_line(file, e.line, e.found, e.expected);
         d.column = e.column;
-        Error::Scene(SceneError(Box::new(d)))
+        Error::Scene(SceneError::new(d))
+    }
+
+    /// A warning for each statement of the OBJ that is no OBJ statement (up to
+    /// UNKNOWN_STATEMENTS_NAMED of them; the last says how many there were in all).
+    fn warn_of_unknown_statements(&self, obj: &Obj, warnings: &mut Vec<Diagnostic>) {
+        let named = obj.unknown.len();
+        for (k, (keyword, line)) in obj.unknown.iter().enumerate() {
+            let more = if k + 1 == named && obj.unknown_count > named {
+                format!(" ({} such statements in all)", obj.unknown_count)
+            } else {
+                String::new()
+            };
+            warnings.push(
+                self.at_line(
+                    &self.label,
+                    *line,
+                    format!("`{keyword}`, which is no OBJ statement{more}"),
+                    "an OBJ statement such as `v`, `f`, `g`, `o`, `usemtl` or `vn` (this one is \
+                 passed over)"
+                        .into(),
+                ),
+            );
+        }
     }
 
     /// The mesh's OBJ, read and parsed; one without faces is an error.
@@ -861,7 +943,7 @@ impl<'a> MeshSource<'a> {
             let group = obj.groups.iter().position(|g| *g == look.name);
             let material = obj.materials.iter().skip(1).position(|m| *m == look.name);
             if group.is_none() && material.is_none() {
-                return Err(Error::Scene(SceneError(Box::new(Diagnostic {
+                return Err(Error::Scene(SceneError::new(Diagnostic {
                     file: self.site.scene_file.clone(),
                     line,
                     column,
@@ -873,7 +955,7 @@ impl<'a> MeshSource<'a> {
                         listed(&obj.materials, "materials")
                     ),
                     hint: String::new(),
-                }))));
+                })));
             }
             if let Some(g) = group {
                 looks.by_group[g] = Some(k);
@@ -1005,12 +1087,12 @@ impl<'a> MeshSource<'a> {
             let corners: Vec<DVec3> = face.corners.iter().map(|&c| placed[c]).collect();
             let cut = triangulate(&corners).map_err(|why| {
                 let expected = "a face whose corners outline it once, in order".into();
-                Error::Scene(SceneError(Box::new(self.at_line(
+                Error::Scene(SceneError::new(self.at_line(
                     &self.label,
                     face.line,
                     why,
                     expected,
-                ))))
+                )))
             })?;
             for [a, mut b, mut c] in cut {
                 if mesh.mirrors() {
@@ -1067,6 +1149,16 @@ mod tests {
         assert_eq!(obj.faces.len(), 2);
         assert_eq!(obj.faces[0].corners, vec![0, 1, 2, 3]);
         assert_eq!(obj.faces[1].corners, vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn statements_that_are_no_obj_statement_are_kept_for_a_warning() {
+        let text = "v 0 0 0\nvx 1 2\nv 1 0 0\nvn 0 0 1\nv 0 1 0\nvx 3 4\nf 1 2 3\nfoo\ns off\n";
+        let obj = read_obj(text).unwrap();
+        assert_eq!(obj.faces.len(), 1);
+        // Each keyword once, at its first line; `vn` and `s` are OBJ statements.
+        assert_eq!(obj.unknown, [("vx".to_owned(), 2), ("foo".to_owned(), 8)]);
+        assert_eq!(obj.unknown_count, 3);
     }
 
     #[test]

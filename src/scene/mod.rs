@@ -22,7 +22,9 @@ pub use features::{
 pub use mesh::{resolve_meshes, resolve_meshes_with, GroupLook, Mesh, MeshSite};
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle, AMBIENT, BACKGROUND};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
-pub use parse::{parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed};
+pub use parse::{
+    parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed, CAMERA_COSINE_TOLERANCE,
+};
 pub use pov::write_pov;
 pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};

@@ -10,7 +10,7 @@ use glam::DVec3;
 use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
 use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
-use crate::diagnostic::{Diagnostic, SceneError};
+use crate::diagnostic::{Diagnostic, SceneError, MAX_SCENE_ERRORS};
 use crate::{Error, Result};
 
 /// Largest magnitude accepted for any number: keeps every product the tracers form finite.
@@ -55,14 +55,14 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Parsed, SceneError> {
         let text = String::from_utf8_lossy(valid);
         let line = text.matches('\n').count() + 1;
         let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        SceneError(Box::new(Diagnostic {
+        SceneError::new(Diagnostic {
             file: file.to_owned(),
             line,
             column,
             found: "a byte that is not UTF-8".into(),
             expected: "text encoded as UTF-8".into(),
             hint: String::new(),
-        }))
+        })
     })?;
     parse_str(text, file)
 }
@@ -386,6 +386,9 @@ struct Parser<'a> {
     /// Where the file ends, for "found end of file" errors.
     end: Pos,
     warnings: Vec<Diagnostic>,
+    /// The mistakes found so far: the parser reads on past one, so that a run names them
+    /// all (up to MAX_SCENE_ERRORS).
+    errors: Vec<Diagnostic>,
 }
 
 impl<'a> Parser<'a> {
@@ -409,6 +412,23 @@ impl<'a> Parser<'a> {
             next: 0,
             end,
             warnings: Vec::new(),
+            errors: Vec::new(),
+        }
+    }
+
+    /// Keeps mistake `e` and reads on.
+    fn record(&mut self, e: SceneError) {
+        self.errors.extend(e.all().cloned());
+    }
+
+    /// After a mistake inside a block: the lines up to and with the block's `<end>`, from
+    /// where reading can go on. A mistake mends nothing, so the picture of a file with one
+    /// is never made, and what follows is read only for more mistakes.
+    fn skip_past_end(&mut self) {
+        while let Some(line) = self.next_line() {
+            if tag(line.text) == Some("end") {
+                return;
+            }
         }
     }
 
@@ -438,11 +458,11 @@ impl<'a> Parser<'a> {
     ) -> SceneError {
         let mut diagnostic = self.diagnostic(at, found, expected);
         diagnostic.hint = hint;
-        SceneError(Box::new(diagnostic))
+        SceneError::new(diagnostic)
     }
 
     fn error(&self, at: Pos, found: impl Into<String>, expected: impl Into<String>) -> SceneError {
-        SceneError(Box::new(self.diagnostic(at, found, expected)))
+        SceneError::new(self.diagnostic(at, found, expected))
     }
 
     fn warn(&mut self, at: Pos, found: impl Into<String>, expected: impl Into<String>) {
@@ -472,7 +492,27 @@ impl<'a> Parser<'a> {
         let materials = self.count("materials")?;
         let mut contents = Contents::default();
         while let Some(line) = self.next_line() {
-            self.block(line, &mut contents)?;
+            if self.errors.len() >= MAX_SCENE_ERRORS {
+                break;
+            }
+            let kind = match self.block_kind(line) {
+                Ok(kind) => kind,
+                Err(e) => {
+                    // A line that opens no block: the next line may.
+                    self.record(e);
+                    continue;
+                }
+            };
+            if let Err(e) = self.block(kind, line, &mut contents) {
+                self.record(e);
+                self.skip_past_end();
+            }
+        }
+        if let Some((first, more)) = self.errors.split_first() {
+            // The counts and the assembly would only echo what is missing.
+            let mut more = more.to_vec();
+            more.truncate(MAX_SCENE_ERRORS - 1);
+            return Err(SceneError(Box::new(first.clone()), more));
         }
         self.check_count(&lights, contents.lights.len(), "lights", "lights")?;
         self.check_count(
@@ -574,16 +614,24 @@ impl<'a> Parser<'a> {
         ))
     }
 
-    /// One block, from its opening tag (already read as `open`) to `<end>`.
-    fn block(&mut self, open: Line<'a>, contents: &mut Contents) -> Result<(), SceneError> {
+    /// The block of `kind` that `open` starts, read to its `<end>`. A mistake in a
+    /// property is kept (`record`) and the block read on, so that its other properties'
+    /// mistakes are found too; the item is then not kept. A mistake in the block's shape
+    /// (a tag out of place, no `<end>`) is returned.
+    fn block(
+        &mut self,
+        kind: BlockKind,
+        open: Line<'a>,
+        contents: &mut Contents,
+    ) -> Result<(), SceneError> {
         let start = open.start();
-        let kind = self.block_kind(open)?;
         self.check_single(kind, start, contents)?;
         let mut item = Item {
             kind,
             start,
             props: Vec::new(),
         };
+        let mut broken = false;
         loop {
             let Some(line) = self.next_line() else {
                 return Err(self.error(
@@ -598,11 +646,13 @@ impl<'a> Parser<'a> {
             };
             match tag(line.text) {
                 Some("end") => {
-                    self.close(item, line.start(), "<end>", contents)?;
+                    // Past the <end>: a mistake of the item's is kept, not returned.
+                    self.close_unless_broken(item, broken, line.start(), "<end>", contents);
                     return Ok(());
                 }
                 Some("next") if kind.is_list() => {
-                    self.close(item, line.start(), "<next>", contents)?;
+                    self.close_unless_broken(item, broken, line.start(), "<next>", contents);
+                    broken = false;
                     item = Item {
                         kind,
                         start: line.start(),
@@ -616,29 +666,62 @@ impl<'a> Parser<'a> {
                         format!("<end>: a scene has one {}", kind.noun()),
                     ))
                 }
-                Some(other) => {
-                    let closers = if kind.is_list() {
-                        &["next", "end"][..]
-                    } else {
-                        &["end"][..]
-                    };
-                    return Err(self.hinted(
-                        line.start(),
-                        format!("<{other}>"),
-                        format!(
-                            "<next> or <end> closing the <{}> block opened at line {}",
-                            kind.name(),
-                            start.line,
-                        ),
-                        did_you_mean(other, closers.iter().copied(), |n| format!("<{n}>")),
-                    ));
-                }
+                Some(other) => return Err(self.tag_out_of_place(kind, start, line, other)),
                 None => {
-                    let prop = self.property(line, kind)?;
-                    self.add_property(&mut item, prop, line.start())?;
+                    let added = self
+                        .property(line, kind)
+                        .and_then(|prop| self.add_property(&mut item, prop, line.start()));
+                    if let Err(e) = added {
+                        self.record(e);
+                        broken = true;
+                    }
                 }
             }
         }
+    }
+
+    /// Closes `item` (see `close`) unless a mistake in it was found already; a mistake
+    /// found now is kept, and reading goes on.
+    fn close_unless_broken(
+        &mut self,
+        item: Item,
+        broken: bool,
+        at: Pos,
+        closer: &str,
+        contents: &mut Contents,
+    ) {
+        if broken {
+            return;
+        }
+        if let Err(e) = self.close(item, at, closer, contents) {
+            self.record(e);
+        }
+    }
+
+    /// The mistake of tag `<other>` on `line`, inside the block of `kind` opened at
+    /// `start`, where only `<next>` (in a list) or `<end>` may stand.
+    fn tag_out_of_place(
+        &self,
+        kind: BlockKind,
+        start: Pos,
+        line: Line<'a>,
+        other: &str,
+    ) -> SceneError {
+        let closers = if kind.is_list() {
+            &["next", "end"][..]
+        } else {
+            &["end"][..]
+        };
+        self.hinted(
+            line.start(),
+            format!("<{other}>"),
+            format!(
+                "<next> or <end> closing the <{}> block opened at line {}",
+                kind.name(),
+                start.line,
+            ),
+            did_you_mean(other, closers.iter().copied(), |n| format!("<{n}>")),
+        )
     }
 
     /// The kind of block the tag on `open` starts.
@@ -1322,19 +1405,8 @@ impl<'a> Parser<'a> {
                 up,
                 degrees,
             } => {
-                // The thesis camera that sees the same: unit vectors, right = direction x
-                // up, and the image plane where half the Screen's width spans half the
-                // field of view.
-                let direction = (target - position).normalize();
-                let right = direction.cross(up).normalize();
-                let half_width = f64::from(screen.unwrap_or(Screen::DEFAULT).width) / 2.0;
-                Camera {
-                    position,
-                    direction,
-                    up: right.cross(direction),
-                    right,
-                    zoom: half_width / (degrees.to_radians() / 2.0).tan(),
-                }
+                let width = screen.unwrap_or(Screen::DEFAULT).width;
+                Camera::looking_at(position, target, up, degrees, width)
             }
         };
         Ok((
@@ -1374,14 +1446,36 @@ fn format_vector(v: DVec3) -> String {
     format!("{}, {}, {}", one(v.x), one(v.y), one(v.z))
 }
 
-/// `"did you mean X?"` for the candidate closest to `found` (the same but for case, or
-/// at most two edits away and nearer than a fresh spelling), shown by `show`; else empty.
+/// Names other tools (POV-Ray, pbrt, Blender) give our properties, and short forms: `fov`
+/// is `field of view`.
+const ALIASES: [(&str, &str); 8] = [
+    ("fov", "field of view"),
+    ("angle", "field of view"),
+    ("pos", "position"),
+    ("location", "position"),
+    ("center", "position"),
+    ("dir", "direction"),
+    ("ior", "refraction"),
+    ("sky", "up"),
+];
+
+/// `"did you mean X?"` for the candidate closest to `found`: one it is another tool's
+/// name for (`ALIASES`), the same but for case, or at most two edits away and nearer than
+/// a fresh spelling; shown by `show`; else empty.
 fn did_you_mean<'c>(
     found: &str,
-    candidates: impl Iterator<Item = &'c str>,
+    candidates: impl Iterator<Item = &'c str> + Clone,
     show: impl Fn(&str) -> String,
 ) -> String {
     let lower = found.to_lowercase();
+    // What other tools call a property, too far from our name for the edit distance.
+    let alias = ALIASES
+        .iter()
+        .find(|(other, _)| *other == lower)
+        .and_then(|(_, ours)| candidates.clone().find(|c| c == ours));
+    if let Some(c) = alias {
+        return format!("did you mean {}?", show(c));
+    }
     let best = candidates
         .map(|c| (strsim::damerau_levenshtein(&lower, &c.to_lowercase()), c))
         .filter(|&(d, c)| d <= 2 && d < c.chars().count().min(found.chars().count()))

@@ -59,7 +59,13 @@ const SMALL_OBJ: &[u8] = b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng a\nf 1 2 3\n";
 pub fn check_scene_bytes(bytes: &[u8]) -> Result<(), String> {
     let parsed = match parse_bytes(bytes, SCENE_LABEL) {
         Ok(parsed) => parsed,
-        Err(e) => return check_diagnostic(&e.0, SCENE_LABEL, bytes, Lines::Scene),
+        Err(e) => {
+            // Every mistake named, not only the first, points inside the file.
+            for d in e.all() {
+                check_diagnostic(d, SCENE_LABEL, bytes, Lines::Scene)?;
+            }
+            return Ok(());
+        }
     };
     check_warnings(&parsed, bytes)?;
     check_round_trip(&parsed)?;
@@ -98,10 +104,10 @@ pub fn check_obj_bytes(bytes: &[u8]) -> Result<(), String> {
             }
             check_resolved(&parsed)
         }
-        Err(Error::Scene(SceneError(d))) if read.contains(&d.file) => {
+        Err(Error::Scene(SceneError(d, _))) if read.contains(&d.file) => {
             check_diagnostic(&d, &d.file, bytes, Lines::Obj)
         }
-        Err(Error::Scene(SceneError(d))) => {
+        Err(Error::Scene(SceneError(d, _))) => {
             check_diagnostic(&d, SCENE_LABEL, MESH_SCENE.as_bytes(), Lines::Scene)
         }
         Err(other) => Err(format!("the OBJ failed with a non-scene error: {other}")),

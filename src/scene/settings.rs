@@ -78,6 +78,40 @@ impl Scene {
     }
 }
 
+impl Camera {
+    /// The thesis camera that sees what the look-at form describes: from `position`
+    /// towards `target`, `up` (any vector not along the view) upwards, `degrees` of
+    /// horizontal field of view across `screen_width` pixels. Unit vectors, right =
+    /// direction x up, and the image plane where half the width spans half the field of
+    /// view. The caller has checked the look-at form's rules (a target apart from the
+    /// position, an up not along the view, 0 < degrees < 180).
+    pub fn looking_at(
+        position: DVec3,
+        target: DVec3,
+        up: DVec3,
+        degrees: f64,
+        screen_width: u32,
+    ) -> Camera {
+        let direction = (target - position).normalize();
+        let right = direction.cross(up).normalize();
+        let half_width = f64::from(screen_width) / 2.0;
+        Camera {
+            position,
+            direction,
+            up: right.cross(direction),
+            right,
+            zoom: half_width / (degrees.to_radians() / 2.0).tan(),
+        }
+    }
+
+    /// Its horizontal field of view in degrees across `screen_width` pixels.
+    pub fn field_of_view(&self, screen_width: u32) -> f64 {
+        2.0 * (f64::from(screen_width) / 2.0 / self.zoom)
+            .atan()
+            .to_degrees()
+    }
+}
+
 impl Screen {
     /// The size of a render asked for `width` and `height`, either of which may be
     /// missing: both as given; one alone, the other in this block's aspect (to the nearest

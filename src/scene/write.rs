@@ -27,7 +27,7 @@ pub fn write_scene(scene: &Scene) -> String {
         prop(w, "direction", vec(c.direction));
         prop(w, "up direction", vec(c.up));
         prop(w, "right direction", vec(c.right));
-        prop(w, "zoom", c.zoom.to_string());
+        prop(w, "zoom", num(c.zoom));
     });
     if let Some(s) = &scene.screen {
         block(w, "Screen", [s], |w, s| {
@@ -49,7 +49,7 @@ pub fn write_scene(scene: &Scene) -> String {
     });
     block(w, "Sphere", &scene.spheres, |w, s| {
         prop(w, "position", vec(s.center));
-        prop(w, "radius", s.radius.to_string());
+        prop(w, "radius", num(s.radius));
         prop(w, "color", vec(s.color));
         prop(w, "material", (s.material + 1).to_string());
     });
@@ -105,7 +105,17 @@ fn prop(w: &mut String, name: &str, value: String) {
 }
 
 fn vec(v: DVec3) -> String {
-    format!("{}, {}, {}", v.x, v.y, v.z)
+    format!("{}, {}, {}", num(v.x), num(v.y), num(v.z))
+}
+
+/// `x` as the file writes it: the shortest text that reads back as the same number, with
+/// -0 written as 0 (the same value, and what a person expects to read).
+fn num(x: f64) -> String {
+    if x == 0.0 {
+        "0".to_owned()
+    } else {
+        x.to_string()
+    }
 }
 
 /// `text` (a scene file) with the properties of its `<Camera>` block replaced by those of

@@ -150,6 +150,12 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// Whether the device is a CPU driver (lavapipe, SwiftShader): its "GPU" work runs on
+    /// the host's cores.
+    pub fn is_cpu(&self) -> bool {
+        self.kind == "CPU"
+    }
+
     /// The vendor's name, from its id ("unknown" for one this layer does not know).
     pub fn vendor(&self) -> &'static str {
         match self.vendor_id {

@@ -228,6 +228,7 @@ impl GpuEngine {
             launches,
             invocations,
             ray_kernel: schedule.ray_kernel().name(),
+            one_ray_per_invocation: schedule.one_ray_per_invocation(),
             plan: attempt.plan.clone(),
             download_ms,
             host_ms: ms(attempt.host_start),

@@ -118,9 +118,16 @@ pub trait Schedule {
     /// and the recording finds it by the kernel's declaration.
     fn kernels(&self) -> &'static [&'static KernelDecl];
 
-    /// The kernel with one invocation per ray the schedule may trace: its invocations
-    /// against the rays traced say how much of the launched work was useful.
+    /// The kernel that traces the schedule's rays: its invocations against the rays
+    /// traced say how much of the launched work was useful.
     fn ray_kernel(&self) -> &'static KernelDecl;
+
+    /// Whether each invocation of [`Schedule::ray_kernel`] traces at most one ray (a
+    /// slot that holds a ray or idles), so that rays over invocations is a share of the
+    /// work; false where one invocation traces a pixel's whole tree.
+    fn one_ray_per_invocation(&self) -> bool {
+        true
+    }
 
     /// The memory plan of a frame on `device`, within `budget` bytes of per-tile buffers
     /// (default: the schedule's own share of device memory); an error when the frame is

@@ -40,6 +40,11 @@ impl Schedule for MegakernelSchedule {
         &MEGAKERNEL
     }
 
+    /// One invocation traces a pixel's whole tree.
+    fn one_ray_per_invocation(&self) -> bool {
+        false
+    }
+
     /// A pixel's whole tree in one invocation can pass a driver's cap on loop turns where
     /// one ray's search does not: the wavefront traces one ray per invocation.
     fn within_loop_cap(&self) -> Option<&'static str> {

@@ -344,6 +344,7 @@ fn a_missing_output_folder_is_bad_input() {
 }
 
 #[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn check_reports_counts_memory_and_effects() {
     let run = paprsek(&["check", "scenes/thesis/example.txt"]);
     assert!(run.status.success(), "{}", stderr(&run));
@@ -353,15 +354,18 @@ fn check_reports_counts_memory_and_effects() {
         "800x600, depth 3 (no Screen block: defaults)",
         "bounds: (-90, -100, -150) to (100, 10, -50)",
         "effects: reflection, refraction, shadows, specular; depth 3 traced of 3 asked",
-        // Three objects: too few for the wavefront's queues to pay.
-        "schedule: auto picks the megakernel on ",
+        // Three objects: too few for the wavefront's queues to pay. The schedule that
+        // will run, its tiles and a time from a sample on the device.
+        "GPU: auto picks the megakernel schedule on ",
+        "1 tile of up to 480000 pixels",
+        "ms a frame (a 200x150 sample took ",
         // SPEC section 2: about 153 MB at 800x600, depth 3.
         "336 B; 153.8 MiB in all",
         "15 segments per pixel",
         // The cost: the CPU reference's time from a sample, the rays, the thesis launches.
         "cost, CPU reference: about ",
         "(480.0 k primary,",
-        "cost, thesis schedule: 46 kernel launches per tile; 316 B",
+        "cost, thesis schedule (with --schedule thesis): 46 kernel launches per tile; 316 B",
         "segments and up to 7.20 M shadow rays",
     ] {
         assert!(text.contains(part), "{part:?} not in:\n{text}");

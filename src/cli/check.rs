@@ -70,30 +70,11 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
             .into_iter()
             .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
     });
-    if let Some(d) = &preferred {
-        let frame = paprsek::gpu::FrameSpec {
-            settings: *settings,
-            features,
-            lights: scene.lights.len() as u32,
-            objects: scene.object_count() as u32,
-            precision: paprsek::gpu::Precision::F32,
-            samples: 1,
-            accel: paprsek::bvh::Accel::Bvh,
-            bvh_nodes: 0,
-        };
-        // The device's cap on loop turns is measured only when it is opened: a CPU
-        // driver's is named, not assumed.
-        data_line(format_args!(
-            "schedule: auto picks the {} on {}{} (docs/gpu.md gives the rule)",
-            paprsek::gpu::pick(&frame, d.subgroup_arithmetic, None),
-            d.name,
-            if d.is_cpu() {
-                ", or the wavefront where the driver's cap on loop turns is below the \
-                 megakernel's bound"
-            } else {
-                ""
-            }
-        ));
+    if preferred.is_some() {
+        match estimate_on_gpu(scene, settings, cutoff) {
+            Ok(line) => data_line(line),
+            Err(e) => data_line(format_args!("GPU: not estimated: {e}")),
+        }
     }
     let depth = u64::from(settings.depth);
     let bytes = thesis_stack_bytes(settings);
@@ -117,6 +98,54 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
         ));
     }
     print_frame_cost(scene, settings, cutoff, preferred.as_ref());
+}
+
+/// The GPU's frame as `render` would run it on the preferred device: the schedule `auto`
+/// picks there (with the device's own cap on loop turns), its tiles and buffers, and its
+/// time, from a sample of a sixteenth of the pixels (at most the whole frame) rendered
+/// twice, the second timed, scaled by the pixels.
+fn estimate_on_gpu(
+    scene: &paprsek::Scene,
+    settings: &RenderSettings,
+    cutoff: f32,
+) -> Result<String> {
+    use paprsek::gpu::GpuRenderer;
+    let mut renderer = GpuRenderer::new(&paprsek::gpu::context_options(None))?.with_cutoff(cutoff);
+    let prepared = renderer.prepare(scene)?;
+    let (schedule, plan) = renderer.plan_for(&prepared, settings)?;
+    let name = schedule.name();
+    let mut renderer = renderer.with_schedule(name)?;
+    let (width, height) = scene
+        .screen()
+        .size_for(Some((settings.width / 4).max(1)), None);
+    let sample = RenderSettings {
+        width: width.min(settings.width),
+        height: height.min(settings.height).max(1),
+        depth: settings.depth,
+    };
+    renderer.render_prepared(&prepared, &sample)?;
+    let (_, profile) = renderer.render_prepared(&prepared, &sample)?;
+    let d = renderer.device();
+    let scale = settings.pixel_count() as f64 / sample.pixel_count() as f64;
+    let time = match profile.frame_ms {
+        Some(ms) => format!(
+            "about {:.1} ms a frame (a {}x{} sample took {ms:.2} ms of GPU time)",
+            ms * scale,
+            sample.width,
+            sample.height
+        ),
+        None => "no estimate: this device's queue has no timestamps".into(),
+    };
+    Ok(format!(
+        "GPU: auto picks the {name} schedule on {} ({}): {} of up to {} pixels, {:.1} MiB of \
+         buffers per tile, {} launches; {time}",
+        d.name,
+        d.kind,
+        count(plan.tiles, "tile", "tiles"),
+        plan.tile_pixels,
+        plan.tile_bytes() as f64 / (1024.0 * 1024.0),
+        plan.launches
+    ))
 }
 
 /// What a frame will cost: the CPU reference's time from a sample rendered now, the rays,
@@ -159,7 +188,7 @@ pub(crate) fn print_frame_cost(
         .sum();
     let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
     data_line(format_args!(
-        "cost, thesis schedule: {} kernel launches per tile; {per_pixel} B of stacks and frame \
+        "cost, thesis schedule (with --schedule thesis): {} kernel launches per tile; {per_pixel} B of stacks and frame \
          buffer per pixel, {:.1} MiB in all; it traces every segment of the full tree, {} \
          segments and up to {} shadow rays ({}x the CPU reference's {} rays)",
         launches_per_tile(settings.depth),
@@ -185,7 +214,8 @@ pub(crate) fn print_frame_cost(
         )
     }) {
         Some((Ok(plan), d)) => data_line(format_args!(
-            "on {} ({}): {} of up to {} pixels, {} launches; hit stack {:.1} MiB per tile",
+            "thesis schedule on {} ({}): {} of up to {} pixels, {} launches; hit stack {:.1} \
+             MiB per tile",
             d.name,
             d.kind,
             count(plan.tiles, "tile", "tiles"),

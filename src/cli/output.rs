@@ -52,7 +52,7 @@ const PROGRESS_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(
 /// a terminal, and elsewhere (a CI log) a line every [`PROGRESS_LINE_EVERY`], so that a
 /// long run is not silent for minutes.
 pub(crate) fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use indicatif::{ProgressBar, ProgressDrawTarget};
     use std::io::IsTerminal;
     let shown = super::say::shows_progress();
     let terminal = std::io::stderr().is_terminal();
@@ -62,16 +62,33 @@ pub(crate) fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
         ProgressDrawTarget::hidden()
     };
     let bar = ProgressBar::with_draw_target(Some(len), target);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} gone, {{eta}} left {{msg}}"
-        ))
-        .expect("a valid template"),
-    );
+    with_eta(&bar, unit);
     if shown && !terminal {
         progress_lines(&bar, unit);
     }
     bar
+}
+
+/// `bar` without a time left until its first step is done: a driver that makes the
+/// GPU's timestamps visible only when the whole submission ends (lavapipe) would show "0s
+/// left" for all of a long frame. Until then it says only the time gone.
+pub(crate) fn no_eta_until_started(bar: &indicatif::ProgressBar, unit: &str) {
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{spinner}} {{elapsed}} gone; {{pos}}/{{len}} {unit} seen done so far {{msg}}"
+        ))
+        .expect("a valid template"),
+    );
+}
+
+/// The style of [`progress_bar`], for a bar whose time left can now be told.
+pub(crate) fn with_eta(bar: &indicatif::ProgressBar, unit: &str) {
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} gone, {{eta}} left {{msg}}"
+        ))
+        .expect("a valid template"),
+    );
 }
 
 /// Says where `bar` is every [`PROGRESS_LINE_EVERY`] until it is finished or dropped.

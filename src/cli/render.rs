@@ -190,8 +190,15 @@ fn render_on_gpu(
         );
     }
     let bar = progress_bar(0, "launches");
+    no_eta_until_started(&bar, "launches");
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let mut started = false;
     let (image, profile) =
         renderer.render_prepared_with_progress(&prepared, settings, &mut |done, all| {
+            if done > 0 && !started {
+                started = true;
+                with_eta(&bar, "launches");
+            }
             bar.set_length(all);
             bar.set_position(done);
         })?;

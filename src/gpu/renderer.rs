@@ -128,6 +128,19 @@ impl GpuRenderer {
         }
     }
 
+    /// The schedule a frame of `prepared` at `settings` runs with, and its memory plan on
+    /// this device: what `render` would do, without doing it.
+    pub fn plan_for(
+        &self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+    ) -> Result<(Box<dyn Schedule>, crate::gpu::FramePlan)> {
+        let schedule = self.schedule_for(prepared, settings)?;
+        let frame = prepared.frame(settings, self.options.cutoff, self.options.samples);
+        let plan = schedule.plan(self.engine.device(), &frame, self.options.tile_budget)?;
+        Ok((schedule, plan))
+    }
+
     pub fn device(&self) -> &DeviceInfo {
         self.engine.device()
     }

@@ -100,11 +100,11 @@ pub(crate) fn compare_images(args: &CompareArgs) -> Result<bool> {
         ImageFormat::from_path(diff)?;
         paprsek::image::check_output_path(diff)?;
     }
-    if let Some(json) = args.json.as_deref().filter(|p| *p != Path::new("-")) {
-        paprsek::image::check_output_path(json)?;
+    if let Some(json) = &args.json {
+        super::output::check_output(json)?;
     }
     // With the JSON on standard output, the report goes to standard error.
-    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
+    let to_stdout = args.json.as_deref().is_some_and(super::output::is_stdout);
     let say = |text: String| {
         if to_stdout {
             super::say::note(text);

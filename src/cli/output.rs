@@ -140,6 +140,29 @@ pub(crate) fn check_output(path: &Path) -> Result<()> {
     }
 }
 
+/// Checks a command's text outputs, each named by its flag, before the work; whether one of
+/// them is standard output (`-`), which then takes the command's data from stdout. Two on
+/// `-` are refused: their texts would run together.
+pub(crate) fn check_text_outputs(outputs: &[(&str, &Option<PathBuf>)]) -> Result<bool> {
+    let given = outputs
+        .iter()
+        .filter_map(|(flag, path)| path.as_deref().map(|p| (*flag, p)));
+    let mut on_stdout = Vec::new();
+    for (flag, path) in given {
+        check_output(path)?;
+        if is_stdout(path) {
+            on_stdout.push(flag);
+        }
+    }
+    match on_stdout[..] {
+        [] => Ok(false),
+        [_] => Ok(true),
+        [first, second, ..] => Err(Error::Invalid(format!(
+            "{first} - and {second} - would both write to standard output: give one a file"
+        ))),
+    }
+}
+
 /// Writes `text` to `path` whole or not at all, and says so; `-` writes it to standard
 /// output.
 pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use paprsek::gpu::GpuRenderer;
-use paprsek::{Error, Result};
+use paprsek::Result;
 
 use super::options::*;
 use super::output::*;
@@ -53,16 +53,7 @@ pub(crate) struct ProfileArgs {
 
 pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     args.schedule.check()?;
-    let outputs: Vec<&PathBuf> = args.json.iter().chain(&args.trace).collect();
-    for path in &outputs {
-        check_output(path)?;
-    }
-    let on_stdout = outputs.iter().filter(|p| is_stdout(p)).count();
-    if on_stdout > 1 {
-        return Err(Error::Invalid(
-            "--json - and --trace - would both write to standard output: give one a file".into(),
-        ));
-    }
+    let data_to_stderr = check_text_outputs(&[("--json", &args.json), ("--trace", &args.trace)])?;
     let mut scene = load(&args.scene)?;
     args.overrides.apply_camera(&mut scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
@@ -97,10 +88,10 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
         prepared.upload_ms,
     );
     // The table is the data, unless the JSON or the trace takes standard output.
-    if on_stdout == 0 {
-        data(report.table());
-    } else {
+    if data_to_stderr {
         note(report.table().trim_end());
+    } else {
+        data(report.table());
     }
     if let Some(path) = &args.json {
         write_text(path, &report.to_json())?;

@@ -59,7 +59,7 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
         Some(path) => path.clone(),
         None => default_output(&args.scene),
     };
-    let to_stdout = output == Path::new("-");
+    let to_stdout = is_stdout(&output);
     check_before_rendering(args, &output, to_stdout)?;
     let mut scene = load(&args.scene)?;
     args.overrides.apply_camera(&mut scene)?;

@@ -64,17 +64,8 @@ pub(crate) struct TestArgs {
 /// `paprsek test`: the exit code of the run (0 when every case passed or was blessed, 1 when
 /// one changed, 2 when the suite itself is broken); the summary goes to stderr either way.
 pub(crate) fn test(args: &TestArgs) -> Result<u8> {
-    let outputs: Vec<&PathBuf> = [&args.junit, &args.json].into_iter().flatten().collect();
-    for path in &outputs {
-        check_output(path)?;
-    }
     // A case's line is the data, unless the JSON or the JUnit takes standard output.
-    let on_stdout = outputs.iter().filter(|p| is_stdout(p)).count();
-    if on_stdout > 1 {
-        return Err(Error::Invalid(
-            "--json - and --junit - would both write to standard output: give one a file".into(),
-        ));
-    }
+    let data_to_stderr = check_text_outputs(&[("--json", &args.json), ("--junit", &args.junit)])?;
     if let Some(dir) = &args.report {
         check_output_folder(dir)?;
     }
@@ -105,10 +96,10 @@ pub(crate) fn test(args: &TestArgs) -> Result<u8> {
             Outcome::Blessed { path } => format!("blessed {}: {}", r.name, path.display()),
             Outcome::Broken { error } => format!("BROKEN  {}: {error}", r.name),
         };
-        if on_stdout == 0 {
-            data_line(line);
-        } else {
+        if data_to_stderr {
             note(line);
+        } else {
+            data_line(line);
         }
     }
     if let Some(path) = &args.json {

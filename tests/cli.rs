@@ -734,6 +734,34 @@ fn export_writes_pov_ray_sdl_and_refuses_bad_input() {
 }
 
 #[test]
+fn the_pov_export_warns_of_glass_triangles_that_povray_reflects_otherwise() {
+    // The knot's glass sphere is never totally reflected: no warning.
+    let run = paprsek(&["scene", "export", "--pov", "scenes/meshes/knot.txt"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(!stderr(&run).contains("warning"), "{}", stderr(&run));
+    // The knot made of the glass: its faces totally reflect light.
+    let dir = scratch();
+    let text = std::fs::read_to_string("scenes/meshes/knot.txt").unwrap();
+    let glass = text.replace("  material: 2\n  group", "  material: 4\n  group");
+    assert_ne!(glass, text);
+    let scene = dir.path().join("knot.txt");
+    std::fs::write(&scene, glass).unwrap();
+    std::fs::copy("scenes/meshes/knot.obj", dir.path().join("knot.obj")).unwrap();
+    let run = paprsek(&["scene", "export", "--pov", arg(&scene)]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("warning: POV-Ray sends all the light of a total internal")
+            && stderr(&run).contains("triangles of material 4 the pictures differ"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!stdout(&run).contains("warning"), "the SDL stays clean");
+    // At depth 1 no refracted ray is reflected again.
+    let run = paprsek(&["scene", "export", "--pov", arg(&scene), "--depth", "1"]);
+    assert!(!stderr(&run).contains("warning"), "{}", stderr(&run));
+}
+
+#[test]
 fn a_cutoff_outside_zero_to_one_is_refused_before_any_work() {
     let dir = scratch();
     let out = dir.path().join("x.png");

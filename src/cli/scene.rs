@@ -90,6 +90,22 @@ pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
     args.overrides.apply_camera(&mut scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let text = scene::write_pov(&scene, settings.depth, args.cutoff);
+    let differing = scene::differs_at_total_reflection(&scene);
+    if !differing.is_empty() && settings.depth >= 2 {
+        let numbers: Vec<String> = differing.iter().map(ToString::to_string).collect();
+        super::say::warn(format_args!(
+            "POV-Ray sends all the light of a total internal reflection along the mirror, \
+             paprsek only the reflected and refracted shares; where light is totally \
+             reflected inside triangles of {} {} the pictures differ (docs/scene-format.md, \
+             Export to POV-Ray)",
+            if differing.len() == 1 {
+                "material"
+            } else {
+                "materials"
+            },
+            numbers.join(", ")
+        ));
+    }
     match &args.output {
         Some(path) => write_text(path, &text)?,
         None => super::say::data(&text),

@@ -25,7 +25,7 @@ pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{
     parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed, CAMERA_COSINE_TOLERANCE,
 };
-pub use pov::write_pov;
+pub use pov::{differs_at_total_reflection, write_pov};
 pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};
 pub use settings::{Overrides, RenderSettings, View, MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 pub use write::{replace_camera, write_scene};

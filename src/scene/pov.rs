@@ -78,6 +78,32 @@ pub fn write_pov(scene: &Scene, depth: u32, cutoff: f32) -> String {
     out
 }
 
+/// The materials, numbered from 1 as in the scene file, whose totally reflected light
+/// POV-Ray weighs otherwise than paprsek. At a total internal reflection POV-Ray 3.7 sends
+/// all of the light along the mirror, unfiltered by the transmit, and skips the surface's
+/// own reflection there (`ComputeLightedTexture` in its `trace.cpp`); paprsek sends the
+/// reflected and the refracted shares, `wr + wt = 1 - wl`, so that no surface gives back
+/// more than it receives. The two agree where `wl` is 0, and SDL has no weight for the
+/// totally reflected ray alone. Only triangles count: a ray that enters a sphere meets its
+/// surface again at the angle it entered at, never beyond the critical one.
+pub fn differs_at_total_reflection(scene: &Scene) -> Vec<usize> {
+    let mut used = vec![false; scene.materials.len()];
+    for t in &scene.triangles {
+        if let Some(u) = used.get_mut(t.material) {
+            *u = true;
+        }
+    }
+    scene
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|&(i, m)| {
+            used[i] && m.refraction != 1.0 && m.refracted_weight() > 0.0 && m.local_weight() > 0.0
+        })
+        .map(|(i, _)| i + 1)
+        .collect()
+}
+
 /// A triangle's corners as SDL.
 fn corners(t: &super::model::Triangle) -> String {
     let [a, b, c] = t.vertices;
@@ -168,6 +194,36 @@ mod tests {
         assert!(pov.contains("max_trace_level 5 adc_bailout 0.00390625"));
         assert!(!pov.contains("NaN") && !pov.contains("inf"));
         assert!(!pov.contains("mesh {"), "a scene without meshes has none");
+    }
+
+    #[test]
+    fn only_refracting_triangles_that_keep_some_light_of_their_own_differ_at_total_reflection() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes");
+        let mut scene = crate::scene::parse_file(&dir.join("knot.txt"))
+            .unwrap()
+            .scene;
+        assert!(differs_at_total_reflection(&scene).is_empty(), "opaque");
+        let knot = scene.triangles.last().unwrap().material;
+        let glass = |m: &mut Material, transparency: f64, refraction: f64| {
+            m.transparency = transparency;
+            m.refraction = refraction;
+        };
+        glass(&mut scene.materials[knot], 0.9, 1.5);
+        assert_eq!(differs_at_total_reflection(&scene), vec![knot + 1]);
+        // Clear glass keeps no light of its own: both send it all along the mirror.
+        glass(&mut scene.materials[knot], 1.0, 1.5);
+        scene.materials[knot].reflection = 0.0;
+        assert!(differs_at_total_reflection(&scene).is_empty(), "clear");
+        // No bend, no total reflection.
+        glass(&mut scene.materials[knot], 0.9, 1.0);
+        assert!(differs_at_total_reflection(&scene).is_empty(), "ior 1");
+        // A glass material only on spheres is never totally reflected.
+        scene.triangles.clear();
+        glass(&mut scene.materials[knot], 0.9, 1.5);
+        assert!(
+            differs_at_total_reflection(&scene).is_empty(),
+            "no triangles"
+        );
     }
 
     #[test]

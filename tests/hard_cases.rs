@@ -995,3 +995,300 @@ fn case_06_a_thin_glass_shell_keeps_its_inside() {
     );
     assert!(share <= 0.001, "{share}");
 }
+
+// Smooth shading (docs/shading.md, "Smooth shading"): cases 20 to 23. Their meshes are OBJ
+// files beside their scenes, since only a mesh carries vertex normals.
+
+use paprsek::scene::procedural::{generate_mesh, mesh_scene, MeshData, MeshShape};
+use paprsek::scene::Normals;
+
+/// As [`record`], for a scene of one mesh: `scenes/hard/NAME.txt` and the mesh's OBJ
+/// `NAME.obj` beside it must be what the writers make, and must read back as `scene`.
+fn record_mesh(name: &str, scene: &Scene, mesh: &MeshData) {
+    let folder = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard");
+    let files = [
+        (
+            folder.join(format!("{name}.txt")),
+            format!(
+                "# Hard case {name} of docs/NUMERICS.md, written by tests/hard_cases.rs, with its mesh\n# {name}.obj (PAPRSEK_BLESS=1 cargo test --release --test hard_cases rewrites both).\n{}",
+                paprsek::scene::write_scene(scene)
+            ),
+        ),
+        (
+            folder.join(format!("{name}.obj")),
+            mesh.to_obj(&format!("the mesh of hard case {name}")),
+        ),
+    ];
+    for (path, text) in &files {
+        if std::env::var("PAPRSEK_BLESS").is_ok_and(|v| v == "1") {
+            std::fs::write(path, text).unwrap();
+        } else {
+            let stored = std::fs::read_to_string(path)
+                .unwrap_or_else(|e| panic!("{}: {e}; bless with PAPRSEK_BLESS=1", path.display()));
+            assert_eq!(&stored, text, "{} is not the case's", path.display());
+        }
+    }
+    let parsed = paprsek::scene::parse_file(&files[0].0).unwrap().scene;
+    assert_eq!(&parsed, scene, "{name} reads back as another scene");
+}
+
+/// The unit icosphere of about `triangles` triangles (smooth, with the sphere's normals) in
+/// the generator's scene, seen from `eye`, lit by one light at `light`, at `size` pixels,
+/// its mesh file `file`; and the same scene with the analytic unit sphere in its place.
+fn icosphere_and_sphere(
+    triangles: u32,
+    (eye, light_at, size): (DVec3, DVec3, u32),
+    specular: u32,
+    file: &str,
+) -> (Scene, Scene, MeshData) {
+    let mesh = generate_mesh(MeshShape::Icosphere, triangles).unwrap();
+    let settings = paprsek::scene::RenderSettings {
+        width: size,
+        height: size,
+        depth: 0,
+    };
+    let mut smooth = mesh_scene(MeshShape::Icosphere, &mesh, file, &settings).unwrap();
+    smooth.camera = camera(eye, -eye, DVec3::Y, 1.3 * f64::from(size));
+    smooth.lights = vec![light(light_at)];
+    smooth.materials[0].specular = specular;
+    let mut analytic = smooth.clone();
+    analytic.meshes.clear();
+    analytic.triangles.clear();
+    analytic.spheres = vec![sphere(DVec3::ZERO, 1.0, smooth.meshes[0].color, 0)];
+    (smooth, analytic, mesh)
+}
+
+/// The mesh of `scene` shaded flat instead.
+fn flat(scene: &Scene) -> Scene {
+    let mut flat = scene.clone();
+    for t in &mut flat.triangles {
+        t.normals = None;
+    }
+    flat.meshes[0].normals = Normals::Flat;
+    flat
+}
+
+/// Share of the pixels inside `test`'s silhouette (not black) within `steps`/255 of
+/// `reference` on every channel (values clamped to [0, 1], as an 8-bit image shows them).
+fn share_within(reference: &Image, test: &Image, steps: f32) -> f64 {
+    let inside: Vec<(&[f32; 3], &[f32; 3])> = reference
+        .pixels
+        .iter()
+        .zip(&test.pixels)
+        .filter(|(_, t)| t.iter().any(|&v| v != 0.0))
+        .collect();
+    let close = inside
+        .iter()
+        .filter(|(r, t)| {
+            (0..3).all(|c| (r[c].clamp(0.0, 1.0) - t[c].clamp(0.0, 1.0)).abs() <= steps / 255.0)
+        })
+        .count();
+    close as f64 / inside.len() as f64
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn case_20_a_smooth_icosphere_shades_as_the_sphere_it_approximates() {
+    let mut r = Renderers::new();
+    // 1 280 triangles with the sphere's exact normals, lit from above and the front, with
+    // a highlight; within 4/255 of the analytic sphere on 99% of its pixels.
+    let (smooth, analytic, mesh) = icosphere_and_sphere(
+        1280,
+        (DVec3::new(0.0, 0.9, 3.2), DVec3::new(2.5, 4.0, 3.0), 160),
+        25,
+        "20-smooth-icosphere.obj",
+    );
+    record_mesh("20-smooth-icosphere", &smooth, &mesh);
+    let sphere_image = Renderers::cpu(&analytic, ROBUST);
+    let cpu = Renderers::cpu(&smooth, ROBUST);
+    let gpu = r.gpu(&smooth, ROBUST);
+    let faceted = Renderers::cpu(&flat(&smooth), ROBUST);
+    let shares = [&cpu, &gpu, &faceted].map(|i| share_within(&sphere_image, i, 4.0));
+    eprintln!(
+        "case 20: pixels within 4/255 of the analytic sphere: smooth CPU {:.2}% GPU {:.2}%, flat {:.2}%",
+        100.0 * shares[0],
+        100.0 * shares[1],
+        100.0 * shares[2]
+    );
+    assert!(shares[0] >= 0.99 && shares[1] >= 0.99, "{shares:?}");
+    assert!(shares[2] < 0.99, "flat shading must not pass: {shares:?}");
+    common::assert_matches_reference("case-20", &cpu, &gpu);
+}
+
+/// Pixels where `reference` (the analytic sphere) is lit by its light, clearly above the
+/// ambient `ambient`, but `test` shows the ambient light alone: a point that a neighbouring
+/// facet shadowed, the shadow terminator.
+fn shadowed_where_lit(reference: &Image, test: &Image, ambient: f32) -> usize {
+    reference
+        .pixels
+        .iter()
+        .zip(&test.pixels)
+        .filter(|(r, t)| r[0] > ambient + 0.05 && (t[0] - ambient).abs() < 1e-6)
+        .count()
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn case_21_a_coarse_smooth_sphere_lit_from_the_side_has_no_terminator_band() {
+    let mut r = Renderers::new();
+    // 80 triangles, the light almost at right angles to the view: without Hanika's shadow
+    // ray origin the facets beyond each lit one shadow it, in a jagged dark band as wide as
+    // flat shading's (measured with the flat hit point as the origin: the same 474 pixels).
+    let (smooth, analytic, mesh) = icosphere_and_sphere(
+        80,
+        (DVec3::new(0.0, 0.0, 4.0), DVec3::new(40.0, 0.0, 8.0), 160),
+        0,
+        "21-shadow-terminator.obj",
+    );
+    record_mesh("21-shadow-terminator", &smooth, &mesh);
+    let ambient = (0.1 * smooth.meshes[0].color.x) as f32;
+    let sphere_image = Renderers::cpu(&analytic, ROBUST);
+    let cpu = Renderers::cpu(&smooth, ROBUST);
+    let gpu = r.gpu(&smooth, ROBUST);
+    let faceted = Renderers::cpu(&flat(&smooth), ROBUST);
+    let band = [&cpu, &gpu, &faceted].map(|i| shadowed_where_lit(&sphere_image, i, ambient));
+    eprintln!(
+        "case 21: pixels lit on the analytic sphere but shadowed: smooth CPU {} GPU {}, flat {}",
+        band[0], band[1], band[2]
+    );
+    assert_eq!((band[0], band[1]), (0, 0));
+    assert!(band[2] > 100, "the case must show the band flat: {band:?}");
+    common::assert_matches_reference("case-21", &cpu, &gpu);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn case_22_a_mirror_whose_normals_point_into_it_reflects_off_its_surface() {
+    let mut r = Renderers::new();
+    // A square mirror in y = 0 whose vertex normals lean 60 degrees off its plane's normal,
+    // seen from straight above, over a red floor. About the leaning normal a ray from the
+    // eye would be mirrored down through the mirror and see the floor; it is mirrored
+    // about the surface instead, up to the white ball above.
+    let lean = DVec3::new(0.75f64.sqrt(), 0.5, 0.0);
+    let down = DVec3::NEG_Y;
+    assert!(
+        paprsek::trace::optics::reflect(down, lean).y < 0.0,
+        "the case sends rays through"
+    );
+    let mesh = MeshData {
+        positions: vec![
+            DVec3::new(-1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(-1.0, 0.0, 1.0),
+        ],
+        faces: vec![[0, 3, 2], [0, 2, 1]],
+        normals: vec![lean; 4],
+    };
+    let mirror = Material {
+        reflection: 1.0,
+        ..MATTE
+    };
+    let mut s = scene(
+        camera(DVec3::new(0.0, 3.0, 0.0), down, DVec3::Z, 2.8 * 64.0),
+        64,
+        2,
+        vec![MATTE, mirror],
+    );
+    s.lights = vec![light(DVec3::new(2.0, 5.0, 2.0))];
+    s.spheres = vec![sphere(DVec3::new(0.0, 10.0, 0.0), 4.0, DVec3::ONE, 0)];
+    let red = DVec3::new(1.0, 0.0, 0.0);
+    s.triangles = vec![
+        triangle(
+            DVec3::new(-5.0, -0.5, -5.0),
+            DVec3::new(-5.0, -0.5, 5.0),
+            DVec3::new(5.0, -0.5, 5.0),
+            red,
+            0,
+        ),
+        triangle(
+            DVec3::new(-5.0, -0.5, -5.0),
+            DVec3::new(5.0, -0.5, 5.0),
+            DVec3::new(5.0, -0.5, -5.0),
+            red,
+            0,
+        ),
+    ];
+    let look = paprsek::scene::Mesh {
+        file: "22-leaning-normals-mirror.obj".into(),
+        scale: DVec3::ONE,
+        rotation: DVec3::ZERO,
+        translation: DVec3::ZERO,
+        color: DVec3::splat(0.9),
+        material: 1,
+        groups: Vec::new(),
+        triangles: mesh.faces.len(),
+        materials: 0,
+        normals: Normals::Smooth,
+    };
+    for f in &mesh.faces {
+        let mut t = triangle(
+            look.place(mesh.positions[f[0] as usize]),
+            look.place(mesh.positions[f[1] as usize]),
+            look.place(mesh.positions[f[2] as usize]),
+            look.color,
+            1,
+        );
+        let n = look.place_normal(lean).unwrap();
+        t.normals = Some([n; 3]);
+        s.triangles.push(t);
+    }
+    s.meshes = vec![look];
+    record_mesh("22-leaning-normals-mirror", &s, &mesh);
+    let floor_seen = |image: &Image| {
+        image
+            .pixels
+            .iter()
+            .filter(|p| p[0] > 0.0 && p[1] == 0.0 && p[2] == 0.0)
+            .count()
+    };
+    let cpu = Renderers::cpu(&s, ROBUST);
+    let gpu = r.gpu(&s, ROBUST);
+    let seen = [&cpu, &gpu].map(floor_seen);
+    eprintln!(
+        "case 22: pixels showing the floor beneath the mirror: CPU {} GPU {}",
+        seen[0], seen[1]
+    );
+    assert_eq!(seen, [0, 0]);
+    assert_eq!(
+        misses(&cpu),
+        0,
+        "every pixel sees the white ball in the mirror"
+    );
+    common::assert_matches_reference("case-22", &cpu, &gpu);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn case_23_vertex_normals_against_the_winding_shade_as_those_along_it() {
+    let mut r = Renderers::new();
+    // The icosphere with every vertex normal pointing inwards, against its faces' winding:
+    // turned to the side the ray meets, they shade it as the outward normals do, to the bit.
+    let (outward, _, mut mesh) = icosphere_and_sphere(
+        320,
+        (DVec3::new(0.0, 0.9, 3.2), DVec3::new(2.5, 4.0, 3.0), 96),
+        25,
+        "23-inward-normals.obj",
+    );
+    let mut inward = outward.clone();
+    for t in &mut inward.triangles {
+        t.normals = t.normals.map(|n| n.map(|v| -v));
+    }
+    for n in &mut mesh.normals {
+        *n = -*n;
+    }
+    record_mesh("23-inward-normals", &inward, &mesh);
+    let cpu = Renderers::cpu(&inward, ROBUST);
+    assert!(
+        cpu.pixels == Renderers::cpu(&outward, ROBUST).pixels,
+        "inward normals shade otherwise on the CPU"
+    );
+    assert_ne!(
+        cpu.pixels,
+        Renderers::cpu(&flat(&outward), ROBUST).pixels,
+        "the case shades smooth"
+    );
+    let gpu = r.gpu(&inward, ROBUST);
+    common::assert_matches_reference("case-23", &cpu, &gpu);
+    common::assert_matches_reference("case-23-outward", &cpu, &r.gpu(&outward, ROBUST));
+}

@@ -434,3 +434,124 @@ fn render_reports_the_tree_or_brute_force() {
         assert!(text.contains(says), "{accel}: {text}");
     }
 }
+
+/// A sloped triangle whose corners carry its own normal and two others.
+const SLOPED: &str = "v 0 0 0\nv 1 0 0\nv 0 1 1\nvn 0 -1 1\nvn 1 0 0\nf 1//1 2/7/1 3//2\n";
+
+/// [`MESH`] without its group look (the sloped triangle has no groups).
+const SLOPED_MESH: &str = " file: square.obj\n scale: 2, 1, 1\n rotation: 0, 0, 90\n\
+    translation: 0, 0, -1\n color: 0.8, 0.2, 0.2\n material: 1\n";
+
+#[test]
+fn a_smooth_mesh_carries_its_obj_normals_placed_by_the_transform() {
+    // Flat by default: the normals are read and left aside.
+    let dir = folder_with(SLOPED, SLOPED_MESH);
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    assert_eq!(scene.triangles[0].normals, None);
+    let dir = folder_with(SLOPED, &format!("{SLOPED_MESH} normals: smooth\n"));
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let t = scene.triangles[0];
+    let [na, nb, nc] = t.normals.expect("smooth, with a normal at every corner");
+    // The corner whose normal is the face's own keeps it across a scale of 2 in x and a
+    // turn about z: the inverse transpose keeps it perpendicular to the placed face.
+    let face = t.cross().normalize();
+    assert!(
+        (na - face).length() < 1e-12 && (nb - face).length() < 1e-12,
+        "{na} {face}"
+    );
+    assert!((nc.length() - 1.0).abs() < 1e-12);
+    // (1, 0, 0) scaled by 1/2 stays along x, then turns to +y.
+    assert!((nc - DVec3::Y).length() < 1e-12, "{nc}");
+    // The block writes back with its mode.
+    assert!(write_scene(&scene).contains("  normals: smooth\n"));
+    // A face with a corner without a normal stays flat.
+    let dir = folder_with(SQUARE, &format!("{MESH} normals: smooth\n"));
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    assert!(scene.triangles.iter().all(|t| t.normals.is_none()));
+}
+
+#[test]
+fn mistakes_in_normals_name_their_place() {
+    let line = HEADER.lines().count() + 2;
+    let e = error(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//1\n",
+        MESH,
+    );
+    assert_eq!(
+        e,
+        format!(
+            "square.obj:5:8: expected a vertex normal number from 1 to 1 (or -1 to -1) of the \
+             `vn` statements above, found `2//2`; in the mesh of scene.txt:{line}"
+        )
+    );
+    let e = error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2 3\n", MESH);
+    assert!(
+        e.contains("square.obj:4:3:") && e.contains("none comes before"),
+        "{e}"
+    );
+    let e = error("v 0 0 0\nvn 0 0\n", MESH);
+    assert!(
+        e.contains("square.obj:2:") && e.contains("a vertex normal `vn x y z`"),
+        "{e}"
+    );
+    let dir = folder_with(SLOPED, &format!("{SLOPED_MESH} normals: soft\n"));
+    let e = parse_file(&dir.path().join("scene.txt"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("scene.txt:{}:", line + 6))
+            && e.contains("`smooth` (the OBJ's vertex normals) or `flat`")
+            && e.contains("found `soft`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn normals_on_the_command_line_override_every_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let smooth = dir.path().join("ico.txt");
+    let run = paprsek(&[
+        "scene",
+        "generate",
+        "--mesh",
+        "icosphere",
+        "--triangles",
+        "80",
+        "--width",
+        "48",
+        "--height",
+        "48",
+        "-o",
+        arg(&smooth),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = std::fs::read_to_string(&smooth).unwrap();
+    assert!(text.contains("  normals: smooth\n"), "{text}");
+    let flat = dir.path().join("flat.txt");
+    std::fs::write(&flat, text.replace("  normals: smooth\n", "")).unwrap();
+    let render = |scene: &Path, extra: &[&str], out: &str| {
+        let out = dir.path().join(out);
+        let mut args = vec![
+            "render",
+            arg(scene),
+            "--backend",
+            "cpu",
+            "-q",
+            "-o",
+            arg(&out),
+        ];
+        args.extend_from_slice(extra);
+        let run = paprsek(&args);
+        assert!(run.status.success(), "{}", stderr(&run));
+        std::fs::read(&out).unwrap()
+    };
+    let as_written = render(&smooth, &[], "smooth.pfm");
+    let forced_flat = render(&smooth, &["--normals", "flat"], "forced-flat.pfm");
+    let written_flat = render(&flat, &[], "flat.pfm");
+    let forced_smooth = render(&flat, &["--normals", "smooth"], "forced-smooth.pfm");
+    assert_eq!(forced_flat, written_flat);
+    assert_eq!(forced_smooth, as_written);
+    assert_ne!(as_written, written_flat);
+    let run = paprsek(&["render", arg(&smooth), "--normals", "soft", "-o", "x.png"]);
+    assert_eq!(run.status.code(), Some(2));
+}

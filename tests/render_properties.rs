@@ -95,7 +95,7 @@ prop_compose! {
             screen: None,
             lights: lights.into_iter().map(|(position, color)| Light { position, color }).collect(),
             spheres: spheres.into_iter().map(|(center, radius, color, material)| Sphere { center, radius, color, material }).collect(),
-            triangles: triangles.into_iter().map(|(a, b, c, color, material)| Triangle { vertices: [a, b, c], color, material }).collect(),
+            triangles: triangles.into_iter().map(|(a, b, c, color, material)| Triangle { vertices: [a, b, c], color, material, normals: None }).collect(),
             materials,
             meshes: Vec::new(),
         };

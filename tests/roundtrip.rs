@@ -4,8 +4,8 @@ use glam::DVec3;
 use proptest::prelude::*;
 
 use paprsek::scene::{
-    parse_str, write_scene, Camera, GroupLook, Light, Material, Mesh, Scene, Screen, Sphere,
-    Triangle,
+    parse_str, write_scene, Camera, GroupLook, Light, Material, Mesh, Normals, Scene, Screen,
+    Sphere, Triangle,
 };
 
 fn number() -> impl Strategy<Value = f64> {
@@ -76,6 +76,7 @@ prop_compose! {
         meshes in prop::collection::vec((
             "[a-zA-Z0-9_./ -]{0,12}[a-zA-Z0-9_.]", vector(), vector(), vector(), unit_color(), 0..materials.len(),
             prop::collection::vec(("[a-zA-Z0-9_-]{1,8}", unit_color(), 0..materials.len()), 0..3),
+            any::<bool>(),
         ), 0..3),
         materials in Just(materials),
     ) -> Scene {
@@ -84,9 +85,9 @@ prop_compose! {
             screen: screen.map(|(width, height, depth)| Screen { width, height, depth }),
             lights: lights.into_iter().map(|(position, (r, g, b))| Light { position, color: DVec3::new(r, g, b) }).collect(),
             spheres: spheres.into_iter().map(|(center, radius, color, material)| Sphere { center, radius, color, material }).collect(),
-            triangles: triangles.into_iter().map(|(a, b, c, color, material)| Triangle { vertices: [a, b, c], color, material }).collect(),
+            triangles: triangles.into_iter().map(|(a, b, c, color, material)| Triangle { vertices: [a, b, c], color, material, normals: None }).collect(),
             materials,
-            meshes: meshes.into_iter().map(|(file, scale, rotation, translation, color, material, groups)| {
+            meshes: meshes.into_iter().map(|(file, scale, rotation, translation, color, material, groups, smooth)| {
                 // Each group once per mesh; a scale never 0 on an axis.
                 let mut looks: Vec<GroupLook> = Vec::new();
                 for (name, color, material) in groups {
@@ -95,7 +96,7 @@ prop_compose! {
                     }
                 }
                 let scale = DVec3::select(scale.cmpeq(DVec3::ZERO), DVec3::ONE, scale);
-                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0, materials: 0 }
+                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0, materials: 0, normals: if smooth { Normals::Smooth } else { Normals::Flat } }
             }).collect(),
         }
     }

@@ -44,6 +44,15 @@ struct Triangle {
     uint material;
 };
 
+// A smooth triangle's unit vertex normals (docs/shading.md, "Smooth shading"), by the
+// triangle's index; a.w is 1 for a smooth triangle and 0 for a flat one. A scene without
+// smooth triangles binds one flat entry, which SMOOTH_NORMALS off never reads.
+struct VertexNormals {
+    real4 a;
+    real4 b;
+    real4 c;
+};
+
 // Weights precomputed on the host from docs/shading.md: local, reflected, refracted, and
 // the highlight's ks = specular / 100.
 struct Material {
@@ -85,7 +94,7 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
     real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
 
-// The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or uniform blocks of
+// The scene's arrays (bindings 1-4, 13, 14 and 15) are storage buffers, or uniform blocks of
 // UNIFORM_BLOCK_BYTES in the `uniform` variant of every kernel (SCENE_IN_UNIFORMS, the
 // host's `SceneMemory::Uniform`): a small scene on a driver that reads uniform blocks
 // faster. llvmpipe (lavapipe) reads a storage buffer lane by lane, a bounds check and a
@@ -110,11 +119,17 @@ layout(std140, set = 0, binding = 3) uniform Materials {
 layout(std140, set = 0, binding = 4) uniform Lights {
     Light lights[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
 };
+layout(std140, set = 0, binding = 15) uniform ShadingNormals {
+    VertexNormals vertex_normals[UNIFORM_BLOCK_BYTES / (12 * REAL_BYTES)];
+};
 #else
 layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Triangles { Triangle triangles[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
+layout(std430, set = 0, binding = 15) readonly buffer ShadingNormals {
+    VertexNormals vertex_normals[];
+};
 #endif
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
@@ -198,6 +213,9 @@ layout(constant_id = 8) const bool ACCEL_BVH = true;
 // SPEC_FRUGAL_LOOPS: searches spend as few loop turns as they can, for a driver that caps
 // an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host).
 layout(constant_id = 9) const bool FRUGAL_LOOPS = false;
+// SPEC_SMOOTH_NORMALS: some triangle is shaded with vertex normals (smooth.glsl); false
+// compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
+layout(constant_id = 10) const bool SMOOTH_NORMALS = false;
 
 // Adds n rays of a kind at a tree level, carrying into the high word when the low one
 // wraps.

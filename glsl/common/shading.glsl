@@ -6,6 +6,7 @@
 
 #include "intersect.glsl"
 #include "bvh.glsl"
+#include "smooth.glsl"
 
 // The thesis's offset: distance a ray starts off the surface at p, 1e-4 max(1, |p|_inf).
 real ray_offset(real3 p) {
@@ -125,19 +126,21 @@ real3 ambient_color(Surface surface, Material m) {
     return m.weights.x * frame.constants.x * surface.color;
 }
 
-// wl (ambient + diffuse) + specular at point p, facing normal f, for a ray along `incoming`
-// (docs/shading.md), with the shadow rays traced here. Counts them in `shadow_rays`.
-real3 local_color(real3 p, real3 f, real3 incoming, int object, inout uint shadow_rays) {
+// wl (ambient + diffuse) + specular at a hit shaded by `s`, for a ray along `incoming`
+// (docs/shading.md), with the shadow rays traced here, from the shade's light point on the
+// geometric surface's side. Counts them in `shadow_rays`.
+real3 local_color(Shade s, real3 incoming, int object, inout uint shadow_rays) {
     Surface surface = surface_of(object);
     Material m = materials[surface.material];
     real3 color = ambient_color(surface, m);
     if (!SHADOWS) return color;
-    real3 mirrored = reflect(incoming, f);
-    real3 origin = leave(p, f);
+    real3 mirrored = reflect(incoming, s.normal);
+    real3 origin = leave(s.light_point, s.facing);
     for (uint j = 0u; j < frame.counts.x; ++j) {
         real3 l, share;
         real reach;
-        if (!light_share(p, f, mirrored, origin, surface, m, j, l, reach, share)) continue;
+        if (!light_share(s.light_point, s.normal, mirrored, origin, surface, m, j, l, reach,
+                         share)) continue;
         shadow_rays += 1u;
         real kept = transmission(origin, l, reach, object);
         if (kept == 0.0) continue;

@@ -56,34 +56,48 @@ real3 facing_normal(real3 direction, real3 normal) {
     return dot(direction, normal) < 0.0 ? normal : -normal;
 }
 
-// The mirror ray at a hit: its start and (renormalised) direction.
-void reflected_ray(real3 p, real3 direction, real3 normal, out real3 origin, out real3 dir) {
-    real3 facing = facing_normal(direction, normal);
-    origin = leave(p, facing);
+// The mirror ray at a hit shaded by `s`: its start and (renormalised) direction.
+void reflected_ray(real3 p, real3 direction, Shade s, out real3 origin, out real3 dir) {
+    origin = leave(p, s.facing);
     // New directions are renormalised, so float32 rounding cannot build up along a path.
-    dir = normalize(reflect(direction, facing));
+    dir = normalize(shade_mirror(s, direction));
 }
 
-// The transmitted ray at a hit with refractive index `index`: Snell's law, or the mirror
-// direction from the side the ray came from on total internal reflection.
-void refracted_ray(real3 p, real3 direction, real3 normal, real index, out real3 origin,
-                   out real3 dir) {
-    bool entering = dot(direction, normal) < 0.0;
-    real3 facing = entering ? normal : -normal;
-    real eta = entering ? 1.0 / index : index;
-    real cos_i = -dot(direction, facing);
-    // Robust: total internal reflection decided on sin^2 of the refracted angle, every
-    // argument of sqrt kept at 0 or above (Vulkan need not keep NaN, so it must never form).
+// Snell's law about the unit normal n on the incoming side, with eta = n1 / n2: false on
+// total internal reflection. Robust: decided on sin^2 of the refracted angle, every
+// argument of sqrt kept at 0 or above (Vulkan need not keep NaN, so it must never form).
+bool snell(real3 direction, real3 n, real eta, out real3 transmitted) {
+    real cos_i = -dot(direction, n);
     if (INTERSECT_ROBUST) cos_i = clamp(cos_i, -1.0, 1.0);
     real k = INTERSECT_ROBUST ? 1.0 - eta * eta * max(0.0, 1.0 - cos_i * cos_i)
                                : 1.0 - eta * eta * (1.0 - cos_i * cos_i);
     bool total = INTERSECT_ROBUST ? !(k > 0.0) : k < 0.0;
-    if (total) {
-        origin = leave(p, facing);
-        dir = normalize(reflect(direction, facing));
+    transmitted = eta * direction + n * (eta * cos_i - sqrt(max(k, 0.0)));
+    return !total;
+}
+
+// The transmitted ray at a hit shaded by `s` with refractive index `index` (`normal`: the
+// geometric one, whose side says whether the ray enters): Snell's law about the shading
+// normal, or the mirror direction from the side the ray came from on total internal
+// reflection. Where the shading normal would keep the ray on its side, the geometric
+// normal decides (Shade::transmit on the host).
+void refracted_ray(real3 p, real3 direction, real3 normal, real index, Shade s,
+                   out real3 origin, out real3 dir) {
+    bool entering = dot(direction, normal) < 0.0;
+    real eta = entering ? 1.0 / index : index;
+    real3 transmitted;
+    bool through = snell(direction, s.normal, eta, transmitted);
+    real3 mirrored = shade_mirror(s, direction);
+    if (SMOOTH_NORMALS && s.is_smooth && through && !(dot(transmitted, s.facing) < 0.0)) {
+        through = snell(direction, s.facing, eta, transmitted);
+        mirrored = reflect(direction, s.facing);
+    }
+    if (through) {
+        origin = leave(p, -s.facing);
+        dir = normalize(transmitted);
     } else {
-        origin = leave(p, -facing);
-        dir = normalize(eta * direction + facing * (eta * cos_i - sqrt(max(k, 0.0))));
+        origin = leave(p, s.facing);
+        dir = normalize(mirrored);
     }
 }
 

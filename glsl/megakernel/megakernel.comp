@@ -45,9 +45,10 @@ void trace_pixel() {
             color += path * background;
             continue;
         }
-        real3 facing = facing_normal(ray.direction, hit.normal);
+        Shade s = shade_at(hit.object, hit.point, ray.direction,
+                           facing_normal(ray.direction, hit.normal));
         uint shadow_rays = 0u;
-        color += path * local_color(hit.point, facing, ray.direction, hit.object, shadow_rays);
+        color += path * local_color(s, ray.direction, hit.object, shadow_rays);
         count_rays(RAY_SHADOW, ray.level, shadow_rays);
         if (ray.level >= depth || !(REFLECTION || REFRACTION)) continue;
         Material m = materials[surface_of(hit.object).material];
@@ -61,12 +62,13 @@ void trace_pixel() {
         }
         // The refracted ray waits below the reflected one, which is traced first.
         if (wt > 0.0) {
-            refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
+            refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, s, origin,
+                          direction);
             stack[top++] = PendingRay(real4(origin, wt), direction, hit.object, ray.level + 1u,
                                       RAY_REFRACTED);
         }
         if (wr > 0.0) {
-            reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
+            reflected_ray(hit.point, ray.direction, s, origin, direction);
             stack[top++] = PendingRay(real4(origin, wr), direction, hit.object, ray.level + 1u,
                                       RAY_REFLECTED);
         }

@@ -28,12 +28,13 @@ void main() {
         float wr = REFLECTION ? traced_weight(path, m.weights.y) : 0.0;
         float wt = REFRACTION ? traced_weight(path, m.weights.z) : 0.0;
         real3 origin, dir;
+        Shade s = shade_at(object, p, direction, facing_normal(direction, n.normal));
         if (wr > 0.0) {
-            reflected_ray(p, direction, n.normal, origin, dir);
+            reflected_ray(p, direction, s, origin, dir);
             reflected = ray_node(origin, dir, wr, object);
         }
         if (wt > 0.0) {
-            refracted_ray(p, direction, n.normal, m.optics.y, origin, dir);
+            refracted_ray(p, direction, n.normal, m.optics.y, s, origin, dir);
             refracted = ray_node(origin, dir, wt, object);
         }
     }

@@ -25,7 +25,8 @@ void direct_light() {
         real3 normal = n.normal;
         real3 facing = dot(direction, normal) < 0.0 ? normal : -normal;
         uint shadow_rays = 0u;
-        local = local_color(p, facing, direction, object, shadow_rays);
+        local = local_color(shade_at(object, p, direction, facing), direction, object,
+                            shadow_rays);
         count_rays(RAY_SHADOW, step.level, shadow_rays);
     }
     // A node without a ray (weight 0) adds nothing.

@@ -42,11 +42,12 @@ void trace_queued_ray() {
         }
     }
     bool shaded = has_ray && hit.object >= 0;
-    real3 facing = real3(0.0);
+    Shade s = flat_shade(real3(0.0), real3(0.0));
     Surface surface = Surface(real3(0.0), 0u);
     Material m = Material(real4(0.0), real4(0.0));
     if (shaded) {
-        facing = facing_normal(ray.direction, hit.normal);
+        s = shade_at(hit.object, hit.point, ray.direction,
+                     facing_normal(ray.direction, hit.normal));
         surface = surface_of(hit.object);
         m = materials[surface.material];
         real3 ambient = path * ambient_color(surface, m);
@@ -63,15 +64,15 @@ void trace_queued_ray() {
         // shadow rays to one light lie side by side in the queue (run_entry). The second
         // visit redoes a few dot products per light instead of holding every light's
         // shadow ray, for any number of lights, in registers.
-        real3 mirrored = shaded ? reflect(ray.direction, facing) : real3(0.0);
-        real3 origin = shaded ? leave(hit.point, facing) : real3(0.0);
+        real3 mirrored = shaded ? reflect(ray.direction, s.normal) : real3(0.0);
+        real3 origin = shaded ? leave(s.light_point, s.facing) : real3(0.0);
         uint lit = 0u;
         if (shaded) {
             for (uint j = 0u; j < frame.counts.x; ++j) {
                 real3 l, share;
                 real reach;
-                lit += light_share(hit.point, facing, mirrored, origin, surface, m, j, l, reach,
-                                   share) ? 1u : 0u;
+                lit += light_share(s.light_point, s.normal, mirrored, origin, surface, m, j, l,
+                                   reach, share) ? 1u : 0u;
             }
             count_rays(RAY_SHADOW, level, lit);
         }
@@ -83,8 +84,8 @@ void trace_queued_ray() {
         for (uint j = 0u; j < frame.counts.x && lit_in_subgroup > 0u; ++j) {
             real3 l, share;
             real reach;
-            bool to_light = shaded && light_share(hit.point, facing, mirrored, origin, surface,
-                                                  m, j, l, reach, share);
+            bool to_light = shaded && light_share(s.light_point, s.normal, mirrored, origin,
+                                                  surface, m, j, l, reach, share);
             uint queued_now;
             uint entry = run_entry(first, to_light, queued_now);
             if (to_light && entry < step.shadow_capacity) {
@@ -109,14 +110,14 @@ void trace_queued_ray() {
     uint entry = run_entry(first, wr > 0.0, reflected);
     real3 origin, direction;
     if (wr > 0.0 && entry < step.queue_capacity) {
-        reflected_ray(hit.point, ray.direction, hit.normal, origin, direction);
+        reflected_ray(hit.point, ray.direction, s, origin, direction);
         queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wr), direction, hit.object,
                                                    ray.pixel, RAY_REFLECTED);
     }
     uint refracted;
     entry = run_entry(first + reflected, wt > 0.0, refracted);
     if (wt > 0.0 && entry < step.queue_capacity) {
-        refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, origin, direction);
+        refracted_ray(hit.point, ray.direction, hit.normal, m.optics.y, s, origin, direction);
         queued[queue_slot(next, entry)] = QueuedRay(real4(origin, wt), direction, hit.object,
                                                    ray.pixel, RAY_REFRACTED);
     }

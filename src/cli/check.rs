@@ -11,8 +11,7 @@ use super::output::*;
 
 pub(crate) fn check(path: &Path, overrides: &OverrideArgs, cutoff: f32) -> Result<()> {
     paprsek::scene::check_cutoff(cutoff)?;
-    let mut scene = load(path)?;
-    overrides.apply_camera(&mut scene)?;
+    let scene = overrides.load(path)?;
     let settings = scene.settings_with(&overrides.get())?;
     data_line(format_args!(
         "{}: a valid scene file, version 1.0",

@@ -244,6 +244,18 @@ pub(crate) struct OverrideArgs {
     /// Horizontal field of view in degrees, between 0 and 180. Default: the scene's.
     #[arg(long, value_name = "DEGREES")]
     pub(crate) fov: Option<f64>,
+    /// Shade every mesh smooth (its OBJ's vertex normals) or flat (each triangle's own),
+    /// whatever its block says. Default: each <Mesh>'s `normals` (flat where it says none).
+    #[arg(long, value_enum)]
+    pub(crate) normals: Option<NormalsArg>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum NormalsArg {
+    /// The OBJ's vertex normals, interpolated across each triangle.
+    Smooth,
+    /// Each triangle's geometric normal.
+    Flat,
 }
 
 /// Three finite numbers, `X,Y,Z` (spaces allowed).
@@ -261,6 +273,18 @@ pub(crate) fn parse_point(text: &str) -> std::result::Result<glam::DVec3, String
 }
 
 impl OverrideArgs {
+    /// The scene at `path` as the options ask: its meshes shaded as `--normals` says, seen
+    /// from the camera the camera options give.
+    pub(crate) fn load(&self, path: &std::path::Path) -> Result<paprsek::Scene> {
+        let normals = self.normals.map(|n| match n {
+            NormalsArg::Smooth => paprsek::scene::Normals::Smooth,
+            NormalsArg::Flat => paprsek::scene::Normals::Flat,
+        });
+        let mut scene = super::output::load_with_normals(path, normals)?;
+        self.apply_camera(&mut scene)?;
+        Ok(scene)
+    }
+
     /// The scene seen from the camera the options ask for (the look-at form's rules, in
     /// the options' words); the scene as it was when none is given.
     pub(crate) fn apply_camera(&self, scene: &mut paprsek::Scene) -> Result<()> {

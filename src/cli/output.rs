@@ -11,7 +11,6 @@ pub(crate) fn count(n: u64, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
-/// Reads a scene and prints its warnings.
 /// How messages name a scene argument: `<stdin>` for `-`.
 pub(crate) fn scene_label(path: &Path) -> String {
     if path == Path::new("-") {
@@ -24,6 +23,22 @@ pub(crate) fn scene_label(path: &Path) -> String {
 /// Reads a scene (`-`: standard input, named `<stdin>` in messages) and prints its
 /// warnings.
 pub(crate) fn load(path: &Path) -> Result<paprsek::Scene> {
+    load_with_normals(path, None)
+}
+
+/// As [`load`], every mesh shaded as `normals` says where it is given, whatever its block
+/// says: the modes are set before the OBJ files are read.
+pub(crate) fn load_with_normals(
+    path: &Path,
+    normals: Option<scene::Normals>,
+) -> Result<paprsek::Scene> {
+    let set = |parsed: &mut scene::Parsed| {
+        if let Some(normals) = normals {
+            for mesh in &mut parsed.scene.meshes {
+                mesh.normals = normals;
+            }
+        }
+    };
     let parsed = if path == Path::new("-") {
         let mut text = String::new();
         std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|source| {
@@ -34,10 +49,18 @@ pub(crate) fn load(path: &Path) -> Result<paprsek::Scene> {
         })?;
         // A mesh's OBJ is then found relative to the current folder.
         let mut parsed = scene::parse_str(&text, "<stdin>")?;
+        set(&mut parsed);
         scene::resolve_meshes(&mut parsed, Path::new(""))?;
         parsed
     } else {
-        scene::parse_file(path)?
+        let bytes = std::fs::read(path).map_err(|source| Error::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mut parsed = scene::parse_bytes(&bytes, &path.display().to_string())?;
+        set(&mut parsed);
+        scene::resolve_meshes(&mut parsed, path.parent().unwrap_or(Path::new("")))?;
+        parsed
     };
     for warning in &parsed.warnings {
         super::say::warn(warning);

@@ -54,8 +54,7 @@ pub(crate) struct ProfileArgs {
 pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     args.schedule.check()?;
     let data_to_stderr = check_text_outputs(&[("--json", &args.json), ("--trace", &args.trace)])?;
-    let mut scene = load(&args.scene)?;
-    args.overrides.apply_camera(&mut scene)?;
+    let scene = args.overrides.load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let renderer = GpuRenderer::new(&paprsek::gpu::context_options(args.device.clone()))?
         .with_schedule(args.schedule.name())?

@@ -61,8 +61,7 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
     };
     let to_stdout = is_stdout(&output);
     check_before_rendering(args, &output, to_stdout)?;
-    let mut scene = load(&args.scene)?;
-    args.overrides.apply_camera(&mut scene)?;
+    let scene = args.overrides.load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let cutoff = args.numerics.cutoff()?;
     detail(Features::of(&scene, &settings, cutoff).summary());

@@ -78,6 +78,9 @@ pub(crate) enum MeshShapeArg {
     Terrain,
     /// A latitude-longitude sphere.
     Sphere,
+    /// A subdivided icosahedron (20 4^k triangles) with the sphere's vertex normals,
+    /// shaded smooth.
+    Icosphere,
 }
 
 pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
@@ -86,8 +89,7 @@ pub(crate) fn export_scene(args: &ExportArgs) -> Result<()> {
     if let Some(path) = &args.output {
         check_output(path)?;
     }
-    let mut scene = load(&args.scene)?;
-    args.overrides.apply_camera(&mut scene)?;
+    let scene = args.overrides.load(&args.scene)?;
     let settings = scene.settings_with(&args.overrides.get())?;
     let text = scene::write_pov(&scene, settings.depth, args.cutoff);
     let differing = scene::differs_at_total_reflection(&scene);
@@ -138,6 +140,7 @@ pub(crate) fn generate_scene(args: &GenerateArgs) -> Result<()> {
         let shape = match shape {
             MeshShapeArg::Terrain => MeshShape::Terrain,
             MeshShapeArg::Sphere => MeshShape::Sphere,
+            MeshShapeArg::Icosphere => MeshShape::Icosphere,
         };
         let mesh = generate_mesh(shape, args.triangles)?;
         let obj_path = path.with_extension("obj");

@@ -229,6 +229,7 @@ struct RealLayouts {
     node: HostStruct,
     queued_ray: HostStruct,
     shadow_ray: HostStruct,
+    vertex_normals: HostStruct,
 }
 
 /// Declares the structs whose GLSL members are `real`, once for each precision: `$real`
@@ -259,6 +260,16 @@ macro_rules! real_structs {
                     pub color: [$real; 3],
                     pub material: u32,
                     pub _pad: [u32; $pad],
+                }
+            }
+
+            shader_struct! {
+                /// A triangle's unit vertex normals (`VertexNormals`); `a[3]` is 1 for a
+                /// smooth triangle, 0 for a flat one.
+                pub struct GpuVertexNormals as "VertexNormals" {
+                    pub a: [$real; 4],
+                    pub b: [$real; 4],
+                    pub c: [$real; 4],
                 }
             }
 
@@ -354,6 +365,7 @@ macro_rules! real_structs {
                 node: GpuNode::LAYOUT,
                 queued_ray: GpuQueuedRay::LAYOUT,
                 shadow_ray: GpuShadowRay::LAYOUT,
+                vertex_normals: GpuVertexNormals::LAYOUT,
             };
         }
     };
@@ -428,9 +440,12 @@ pub const SPEC_ACCEL_BVH: u32 = 8;
 /// llvmpipe a loop's last turn runs its whole body with every lane masked off, so these
 /// longer bodies cost a few object tests per search: off, they cost nothing.
 pub const SPEC_FRUGAL_LOOPS: u32 = 9;
+/// Specialization constant `SMOOTH_NORMALS` (bool): some triangle is shaded with its vertex
+/// normals (`scene::Features::smooth`); false compiles smooth shading out.
+pub const SPEC_SMOOTH_NORMALS: u32 = 10;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 10] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 11] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("FRUGAL_LOOPS", SPEC_FRUGAL_LOOPS),
@@ -439,6 +454,7 @@ pub const SPEC_CONSTANTS: [(&str, u32); 10] = [
     ("REFLECTION", SPEC_REFLECTION),
     ("REFRACTION", SPEC_REFRACTION),
     ("SHADOWS", SPEC_SHADOWS),
+    ("SMOOTH_NORMALS", SPEC_SMOOTH_NORMALS),
     ("SPECULAR", SPEC_SPECULAR),
     ("STACK_SIZE", SPEC_STACK_SIZE),
 ];
@@ -492,11 +508,12 @@ pub enum Binding {
     Accumulator = 12,
     BvhNodes = 13,
     BvhObjects = 14,
+    ShadingNormals = 15,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 15] = [
+    pub const ALL: [Binding; 16] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -512,6 +529,7 @@ impl Binding {
         Binding::Accumulator,
         Binding::BvhNodes,
         Binding::BvhObjects,
+        Binding::ShadingNormals,
     ];
 
     pub fn number(self) -> u32 {
@@ -528,6 +546,7 @@ impl Binding {
                 | Binding::Lights
                 | Binding::BvhNodes
                 | Binding::BvhObjects
+                | Binding::ShadingNormals
         )
     }
 
@@ -557,6 +576,7 @@ impl Binding {
             Binding::Accumulator => "Accumulator",
             Binding::BvhNodes => "BvhNodes",
             Binding::BvhObjects => "BvhObjects",
+            Binding::ShadingNormals => "ShadingNormals",
         }
     }
 
@@ -605,6 +625,9 @@ impl Binding {
                 Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT),
             ),
             Binding::BvhObjects => array("bvh_objects", Element::Plain { bytes: 4 }),
+            Binding::ShadingNormals => {
+                array("vertex_normals", Element::Struct(real.vertex_normals))
+            }
         }
     }
 

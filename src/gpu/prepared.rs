@@ -37,6 +37,9 @@ pub struct PreparedScene {
     /// reads when the scene is prepared for brute force.
     pub(super) bvh_nodes: Arc<Buffer>,
     pub(super) bvh_objects: Arc<Buffer>,
+    /// The smooth triangles' vertex normals (`VertexNormals`, one per triangle uploaded);
+    /// one flat entry when no triangle is smooth.
+    pub(super) vertex_normals: Arc<Buffer>,
     /// How frames of this scene find hits.
     pub accel: Accel,
     /// The tree's size and build time, when it has one.
@@ -58,6 +61,7 @@ struct SceneBytes {
     triangles: Vec<u8>,
     materials: Vec<u8>,
     lights: Vec<u8>,
+    vertex_normals: Vec<u8>,
     counts: SceneCounts,
 }
 
@@ -78,7 +82,7 @@ macro_rules! uploads_at {
         mod $module {
             use super::{FrameValues, SceneBytes, SceneCounts};
             use crate::gpu::layout::$module::{
-                FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle,
+                FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle, GpuVertexNormals,
             };
             use crate::scene::{Material, Scene};
             use crate::scene::{AMBIENT, BACKGROUND};
@@ -133,6 +137,23 @@ macro_rules! uploads_at {
                         }
                     })
                     .collect();
+                // In the triangles' order; a = 1 in `a[3]` marks a smooth triangle.
+                let mut vertex_normals: Vec<GpuVertexNormals> = scene
+                    .triangles
+                    .iter()
+                    .filter(|t| !t.is_degenerate())
+                    .map(|t| match t.normals {
+                        Some([na, nb, nc]) => GpuVertexNormals {
+                            a: v4(na, 1.0),
+                            b: v4(nb, 0.0),
+                            c: v4(nc, 0.0),
+                        },
+                        None => bytemuck::Zeroable::zeroed(),
+                    })
+                    .collect();
+                if !vertex_normals.iter().any(|n| n.a[3] != 0.0) {
+                    vertex_normals = vec![bytemuck::Zeroable::zeroed()];
+                }
                 let materials: Vec<GpuMaterial> = scene.materials.iter().map(material).collect();
                 let lights: Vec<GpuLight> = scene
                     .lights
@@ -152,6 +173,7 @@ macro_rules! uploads_at {
                     triangles: bytemuck::cast_slice(&triangles).to_vec(),
                     materials: bytemuck::cast_slice(&materials).to_vec(),
                     lights: bytemuck::cast_slice(&lights).to_vec(),
+                    vertex_normals: bytemuck::cast_slice(&vertex_normals).to_vec(),
                 }
             }
 
@@ -252,9 +274,9 @@ fn staged(
 fn upload_arrays(
     ctx: &Context,
     recorder: &mut Recorder,
-    arrays: &[(&str, &[u8]); 6],
+    arrays: &[(&str, &[u8]); 7],
     asked: Option<SceneMemory>,
-) -> Result<(SceneMemory, [Arc<Buffer>; 6])> {
+) -> Result<(SceneMemory, [Arc<Buffer>; 7])> {
     let largest = arrays.iter().map(|(_, data)| data.len() as u64).max();
     let memory = SceneMemory::choose(
         asked,
@@ -274,7 +296,7 @@ fn upload_arrays(
     }
     recorder.submit_and_wait()?;
     let devices: Vec<Arc<Buffer>> = uploads.into_iter().map(|(_, device)| device).collect();
-    let Ok(devices) = <[Arc<Buffer>; 6]>::try_from(devices) else {
+    let Ok(devices) = <[Arc<Buffer>; 7]>::try_from(devices) else {
         unreachable!("one buffer per array")
     };
     Ok((memory, devices))
@@ -315,16 +337,20 @@ impl PreparedScene {
             None => (&[], &[]),
         };
         fits("BVH nodes", bvh_nodes.len())?;
-        let arrays: [(&str, &[u8]); 6] = [
+        fits("vertex normals", gpu.vertex_normals.len())?;
+        let arrays: [(&str, &[u8]); 7] = [
             ("spheres", &gpu.spheres),
             ("triangles", &gpu.triangles),
             ("materials", &gpu.materials),
             ("lights", &gpu.lights),
             ("BVH nodes", bvh_nodes),
             ("BVH objects", bvh_objects),
+            ("vertex normals", &gpu.vertex_normals),
         ];
-        let (memory, [spheres, triangles, materials, lights, bvh_nodes, bvh_objects]) =
-            upload_arrays(ctx, recorder, &arrays, asked)?;
+        let (
+            memory,
+            [spheres, triangles, materials, lights, bvh_nodes, bvh_objects, vertex_normals],
+        ) = upload_arrays(ctx, recorder, &arrays, asked)?;
         Ok(PreparedScene {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             context_id,
@@ -340,6 +366,7 @@ impl PreparedScene {
             lights,
             bvh_nodes,
             bvh_objects,
+            vertex_normals,
             accel,
             bvh: bvh.map(|b| b.stats),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,

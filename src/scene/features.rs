@@ -57,12 +57,18 @@ pub struct SceneEffects {
     pub lit: bool,
     /// An object's material has a highlight.
     pub specular: bool,
+    /// Some triangle is shaded with its vertex normals.
+    pub smooth: bool,
 }
 
 impl SceneEffects {
     pub fn of(scene: &Scene) -> SceneEffects {
         let mut e = SceneEffects {
             lit: !scene.lights.is_empty() && scene.object_count() > 0,
+            smooth: scene
+                .triangles
+                .iter()
+                .any(|t| t.normals.is_some() && !t.is_degenerate()),
             ..SceneEffects::default()
         };
         let used = scene
@@ -112,6 +118,7 @@ impl SceneEffects {
             refraction,
             shadows: self.lit,
             specular: self.lit && self.specular,
+            smooth: self.smooth,
             branching: effective_depth > 0 && kept(self.branching),
             depth,
             effective_depth,
@@ -134,6 +141,9 @@ pub struct Features {
     pub shadows: bool,
     /// Some object has a highlight (specular > 0) and there are lights.
     pub specular: bool,
+    /// Some triangle is shaded with its vertex normals (docs/shading.md, "Smooth
+    /// shading"); named among the effects only when it is.
+    pub smooth: bool,
     /// Some hit can spawn both a reflected and a refracted ray: the number of rays may
     /// double from one level to the next.
     pub branching: bool,
@@ -162,10 +172,15 @@ impl Features {
 
     /// The names of the effects called for, for messages.
     pub fn names(&self) -> Vec<&'static str> {
-        self.effects()
+        let mut names: Vec<&'static str> = self
+            .effects()
             .into_iter()
             .filter_map(|(on, name)| on.then_some(name))
-            .collect()
+            .collect();
+        if self.smooth {
+            names.push("smooth shading");
+        }
+        names
     }
 
     /// The effects switched off, for messages.

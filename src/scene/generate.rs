@@ -149,6 +149,7 @@ fn add_floor(scene: &mut Scene, extent: f64, spheres_only: bool) {
                 vertices,
                 color: floor_color,
                 material: FLOOR,
+                normals: None,
             });
         }
     }
@@ -190,6 +191,7 @@ fn add_item(scene: &mut Scene, rng: &mut ChaCha8Rng, cell: DVec3, spheres_only: 
             ],
             color,
             material,
+            normals: None,
         });
     }
 }

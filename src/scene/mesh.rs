@@ -3,9 +3,10 @@
 //! with its file, line and column and the scene line that asked for it; its triangles are
 //! placed by the block's transform and appended to the scene's, after the file's own.
 //!
-//! Shading stays flat: a mesh triangle is shaded with its geometric normal, like every
-//! triangle of the thesis's model, and the OBJ's vertex normals (`vn`) are read past
-//! (docs/scene-format.md says why).
+//! A mesh is shaded flat, with each triangle's geometric normal, like every triangle of
+//! the thesis's model, unless its block says `normals: smooth`: then the OBJ's vertex
+//! normals (`vn`), placed by the block's transform, go with each triangle that has one at
+//! every corner (docs/shading.md, "Smooth shading").
 
 use std::path::Path;
 
@@ -39,6 +40,34 @@ pub struct Mesh {
     /// How many of the scene's materials this mesh made from its OBJ's `.mtl` files (they
     /// follow the file's own materials, mesh after mesh); 0 until the OBJ is read.
     pub materials: usize,
+    /// Flat (the default) or smooth shading.
+    pub normals: Normals,
+}
+
+/// How a mesh's triangles are shaded: with their geometric normals, or with the OBJ's
+/// vertex normals interpolated across each triangle (docs/shading.md, "Smooth shading").
+/// Flat is the default, so that a scene renders as it did before the property existed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Normals {
+    #[default]
+    Flat,
+    Smooth,
+}
+
+impl Normals {
+    /// The spelling in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Normals::Flat => "flat",
+            Normals::Smooth => "smooth",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Normals> {
+        [Normals::Flat, Normals::Smooth]
+            .into_iter()
+            .find(|n| n.name() == name)
+    }
 }
 
 /// The look of one OBJ group in a mesh.
@@ -55,6 +84,15 @@ impl Mesh {
     /// x, y, z in turn, then translate.
     pub fn place(&self, p: DVec3) -> DVec3 {
         self.rotation_matrix() * (self.scale * p) + self.translation
+    }
+
+    /// A vertex normal placed by the transform: normals go by the inverse transpose of the
+    /// linear part (rotate after dividing by the scale), so that they stay perpendicular
+    /// to the placed surface; unit length, or `None` for a normal of no direction.
+    pub fn place_normal(&self, n: DVec3) -> Option<DVec3> {
+        let placed = self.rotation_matrix() * (n / self.scale);
+        let unit = placed.normalize_or_zero();
+        (unit != DVec3::ZERO && unit.is_finite()).then_some(unit)
     }
 
     fn rotation_matrix(&self) -> DMat3 {
@@ -82,9 +120,11 @@ pub struct MeshSite {
     pub groups: Vec<(usize, usize)>,
 }
 
-/// A face of an OBJ: its vertex positions (three or more), its group and its material.
+/// A face of an OBJ: its vertex positions (three or more), the normal of each corner
+/// where the face names one, its group and its material.
 struct Face {
     corners: Vec<usize>,
+    normals: Vec<Option<usize>>,
     group: usize,
     material: usize,
     line: usize,
@@ -93,6 +133,8 @@ struct Face {
 /// What an OBJ file holds that a mesh uses.
 struct Obj {
     positions: Vec<DVec3>,
+    /// The `vn` statements, as written (unit length is not required).
+    normals: Vec<DVec3>,
     faces: Vec<Face>,
     /// Group names in order of first use; faces before any `g`/`o` are in group 0, "".
     groups: Vec<String>,
@@ -106,11 +148,10 @@ struct Obj {
     unknown_count: usize,
 }
 
-/// The OBJ statements read for nothing but their place: normals, texture coordinates,
+/// The OBJ statements read for nothing but their place: texture coordinates,
 /// smoothing, lines, points, free-form geometry and render attributes (the OBJ
 /// specification's keywords).
-const OBJ_STATEMENTS_PASSED_OVER: [&str; 34] = [
-    "vn",
+const OBJ_STATEMENTS_PASSED_OVER: [&str; 33] = [
     "vt",
     "vp",
     "s",
@@ -244,12 +285,13 @@ fn statements(text: &str) -> Vec<Statement> {
     out
 }
 
-/// Reads the statements of an OBJ that make geometry and looks: `v`, `f`, `g`, `o`,
-/// `usemtl` and `mtllib`. Every other OBJ statement (`vn`, `vt`, `s`, `l`, `p`, ...) is
+/// Reads the statements of an OBJ that make geometry and looks: `v`, `vn`, `f`, `g`, `o`,
+/// `usemtl` and `mtllib`. Every other OBJ statement (`vt`, `s`, `l`, `p`, ...) is
 /// passed over, and a word that is no OBJ statement is kept for a warning.
 fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
     let mut obj = Obj {
         positions: Vec::new(),
+        normals: Vec::new(),
         faces: Vec::new(),
         groups: vec![String::new()],
         materials: vec![String::new()],
@@ -270,9 +312,15 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
             continue;
         };
         match keyword {
-            "v" => obj.positions.push(vertex(statement, words)?),
+            "v" => obj
+                .positions
+                .push(vertex(statement, words, "a vertex `v x y z`")?),
+            "vn" => obj
+                .normals
+                .push(vertex(statement, words, "a vertex normal `vn x y z`")?),
             "f" => {
-                let corners = face_corners(statement, words, obj.positions.len(), all_vertices)?;
+                let counts = (obj.positions.len(), all_vertices, obj.normals.len());
+                let (corners, normals) = face_corners(statement, words, counts)?;
                 if corners.len() < 3 {
                     return Err(statement.error(
                         keyword_at,
@@ -282,6 +330,7 @@ fn read_obj(text: &str) -> std::result::Result<Obj, ObjError> {
                 }
                 obj.faces.push(Face {
                     corners,
+                    normals,
                     group,
                     material,
                     line: statement.position(keyword_at).0,
@@ -326,19 +375,17 @@ fn index_of(names: &mut Vec<String>, name: String) -> usize {
     }
 }
 
-/// The position of a `v` statement, from its `words` after the keyword.
+/// The three coordinates of a `v` or `vn` statement (`what` it is, for messages), from its
+/// `words` after the keyword.
 fn vertex<'s>(
     statement: &Statement,
     mut words: impl Iterator<Item = (&'s str, usize)>,
+    what: &str,
 ) -> std::result::Result<DVec3, ObjError> {
     let mut p = [0.0; 3];
     for (k, slot) in p.iter_mut().enumerate() {
         let Some((word, word_at)) = words.next() else {
-            return Err(statement.error(
-                statement.text.len(),
-                format!("{k} coordinates"),
-                "a vertex `v x y z`",
-            ));
+            return Err(statement.error(statement.text.len(), format!("{k} coordinates"), what));
         };
         *slot = obj_number(word).ok_or_else(|| {
             statement.error(
@@ -351,49 +398,77 @@ fn vertex<'s>(
     Ok(DVec3::from_array(p))
 }
 
-/// The corners of an `f` statement, from its `words` after the keyword, as indices of
-/// the `count` vertices above it (of `all_vertices` in the file): `n` from 1, or `-n` back
-/// from the last; a texture or normal index after `/` is passed over.
+/// The corners of an `f` statement, from its `words` after the keyword, as indices of the
+/// `vertices` above it (of `all_vertices` in the file), and each corner's normal as an index
+/// of the `normals` (`vn`) above it where the corner names one (`v//n` or `v/t/n`): `n`
+/// from 1, or `-n` back from the last. A texture index is passed over.
 fn face_corners<'s>(
     statement: &Statement,
     words: impl Iterator<Item = (&'s str, usize)>,
-    count: usize,
-    all_vertices: usize,
-) -> std::result::Result<Vec<usize>, ObjError> {
+    (vertices, all_vertices, normals): (usize, usize, usize),
+) -> std::result::Result<(Vec<usize>, Vec<Option<usize>>), ObjError> {
     let mut corners = Vec::new();
+    let mut corner_normals = Vec::new();
     for (word, word_at) in words {
-        let index = word.split('/').next().unwrap_or("");
+        let mut parts = word.split('/');
+        let index = parts.next().unwrap_or("");
         let number = index.parse::<i64>().ok();
-        let resolved = number.and_then(|n| {
-            if n > 0 && (n as u64) <= count as u64 {
-                Some(n as usize - 1)
-            } else if n < 0 && n.unsigned_abs() <= count as u64 {
-                Some(count - n.unsigned_abs() as usize)
-            } else {
-                None
-            }
-        });
-        let Some(corner) = resolved else {
+        let Some(corner) = number.and_then(|n| resolve_index(n, vertices)) else {
             let later = number.is_some_and(|n| n > 0 && (n as u64) <= all_vertices as u64);
-            let expected = match (count, later) {
+            let expected = match (vertices, later) {
                 (0, _) => "a vertex defined above the face: OBJ faces refer only to vertices \
                            before them, and none comes before this one"
                     .to_owned(),
                 (_, true) => format!(
-                    "a vertex number from 1 to {count} (or -1 to -{count}): vertex {index} is \
-                     defined only below this face, and OBJ faces refer only to vertices before \
-                     them"
+                    "a vertex number from 1 to {vertices} (or -1 to -{vertices}): vertex {index} \
+                     is defined only below this face, and OBJ faces refer only to vertices \
+                     before them"
                 ),
                 _ => format!(
-                    "a vertex number from 1 to {count} (or -1 to -{count}) of the vertices \
-                     defined above"
+                    "a vertex number from 1 to {vertices} (or -1 to -{vertices}) of the \
+                     vertices defined above"
                 ),
             };
             return Err(statement.error(word_at, format!("`{word}`"), &expected));
         };
         corners.push(corner);
+        let normal = match parts.nth(1).filter(|n| !n.is_empty()) {
+            None => None,
+            Some(text) => {
+                let resolved = text
+                    .parse::<i64>()
+                    .ok()
+                    .and_then(|n| resolve_index(n, normals));
+                if resolved.is_none() {
+                    let expected = if normals == 0 {
+                        "a vertex normal defined above the face (`vn x y z`): none comes \
+                         before this one"
+                            .to_owned()
+                    } else {
+                        format!(
+                            "a vertex normal number from 1 to {normals} (or -1 to -{normals}) \
+                             of the `vn` statements above"
+                        )
+                    };
+                    return Err(statement.error(word_at, format!("`{word}`"), &expected));
+                }
+                resolved
+            }
+        };
+        corner_normals.push(normal);
     }
-    Ok(corners)
+    Ok((corners, corner_normals))
+}
+
+/// An OBJ index `n` of `count` items above it: from 1, or back from the last for `-n`.
+fn resolve_index(n: i64, count: usize) -> Option<usize> {
+    if n > 0 && (n as u64) <= count as u64 {
+        Some(n as usize - 1)
+    } else if n < 0 && n.unsigned_abs() <= count as u64 {
+        Some(count - n.unsigned_abs() as usize)
+    } else {
+        None
+    }
 }
 
 /// A material of a `.mtl` file, as far as the file gives it.
@@ -1085,6 +1160,15 @@ impl<'a> MeshSource<'a> {
                 None => faces.from_library[face.material].unwrap_or((mesh.color, mesh.material)),
             };
             let corners: Vec<DVec3> = face.corners.iter().map(|&c| placed[c]).collect();
+            // Each corner's placed unit normal, where the mesh is smooth and the face has one.
+            let normals: Vec<Option<DVec3>> = face
+                .normals
+                .iter()
+                .map(|n| match mesh.normals {
+                    Normals::Smooth => n.and_then(|n| mesh.place_normal(faces.obj.normals[n])),
+                    Normals::Flat => None,
+                })
+                .collect();
             let cut = triangulate(&corners).map_err(|why| {
                 let expected = "a face whose corners outline it once, in order".into();
                 Error::Scene(SceneError::new(self.at_line(
@@ -1102,6 +1186,10 @@ impl<'a> MeshSource<'a> {
                     vertices: [corners[a], corners[b], corners[c]],
                     color,
                     material,
+                    normals: match (normals[a], normals[b], normals[c]) {
+                        (Some(na), Some(nb), Some(nc)) => Some([na, nb, nc]),
+                        _ => None,
+                    },
                 };
                 if triangle.is_degenerate() {
                     if degenerate == 0 {
@@ -1347,6 +1435,7 @@ mod tests {
             groups: Vec::new(),
             triangles: 0,
             materials: 0,
+            normals: Normals::Flat,
         };
         let p = mesh.place(DVec3::X);
         assert!((p - DVec3::new(0.0, 2.0, 5.0)).length() < 1e-12, "{p}");

@@ -70,6 +70,10 @@ pub struct Triangle {
     pub color: DVec3,
     /// Index into [`Scene::materials`] (0-based).
     pub material: usize,
+    /// Unit vertex normals, one per vertex, for smooth shading (a `<Mesh>` with
+    /// `normals: smooth` whose OBJ gives them); `None` shades the triangle flat, with its
+    /// geometric normal (docs/shading.md, "Smooth shading").
+    pub normals: Option<[DVec3; 3]>,
 }
 
 impl Triangle {

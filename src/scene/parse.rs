@@ -7,7 +7,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite};
+use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite, Normals};
 use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 use crate::diagnostic::{Diagnostic, SceneError, MAX_SCENE_ERRORS};
@@ -233,6 +233,7 @@ impl BlockKind {
                 ("color", Vector),
                 ("material", Integer),
                 ("group", Group),
+                ("normals", Text),
             ],
         }
     }
@@ -1104,6 +1105,7 @@ impl<'a> Parser<'a> {
             ],
             color: self.object_color(item)?,
             material: 0,
+            normals: None,
         };
         if triangle.is_degenerate() {
             self.warn(
@@ -1153,6 +1155,16 @@ impl<'a> Parser<'a> {
                 at: g.positions[3],
             });
         }
+        let normals = match item.props.iter().find(|p| p.name == "normals") {
+            None => Normals::Flat,
+            Some(p) => Normals::from_name(&p.text).ok_or_else(|| {
+                self.error(
+                    p.at,
+                    format!("`{}`", p.text),
+                    "`smooth` (the OBJ's vertex normals) or `flat` (each triangle's own)",
+                )
+            })?,
+        };
         let mesh = Mesh {
             file: file.text.clone(),
             scale,
@@ -1163,6 +1175,7 @@ impl<'a> Parser<'a> {
             groups,
             triangles: 0,
             materials: 0,
+            normals,
         };
         let site = MeshSite {
             scene_file: self.file.to_owned(),

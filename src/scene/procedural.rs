@@ -1,10 +1,11 @@
 //! Procedural meshes of any size, for the BVH's measurements and for users' tests: a
-//! displaced grid (terrain) and a latitude-longitude sphere, as vertex and face lists that
+//! displaced grid (terrain), a latitude-longitude sphere and a subdivided icosahedron with
+//! the sphere's exact vertex normals (for smooth shading), as vertex and face lists that
 //! can be written as an OBJ file or placed straight into a scene.
 
 use glam::DVec3;
 
-use super::mesh::Mesh;
+use super::mesh::{Mesh, Normals};
 use super::model::{Camera, Light, Material, Scene, Screen, Triangle};
 use super::settings::RenderSettings;
 use crate::{Error, Result};
@@ -20,6 +21,10 @@ pub enum MeshShape {
     Terrain,
     /// A unit sphere cut into latitude bands and longitude segments.
     Sphere,
+    /// A unit icosahedron whose faces are cut in four, again and again, the new vertices
+    /// pushed out onto the sphere (20, 80, 320, 1 280, 5 120, ... triangles), with the
+    /// sphere's normals at its vertices: its scene shades it smooth.
+    Icosphere,
 }
 
 impl MeshShape {
@@ -27,6 +32,7 @@ impl MeshShape {
         match self {
             MeshShape::Terrain => "terrain",
             MeshShape::Sphere => "sphere",
+            MeshShape::Icosphere => "icosphere",
         }
     }
 }
@@ -37,6 +43,8 @@ impl MeshShape {
 pub struct MeshData {
     pub positions: Vec<DVec3>,
     pub faces: Vec<[u32; 3]>,
+    /// Unit vertex normals, one per position, where the shape gives them (else empty).
+    pub normals: Vec<DVec3>,
 }
 
 /// The mesh of `shape` closest to `triangles` triangles (at least 2).
@@ -53,7 +61,90 @@ pub fn generate_mesh(shape: MeshShape, triangles: u32) -> Result<MeshData> {
             let r = ((1.0 + (1.0 + f64::from(triangles)).sqrt()) / 2.0).round() as u32;
             sphere(r.max(2))
         }
+        MeshShape::Icosphere => {
+            // 20 4^k triangles: the k whose count is nearest (on a log scale) and allowed.
+            let k = (0..=8u32)
+                .filter(|k| 20 * 4u32.pow(*k) <= MAX_MESH_TRIANGLES)
+                .min_by(|a, b| {
+                    let off = |k: u32| {
+                        (f64::from(20 * 4u32.pow(k)) / f64::from(triangles))
+                            .ln()
+                            .abs()
+                    };
+                    off(*a).total_cmp(&off(*b))
+                })
+                .unwrap_or(0);
+            icosphere(k)
+        }
     })
+}
+
+/// The unit icosahedron cut `levels` times: each face into four by its edges' midpoints,
+/// pushed out onto the sphere; the normal at each vertex is its position.
+fn icosphere(levels: u32) -> MeshData {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut midpoints = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<DVec3>| -> u32 {
+            *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                positions.push((positions[a as usize] + positions[b as usize]).normalize());
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut cut = Vec::with_capacity(4 * faces.len());
+        for [a, b, c] in faces {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            cut.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = cut;
+    }
+    let normals = positions.clone();
+    MeshData {
+        positions,
+        faces,
+        normals,
+    }
 }
 
 fn height(x: f64, z: f64) -> f64 {
@@ -81,7 +172,11 @@ fn terrain(cells: u32) -> MeshData {
             faces.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
         }
     }
-    MeshData { positions, faces }
+    MeshData {
+        positions,
+        faces,
+        normals: Vec::new(),
+    }
 }
 
 fn sphere(bands: u32) -> MeshData {
@@ -114,7 +209,11 @@ fn sphere(bands: u32) -> MeshData {
     for k in 0..s {
         faces.push([bottom, ring(r - 1, k + 1), ring(r - 1, k)]);
     }
-    MeshData { positions, faces }
+    MeshData {
+        positions,
+        faces,
+        normals: Vec::new(),
+    }
 }
 
 impl MeshData {
@@ -126,8 +225,17 @@ impl MeshData {
         for p in &self.positions {
             let _ = writeln!(out, "v {} {} {}", p.x, p.y, p.z);
         }
+        for n in &self.normals {
+            let _ = writeln!(out, "vn {} {} {}", n.x, n.y, n.z);
+        }
+        let with_normals = self.normals.len() == self.positions.len();
         for f in &self.faces {
-            let _ = writeln!(out, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1);
+            let [a, b, c] = f.map(|i| i + 1);
+            let _ = if with_normals {
+                writeln!(out, "f {a}//{a} {b}//{b} {c}//{c}")
+            } else {
+                writeln!(out, "f {a} {b} {c}")
+            };
         }
         out
     }
@@ -154,19 +262,16 @@ pub fn mesh_scene(
         groups: Vec::new(),
         triangles: mesh.faces.len(),
         materials: 0,
+        normals: if mesh.normals.len() == mesh.positions.len() {
+            Normals::Smooth
+        } else {
+            Normals::Flat
+        },
     };
-    let triangles = mesh
-        .faces
-        .iter()
-        .map(|f| Triangle {
-            vertices: f.map(|i| look.place(mesh.positions[i as usize])),
-            color,
-            material: 0,
-        })
-        .collect();
+    let triangles = placed_triangles(&look, mesh);
     let (position, target) = match shape {
         MeshShape::Terrain => (DVec3::new(0.0, 1.5, 2.1), DVec3::new(0.0, -0.1, 0.0)),
-        MeshShape::Sphere => (DVec3::new(0.0, 0.9, 3.2), DVec3::ZERO),
+        MeshShape::Sphere | MeshShape::Icosphere => (DVec3::new(0.0, 0.9, 3.2), DVec3::ZERO),
     };
     let direction = (target - position).normalize();
     let right = direction.cross(DVec3::Y).normalize();
@@ -203,6 +308,29 @@ pub fn mesh_scene(
     })
 }
 
+/// The triangles of `mesh` placed by `look`, in its colour and material 0, with their placed
+/// vertex normals where `look` is smooth.
+fn placed_triangles(look: &Mesh, mesh: &MeshData) -> Vec<Triangle> {
+    mesh.faces
+        .iter()
+        .map(|f| Triangle {
+            vertices: f.map(|i| look.place(mesh.positions[i as usize])),
+            color: look.color,
+            material: 0,
+            normals: match look.normals {
+                Normals::Smooth => {
+                    let placed = f.map(|i| look.place_normal(mesh.normals[i as usize]));
+                    match placed {
+                        [Some(a), Some(b), Some(c)] => Some([a, b, c]),
+                        _ => None,
+                    }
+                }
+                Normals::Flat => None,
+            },
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,6 +347,38 @@ mod tests {
             }
         }
         assert!(generate_mesh(MeshShape::Terrain, 1).is_err());
+    }
+
+    #[test]
+    fn the_icosphere_is_closed_faces_out_and_carries_the_spheres_normals() {
+        for (asked, made) in [(2, 20), (80, 80), (1000, 1280), (1500, 1280), (4000, 5120)] {
+            let m = generate_mesh(MeshShape::Icosphere, asked).unwrap();
+            assert_eq!(m.faces.len(), made, "{asked}");
+            assert_eq!(m.normals.len(), m.positions.len());
+            let mut edges = std::collections::HashMap::new();
+            for f in &m.faces {
+                let [a, b, c] = f.map(|i| m.positions[i as usize]);
+                assert!(
+                    (b - a).cross(c - a).dot(a + b + c) > 0.0,
+                    "a face points inwards"
+                );
+                for (x, y) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                    *edges.entry((x.min(y), x.max(y))).or_insert(0) += 1;
+                }
+            }
+            assert!(
+                edges.values().all(|&n| n == 2),
+                "every edge shared by two faces"
+            );
+            for (p, n) in m.positions.iter().zip(&m.normals) {
+                assert!((p.length() - 1.0).abs() < 1e-15 && (*p - *n).length() == 0.0);
+            }
+        }
+        let obj = generate_mesh(MeshShape::Icosphere, 20)
+            .unwrap()
+            .to_obj("ico");
+        assert_eq!(obj.matches("\nvn ").count(), 12);
+        assert!(obj.contains("\nf 1//1 12//12 6//6\n"), "{obj}");
     }
 
     #[test]

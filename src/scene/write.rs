@@ -66,6 +66,10 @@ pub fn write_scene(scene: &Scene) -> String {
         prop(w, "translation", vec(m.translation));
         prop(w, "color", vec(m.color));
         prop(w, "material", (m.material + 1).to_string());
+        // Flat is the default: a flat mesh is written as it was before `normals` existed.
+        if m.normals != super::mesh::Normals::Flat {
+            prop(w, "normals", m.normals.name().to_owned());
+        }
         for g in &m.groups {
             prop(
                 w,

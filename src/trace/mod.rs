@@ -5,6 +5,7 @@
 
 pub mod intersect;
 pub mod optics;
+pub mod smooth;
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -20,6 +21,7 @@ use intersect::{
     sphere_normal, sphere_point, sphere_roots, triangle_point, PlaneTriangle, RayShear,
 };
 use optics::{offset, offset_robust, reflect, refract, refract_robust, Ray};
+use smooth::Shade;
 
 /// Whether `ray`, starting on the surface of the sphere centred at `center`, leaves it
 /// outwards.
@@ -206,6 +208,8 @@ struct Hit {
     normal: DVec3,
     color: DVec3,
     material: Material,
+    /// A smooth triangle's vertices and vertex normals.
+    smooth: Option<([DVec3; 3], [DVec3; 3])>,
 }
 
 /// The scene prepared for tracing: triangle planes computed once, degenerate ones dropped,
@@ -300,15 +304,21 @@ impl<'a> Tracer<'a> {
         } else {
             -hit.normal
         };
+        let shade = match hit.smooth {
+            Some((vertices, normals)) => {
+                Shade::smooth(hit.point, ray.direction, facing, vertices, normals)
+            }
+            None => Shade::flat(hit.point, facing),
+        };
         let (diffuse, specular) =
-            self.direct_light(&hit, facing, ray.direction, counts.level_mut(level));
+            self.direct_light(&hit, &shade, ray.direction, counts.level_mut(level));
         let mut color = m.local_weight() * (AMBIENT * hit.color + diffuse) + specular;
         if level < self.depth {
             let spawned = |weight: f64| traced_weight(path, weight as f32, self.cutoff);
             if let Some(weight) = spawned(m.reflected_weight()) {
                 let reflected = Ray {
                     origin: self.leave(hit.point, facing),
-                    direction: reflect(ray.direction, facing).normalize(),
+                    direction: shade.mirror(ray.direction).normalize(),
                 };
                 counts.level_mut(level + 1).reflected += 1;
                 color += m.reflected_weight()
@@ -323,18 +333,18 @@ impl<'a> Tracer<'a> {
                 };
                 // Total internal reflection sends the transmitted share along the mirror
                 // direction, from the side the ray came from.
-                let refracted = match self.numerics.intersect {
-                    IntersectMethod::Thesis => refract(ray.direction, facing, eta),
-                    IntersectMethod::Robust => refract_robust(ray.direction, facing, eta),
+                let snell = match self.numerics.intersect {
+                    IntersectMethod::Thesis => refract,
+                    IntersectMethod::Robust => refract_robust,
                 };
-                let continued = match refracted {
-                    Some(direction) => Ray {
+                let continued = match shade.transmit(ray.direction, eta, snell) {
+                    Ok(direction) => Ray {
                         origin: self.leave(hit.point, -facing),
                         direction: direction.normalize(),
                     },
-                    None => Ray {
+                    Err(mirrored) => Ray {
                         origin: self.leave(hit.point, facing),
-                        direction: reflect(ray.direction, facing).normalize(),
+                        direction: mirrored.normalize(),
                     },
                 };
                 counts.level_mut(level + 1).refracted += 1;
@@ -350,23 +360,25 @@ impl<'a> Tracer<'a> {
     fn direct_light(
         &self,
         hit: &Hit,
-        facing: DVec3,
+        shade: &Shade,
         incoming: DVec3,
         counts: &mut RayCounts,
     ) -> (DVec3, DVec3) {
         let m = hit.material;
-        let mirrored = reflect(incoming, facing);
-        let origin = self.leave(hit.point, facing);
+        let mirrored = reflect(incoming, shade.normal);
+        // Shadow rays leave from the point the shading normals imply (the hit point itself
+        // on a flat surface), on the geometric surface's side.
+        let origin = self.leave(shade.light_point, shade.facing);
         let mut diffuse = DVec3::ZERO;
         let mut specular = DVec3::ZERO;
         for light in &self.scene.lights {
-            let to_light = light.position - hit.point;
+            let to_light = light.position - shade.light_point;
             let distance = to_light.length();
             if !(distance > 0.0) {
                 continue;
             }
             let l = to_light / distance;
-            let cosine = facing.dot(l);
+            let cosine = shade.normal.dot(l);
             if cosine <= 0.0 {
                 continue;
             }
@@ -611,6 +623,7 @@ impl<'a> Tracer<'a> {
                 normal: sphere_normal(point, s.center, ray.direction),
                 color: s.color,
                 material: scene.materials[s.material],
+                smooth: None,
             }
         } else {
             let (plane, original) = &self.triangles[index];
@@ -625,6 +638,7 @@ impl<'a> Tracer<'a> {
                 normal: plane.normal,
                 color: tri.color,
                 material: scene.materials[tri.material],
+                smooth: tri.normals.map(|n| (tri.vertices, n)),
             }
         })
     }

@@ -175,6 +175,7 @@ pub fn triangle(
         vertices: [a, b, c],
         color,
         material,
+        normals: None,
     }
 }
 

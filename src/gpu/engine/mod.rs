@@ -31,7 +31,7 @@ use crate::gpu::kernels::Kernel;
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
     SPEC_FRUGAL_LOOPS, SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION,
-    SPEC_SHADOWS, SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_SHADOWS, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
@@ -476,7 +476,7 @@ impl GpuEngine {
         frame: &FrameSpec,
         options: &FrameOptions,
         loop_cap: Option<u32>,
-    ) -> [Specialization; 10] {
+    ) -> [Specialization; 11] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -496,6 +496,7 @@ impl GpuEngine {
             flag(SPEC_REFRACTION, f.refraction),
             flag(SPEC_SHADOWS, f.shadows),
             flag(SPEC_SPECULAR, f.specular),
+            flag(SPEC_SMOOTH_NORMALS, f.smooth),
             Specialization {
                 id: SPEC_STACK_SIZE,
                 value: frame.traced_depth() + 1,

@@ -206,6 +206,7 @@ impl GpuEngine {
             (Binding::Lights, &prepared.lights),
             (Binding::BvhNodes, &prepared.bvh_nodes),
             (Binding::BvhObjects, &prepared.bvh_objects),
+            (Binding::ShadingNormals, &prepared.vertex_normals),
         ];
         let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers
             .iter()

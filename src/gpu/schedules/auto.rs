@@ -127,6 +127,7 @@ mod tests {
                 refraction: branching,
                 shadows: true,
                 specular: true,
+                smooth: false,
                 branching,
                 depth: 4,
                 effective_depth,

@@ -135,7 +135,26 @@ fn write_mesh(w: &mut String, scene: &Scene, triangles: &[super::model::Triangle
     for group in groups {
         let _ = writeln!(w, "mesh {{");
         for t in &group {
-            let _ = writeln!(w, "  triangle {{ {} }}", corners(t));
+            match t.normals {
+                // POV-Ray interpolates the normals as paprsek does; it has no correction
+                // of the shadow terminator (docs/scene-format.md).
+                Some([na, nb, nc]) => {
+                    let [a, b, c] = t.vertices;
+                    let _ = writeln!(
+                        w,
+                        "  smooth_triangle {{ {}, {}, {}, {}, {}, {} }}",
+                        v(a),
+                        v(na),
+                        v(b),
+                        v(nb),
+                        v(c),
+                        v(nc)
+                    );
+                }
+                None => {
+                    let _ = writeln!(w, "  triangle {{ {} }}", corners(t));
+                }
+            }
         }
         let t = group[0];
         let _ = writeln!(
@@ -224,6 +243,24 @@ mod tests {
             differs_at_total_reflection(&scene).is_empty(),
             "no triangles"
         );
+    }
+
+    #[test]
+    fn a_smooth_mesh_is_written_as_smooth_triangles() {
+        use crate::scene::procedural::{generate_mesh, mesh_scene, MeshShape};
+        let mesh = generate_mesh(MeshShape::Icosphere, 80).unwrap();
+        let settings = crate::scene::RenderSettings {
+            width: 8,
+            height: 8,
+            depth: 1,
+        };
+        let mut scene = mesh_scene(MeshShape::Icosphere, &mesh, "ico.obj", &settings).unwrap();
+        let pov = write_pov(&scene, 1, 0.0);
+        assert_eq!(pov.matches("smooth_triangle {").count(), 80);
+        scene.triangles[0].normals = None;
+        let pov = write_pov(&scene, 1, 0.0);
+        assert_eq!(pov.matches("smooth_triangle {").count(), 79);
+        assert_eq!(pov.matches(" triangle {").count(), 1);
     }
 
     #[test]

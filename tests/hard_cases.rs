@@ -1113,6 +1113,18 @@ fn case_20_a_smooth_icosphere_shades_as_the_sphere_it_approximates() {
     assert!(shares[0] >= 0.99 && shares[1] >= 0.99, "{shares:?}");
     assert!(shares[2] < 0.99, "flat shading must not pass: {shares:?}");
     common::assert_matches_reference("case-20", &cpu, &gpu);
+    // Every schedule at float64 too (float32's are in tests/gpu_vs_cpu.rs).
+    for schedule in ["thesis", "megakernel", "wavefront"] {
+        let mut f64_gpu = common::renderer()
+            .with_schedule(schedule)
+            .unwrap()
+            .with_precision(paprsek::gpu::Precision::F64);
+        let (image, _) = f64_gpu
+            .render_profiled(&smooth, &smooth.settings())
+            .unwrap();
+        assert_eq!(image.non_finite_count(), 0);
+        common::assert_matches_reference(&format!("case-20-f64-{schedule}"), &cpu, &image);
+    }
 }
 
 /// Pixels where `reference` (the analytic sphere) is lit by its light, clearly above the

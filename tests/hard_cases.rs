@@ -1232,6 +1232,7 @@ fn case_22_a_mirror_whose_normals_point_into_it_reflects_off_its_surface() {
         triangles: mesh.faces.len(),
         materials: 0,
         normals: Normals::Smooth,
+        crease: paprsek::scene::DEFAULT_CREASE_DEGREES,
     };
     for f in &mesh.faces {
         let mut t = triangle(

@@ -464,10 +464,17 @@ fn a_smooth_mesh_carries_its_obj_normals_placed_by_the_transform() {
     assert!((nc - DVec3::Y).length() < 1e-12, "{nc}");
     // The block writes back with its mode.
     assert!(write_scene(&scene).contains("  normals: smooth\n"));
-    // A face with a corner without a normal stays flat.
+    // Corners without a normal take their faces': on the flat square, its plane's.
     let dir = folder_with(SQUARE, &format!("{MESH} normals: smooth\n"));
     let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
-    assert!(scene.triangles.iter().all(|t| t.normals.is_none()));
+    for t in &scene.triangles {
+        let face = t.cross().normalize();
+        assert!(t
+            .normals
+            .unwrap()
+            .iter()
+            .all(|n| (*n - face).length() < 1e-12));
+    }
 }
 
 #[test]
@@ -554,4 +561,58 @@ fn normals_on_the_command_line_override_every_mesh() {
     assert_ne!(as_written, written_flat);
     let run = paprsek(&["render", arg(&smooth), "--normals", "soft", "-o", "x.png"]);
     assert_eq!(run.status.code(), Some(2));
+}
+
+#[test]
+fn a_smooth_mesh_without_normals_takes_them_from_its_faces_within_the_crease_angle() {
+    // The 320-triangle icosphere written without its normals: the faces around each vertex
+    // give it one within 2 degrees of the sphere's (1.35 at worst, where five faces meet).
+    let mut mesh = paprsek::scene::procedural::generate_mesh(
+        paprsek::scene::procedural::MeshShape::Icosphere,
+        320,
+    )
+    .unwrap();
+    mesh.normals.clear();
+    let obj = mesh.to_obj("ico");
+    assert!(
+        !obj.contains("//") && !obj.contains("vn "),
+        "{}",
+        &obj[..200]
+    );
+    let plain = " file: square.obj\n color: 0.8, 0.2, 0.2\n material: 1\n normals: smooth\n";
+    let dir = folder_with(&obj, plain);
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let mut worst: f64 = 0.0;
+    for t in &scene.triangles {
+        let normals = t.normals.expect("every corner from the faces around it");
+        for (v, n) in t.vertices.iter().zip(normals) {
+            worst = worst.max(v.normalize().angle_between(n).to_degrees());
+        }
+    }
+    assert!(worst < 2.0, "{worst} degrees");
+    // A cube's faces meet at 90 degrees, beyond the default crease of 45: it stays faceted.
+    let cube = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+        f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    let dir = folder_with(cube, plain);
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    for t in &scene.triangles {
+        let face = t.cross().normalize();
+        for n in t.normals.unwrap() {
+            assert!((n - face).length() < 1e-12, "{n} {face}");
+        }
+    }
+    // With a crease of 100 degrees its corners are rounded.
+    let dir = folder_with(cube, &format!("{plain} crease: 100\n"));
+    let scene = parse_file(&dir.path().join("scene.txt")).unwrap().scene;
+    let corner = scene.triangles[0].normals.unwrap()[0];
+    assert!(
+        (corner - DVec3::splat(-1.0).normalize()).length() < 1e-12,
+        "{corner}"
+    );
+    assert!(write_scene(&scene).contains("  crease: 100\n"));
+    let dir = folder_with(cube, &format!("{plain} crease: 200\n"));
+    let e = parse_file(&dir.path().join("scene.txt"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a crease angle from 0 to 180 degrees"), "{e}");
 }

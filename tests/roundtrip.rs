@@ -96,7 +96,7 @@ prop_compose! {
                     }
                 }
                 let scale = DVec3::select(scale.cmpeq(DVec3::ZERO), DVec3::ONE, scale);
-                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0, materials: 0, normals: if smooth { Normals::Smooth } else { Normals::Flat } }
+                Mesh { file: file.trim().to_owned(), scale, rotation, translation, color, material, groups: looks, triangles: 0, materials: 0, normals: if smooth { Normals::Smooth } else { Normals::Flat }, crease: if smooth { 30.0 } else { paprsek::scene::DEFAULT_CREASE_DEGREES } }
             }).collect(),
         }
     }

@@ -42,7 +42,15 @@ pub struct Mesh {
     pub materials: usize,
     /// Flat (the default) or smooth shading.
     pub normals: Normals,
+    /// Smooth shading's crease angle in degrees (0 to 180): a corner without a `vn` takes
+    /// the normal of the faces around its vertex that meet its own face at less than this
+    /// angle ([`DEFAULT_CREASE_DEGREES`] unless the block says `crease:`).
+    pub crease: f64,
 }
+
+/// The crease angle a smooth mesh's block need not give: a cube's edges (90 degrees) stay
+/// sharp, and a curved surface cut in as few as 8 facets a turn (45) is smoothed.
+pub const DEFAULT_CREASE_DEGREES: f64 = 45.0;
 
 /// How a mesh's triangles are shaded: with their geometric normals, or with the OBJ's
 /// vertex normals interpolated across each triangle (docs/shading.md, "Smooth shading").
@@ -1154,21 +1162,17 @@ impl<'a> MeshSource<'a> {
         }
         let mut degenerate = 0usize;
         let mut first_degenerate = 0;
-        for face in &faces.obj.faces {
+        let from_topology = match mesh.normals {
+            Normals::Smooth => TopologyNormals::new(faces.obj, &placed, mesh.crease),
+            Normals::Flat => TopologyNormals::default(),
+        };
+        for (f, face) in faces.obj.faces.iter().enumerate() {
             let (color, material) = match faces.looks.of(face) {
                 Some(k) => (mesh.groups[k].color, mesh.groups[k].material),
                 None => faces.from_library[face.material].unwrap_or((mesh.color, mesh.material)),
             };
             let corners: Vec<DVec3> = face.corners.iter().map(|&c| placed[c]).collect();
-            // Each corner's placed unit normal, where the mesh is smooth and the face has one.
-            let normals: Vec<Option<DVec3>> = face
-                .normals
-                .iter()
-                .map(|n| match mesh.normals {
-                    Normals::Smooth => n.and_then(|n| mesh.place_normal(faces.obj.normals[n])),
-                    Normals::Flat => None,
-                })
-                .collect();
+            let normals = from_topology.corner_normals(mesh, faces.obj, f);
             let cut = triangulate(&corners).map_err(|why| {
                 let expected = "a face whose corners outline it once, in order".into();
                 Error::Scene(SceneError::new(self.at_line(
@@ -1209,6 +1213,83 @@ impl<'a> MeshSource<'a> {
             ));
         }
         Ok(())
+    }
+}
+
+/// Vertex normals from a mesh's own faces, for the corners of a smooth mesh whose OBJ gives
+/// none: each face's placed normal (Newell's, whose length is twice its area), and the faces
+/// around each vertex.
+#[derive(Default)]
+struct TopologyNormals {
+    /// Newell's normal of each face, placed.
+    faces: Vec<DVec3>,
+    /// The faces at each vertex.
+    around: Vec<Vec<u32>>,
+    /// The cosine of the crease angle.
+    crease_cosine: f64,
+}
+
+impl TopologyNormals {
+    fn new(obj: &Obj, placed: &[DVec3], crease_degrees: f64) -> TopologyNormals {
+        let mut around = vec![Vec::new(); placed.len()];
+        let faces = obj
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(f, face)| {
+                for &c in &face.corners {
+                    around[c].push(f as u32);
+                }
+                let n = face.corners.len();
+                (0..n).fold(DVec3::ZERO, |sum, i| {
+                    let (a, b) = (placed[face.corners[i]], placed[face.corners[(i + 1) % n]]);
+                    sum + DVec3::new(
+                        (a.y - b.y) * (a.z + b.z),
+                        (a.z - b.z) * (a.x + b.x),
+                        (a.x - b.x) * (a.y + b.y),
+                    )
+                })
+            })
+            .collect();
+        TopologyNormals {
+            faces,
+            around,
+            crease_cosine: crease_degrees.to_radians().cos(),
+        }
+    }
+
+    /// Each corner's placed unit normal of face `f` where `mesh` is smooth: the OBJ's,
+    /// else the one its neighbouring faces give; all `None` where it is flat.
+    fn corner_normals(&self, mesh: &Mesh, obj: &Obj, f: usize) -> Vec<Option<DVec3>> {
+        obj.faces[f]
+            .normals
+            .iter()
+            .enumerate()
+            .map(|(k, n)| match mesh.normals {
+                Normals::Smooth => n
+                    .and_then(|n| mesh.place_normal(obj.normals[n]))
+                    .or_else(|| self.at(obj, f, k)),
+                Normals::Flat => None,
+            })
+            .collect()
+    }
+
+    /// The normal of corner `k` of face `f`: the faces at its vertex that meet face `f` at
+    /// less than the crease angle (face `f` among them), weighted by their areas; `None`
+    /// for a face of no direction, or where the mesh is flat.
+    fn at(&self, obj: &Obj, f: usize, k: usize) -> Option<DVec3> {
+        let own = self.faces.get(f)?.normalize_or_zero();
+        if own == DVec3::ZERO {
+            return None;
+        }
+        let vertex = obj.faces[f].corners[k];
+        let sum = self.around[vertex]
+            .iter()
+            .map(|&g| self.faces[g as usize])
+            .filter(|n| n.normalize_or_zero().dot(own) >= self.crease_cosine)
+            .fold(DVec3::ZERO, |sum, n| sum + n);
+        let unit = sum.normalize_or_zero();
+        (unit != DVec3::ZERO && unit.is_finite()).then_some(unit)
     }
 }
 
@@ -1436,6 +1517,7 @@ mod tests {
             triangles: 0,
             materials: 0,
             normals: Normals::Flat,
+            crease: DEFAULT_CREASE_DEGREES,
         };
         let p = mesh.place(DVec3::X);
         assert!((p - DVec3::new(0.0, 2.0, 5.0)).length() < 1e-12, "{p}");

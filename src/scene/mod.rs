@@ -19,7 +19,9 @@ pub use crate::diagnostic::{Diagnostic, SceneError};
 pub use features::{
     check_cutoff, thesis_stack_bytes, traced_weight, Features, SceneEffects, DEFAULT_CUTOFF,
 };
-pub use mesh::{resolve_meshes, resolve_meshes_with, GroupLook, Mesh, MeshSite, Normals};
+pub use mesh::{
+    resolve_meshes, resolve_meshes_with, GroupLook, Mesh, MeshSite, Normals, DEFAULT_CREASE_DEGREES,
+};
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle, AMBIENT, BACKGROUND};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite, Normals};
+use super::mesh::{resolve_meshes, GroupLook, Mesh, MeshSite, Normals, DEFAULT_CREASE_DEGREES};
 use super::model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle};
 use super::settings::{MAX_DEPTH, MAX_PIXELS, MAX_SIDE};
 use crate::diagnostic::{Diagnostic, SceneError, MAX_SCENE_ERRORS};
@@ -234,6 +234,7 @@ impl BlockKind {
                 ("material", Integer),
                 ("group", Group),
                 ("normals", Text),
+                ("crease", Number),
             ],
         }
     }
@@ -1165,6 +1166,17 @@ impl<'a> Parser<'a> {
                 )
             })?,
         };
+        let crease = match item.props.iter().find(|p| p.name == "crease") {
+            None => DEFAULT_CREASE_DEGREES,
+            Some(p) if (0.0..=180.0).contains(&p.numbers[0]) => p.numbers[0],
+            Some(p) => {
+                return Err(self.error(
+                    p.at,
+                    format!("{}", p.numbers[0]),
+                    "a crease angle from 0 to 180 degrees",
+                ))
+            }
+        };
         let mesh = Mesh {
             file: file.text.clone(),
             scale,
@@ -1176,6 +1188,7 @@ impl<'a> Parser<'a> {
             triangles: 0,
             materials: 0,
             normals,
+            crease,
         };
         let site = MeshSite {
             scene_file: self.file.to_owned(),

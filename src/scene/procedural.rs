@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 
-use super::mesh::{Mesh, Normals};
+use super::mesh::{Mesh, Normals, DEFAULT_CREASE_DEGREES};
 use super::model::{Camera, Light, Material, Scene, Screen, Triangle};
 use super::settings::RenderSettings;
 use crate::{Error, Result};
@@ -267,6 +267,7 @@ pub fn mesh_scene(
         } else {
             Normals::Flat
         },
+        crease: DEFAULT_CREASE_DEGREES,
     };
     let triangles = placed_triangles(&look, mesh);
     let (position, target) = match shape {

@@ -70,6 +70,9 @@ pub fn write_scene(scene: &Scene) -> String {
         if m.normals != super::mesh::Normals::Flat {
             prop(w, "normals", m.normals.name().to_owned());
         }
+        if m.crease != super::mesh::DEFAULT_CREASE_DEGREES {
+            prop(w, "crease", num(m.crease));
+        }
         for g in &m.groups {
             prop(
                 w,

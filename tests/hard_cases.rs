@@ -1058,6 +1058,31 @@ fn icosphere_and_sphere(
     (smooth, analytic, mesh)
 }
 
+impl Renderers {
+    /// The analytic sphere, the smooth mesh on the CPU and on the GPU (the GPU's rays
+    /// counted level by level against the CPU's, to the ray), and the mesh shaded flat.
+    fn smooth_and_references(&mut self, smooth: &Scene, analytic: &Scene) -> [Image; 4] {
+        let reference = trace::CpuReference {
+            numerics: ROBUST,
+            ..Default::default()
+        };
+        let (cpu, cpu_rays) = trace::render_with(smooth, &smooth.settings(), reference, &|| {});
+        let gpu = &mut self.gpu[0];
+        let (gpu_image, profile) = gpu.render_profiled(smooth, &smooth.settings()).unwrap();
+        assert_eq!(gpu_image.non_finite_count(), 0, "NaN or Inf in a GPU image");
+        assert_eq!(
+            profile.rays.levels, cpu_rays.levels,
+            "rays by level, GPU and CPU"
+        );
+        [
+            Renderers::cpu(analytic, ROBUST),
+            cpu,
+            gpu_image,
+            Renderers::cpu(&flat(smooth), ROBUST),
+        ]
+    }
+}
+
 /// The mesh of `scene` shaded flat instead.
 fn flat(scene: &Scene) -> Scene {
     let mut flat = scene.clone();
@@ -1099,10 +1124,7 @@ fn case_20_a_smooth_icosphere_shades_as_the_sphere_it_approximates() {
         "20-smooth-icosphere.obj",
     );
     record_mesh("20-smooth-icosphere", &smooth, &mesh);
-    let sphere_image = Renderers::cpu(&analytic, ROBUST);
-    let cpu = Renderers::cpu(&smooth, ROBUST);
-    let gpu = r.gpu(&smooth, ROBUST);
-    let faceted = Renderers::cpu(&flat(&smooth), ROBUST);
+    let [sphere_image, cpu, gpu, faceted] = r.smooth_and_references(&smooth, &analytic);
     let shares = [&cpu, &gpu, &faceted].map(|i| share_within(&sphere_image, i, 4.0));
     eprintln!(
         "case 20: pixels within 4/255 of the analytic sphere: smooth CPU {:.2}% GPU {:.2}%, flat {:.2}%",
@@ -1154,10 +1176,7 @@ fn case_21_a_coarse_smooth_sphere_lit_from_the_side_has_no_terminator_band() {
     );
     record_mesh("21-shadow-terminator", &smooth, &mesh);
     let ambient = (0.1 * smooth.meshes[0].color.x) as f32;
-    let sphere_image = Renderers::cpu(&analytic, ROBUST);
-    let cpu = Renderers::cpu(&smooth, ROBUST);
-    let gpu = r.gpu(&smooth, ROBUST);
-    let faceted = Renderers::cpu(&flat(&smooth), ROBUST);
+    let [sphere_image, cpu, gpu, faceted] = r.smooth_and_references(&smooth, &analytic);
     let band = [&cpu, &gpu, &faceted].map(|i| shadowed_where_lit(&sphere_image, i, ambient));
     eprintln!(
         "case 21: pixels lit on the analytic sphere but shadowed: smooth CPU {} GPU {}, flat {}",

@@ -87,17 +87,17 @@ void refracted_ray(real3 p, real3 direction, real3 normal, real index, Shade s,
     real eta = entering ? 1.0 / index : index;
     real3 transmitted;
     bool through = snell(direction, s.normal, eta, transmitted);
-    real3 mirrored = shade_mirror(s, direction);
+    bool about_facing = false;
     if (SMOOTH_NORMALS && s.is_smooth && through && !(dot(transmitted, s.facing) < 0.0)) {
         through = snell(direction, s.facing, eta, transmitted);
-        mirrored = reflect(direction, s.facing);
+        about_facing = true;
     }
     if (through) {
         origin = leave(p, -s.facing);
         dir = normalize(transmitted);
     } else {
         origin = leave(p, s.facing);
-        dir = normalize(mirrored);
+        dir = normalize(about_facing ? reflect(direction, s.facing) : shade_mirror(s, direction));
     }
 }
 

@@ -32,13 +32,6 @@ pub(crate) fn load_with_normals(
     path: &Path,
     normals: Option<scene::Normals>,
 ) -> Result<paprsek::Scene> {
-    let set = |parsed: &mut scene::Parsed| {
-        if let Some(normals) = normals {
-            for mesh in &mut parsed.scene.meshes {
-                mesh.normals = normals;
-            }
-        }
-    };
     let parsed = if path == Path::new("-") {
         let mut text = String::new();
         std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|source| {
@@ -49,18 +42,11 @@ pub(crate) fn load_with_normals(
         })?;
         // A mesh's OBJ is then found relative to the current folder.
         let mut parsed = scene::parse_str(&text, "<stdin>")?;
-        set(&mut parsed);
+        parsed.shade_meshes(normals);
         scene::resolve_meshes(&mut parsed, Path::new(""))?;
         parsed
     } else {
-        let bytes = std::fs::read(path).map_err(|source| Error::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        let mut parsed = scene::parse_bytes(&bytes, &path.display().to_string())?;
-        set(&mut parsed);
-        scene::resolve_meshes(&mut parsed, path.parent().unwrap_or(Path::new("")))?;
-        parsed
+        scene::parse_file_shaded(path, normals)?
     };
     for warning in &parsed.warnings {
         super::say::warn(warning);

@@ -661,6 +661,19 @@ pub const MAX_MATERIAL_FILES: usize = 16;
 /// time that grows with the cube of the corners at worst).
 pub const MAX_CONCAVE_CORNERS: usize = 256;
 
+/// Newell's normal of the polygon through `corners` in order: its orientation whatever its
+/// shape, twice its area long.
+fn newell_normal(corners: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
+    let next = corners.clone().cycle().skip(1);
+    corners.zip(next).fold(DVec3::ZERO, |sum, (a, b)| {
+        sum + DVec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        )
+    })
+}
+
 /// The triangles of a face, as corner numbers in the face's winding: the fan from its first
 /// corner where the face is convex (every corner turns the same way and every fan triangle
 /// faces the same way), else by ear clipping in the plane the face lies in most. An error
@@ -671,15 +684,7 @@ fn triangulate(points: &[DVec3]) -> std::result::Result<Vec<[usize; 3]>, String>
     if n == 3 {
         return Ok(vec![[0, 1, 2]]);
     }
-    // Newell's normal: the face's orientation, whatever its shape.
-    let normal = (0..n).fold(DVec3::ZERO, |sum, i| {
-        let (a, b) = (points[i], points[(i + 1) % n]);
-        sum + DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        )
-    });
+    let normal = newell_normal(points.iter().copied());
     let turns = |a: DVec3, b: DVec3, c: DVec3| (b - a).cross(c - b).dot(normal);
     let convex = (0..n)
         .all(|i| turns(points[(i + n - 1) % n], points[i], points[(i + 1) % n]) >= 0.0)
@@ -1240,15 +1245,7 @@ impl TopologyNormals {
                 for &c in &face.corners {
                     around[c].push(f as u32);
                 }
-                let n = face.corners.len();
-                (0..n).fold(DVec3::ZERO, |sum, i| {
-                    let (a, b) = (placed[face.corners[i]], placed[face.corners[(i + 1) % n]]);
-                    sum + DVec3::new(
-                        (a.y - b.y) * (a.z + b.z),
-                        (a.z - b.z) * (a.x + b.x),
-                        (a.x - b.x) * (a.y + b.y),
-                    )
-                })
+                newell_normal(face.corners.iter().map(|&c| placed[c]))
             })
             .collect();
         TopologyNormals {

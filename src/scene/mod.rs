@@ -25,7 +25,8 @@ pub use mesh::{
 pub use model::{Camera, Light, Material, Scene, Screen, Sphere, Triangle, AMBIENT, BACKGROUND};
 pub use numerics::{IntersectMethod, Numerics, OffsetMethod};
 pub use parse::{
-    parse_bytes, parse_file, parse_file_bytes, parse_str, Parsed, CAMERA_COSINE_TOLERANCE,
+    parse_bytes, parse_file, parse_file_bytes, parse_file_shaded, parse_str, Parsed,
+    CAMERA_COSINE_TOLERANCE,
 };
 pub use pov::{differs_at_total_reflection, write_pov};
 pub use samples::{check_samples, pixel_sample, PixelSample, MAX_SAMPLES};

@@ -31,17 +31,39 @@ pub struct Parsed {
 
 /// Reads and parses a scene file; the file name in diagnostics is `path` as given.
 pub fn parse_file(path: &Path) -> Result<Parsed> {
+    parse_file_shaded(path, None)
+}
+
+/// As [`parse_file`], every mesh shaded as `normals` says where it is given, whatever its
+/// block says (`--normals`): the modes are set before the OBJ files are read.
+pub fn parse_file_shaded(path: &Path, normals: Option<Normals>) -> Result<Parsed> {
     let bytes = std::fs::read(path).map_err(|source| Error::Read {
         path: path.to_owned(),
         source,
     })?;
-    parse_file_bytes(path, &bytes)
+    parse_file_bytes_shaded(path, &bytes, normals)
+}
+
+impl Parsed {
+    /// Sets every mesh's shading to `normals` where it is given, before its OBJ is read.
+    pub fn shade_meshes(&mut self, normals: Option<Normals>) {
+        if let Some(normals) = normals {
+            for mesh in &mut self.scene.meshes {
+                mesh.normals = normals;
+            }
+        }
+    }
 }
 
 /// As [`parse_file`], for the file's contents already read (by a caller that keeps them,
 /// such as the view, which compares them with the next save's).
 pub fn parse_file_bytes(path: &Path, bytes: &[u8]) -> Result<Parsed> {
+    parse_file_bytes_shaded(path, bytes, None)
+}
+
+fn parse_file_bytes_shaded(path: &Path, bytes: &[u8], normals: Option<Normals>) -> Result<Parsed> {
     let mut parsed = parse_bytes(bytes, &path.display().to_string())?;
+    parsed.shade_meshes(normals);
     let folder = path.parent().unwrap_or(Path::new(""));
     resolve_meshes(&mut parsed, folder)?;
     Ok(parsed)

@@ -98,7 +98,8 @@ fn main() {
                     Some(&options),
                 )
                 .unwrap_or_else(|e| fail(&format!("{e} (variant `{variant}`)")));
-            let words = artifact.as_binary();
+            let words = without_source_lines(artifact.as_binary());
+            let words = &words[..];
             let reflected = spirv::reflect(words)
                 .unwrap_or_else(|e| fail(&format!("{}: {e}", source.display())));
             let size = reflected.workgroup_size.default;
@@ -121,6 +122,39 @@ fn main() {
     );
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it")).join("kernels.rs");
     std::fs::write(&out, module).unwrap_or_else(|e| fail(&format!("{}: {e}", out.display())));
+}
+
+/// `words` without the debug instructions that tie the SPIR-V to its source text
+/// (OpSource with the whole text, OpString, OpLine, OpNoLine, OpModuleProcessed): a
+/// third of a kernel's words, which every consumer reads again for every pipeline (the
+/// validation layer and lavapipe parse the module per specialization). The names
+/// (OpName, OpMemberName), which the host checks its layout against, stay. No
+/// instruction refers to the ones removed but each other, and none of them has semantics.
+fn without_source_lines(words: &[u32]) -> Vec<u32> {
+    const HEADER_WORDS: usize = 5;
+    const SOURCE_CONTINUED: u32 = 2;
+    const SOURCE: u32 = 3;
+    const STRING: u32 = 7;
+    const LINE: u32 = 8;
+    const NO_LINE: u32 = 317;
+    const MODULE_PROCESSED: u32 = 330;
+    let mut out = words[..HEADER_WORDS.min(words.len())].to_vec();
+    let mut at = HEADER_WORDS;
+    while at < words.len() {
+        let count = (words[at] >> 16) as usize;
+        let opcode = words[at] & 0xFFFF;
+        if count == 0 || at + count > words.len() {
+            fail("shaderc gave malformed SPIR-V: an instruction runs past the module");
+        }
+        if !matches!(
+            opcode,
+            SOURCE_CONTINUED | SOURCE | STRING | LINE | NO_LINE | MODULE_PROCESSED
+        ) {
+            out.extend_from_slice(&words[at..at + count]);
+        }
+        at += count;
+    }
+    out
 }
 
 /// Every `.comp` file under `dir`.

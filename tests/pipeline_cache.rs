@@ -1,6 +1,7 @@
 //! The pipeline cache kept on disk between processes (`PAPRSEK_PIPELINE_CACHE`): written by
 //! a process that compiled pipelines, read by the next, and a damaged or foreign file
-//! passed over and replaced, never a failure.
+//! passed over and replaced, never a failure; and the pipelines a process keeps, each made
+//! once.
 
 mod common;
 
@@ -101,4 +102,35 @@ fn a_process_leaves_its_pipelines_for_the_next_and_survives_a_damaged_file() {
     assert_ok(&run);
     // (Mesa keeps its own shader cache under XDG_CACHE_HOME; paprsek writes nothing.)
     assert!(!none.join("paprsek").exists() && cache_files(&none).is_empty());
+}
+
+/// A frame makes only the pipelines no earlier frame made: a pipeline is known by the
+/// switches its kernel declares, so the wavefront at another depth makes none (no kernel
+/// of it reads the depth), another offset method only `trace` (the one kernel that offsets
+/// rays), and the first settings again none, with the first picture's bits.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_frame_makes_only_the_pipelines_it_does_not_find_kept() {
+    let scene = paprsek::scene::parse_file("scenes/thesis/test.txt".as_ref())
+        .unwrap()
+        .scene;
+    let mut gpu = common::renderer().with_schedule("wavefront").unwrap();
+    let mut settings = common::small(&scene, 24);
+    settings.depth = 2;
+    let made = |gpu: &mut paprsek::gpu::GpuRenderer, settings: &paprsek::RenderSettings| {
+        let before = gpu.pipelines_made();
+        let (image, _) = gpu.render_profiled(&scene, settings).unwrap();
+        (gpu.pipelines_made() - before, common::bits(&image))
+    };
+    let (first, picture) = made(&mut gpu, &settings);
+    assert_eq!(first, 4, "generate, trace, shadow and resolve");
+    settings.depth = 3;
+    assert_eq!(made(&mut gpu, &settings).0, 0, "another depth");
+    gpu.options_mut().numerics.offset = paprsek::scene::OffsetMethod::Thesis;
+    assert_eq!(made(&mut gpu, &settings).0, 1, "another offset method");
+    gpu.options_mut().numerics.offset = paprsek::scene::OffsetMethod::Robust;
+    settings.depth = 2;
+    let (again, same) = made(&mut gpu, &settings);
+    assert_eq!(again, 0, "the first settings again");
+    assert!(same == picture, "the first settings' picture changed");
 }

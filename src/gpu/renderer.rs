@@ -88,6 +88,12 @@ impl GpuRenderer {
         self.engine.release_cached();
     }
 
+    /// Pipelines made since the device opened: a frame whose kernels are all kept makes
+    /// none.
+    pub fn pipelines_made(&self) -> u64 {
+        self.engine.pipelines_made()
+    }
+
     /// Switches to the schedule called `name` (`auto` included) between frames.
     pub fn set_schedule(&mut self, name: &str) -> Result<()> {
         self.schedule = match name {

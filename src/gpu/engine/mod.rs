@@ -11,15 +11,16 @@
 //!                      Schedule::record --> Recording --> submit --> Image + FrameProfile
 //! ```
 
+mod pipelines;
 mod resources;
 mod run;
 
-use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use pipelines::Pipelines;
 use resources::FrameResources;
 use run::read_image;
 
@@ -27,7 +28,6 @@ use crate::bvh::Accel;
 use crate::constants::{STATUS_LOOPS_CUT, STATUS_QUEUE_OVERFLOW};
 use crate::gpu::environment::pipeline_cache_dir;
 use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
-use crate::gpu::kernels::Kernel;
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
     SPEC_FRUGAL_LOOPS, SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION,
@@ -44,40 +44,26 @@ use crate::scene::{
 };
 use crate::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DeviceInfo,
-    KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder, Specialization,
+    MemoryLocation, PipelineCache, PipelineLayout, Recorder, Specialization,
 };
 use crate::{Error, Result};
 
 static NEXT_CONTEXT: AtomicU64 = AtomicU64::new(1);
-
-type PipelineKey = (&'static str, &'static str, Vec<Specialization>);
-
-/// Pipelines kept at most, the least recently used going first. Every scene, depth,
-/// precision and switch makes its own specializations, and on lavapipe compiled pipelines
-/// are large: an accuracy run over thirteen scenes that kept them all was killed for memory
-/// at 24 GiB; with this bound it stays under 4 GiB.
-const KEPT_PIPELINES: usize = 32;
 
 /// An open device with everything frames reuse.
 pub struct GpuEngine {
     // Declared in drop order: the recorder waits for any pending work first.
     recorder: Recorder,
     frames: Vec<FrameResources>,
-    /// Each with the frame count at its last use, for evicting the least recently used.
-    pipelines: HashMap<PipelineKey, (Arc<ComputePipeline>, u64)>,
-    uses: u64,
-    /// The specialization-constant ids each kernel variant declares.
-    declared: HashMap<(&'static str, &'static str), Vec<u32>>,
+    pipelines: Pipelines,
     /// One pipeline layout per place of the scene's arrays (`SceneMemory`), in `ALL`'s
     /// order.
     layouts: [Arc<PipelineLayout>; 2],
     cache: PipelineCache,
     /// Where the cache is kept between processes (`gpu::pipeline_store`), the fingerprint
-    /// of what was read from it, and whether a pipeline was made since: the file is
-    /// written again only when its data changed.
+    /// of what was read from it: the file is written again only when its data changed.
     cache_file: Option<PathBuf>,
     cache_read: Option<u64>,
-    made_pipelines: bool,
     /// The device's cap on loop turns, measured when the engine opens.
     loop_cap: LoopCap,
     ctx: Context,
@@ -104,14 +90,11 @@ impl GpuEngine {
         let engine = GpuEngine {
             recorder,
             frames: Vec::new(),
-            pipelines: HashMap::new(),
-            uses: 0,
-            declared: HashMap::new(),
+            pipelines: Pipelines::default(),
             layouts,
             cache,
             cache_file,
             cache_read: stored.as_deref().map(pipeline_store::fingerprint),
-            made_pipelines: false,
             loop_cap,
             ctx,
             id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
@@ -146,6 +129,11 @@ impl GpuEngine {
         } else {
             Err(Error::Validation(errors))
         }
+    }
+
+    /// Pipelines made since the engine opened (those found kept are not counted).
+    pub fn pipelines_made(&self) -> u64 {
+        self.pipelines.made
     }
 
     /// Lets go of every pipeline and frame buffer kept for later frames (they are made
@@ -192,70 +180,25 @@ impl GpuEngine {
 
     /// The pipeline layout of frames whose scene is in `memory`.
     fn layout(&self, memory: SceneMemory) -> &Arc<PipelineLayout> {
-        match memory {
-            SceneMemory::Storage => &self.layouts[0],
-            SceneMemory::Uniform => &self.layouts[1],
-        }
+        layout_in(&self.layouts, memory)
     }
 
-    /// The pipeline of `compiled` (a variant for the scene in `memory`) specialized by
-    /// `spec`, made on first use.
-    fn pipeline(
+    /// The pipelines of `kernels` (variants for the scene in `memory`) specialized by
+    /// `spec`, in their order; those not kept are made now (`pipelines`).
+    fn pipelines(
         &mut self,
-        compiled: &'static Kernel,
+        kernels: &[&'static crate::gpu::kernels::Kernel],
         memory: SceneMemory,
         spec: &[Specialization],
-    ) -> Result<Arc<ComputePipeline>> {
-        let key = (compiled.name, compiled.variant, spec.to_vec());
-        self.uses += 1;
-        if let Some((p, last)) = self.pipelines.get_mut(&key) {
-            *last = self.uses;
-            return Ok(p.clone());
-        }
-        // A frame's switches apply to every kernel; one that does not use a switch (the
-        // compiler removed it) is specialized by the others alone.
-        let declared = match self.declared.get(&(compiled.name, compiled.variant)) {
-            Some(ids) => ids.clone(),
-            None => {
-                let ids: Vec<u32> = crate::vk::spirv::reflect(compiled.spirv)
-                    .map_err(|e| Error::Gpu(format!("kernel {}: {e}", compiled.name)))?
-                    .spec_constants
-                    .iter()
-                    .map(|d| d.id)
-                    .collect();
-                self.declared
-                    .insert((compiled.name, compiled.variant), ids.clone());
-                ids
-            }
-        };
-        let used: Vec<Specialization> = spec
+    ) -> Result<Vec<Arc<ComputePipeline>>> {
+        let layout = layout_in(&self.layouts, memory);
+        let wanted: Vec<pipelines::Wanted<'_>> = kernels
             .iter()
-            .copied()
-            .filter(|s| declared.contains(&s.id))
+            .map(|&kernel| pipelines::Wanted { kernel, layout })
             .collect();
-        let pipeline = ComputePipeline::new(
-            &self.ctx,
-            self.layout(memory),
-            &self.cache,
-            KernelCode {
-                name: compiled.name,
-                spirv: compiled.spirv,
-            },
-            &used,
-        )?;
+        let made = self.pipelines.get(&self.ctx, &self.cache, &wanted, spec)?;
         self.check_validation()?;
-        self.made_pipelines = true;
-        while self.pipelines.len() >= KEPT_PIPELINES {
-            let oldest = self
-                .pipelines
-                .iter()
-                .min_by_key(|(_, (_, used))| *used)
-                .map(|(k, _)| k.clone())
-                .expect("the map is not empty");
-            self.pipelines.remove(&oldest);
-        }
-        self.pipelines.insert(key, (pipeline.clone(), self.uses));
-        Ok(pipeline)
+        Ok(made)
     }
 
     fn buffer(
@@ -510,7 +453,7 @@ impl GpuEngine {
 /// The pipeline cache goes to disk for the next process, if this one compiled anything.
 impl Drop for GpuEngine {
     fn drop(&mut self) {
-        if let (true, Some(path)) = (self.made_pipelines, &self.cache_file) {
+        if let (true, Some(path)) = (self.pipelines.made > 0, &self.cache_file) {
             if let Ok(data) = self.cache.data() {
                 if self.cache_read != Some(pipeline_store::fingerprint(&data)) {
                     pipeline_store::save(path, &data);
@@ -541,6 +484,14 @@ struct Attempt<'a> {
     regrown: u32,
     host_start: Instant,
     destination: Destination,
+}
+
+/// The layout for the scene's arrays in `memory`, of the engine's `layouts`.
+fn layout_in(layouts: &[Arc<PipelineLayout>; 2], memory: SceneMemory) -> &Arc<PipelineLayout> {
+    match memory {
+        SceneMemory::Storage => &layouts[0],
+        SceneMemory::Uniform => &layouts[1],
+    }
 }
 
 fn ms(since: Instant) -> f64 {

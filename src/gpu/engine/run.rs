@@ -79,17 +79,20 @@ impl GpuEngine {
         spec: &[Specialization],
     ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
         let variant = kernel_variant(precision, memory);
-        let mut pipelines = Vec::new();
-        for &k in schedule.kernels() {
-            let compiled = kernel(k.path, variant).ok_or_else(|| {
-                Error::Gpu(format!(
-                    "kernel {} (variant `{variant}`) was not built",
-                    k.path
-                ))
-            })?;
-            pipelines.push((k, self.pipeline(compiled, memory, spec)?));
-        }
-        Ok(pipelines)
+        let compiled = schedule
+            .kernels()
+            .iter()
+            .map(|k| {
+                kernel(k.path, variant).ok_or_else(|| {
+                    Error::Gpu(format!(
+                        "kernel {} (variant `{variant}`) was not built",
+                        k.path
+                    ))
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let pipelines = self.pipelines(&compiled, memory, spec)?;
+        Ok(schedule.kernels().iter().copied().zip(pipelines).collect())
     }
 
     /// Records the frame into the engine's recorder: its constants and zeroed counters,

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 
 use common::{bits, committed_scenes, renderer, small};
 use paprsek::bvh::Accel;
-use paprsek::gpu::{Precision, SCHEDULES};
+use paprsek::gpu::Precision;
 use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
 use paprsek::scene::{Features, IntersectMethod, Numerics, OffsetMethod, DEFAULT_CUTOFF};
 use paprsek::trace::{self, CpuReference};
@@ -217,13 +217,41 @@ fn the_cpu_bvh_multiplies_many_crossings_in_object_order() {
     cpu_pair(&scene, &scene.settings(), METHODS[0], "glass stack");
 }
 
-fn gpu_schedules() -> impl Iterator<Item = &'static str> {
-    SCHEDULES.iter().copied().filter(|&s| s != "auto")
+// One test per schedule, so that the harness runs two side by side: most of each is
+// making pipelines, which one thread does (`common::one_test_per_schedule`).
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_gpu_bvh_matches_brute_force_in_the_megakernel_with_robust_numerics() {
+    gpu_bvh_matches_brute_force("megakernel", &METHODS[..1]);
+}
+
+// The megakernel's one pipeline per frame is the longest to make: its two numerics are
+// two tests.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_gpu_bvh_matches_brute_force_in_the_megakernel_with_the_thesis_numerics() {
+    gpu_bvh_matches_brute_force("megakernel", &METHODS[1..]);
 }
 
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
+fn the_gpu_bvh_matches_brute_force_in_the_wavefront() {
+    gpu_bvh_matches_brute_force("wavefront", &METHODS);
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_gpu_bvh_matches_brute_force_in_the_thesis_schedule() {
+    gpu_bvh_matches_brute_force("thesis", &METHODS);
+}
+
+#[test]
+fn every_schedule_has_its_bvh_test() {
+    common::one_test_per_schedule(&["megakernel", "wavefront", "thesis"]);
+}
+
+/// Brute force and the tree under `schedule` with each of `methods`, both precisions.
+fn gpu_bvh_matches_brute_force(schedule: &str, methods: &[Numerics]) {
     let mut scenes: Vec<(String, Scene, RenderSettings)> = committed_scenes()
         .into_iter()
         .map(|(name, scene)| {
@@ -249,59 +277,57 @@ fn the_gpu_bvh_matches_brute_force_in_every_schedule() {
             f.effective_depth,
         )
     });
-    for schedule in gpu_schedules() {
-        let mut gpu = renderer().with_schedule(schedule).unwrap();
-        let float64 = gpu.device().features.float64;
-        for (name, scene, settings) in &scenes {
-            for precision in Precision::ALL {
-                // float64 on the random scenes and one thesis scene: enough to cover the
-                // variant without doubling the suite's time.
-                if precision == Precision::F64
-                    && !(float64 && (name.starts_with("random") || name == "test.txt"))
-                {
+    let mut gpu = renderer().with_schedule(schedule).unwrap();
+    let float64 = gpu.device().features.float64;
+    for (name, scene, settings) in &scenes {
+        for precision in Precision::ALL {
+            // float64 on the random scenes and one thesis scene: enough to cover the
+            // variant without doubling the suite's time.
+            if precision == Precision::F64
+                && !(float64 && (name.starts_with("random") || name == "test.txt"))
+            {
+                continue;
+            }
+            for &numerics in methods {
+                let label = format!("{name} {schedule} {precision} {numerics:?}");
+                // The thesis's schedule walks the full tree: it stops at depth 12.
+                let mut settings = *settings;
+                if schedule == "thesis" {
+                    settings.depth = settings.depth.min(6);
+                }
+                let mut run = |accel| {
+                    let options = gpu.options_mut();
+                    options.accel = accel;
+                    options.precision = precision;
+                    options.numerics = numerics;
+                    gpu.render_profiled(scene, &settings).unwrap()
+                };
+                let (brute, brute_profile) = run(Accel::None);
+                let (tree, tree_profile) = run(Accel::Bvh);
+                if brute_profile.schedule != tree_profile.schedule {
+                    // The driver cut one of them short and the engine rendered it again
+                    // with the wavefront (docs/gpu.md, "Loop turns"): two schedules'
+                    // pictures, each the CPU's.
+                    let cpu = trace::render_with(
+                        scene,
+                        &settings,
+                        CpuReference {
+                            numerics,
+                            ..Default::default()
+                        },
+                        &|| {},
+                    )
+                    .0;
+                    common::assert_matches_reference(&label, &cpu, &tree);
+                    common::assert_matches_reference(&label, &cpu, &brute);
                     continue;
                 }
-                for numerics in METHODS {
-                    let label = format!("{name} {schedule} {precision} {numerics:?}");
-                    // The thesis's schedule walks the full tree: it stops at depth 12.
-                    let mut settings = *settings;
-                    if schedule == "thesis" {
-                        settings.depth = settings.depth.min(6);
-                    }
-                    let mut run = |accel| {
-                        let options = gpu.options_mut();
-                        options.accel = accel;
-                        options.precision = precision;
-                        options.numerics = numerics;
-                        gpu.render_profiled(scene, &settings).unwrap()
-                    };
-                    let (brute, brute_profile) = run(Accel::None);
-                    let (tree, tree_profile) = run(Accel::Bvh);
-                    if brute_profile.schedule != tree_profile.schedule {
-                        // The driver cut one of them short and the engine rendered it again
-                        // with the wavefront (docs/gpu.md, "Loop turns"): two schedules'
-                        // pictures, each the CPU's.
-                        let cpu = trace::render_with(
-                            scene,
-                            &settings,
-                            CpuReference {
-                                numerics,
-                                ..Default::default()
-                            },
-                            &|| {},
-                        )
-                        .0;
-                        common::assert_matches_reference(&label, &cpu, &tree);
-                        common::assert_matches_reference(&label, &cpu, &brute);
-                        continue;
-                    }
-                    assert!(
-                        bits(&brute) == bits(&tree),
-                        "{label}: the BVH changed the picture"
-                    );
-                    assert_eq!(brute_profile.rays, tree_profile.rays, "{label}: rays");
-                    assert!(tree_profile.bvh.is_some() && brute_profile.bvh.is_none());
-                }
+                assert!(
+                    bits(&brute) == bits(&tree),
+                    "{label}: the BVH changed the picture"
+                );
+                assert_eq!(brute_profile.rays, tree_profile.rays, "{label}: rays");
+                assert!(tree_profile.bvh.is_some() && brute_profile.bvh.is_none());
             }
         }
     }

@@ -160,9 +160,33 @@ proptest! {
     }
 }
 
+// One test per schedule, so that the harness runs two side by side: most of each is
+// making pipelines, which one thread does (`common::one_test_per_schedule`).
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn the_gpu_always_gives_a_finite_image_and_no_validation_error() {
+fn the_megakernel_always_gives_a_finite_image_and_no_validation_error() {
+    gpu_always_gives_a_finite_image("megakernel");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_wavefront_always_gives_a_finite_image_and_no_validation_error() {
+    gpu_always_gives_a_finite_image("wavefront");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_thesis_schedule_always_gives_a_finite_image_and_no_validation_error() {
+    gpu_always_gives_a_finite_image("thesis");
+}
+
+#[test]
+fn every_schedule_has_its_finite_image_test() {
+    common::one_test_per_schedule(&["megakernel", "wavefront", "thesis"]);
+}
+
+/// Random scenes under `schedule` at both precisions: finite pixels, no validation error.
+fn gpu_always_gives_a_finite_image(schedule: &'static str) {
     // One renderer for every case: its pipelines are made once per variant, not per case
     // (on lavapipe a variant takes a second or so the first time it is met).
     let renderer = std::cell::RefCell::new(common::renderer());
@@ -177,10 +201,10 @@ fn the_gpu_always_gives_a_finite_image_and_no_validation_error() {
             precisions.push(Precision::F64);
         }
         // The thesis schedule takes depths up to its limit only.
-        let schedules: &[&str] = if depth <= 12 {
-            &["megakernel", "wavefront", "thesis"]
+        let schedules: &[&str] = if schedule == "thesis" && depth > 12 {
+            &[]
         } else {
-            &["megakernel", "wavefront"]
+            &[schedule]
         };
         for &schedule in schedules {
             for &precision in &precisions {

@@ -230,3 +230,19 @@ pub fn committed_scenes() -> Vec<(String, paprsek::Scene)> {
         })
         .collect()
 }
+
+/// Holds a test file's per-schedule tests to the schedules there are: a GPU test that
+/// covers every schedule is one test per schedule (so that the harness runs two side by
+/// side, most of each being pipelines that one thread makes), and a new schedule must get
+/// its own.
+pub fn one_test_per_schedule(tested: &[&str]) {
+    let mut tested = tested.to_vec();
+    tested.sort_unstable();
+    let mut schedules: Vec<&str> = paprsek::gpu::SCHEDULES
+        .iter()
+        .copied()
+        .filter(|&s| s != "auto")
+        .collect();
+    schedules.sort_unstable();
+    assert_eq!(tested, schedules, "a test per schedule");
+}

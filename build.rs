@@ -24,6 +24,11 @@ mod spirv;
 #[path = "src/constants.rs"]
 mod constants;
 
+// The hash the library keys its pipeline cache files with (`KERNELS_HASH`).
+#[allow(dead_code)]
+#[path = "src/fnv.rs"]
+mod fnv;
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
     let glsl = root.join("glsl");
@@ -43,6 +48,7 @@ fn main() {
     let compiler = shaderc::Compiler::new().unwrap_or_else(|e| fail(&format!("shaderc: {e}")));
     let read: RefCell<BTreeSet<PathBuf>> = RefCell::new(BTreeSet::new());
     let mut table = String::new();
+    let mut kernels_hash = fnv::START;
     for source in &sources {
         let name = source
             .strip_prefix(&glsl)
@@ -100,6 +106,11 @@ fn main() {
                 .unwrap_or_else(|e| fail(&format!("{e} (variant `{variant}`)")));
             let words = without_source_lines(artifact.as_binary());
             let words = &words[..];
+            kernels_hash = fnv::extend(kernels_hash, name.as_bytes());
+            kernels_hash = fnv::extend(kernels_hash, variant.as_bytes());
+            for word in words {
+                kernels_hash = fnv::extend(kernels_hash, &word.to_le_bytes());
+            }
             let reflected = spirv::reflect(words)
                 .unwrap_or_else(|e| fail(&format!("{}: {e}", source.display())));
             let size = reflected.workgroup_size.default;
@@ -118,7 +129,10 @@ fn main() {
     let module = format!(
         "/// Every compute kernel variant under glsl/, compiled at build time, sorted by name\n\
          /// and variant.\n\
-         pub static KERNELS: &[Kernel] = &[\n{table}];\n"
+         pub static KERNELS: &[Kernel] = &[\n{table}];\n\n\
+         /// FNV-1a over every kernel's name, variant and SPIR-V (little-endian words), in\n\
+         /// the table's order.\n\
+         pub const KERNELS_HASH: u64 = {kernels_hash:#018x};\n"
     );
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it")).join("kernels.rs");
     std::fs::write(&out, module).unwrap_or_else(|e| fail(&format!("{}: {e}", out.display())));

@@ -14,6 +14,7 @@ pub mod constants;
 pub mod deadline;
 pub mod diagnostic;
 pub mod error;
+pub mod fnv;
 pub mod gpu;
 pub mod image;
 pub mod profile;

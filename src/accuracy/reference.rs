@@ -177,13 +177,6 @@ pub struct Reference {
     pub info: ReferenceInfo,
 }
 
-/// FNV-1a, 64 bits: a stable content hash for cache keys (not for security).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 /// The cache key: the scene as the writer spells it (so formatting and comments do not
 /// matter), the size, the convergence rule and the reference's version.
 pub fn cache_key(scene: &Scene, width: u32, height: u32, convergence: &Convergence) -> String {
@@ -191,7 +184,7 @@ pub fn cache_key(scene: &Scene, width: u32, height: u32, convergence: &Convergen
         "{}\n{width}x{height}\n{convergence:?}\nv{REFERENCE_VERSION}",
         write_scene(scene)
     );
-    format!("{:016x}", fnv1a(text.as_bytes()))
+    format!("{:016x}", crate::fnv::hash(text.as_bytes()))
 }
 
 /// Where references are cached by default: `$XDG_CACHE_HOME/paprsek/references`, else

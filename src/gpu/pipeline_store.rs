@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::kernels::KERNELS;
+use crate::fnv;
 use crate::vk::DeviceInfo;
 
 /// What a stored cache file starts with, before its length and checksum.
@@ -13,24 +13,10 @@ const MAGIC: &[u8; 8] = b"PAPRSEK\x01";
 /// Bytes of the header: the magic, the payload's length and its checksum (u64 each).
 const HEADER: usize = 24;
 
-/// FNV-1a over `bytes`, continuing from `hash`.
-fn fnv1a(mut hash: u64, bytes: &[u8]) -> u64 {
-    for &b in bytes {
-        hash ^= u64::from(b);
-        hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
-    hash
-}
-
-const FNV_START: u64 = 0xcbf2_9ce4_8422_2325;
-
-/// A hash of every compiled kernel: a new build of the kernels gets a new file.
+/// A hash of every compiled kernel (name, variant, SPIR-V, in the table's order): a new
+/// build of the kernels gets a new file. The build script computes it with the kernels.
 fn kernels_hash() -> u64 {
-    KERNELS.iter().fold(FNV_START, |h, k| {
-        let h = fnv1a(h, k.name.as_bytes());
-        let h = fnv1a(h, k.variant.as_bytes());
-        fnv1a(h, bytemuck::cast_slice(k.spirv))
-    })
+    super::kernels::KERNELS_HASH
 }
 
 /// The file of `device`'s cache in `dir`: named by the vendor, device, driver version, the
@@ -57,7 +43,7 @@ pub fn unwrap(bytes: &[u8]) -> Option<&[u8]> {
     let payload = &bytes[HEADER..];
     let whole = header[..8] == MAGIC[..]
         && number(8) == payload.len() as u64
-        && number(16) == fnv1a(FNV_START, payload);
+        && number(16) == fnv::hash(payload);
     whole.then_some(payload)
 }
 
@@ -66,14 +52,14 @@ pub fn wrap(data: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(HEADER + data.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&(data.len() as u64).to_le_bytes());
-    out.extend_from_slice(&fnv1a(FNV_START, data).to_le_bytes());
+    out.extend_from_slice(&fnv::hash(data).to_le_bytes());
     out.extend_from_slice(data);
     out
 }
 
 /// A fingerprint of cache data, to tell whether it changed since it was read.
 pub fn fingerprint(data: &[u8]) -> u64 {
-    fnv1a(FNV_START, data)
+    fnv::hash(data)
 }
 
 /// The cache data in the file at `path`, if there is a whole one.
@@ -103,6 +89,20 @@ pub fn save(path: &Path, data: &[u8]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_kernels_hash_is_the_hash_of_the_table() {
+        let computed = super::super::kernels::KERNELS
+            .iter()
+            .fold(fnv::START, |h, k| {
+                let h = fnv::extend(h, k.name.as_bytes());
+                let h = fnv::extend(h, k.variant.as_bytes());
+                k.spirv
+                    .iter()
+                    .fold(h, |h, w| fnv::extend(h, &w.to_le_bytes()))
+            });
+        assert_eq!(kernels_hash(), computed);
+    }
 
     #[test]
     fn a_whole_file_is_read_back_and_a_damaged_one_is_passed_over() {

@@ -210,9 +210,16 @@ layout(constant_id = 6) const bool SPECULAR = true;
 // SPEC_ACCEL_BVH: rays traverse the BVH; false tests every object (the thesis's brute
 // force).
 layout(constant_id = 8) const bool ACCEL_BVH = true;
-// SPEC_FRUGAL_LOOPS: searches spend as few loop turns as they can, for a driver that caps
-// an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host).
-layout(constant_id = 9) const bool FRUGAL_LOOPS = false;
+// FRUGAL_LOOPS: searches spend as few loop turns as they can, for a driver that caps an
+// invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host). A kernel
+// variant (`frugal`, FRUGAL_SEARCHES), not a specialization constant: its unrolled
+// searches are four fifths of a kernel's SPIR-V, which every other pipeline would carry to
+// the driver only to compile and drop (7x a pipeline's making on lavapipe).
+#ifdef FRUGAL_SEARCHES
+const bool FRUGAL_LOOPS = true;
+#else
+const bool FRUGAL_LOOPS = false;
+#endif
 // SPEC_SMOOTH_NORMALS: some triangle is shaded with vertex normals (smooth.glsl); false
 // compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
 layout(constant_id = 10) const bool SMOOTH_NORMALS = false;

@@ -207,16 +207,34 @@ impl std::str::FromStr for SceneMemory {
     }
 }
 
-/// The compiled variant of a kernel for `precision` and `memory` (its file's `// variant`
-/// lines): "", "f64", "uniform" or "f64_uniform".
-pub fn kernel_variant(precision: Precision, memory: SceneMemory) -> &'static str {
-    match (precision, memory) {
-        (Precision::F32, SceneMemory::Storage) => "",
-        (Precision::F64, SceneMemory::Storage) => "f64",
-        (Precision::F32, SceneMemory::Uniform) => "uniform",
-        (Precision::F64, SceneMemory::Uniform) => "f64_uniform",
+/// The compiled variant of a kernel for `precision` and `memory`, with the searches that
+/// spend as few loop turns as they can where `frugal` (its file's `// variant` lines): "",
+/// "f64", "uniform", "f64_uniform", "frugal" or "f64_frugal". Frugal searches are for
+/// scenes too large for uniform blocks (`gpu::frugal_loops`), so no kernel is built frugal
+/// with the scene in uniform blocks: that pair names a variant no kernel has, which the
+/// engine refuses.
+pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -> &'static str {
+    match (precision, memory, frugal) {
+        (Precision::F32, SceneMemory::Storage, false) => "",
+        (Precision::F64, SceneMemory::Storage, false) => "f64",
+        (Precision::F32, SceneMemory::Uniform, false) => "uniform",
+        (Precision::F64, SceneMemory::Uniform, false) => "f64_uniform",
+        (Precision::F32, SceneMemory::Storage, true) => "frugal",
+        (Precision::F64, SceneMemory::Storage, true) => "f64_frugal",
+        (Precision::F32, SceneMemory::Uniform, true) => "uniform_frugal",
+        (Precision::F64, SceneMemory::Uniform, true) => "f64_uniform_frugal",
     }
 }
+
+/// Every (precision, memory, frugal) a kernel variant is built for.
+pub const KERNEL_VARIANTS: [(Precision, SceneMemory, bool); 6] = [
+    (Precision::F32, SceneMemory::Storage, false),
+    (Precision::F64, SceneMemory::Storage, false),
+    (Precision::F32, SceneMemory::Uniform, false),
+    (Precision::F64, SceneMemory::Uniform, false),
+    (Precision::F32, SceneMemory::Storage, true),
+    (Precision::F64, SceneMemory::Storage, true),
+];
 
 /// The member tables of the structs whose members are `real`, at one precision.
 #[derive(Debug, Clone, Copy)]
@@ -434,21 +452,14 @@ pub const SPEC_STACK_SIZE: u32 = 7;
 /// Specialization constant `ACCEL_BVH` (bool): rays traverse the BVH, or test every
 /// object when false (`bvh::Accel`).
 pub const SPEC_ACCEL_BVH: u32 = 8;
-/// Specialization constant `FRUGAL_LOOPS` (bool): the searches spend as few loop turns as
-/// they can (brute force `OBJECTS_PER_TURN` objects a turn, BVH leaves without a turn),
-/// for a driver that caps an invocation's loop turns (`gpu::frugal_loops` says when). On
-/// llvmpipe a loop's last turn runs its whole body with every lane masked off, so these
-/// longer bodies cost a few object tests per search: off, they cost nothing.
-pub const SPEC_FRUGAL_LOOPS: u32 = 9;
 /// Specialization constant `SMOOTH_NORMALS` (bool): some triangle is shaded with its vertex
 /// normals (`scene::Features::smooth`); false compiles smooth shading out.
 pub const SPEC_SMOOTH_NORMALS: u32 = 10;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 11] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 10] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
-    ("FRUGAL_LOOPS", SPEC_FRUGAL_LOOPS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
     ("REFLECTION", SPEC_REFLECTION),
@@ -750,10 +761,9 @@ mod tests {
         let mut variants = std::collections::BTreeSet::new();
         for k in render_kernels() {
             let r = reflect(k.spirv).unwrap();
-            let (precision, memory) = Precision::ALL
+            let (precision, memory, _) = KERNEL_VARIANTS
                 .into_iter()
-                .flat_map(|p| SceneMemory::ALL.map(|m| (p, m)))
-                .find(|&(p, m)| kernel_variant(p, m) == k.variant)
+                .find(|&(p, m, f)| kernel_variant(p, m, f) == k.variant)
                 .unwrap_or_else(|| panic!("{} variant `{}`: which precision?", k.name, k.variant));
             variants.insert(k.variant);
             for b in &r.bindings {
@@ -797,8 +807,8 @@ mod tests {
         assert!(checked >= 6, "only {checked} kernels checked");
         assert_eq!(
             variants.len(),
-            Precision::ALL.len() * SceneMemory::ALL.len(),
-            "both precisions are checked, with the scene in either memory"
+            KERNEL_VARIANTS.len(),
+            "both precisions are checked, with the scene in either memory, frugal too"
         );
         // A binding the host declares that no kernel uses is a host-only addition.
         for b in Binding::ALL {

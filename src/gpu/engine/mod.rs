@@ -30,14 +30,13 @@ use crate::gpu::environment::pipeline_cache_dir;
 use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
-    SPEC_FRUGAL_LOOPS, SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION,
-    SPEC_SHADOWS, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
+    SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
-use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
 use crate::scene::{
     check_cutoff, check_samples, IntersectMethod, OffsetMethod, RenderSettings, Scene,
@@ -413,13 +412,8 @@ impl GpuEngine {
         Ok((image, profile))
     }
 
-    /// The specialization of every kernel for `frame` and `options` on a device whose cap
-    /// on loop turns is `loop_cap`.
-    fn specialization(
-        frame: &FrameSpec,
-        options: &FrameOptions,
-        loop_cap: Option<u32>,
-    ) -> [Specialization; 11] {
+    /// The specialization of every kernel for `frame` and `options`.
+    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 10] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -445,7 +439,6 @@ impl GpuEngine {
                 value: frame.traced_depth() + 1,
             },
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
-            flag(SPEC_FRUGAL_LOOPS, frugal_loops(frame, loop_cap)),
         ]
     }
 }

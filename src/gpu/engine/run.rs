@@ -8,13 +8,12 @@ use super::{ms, Attempt, Destination, GpuEngine, Rendered};
 use crate::constants::{RAY_KINDS, RAY_LEVELS, STATUS_WORD};
 use crate::gpu::frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 use crate::gpu::kernels::kernel;
-use crate::gpu::layout::{
-    kernel_variant, Binding, Precision, RayKind, SceneMemory, RAY_COUNTER_BYTES,
-};
+use crate::gpu::layout::{kernel_variant, Binding, RayKind, SceneMemory, RAY_COUNTER_BYTES};
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
     FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
 };
+use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
 use crate::render::{RayCounts, RayStats};
 use crate::scene::RenderSettings;
@@ -36,9 +35,13 @@ impl GpuEngine {
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
     ) -> Result<(Rendered, FrameProfile, u32)> {
-        let spec = Self::specialization(frame_spec, &options, self.loop_cap.turns);
-        let pipelines =
-            self.pipelines_for(schedule, frame_spec.precision, prepared.memory, &spec)?;
+        let spec = Self::specialization(frame_spec, &options);
+        let variant = kernel_variant(
+            frame_spec.precision,
+            prepared.memory,
+            frugal_loops(frame_spec, self.loop_cap.turns),
+        );
+        let pipelines = self.pipelines_for(schedule, variant, prepared.memory, &spec)?;
         let index = self.resources_for(schedule, attempt.plan, frame_spec, attempt.destination)?;
         let set = self.descriptor_set(index, prepared)?;
         let target = self.frames[index].target(attempt.destination);
@@ -69,16 +72,15 @@ impl GpuEngine {
         self.collect(prepared, frame_spec, schedule, &attempt, options, finished)
     }
 
-    /// The pipelines of `schedule`'s kernels in `precision` with the scene in `memory`,
-    /// specialized by `spec`, in the schedule's order.
+    /// The pipelines of `schedule`'s kernels in `variant` (`kernel_variant`) with the scene
+    /// in `memory`, specialized by `spec`, in the schedule's order.
     fn pipelines_for(
         &mut self,
         schedule: &dyn Schedule,
-        precision: Precision,
+        variant: &str,
         memory: SceneMemory,
         spec: &[Specialization],
     ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
-        let variant = kernel_variant(precision, memory);
         let compiled = schedule
             .kernels()
             .iter()

@@ -46,7 +46,7 @@ mod tests {
     use super::*;
     use crate::constants::WORKGROUP_WIDTH;
     use crate::gpu::kernels::kernel;
-    use crate::gpu::layout::{kernel_variant, Precision, SceneMemory};
+    use crate::gpu::layout::{kernel_variant, KERNEL_VARIANTS};
 
     #[test]
     fn every_schedule_is_registered_once_under_its_name() {
@@ -77,11 +77,8 @@ mod tests {
                     "{} twice in {name}",
                     k.path
                 );
-                for (precision, memory) in Precision::ALL
-                    .into_iter()
-                    .flat_map(|p| SceneMemory::ALL.map(|m| (p, m)))
-                {
-                    let compiled = kernel(k.path, kernel_variant(precision, memory))
+                for (precision, memory, frugal) in KERNEL_VARIANTS {
+                    let compiled = kernel(k.path, kernel_variant(precision, memory, frugal))
                         .unwrap_or_else(|| panic!("{} ({precision}) was not built", k.path));
                     // What the tile planner and the dispatch sizes count in (the SPIR-V's
                     // own workgroup size, as reflected at build time).

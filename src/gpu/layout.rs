@@ -651,6 +651,34 @@ impl Binding {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// No kernel is built frugal with the scene in uniform blocks, and none need be: a
+    /// scene that takes the frugal searches has too many objects for them. Half its objects
+    /// or more are spheres or triangles, and either array then outgrows a block.
+    #[test]
+    fn frugal_scenes_never_fit_uniform_blocks_and_no_such_kernel_is_built() {
+        use crate::gpu::FRUGAL_FROM_OBJECTS;
+        let smallest = [
+            std::mem::size_of::<single::GpuSphere>(),
+            std::mem::size_of::<single::GpuTriangle>(),
+            std::mem::size_of::<double::GpuSphere>(),
+            std::mem::size_of::<double::GpuTriangle>(),
+        ]
+        .into_iter()
+        .min()
+        .unwrap();
+        let half = FRUGAL_FROM_OBJECTS.div_ceil(2) as usize;
+        assert!(half * smallest > UNIFORM_BLOCK_BYTES as usize);
+        for precision in Precision::ALL {
+            let variant = kernel_variant(precision, SceneMemory::Uniform, true);
+            assert!(
+                crate::gpu::kernels::KERNELS
+                    .iter()
+                    .all(|k| k.variant != variant),
+                "{variant} was built"
+            );
+        }
+    }
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 

@@ -186,10 +186,10 @@ fn every_schedule_has_its_finite_image_test() {
 }
 
 /// Random scenes under `schedule` at both precisions: finite pixels, no validation error.
-fn gpu_always_gives_a_finite_image(schedule: &'static str) {
+fn gpu_always_gives_a_finite_image(schedule: &str) {
     // One renderer for every case: its pipelines are made once per variant, not per case
     // (on lavapipe a variant takes a second or so the first time it is met).
-    let renderer = std::cell::RefCell::new(common::renderer());
+    let renderer = std::cell::RefCell::new(common::renderer().with_schedule(schedule).unwrap());
     let float64 = renderer.borrow().device().features.float64;
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(24));
     let result = runner.run(&scene(), |(scene, depth)| {
@@ -201,22 +201,15 @@ fn gpu_always_gives_a_finite_image(schedule: &'static str) {
             precisions.push(Precision::F64);
         }
         // The thesis schedule takes depths up to its limit only.
-        let schedules: &[&str] = if schedule == "thesis" && depth > 12 {
-            &[]
-        } else {
-            &[schedule]
-        };
-        for &schedule in schedules {
-            for &precision in &precisions {
-                renderer
-                    .set_schedule(schedule)
-                    .map_err(|e| TestCaseError::fail(e.to_string()))?;
-                renderer.options_mut().precision = precision;
-                let rendered = renderer
-                    .render(&scene, &settings)
-                    .map_err(|e| TestCaseError::fail(format!("{schedule}/{precision}: {e}")))?;
-                assert_finite(&rendered.image, &format!("{schedule}/{precision}"))?;
-            }
+        if schedule == "thesis" && depth > paprsek::gpu::thesis::MAX_THESIS_DEPTH {
+            return Ok(());
+        }
+        for &precision in &precisions {
+            renderer.options_mut().precision = precision;
+            let rendered = renderer
+                .render(&scene, &settings)
+                .map_err(|e| TestCaseError::fail(format!("{schedule}/{precision}: {e}")))?;
+            assert_finite(&rendered.image, &format!("{schedule}/{precision}"))?;
         }
         Ok(())
     });

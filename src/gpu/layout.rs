@@ -651,6 +651,8 @@ impl Binding {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gpu::kernels::KERNELS;
+    use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 
     /// No kernel is built frugal with the scene in uniform blocks, and none need be: a
     /// scene that takes the frugal searches has too many objects for them. Half its objects
@@ -672,15 +674,11 @@ mod tests {
         for precision in Precision::ALL {
             let variant = kernel_variant(precision, SceneMemory::Uniform, true);
             assert!(
-                crate::gpu::kernels::KERNELS
-                    .iter()
-                    .all(|k| k.variant != variant),
+                KERNELS.iter().all(|k| k.variant != variant),
                 "{variant} was built"
             );
         }
     }
-    use crate::gpu::kernels::KERNELS;
-    use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 
     /// The kernels that use the common layout: all but the vk layer's own test kernels,
     /// the loop-cap probe (gpu::loop_cap) and the window's present kernel

@@ -191,11 +191,9 @@ impl GpuEngine {
         spec: &[Specialization],
     ) -> Result<Vec<Arc<ComputePipeline>>> {
         let layout = layout_in(&self.layouts, memory);
-        let wanted: Vec<pipelines::Wanted<'_>> = kernels
-            .iter()
-            .map(|&kernel| pipelines::Wanted { kernel, layout })
-            .collect();
-        let made = self.pipelines.get(&self.ctx, &self.cache, &wanted, spec)?;
+        let made = self
+            .pipelines
+            .get(&self.ctx, &self.cache, layout, kernels, spec)?;
         self.check_validation()?;
         Ok(made)
     }

@@ -42,57 +42,69 @@ pub(super) struct Pipelines {
     pub(super) made: u64,
 }
 
-/// What a pipeline is made of.
-pub(super) struct Wanted<'a> {
-    pub kernel: &'static Kernel,
-    pub layout: &'a Arc<PipelineLayout>,
-}
-
 impl Pipelines {
     /// Lets every kept pipeline go.
     pub(super) fn clear(&mut self) {
         self.kept.clear();
     }
 
-    /// The pipelines of `wanted`, each specialized by those of `spec` its kernel declares,
-    /// in the order asked: kept ones found, the others made (side by side) and kept.
+    /// The pipelines of `kernels` with `layout`, each specialized by those of `spec` its
+    /// kernel declares, in the order asked: kept ones found, the others made (side by side)
+    /// and kept.
     pub(super) fn get(
         &mut self,
         ctx: &Context,
         cache: &PipelineCache,
-        wanted: &[Wanted<'_>],
+        layout: &Arc<PipelineLayout>,
+        kernels: &[&'static Kernel],
         spec: &[Specialization],
     ) -> Result<Vec<Arc<ComputePipeline>>> {
-        let keys = wanted
+        let keys = kernels
             .iter()
-            .map(|w| self.key(w.kernel, spec))
+            .map(|&k| self.key(k, spec))
             .collect::<Result<Vec<Key>>>()?;
         self.uses += 1;
+        let mut found: Vec<Option<Arc<ComputePipeline>>> = Vec::with_capacity(keys.len());
         let mut missing: Vec<usize> = Vec::new();
         for (i, key) in keys.iter().enumerate() {
             match self.kept.get_mut(key) {
-                Some((_, last)) => *last = self.uses,
-                None if !missing.iter().any(|&m| keys[m] == *key) => missing.push(i),
-                None => {}
+                Some((pipeline, last)) => {
+                    *last = self.uses;
+                    found.push(Some(pipeline.clone()));
+                }
+                None => {
+                    found.push(None);
+                    if !missing.iter().any(|&m| keys[m] == *key) {
+                        missing.push(i);
+                    }
+                }
             }
         }
         let jobs: Vec<Job<'_>> = missing
             .iter()
             .map(|&i| Job {
                 code: KernelCode {
-                    name: wanted[i].kernel.name,
-                    spirv: wanted[i].kernel.spirv,
+                    name: kernels[i].name,
+                    spirv: kernels[i].spirv,
                 },
-                layout: wanted[i].layout,
                 spec: &keys[i].2,
             })
             .collect();
-        let made = make_side_by_side(ctx, cache, &jobs)?;
+        let made = make_side_by_side(ctx, cache, layout, &jobs)?;
         self.made += made.len() as u64;
-        for (i, pipeline) in missing.into_iter().zip(made) {
-            self.keep(keys[i].clone(), pipeline);
+        for (&i, pipeline) in missing.iter().zip(made) {
+            self.keep(keys[i].clone(), pipeline.clone());
+            // The same kernel and specialization asked twice in one frame: one pipeline.
+            for (slot, key) in found.iter_mut().zip(&keys) {
+                if slot.is_none() && *key == keys[i] {
+                    *slot = Some(pipeline.clone());
+                }
+            }
         }
-        Ok(keys.iter().map(|key| self.kept[key].0.clone()).collect())
+        Ok(found
+            .into_iter()
+            .map(|p| p.expect("every key was found or made"))
+            .collect())
     }
 
     /// The key of `kernel` under `spec`: the switches it declares (reflected once).
@@ -136,21 +148,21 @@ impl Pipelines {
 /// One pipeline to make.
 struct Job<'a> {
     code: KernelCode<'a>,
-    layout: &'a Arc<PipelineLayout>,
     spec: &'a [Specialization],
 }
 
-/// Makes every job's pipeline, up to one thread per core at a time, the largest kernels
-/// first (so that the last to start is a short one); the results in the jobs' order, or
-/// the first job's error that failed.
+/// Makes every job's pipeline with `layout`, up to one thread per core at a time, the
+/// largest kernels first (so that the last to start is a short one); the results in the
+/// jobs' order, or the first job's error that failed.
 fn make_side_by_side(
     ctx: &Context,
     cache: &PipelineCache,
+    layout: &Arc<PipelineLayout>,
     jobs: &[Job<'_>],
 ) -> Result<Vec<Arc<ComputePipeline>>> {
     let make = |job: &Job<'_>| -> Result<Arc<ComputePipeline>> {
         Ok(ComputePipeline::new(
-            ctx, job.layout, cache, job.code, job.spec,
+            ctx, layout, cache, job.code, job.spec,
         )?)
     };
     let threads = std::thread::available_parallelism()

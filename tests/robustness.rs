@@ -376,6 +376,8 @@ fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
             "bench",
             "thesis",
             "--quick",
+            "--repeat",
+            "50",
             "--out",
             arg(&bench),
             "--timeout",

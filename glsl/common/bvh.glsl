@@ -13,12 +13,37 @@
 
 #include "intersect.glsl"
 
+// What a ray tests of object o: a sphere's centre and radius, or a triangle's corners and
+// plane, and its material's refracted weight (for shadow rays). Read from the scene's
+// arrays (shape_of), or in the float32 walk from the tree's own entry for the object
+// (entry_shape), which carries the same float32 values.
+struct Shape {
+    real4 sphere;
+    Triangle triangle;
+    real transmitted;
+};
+
+Shape shape_of(uint o) {
+    Shape s;
+    s.sphere = real4(0.0);
+    s.triangle = Triangle(real4(0.0), real4(0.0), real4(0.0), real4(0.0), real3(0.0), 0u);
+    if (o < frame.size.z) {
+        s.sphere = spheres[o].center_radius;
+        s.transmitted = materials[spheres[o].material].weights.z;
+    } else {
+        s.triangle = triangles[o - frame.size.z];
+        s.transmitted = materials[s.triangle.material].weights.z;
+    }
+    return s;
+}
+
 // Where the ray first meets object o at t > 0, or -1. With the robust methods, the object
 // the ray leaves only where geometry allows (a sphere left inwards at its far side; a
 // triangle never).
-real object_t(real3 origin, real3 direction, uint o, int leaving) {
+// `shear` is shear_of(direction).
+real object_t(real3 origin, real3 direction, Shear shear, uint o, Shape shape, int leaving) {
     if (o < frame.size.z) {
-        real4 cr = spheres[o].center_radius;
+        real4 cr = shape.sphere;
         if (!INTERSECT_ROBUST) return sphere_nearest(origin, direction, cr);
         real near, far;
         bool meets = allowed_roots(origin, direction, cr, int(o) == leaving, near, far);
@@ -26,14 +51,15 @@ real object_t(real3 origin, real3 direction, uint o, int leaving) {
     }
     // A ray never meets the plane it leaves again.
     if (INTERSECT_ROBUST && int(o) == leaving) return -1.0;
-    return triangle_any(origin, direction, triangles[o - frame.size.z]);
+    return triangle_any(origin, direction, shear, shape.triangle);
 }
 
 // What crossing object o within `reach` leaves of a shadow ray's light: its material's
 // refracted weight once per crossing, 1 when it is not crossed.
-real crossing_factor(real3 origin, real3 direction, real reach, uint o, int leaving) {
+real crossing_factor(real3 origin, real3 direction, Shear shear, real reach, uint o,
+                     Shape shape, int leaving) {
     if (o < frame.size.z) {
-        real4 cr = spheres[o].center_radius;
+        real4 cr = shape.sphere;
         int crossings;
         if (!INTERSECT_ROBUST) {
             crossings = sphere_crossings(origin, direction, cr, reach);
@@ -43,13 +69,36 @@ real crossing_factor(real3 origin, real3 direction, real reach, uint o, int leav
             crossings = meets ? roots_within(near, far, reach) : 0;
         }
         if (crossings == 0) return 1.0;
-        real wt = materials[spheres[o].material].weights.z;
+        real wt = shape.transmitted;
         return crossings == 2 ? wt * wt : wt;
     }
     if (INTERSECT_ROBUST && int(o) == leaving) return 1.0;
-    Triangle tri = triangles[o - frame.size.z];
-    real t = triangle_any(origin, direction, tri);
-    return t > 0.0 && t < reach ? materials[tri.material].weights.z : 1.0;
+    real t = triangle_any(origin, direction, shear, shape.triangle);
+    return t > 0.0 && t < reach ? shape.transmitted : 1.0;
+}
+
+// A leaf's object as the walk reads it: the tree's entry for it (BvhNode, past the
+// nodes), whose child_a is the object number. For the float32 kernels the entry also
+// carries the object's shape, so that a turn of the walk reads one entry whether it opens
+// a node or tests an object (llvmpipe reads every word lane by lane, and a turn that read
+// the object list, then the object, then its material, read 41 words where it now reads
+// 16). The host writes it (gpu::prepared, walk_entries):
+//   lo_a  a triangle's a, or a sphere's centre    child_a  the object number
+//   hi_a  b, or (radius, 0, 0)                    count_a  the bits of its refracted weight
+//   lo_b  c                                       child_b  0
+//   hi_b  the plane's unit normal                 count_b  the bits of the plane's d
+// The float64 kernels read the shape from the scene's arrays.
+Shape entry_shape(BvhNode e) {
+#ifdef PRECISION_F64
+    return shape_of(e.child_a);
+#else
+    Shape s;
+    s.sphere = vec4(e.lo_a, e.hi_a.x);
+    s.triangle = Triangle(vec4(e.lo_a, 0.0), vec4(e.hi_a, 0.0), vec4(e.lo_b, 0.0),
+                          vec4(e.hi_b, uintBitsToFloat(e.count_b)), vec3(0.0), 0u);
+    s.transmitted = uintBitsToFloat(e.count_a);
+    return s;
+#endif
 }
 
 // True when (t, o) is nearer than the best (t, object) so far: the least distance, and on
@@ -203,13 +252,16 @@ real sorted_product(Crossings c) {
     return kept * c.later;
 }
 
-// Object o of a leaf, for the nearest hit (`walk` WALK_NEAREST: `limit`, `best_object`)
+// A leaf's object (its entry), for the nearest hit (`walk` WALK_NEAREST: `limit`, `best_object`)
 // or for a shadow ray (`c`); nothing once the shadow ray's answer is known, when `limit`
 // becomes -1, which ends the walk.
-void visit_object(uint walk, uint o, real3 origin, real3 direction, int leaving, real reach,
-                  inout real limit, inout int best_object, inout Crossings c) {
+void visit_object(uint walk, BvhNode entry, real3 origin, real3 direction, Shear shear,
+                  int leaving, real reach, inout real limit, inout int best_object,
+                  inout Crossings c) {
+    uint o = entry.child_a;
+    Shape shape = entry_shape(entry);
     if (walk == WALK_NEAREST) {
-        real t = object_t(origin, direction, o, leaving);
+        real t = object_t(origin, direction, shear, o, shape, leaving);
         if (nearer(t, o, limit, best_object)) {
             limit = t;
             best_object = int(o);
@@ -217,7 +269,7 @@ void visit_object(uint walk, uint o, real3 origin, real3 direction, int leaving,
         return;
     }
     if (limit < 0.0) return;
-    real factor = crossing_factor(origin, direction, reach, o, leaving);
+    real factor = crossing_factor(origin, direction, shear, reach, o, shape, leaving);
     if (factor == 1.0) return;
     if (factor == 0.0) {
         c.opaque = true;
@@ -227,11 +279,10 @@ void visit_object(uint walk, uint o, real3 origin, real3 direction, int leaving,
     }
 }
 
-// The children of BVH node `node` that the segment t in (0, limit] may touch, the nearer
-// first: x the child (a node, or a leaf's first entry of bvh_objects), y its count (0 for
-// a node), z 1 when the segment may touch it.
-void node_children(BoxRay r, uint node, real limit, out uvec3 first, out uvec3 second) {
-    BvhNode n = bvh_nodes[node];
+// The children of BVH node `n` that the segment t in (0, limit] may touch, the nearer
+// first: x the child (a node, or a leaf's first entry), y its count (0 for a node), z 1
+// when the segment may touch it.
+void node_children(BoxRay r, BvhNode n, real limit, out uvec3 first, out uvec3 second) {
     real near_a, near_b;
     bool a = !(n.count_a == 0u && n.child_a == 0u)
           && box_enter(r, n.lo_a, n.hi_a, limit, near_a);
@@ -251,16 +302,16 @@ void node_children(BoxRay r, uint node, real limit, out uvec3 first, out uvec3 s
 // A leaf's objects for FRUGAL_LOOPS: the first OBJECTS_PER_TURN without a loop turn (an
 // unrolled loop); a leaf holds that many, but for a few of identical objects.
 void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 direction,
-                       int leaving, real reach, inout real limit, inout int best_object,
-                       inout Crossings c) {
+                       Shear shear, int leaving, real reach, inout real limit,
+                       inout int best_object, inout Crossings c) {
     [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
         if (k < count) {
-            visit_object(walk, bvh_object(first + k), origin, direction, leaving, reach,
-                         limit, best_object, c);
+            visit_object(walk, bvh_entries[first + k], origin, direction, shear, leaving,
+                         reach, limit, best_object, c);
         }
     }
     for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
-        visit_object(walk, bvh_object(k), origin, direction, leaving, reach, limit,
+        visit_object(walk, bvh_entries[k], origin, direction, shear, leaving, reach, limit,
                      best_object, c);
     }
 }
@@ -269,25 +320,26 @@ void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 di
 void walk_bvh_frugal(uint walk, real3 origin, real3 direction, int leaving, real reach,
                      inout real limit, inout int best_object, inout Crossings c) {
     BoxRay r = box_ray(origin, direction);
+    Shear shear = shear_of(direction);
     uint stack[BVH_STACK_SIZE];
     uint top = 0u;
     uint node = 0u;
     while (true) {
         uvec3 first, second;
-        node_children(r, node, limit, first, second);
+        node_children(r, bvh_entries[node], limit, first, second);
         uint next = 0u;
         if (first.z != 0u) {
             if (first.y > 0u) {
-                visit_leaf_frugal(walk, first.x, first.y, origin, direction, leaving, reach,
-                                  limit, best_object, c);
+                visit_leaf_frugal(walk, first.x, first.y, origin, direction, shear, leaving,
+                                  reach, limit, best_object, c);
             } else {
                 next = first.x;
             }
         }
         if (second.z != 0u) {
             if (second.y > 0u) {
-                visit_leaf_frugal(walk, second.x, second.y, origin, direction, leaving,
-                                  reach, limit, best_object, c);
+                visit_leaf_frugal(walk, second.x, second.y, origin, direction, shear,
+                                  leaving, reach, limit, best_object, c);
             } else if (next == 0u) {
                 next = second.x;
             } else if (top < BVH_STACK_SIZE) {
@@ -323,15 +375,19 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
         return;
     }
     BoxRay r = box_ray(origin, direction);
+    Shear shear = shear_of(direction);
     uint stack[BVH_STACK_SIZE];
     uint top = 0u;
     uint node = 0u;               // the next node to open; NO_NODE when none is left
-    uvec2 leaf = uvec2(0u);       // entries [x, y) of bvh_objects still to visit
+    uvec2 leaf = uvec2(0u);       // the leaf's entries [x, y) still to visit
     uvec2 next_leaf = uvec2(0u);  // the second leaf of the node last opened
     while (leaf.x < leaf.y || node != NO_NODE) {
+        // One entry a turn, read before the branch: a driver that takes both sides
+        // (llvmpipe) would otherwise read a node's and an object's.
+        BvhNode entry = bvh_entries[leaf.x < leaf.y ? leaf.x : node];
         if (leaf.x < leaf.y) {
-            visit_object(walk, bvh_object(leaf.x), origin, direction, leaving, reach,
-                         limit, best_object, c);
+            visit_object(walk, entry, origin, direction, shear, leaving, reach, limit,
+                         best_object, c);
             ++leaf.x;
             if (limit < 0.0) {
                 // The answer is known: nothing is left to visit.
@@ -344,7 +400,7 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
             }
         } else {
             uvec3 first, second;
-            node_children(r, node, limit, first, second);
+            node_children(r, entry, limit, first, second);
             node = NO_NODE;
             if (first.z != 0u) {
                 if (first.y > 0u) {
@@ -373,9 +429,9 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
 }
 
 // Brute force's step: object o replaces the best (t, object) so far if it is nearer.
-void nearer_object(real3 origin, real3 direction, uint o, int leaving, inout real best_t,
-                   inout int best_object) {
-    real t = object_t(origin, direction, o, leaving);
+void nearer_object(real3 origin, real3 direction, Shear shear, uint o, int leaving,
+                   inout real best_t, inout int best_object) {
+    real t = object_t(origin, direction, shear, o, shape_of(o), leaving);
     if (nearer(t, o, best_t, best_object)) {
         best_t = t;
         best_object = int(o);
@@ -393,16 +449,18 @@ int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
         // With FRUGAL_LOOPS, OBJECTS_PER_TURN objects a turn, then the rest one by one:
         // each turn counts against a driver's cap on loop turns (loop_guard.glsl).
         uint objects = frame.size.z + frame.size.w;
+        Shear shear = shear_of(direction);
         uint o = 0u;
         if (FRUGAL_LOOPS) {
             for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
                 [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-                    nearer_object(origin, direction, o + k, leaving, best_t, best_object);
+                    nearer_object(origin, direction, shear, o + k, leaving, best_t,
+                                  best_object);
                 }
             }
         }
         for (; o < objects; ++o) {
-            nearer_object(origin, direction, o, leaving, best_t, best_object);
+            nearer_object(origin, direction, shear, o, leaving, best_t, best_object);
         }
     }
     t = best_t;
@@ -417,17 +475,19 @@ real transmission(real3 origin, real3 direction, real reach, int leaving) {
         // In batches, as nearest_object's brute force. Once `kept` is 0 it stays 0, so
         // looking only after each batch changes no bit of the answer.
         uint objects = frame.size.z + frame.size.w;
+        Shear shear = shear_of(direction);
         uint o = 0u;
         if (FRUGAL_LOOPS) {
             for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
                 [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-                    kept *= crossing_factor(origin, direction, reach, o + k, leaving);
+                    kept *= crossing_factor(origin, direction, shear, reach, o + k,
+                                            shape_of(o + k), leaving);
                 }
                 if (kept == 0.0) return 0.0;
             }
         }
         for (; o < objects; ++o) {
-            kept *= crossing_factor(origin, direction, reach, o, leaving);
+            kept *= crossing_factor(origin, direction, shear, reach, o, shape_of(o), leaving);
             if (kept == 0.0) return 0.0;
         }
         return kept;

@@ -162,11 +162,20 @@ real triangle_t_error(real3 xs, real3 ys, real3 zs, real3 e) {
     return 3.0 * (gamma_bound(3.0) * max_e * max_z + delta_e * max_z + delta_z * max_e);
 }
 
-// The watertight test (Woop, Benthin, Wald 2013); edges and vertices count as inside. The
-// edge functions are `precise`: contracting them into FMA would compute a shared edge
-// differently for its two triangles and open a crack. Returns t > 0 or -1, and the
-// barycentric weights of a, b, c.
-real triangle_watertight(real3 origin, real3 direction, Triangle tri, out real3 weights) {
+// The watertight test's view of a ray (CPU twin: Shear in src/trace/intersect.rs): the
+// axis it moves along most (kz), the other two in the order that keeps the winding, and
+// the shear that turns it into +z. It depends on the direction alone, so a search makes it
+// once for all its triangles (three divisions fewer a test).
+struct Shear {
+    int kx;
+    int ky;
+    int kz;
+    real sx;
+    real sy;
+    real sz;
+};
+
+Shear shear_of(real3 direction) {
     real3 ad = abs(direction);
     int kz = ad.x >= ad.y && ad.x >= ad.z ? 0 : (ad.y >= ad.z ? 1 : 2);
     int kx = (kz + 1) % 3;
@@ -179,6 +188,20 @@ real triangle_watertight(real3 origin, real3 direction, Triangle tri, out real3 
     precise real sx = direction[kx] / direction[kz];
     precise real sy = direction[ky] / direction[kz];
     precise real sz = 1.0 / direction[kz];
+    return Shear(kx, ky, kz, sx, sy, sz);
+}
+
+// The watertight test (Woop, Benthin, Wald 2013) of the ray from `origin` with `shear`
+// (its direction's); edges and vertices count as inside. The edge functions are
+// `precise`: contracting them into FMA would compute a shared edge differently for its two
+// triangles and open a crack. Returns t > 0 or -1, and the barycentric weights of a, b, c.
+real triangle_watertight(real3 origin, Shear shear, Triangle tri, out real3 weights) {
+    int kx = shear.kx;
+    int ky = shear.ky;
+    int kz = shear.kz;
+    precise real sx = shear.sx;
+    precise real sy = shear.sy;
+    precise real sz = shear.sz;
     precise real3 a = tri.a.xyz - origin;
     precise real3 b = tri.b.xyz - origin;
     precise real3 c = tri.c.xyz - origin;
@@ -238,11 +261,12 @@ bool plane_behind(real3 origin, real3 direction, Triangle tri) {
     return (dot(origin, tri.plane.xyz) + tri.plane.w) * dot(direction, tri.plane.xyz) > 0.0;
 }
 
-real triangle_any(real3 origin, real3 direction, Triangle tri) {
+// `shear` is shear_of(direction), which only the robust test reads.
+real triangle_any(real3 origin, real3 direction, Shear shear, Triangle tri) {
     real3 weights;
     if (!INTERSECT_ROBUST) return triangle_hit(origin, direction, tri);
     return plane_behind(origin, direction, tri) ? -1.0
-                                                : triangle_watertight(origin, direction, tri, weights);
+                                                : triangle_watertight(origin, shear, tri, weights);
 }
 
 #endif

@@ -94,13 +94,12 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
     real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
 } frame;
 
-// The scene's arrays (bindings 1-4, 13, 14 and 15) are storage buffers, or uniform blocks of
+// The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or uniform blocks of
 // UNIFORM_BLOCK_BYTES in the `uniform` variant of every kernel (SCENE_IN_UNIFORMS, the
 // host's `SceneMemory::Uniform`): a small scene on a driver that reads uniform blocks
 // faster. llvmpipe (lavapipe) reads a storage buffer lane by lane, a bounds check and a
 // branch per lane and word, and a uniform block by a gather. The layouts are the same
-// (every struct is a multiple of 16 bytes), but for the object numbers of the BVH's
-// leaves, four to a uvec4 in a uniform block (bvh_object reads either).
+// (every struct is a multiple of 16 bytes).
 #ifdef SCENE_IN_UNIFORMS
 #ifdef PRECISION_F64
 #define REAL_BYTES 8
@@ -119,7 +118,7 @@ layout(std140, set = 0, binding = 3) uniform Materials {
 layout(std140, set = 0, binding = 4) uniform Lights {
     Light lights[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
 };
-layout(std140, set = 0, binding = 15) uniform ShadingNormals {
+layout(std140, set = 0, binding = 14) uniform ShadingNormals {
     VertexNormals vertex_normals[UNIFORM_BLOCK_BYTES / (12 * REAL_BYTES)];
 };
 #else
@@ -127,7 +126,7 @@ layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[];
 layout(std430, set = 0, binding = 2) readonly buffer Triangles { Triangle triangles[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
-layout(std430, set = 0, binding = 15) readonly buffer ShadingNormals {
+layout(std430, set = 0, binding = 14) readonly buffer ShadingNormals {
     VertexNormals vertex_normals[];
 };
 #endif
@@ -165,10 +164,11 @@ layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE
 // fraction bits), then 2 unused words. Integer sums do not depend on the order of adding.
 layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
 
-// The flattened BVH (src/bvh/mod.rs, docs/bvh.md): each node holds both children's boxes
-// (float32 in both precisions, rounded outward on the host). A child with count > 0 is a
-// leaf of `count` entries of bvh_objects from `child`; with count 0 it is node `child`, or
-// no child at all when `child` is 0 (the root is nobody's child).
+// The flattened BVH (src/bvh/mod.rs, docs/bvh.md): its nodes, the root first, then an
+// entry per object of its leaves, in leaf order (entry_shape in bvh.glsl). Each node holds
+// both children's boxes (float32 in both precisions, rounded outward on the host). A child
+// with count > 0 is a leaf: `count` object entries from entry `child`; with count 0 it is
+// node `child`, or no child at all when `child` is 0 (the root is nobody's child).
 struct BvhNode {
     vec3 lo_a;
     uint child_a;
@@ -179,19 +179,12 @@ struct BvhNode {
     vec3 hi_b;
     uint count_b;
 };
-// Object numbers (spheres, then triangles) in leaf order: entry k is bvh_object(k).
 #ifdef SCENE_IN_UNIFORMS
-layout(std140, set = 0, binding = 13) uniform BvhNodes {
-    BvhNode bvh_nodes[UNIFORM_BLOCK_BYTES / 64];
+layout(std140, set = 0, binding = 13) uniform BvhEntries {
+    BvhNode bvh_entries[UNIFORM_BLOCK_BYTES / 64];
 };
-layout(std140, set = 0, binding = 14) uniform BvhObjects {
-    uvec4 bvh_object_quads[UNIFORM_BLOCK_BYTES / 16];
-};
-uint bvh_object(uint k) { return bvh_object_quads[k / 4u][k % 4u]; }
 #else
-layout(std430, set = 0, binding = 13) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
-layout(std430, set = 0, binding = 14) readonly buffer BvhObjects { uint bvh_objects[]; };
-uint bvh_object(uint k) { return bvh_objects[k]; }
+layout(std430, set = 0, binding = 13) readonly buffer BvhEntries { BvhNode bvh_entries[]; };
 #endif
 
 // Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the

@@ -42,7 +42,7 @@ Hit nearest_hit(real3 origin, real3 direction, int leaving) {
         Triangle tri = triangles[uint(hit.object) - frame.size.z];
         if (INTERSECT_ROBUST) {
             real3 w;
-            triangle_watertight(origin, direction, tri, w);
+            triangle_watertight(origin, shear_of(direction), tri, w);
             p = w.x * tri.a.xyz + w.y * tri.b.xyz + w.z * tri.c.xyz;
         }
         hit.normal = tri.plane.xyz;

@@ -165,7 +165,8 @@ pub struct BvhStats {
     pub leaves: u64,
     /// Nodes on the longest path from the root to a leaf, the root included.
     pub depth: u32,
-    /// Bytes of the nodes and of the object list, as uploaded.
+    /// Bytes of the tree as the GPU reads it: its nodes and an entry per object of its
+    /// leaves, 64 bytes each (`gpu::prepared::walk_entries`).
     pub bytes: u64,
     /// Host wall time of the build, flattening included.
     pub build_ms: f64,
@@ -270,7 +271,7 @@ impl Bvh {
             }
         }
         let sah_cost = sah_cost(&built.nodes);
-        let bytes = (nodes.len() * std::mem::size_of::<Node>() + built.order.len() * 4) as u64;
+        let bytes = ((nodes.len() + built.order.len()) * std::mem::size_of::<Node>()) as u64;
         Bvh {
             stats: BvhStats {
                 objects: boxes.len() as u64,

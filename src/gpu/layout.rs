@@ -517,14 +517,13 @@ pub enum Binding {
     ShadowQueue = 10,
     QueueState = 11,
     Accumulator = 12,
-    BvhNodes = 13,
-    BvhObjects = 14,
-    ShadingNormals = 15,
+    BvhEntries = 13,
+    ShadingNormals = 14,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 16] = [
+    pub const ALL: [Binding; 15] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -538,8 +537,7 @@ impl Binding {
         Binding::ShadowQueue,
         Binding::QueueState,
         Binding::Accumulator,
-        Binding::BvhNodes,
-        Binding::BvhObjects,
+        Binding::BvhEntries,
         Binding::ShadingNormals,
     ];
 
@@ -555,8 +553,7 @@ impl Binding {
                 | Binding::Triangles
                 | Binding::Materials
                 | Binding::Lights
-                | Binding::BvhNodes
-                | Binding::BvhObjects
+                | Binding::BvhEntries
                 | Binding::ShadingNormals
         )
     }
@@ -585,8 +582,7 @@ impl Binding {
             Binding::ShadowQueue => "ShadowQueue",
             Binding::QueueState => "QueueState",
             Binding::Accumulator => "Accumulator",
-            Binding::BvhNodes => "BvhNodes",
-            Binding::BvhObjects => "BvhObjects",
+            Binding::BvhEntries => "BvhEntries",
             Binding::ShadingNormals => "ShadingNormals",
         }
     }
@@ -601,9 +597,6 @@ impl Binding {
             element,
             length: uniform.then(|| UNIFORM_BLOCK_BYTES / element.bytes()),
         };
-        if uniform && self == Binding::BvhObjects {
-            return array("bvh_object_quads", Element::Plain { bytes: 16 });
-        }
         match self {
             Binding::Frame => BlockContents::Struct(real.frame),
             Binding::Spheres => array("spheres", Element::Struct(real.sphere)),
@@ -631,11 +624,10 @@ impl Binding {
                 length: Some(QUEUE_STATE_WORDS),
             },
             Binding::Accumulator => array("sums", Element::Plain { bytes: 4 }),
-            Binding::BvhNodes => array(
-                "bvh_nodes",
+            Binding::BvhEntries => array(
+                "bvh_entries",
                 Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT),
             ),
-            Binding::BvhObjects => array("bvh_objects", Element::Plain { bytes: 4 }),
             Binding::ShadingNormals => {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }

@@ -33,10 +33,10 @@ pub struct PreparedScene {
     pub(super) triangles: Arc<Buffer>,
     pub(super) materials: Arc<Buffer>,
     pub(super) lights: Arc<Buffer>,
-    /// The flattened BVH (`bvh::Node`s and object numbers); minimal buffers that no kernel
-    /// reads when the scene is prepared for brute force.
-    pub(super) bvh_nodes: Arc<Buffer>,
-    pub(super) bvh_objects: Arc<Buffer>,
+    /// The flattened BVH: its nodes, then an entry per object of its leaves
+    /// (`walk_entries`); a minimal buffer that no kernel reads when the scene is prepared
+    /// for brute force.
+    pub(super) bvh_entries: Arc<Buffer>,
     /// The smooth triangles' vertex normals (`VertexNormals`, one per triangle uploaded);
     /// one flat entry when no triangle is smooth.
     pub(super) vertex_normals: Arc<Buffer>,
@@ -62,6 +62,8 @@ struct SceneBytes {
     materials: Vec<u8>,
     lights: Vec<u8>,
     vertex_normals: Vec<u8>,
+    /// `walk_entries`; empty without a tree.
+    bvh_entries: Vec<u8>,
     counts: SceneCounts,
 }
 
@@ -80,7 +82,8 @@ struct FrameValues {
 macro_rules! uploads_at {
     ($module:ident, $real:ty) => {
         mod $module {
-            use super::{FrameValues, SceneBytes, SceneCounts};
+            use super::{walk_entries, FrameValues, SceneBytes, SceneCounts};
+            use crate::bvh::Bvh;
             use crate::gpu::layout::$module::{
                 FrameParams, GpuLight, GpuMaterial, GpuSphere, GpuTriangle, GpuVertexNormals,
             };
@@ -108,7 +111,34 @@ macro_rules! uploads_at {
                 }
             }
 
-            pub(super) fn scene(scene: &Scene) -> SceneBytes {
+            /// The tree's entries (`walk_entries`) with the float32 shapes of the uploaded
+            /// objects: the same values (in float64, rounded; the f64 kernels read only
+            /// the object numbers).
+            fn entries(
+                bvh: &Bvh,
+                spheres: &[GpuSphere],
+                triangles: &[GpuTriangle],
+                materials: &[GpuMaterial],
+            ) -> Vec<u8> {
+                let sphere_shapes: Vec<[f32; 4]> = spheres
+                    .iter()
+                    .map(|s| s.center_radius.map(|x| x as f32))
+                    .collect();
+                let triangle_shapes: Vec<[[f32; 4]; 4]> = triangles
+                    .iter()
+                    .map(|t| [t.a, t.b, t.c, t.plane].map(|v| v.map(|x| x as f32)))
+                    .collect();
+                let transmitted = |m: u32| materials[m as usize].weights[2] as f32;
+                let transmitted: Vec<f32> = spheres
+                    .iter()
+                    .map(|s| transmitted(s.material))
+                    .chain(triangles.iter().map(|t| transmitted(t.material)))
+                    .collect();
+                let entries = walk_entries(bvh, &sphere_shapes, &triangle_shapes, &transmitted);
+                bytemuck::cast_slice(&entries).to_vec()
+            }
+
+            pub(super) fn scene(scene: &Scene, bvh: Option<&Bvh>) -> SceneBytes {
                 let spheres: Vec<GpuSphere> = scene
                     .spheres
                     .iter()
@@ -164,6 +194,8 @@ macro_rules! uploads_at {
                     })
                     .collect();
                 SceneBytes {
+                    bvh_entries: bvh
+                        .map_or_else(Vec::new, |b| entries(b, &spheres, &triangles, &materials)),
                     counts: SceneCounts {
                         spheres: spheres.len() as u32,
                         triangles: triangles.len() as u32,
@@ -274,9 +306,9 @@ fn staged(
 fn upload_arrays(
     ctx: &Context,
     recorder: &mut Recorder,
-    arrays: &[(&str, &[u8]); 7],
+    arrays: &[(&str, &[u8]); 6],
     asked: Option<SceneMemory>,
-) -> Result<(SceneMemory, [Arc<Buffer>; 7])> {
+) -> Result<(SceneMemory, [Arc<Buffer>; 6])> {
     let largest = arrays.iter().map(|(_, data)| data.len() as u64).max();
     let memory = SceneMemory::choose(
         asked,
@@ -296,10 +328,66 @@ fn upload_arrays(
     }
     recorder.submit_and_wait()?;
     let devices: Vec<Arc<Buffer>> = uploads.into_iter().map(|(_, device)| device).collect();
-    let Ok(devices) = <[Arc<Buffer>; 7]>::try_from(devices) else {
+    let Ok(devices) = <[Arc<Buffer>; 6]>::try_from(devices) else {
         unreachable!("one buffer per array")
     };
     Ok((memory, devices))
+}
+
+/// The tree as the kernels walk it (glsl/common/bvh.glsl, `entry_shape`): its nodes, their
+/// leaves pointing at entries past the nodes, then an entry per object of the leaves in
+/// leaf order, carrying the object number and the float32 shape the walk tests: for a
+/// sphere its centre and radius, for a triangle its corners and plane, and the bits of its
+/// material's refracted weight. A turn of the walk then reads one 64-byte entry, node or
+/// object. `spheres` and `triangles` are the uploaded shapes (a triangle's a, b, c and
+/// plane), and `transmitted` the refracted weights, by object number.
+fn walk_entries(
+    bvh: &Bvh,
+    spheres: &[[f32; 4]],
+    triangles: &[[[f32; 4]; 4]],
+    transmitted: &[f32],
+) -> Vec<crate::bvh::Node> {
+    let first_object = bvh.nodes.len() as u32;
+    let rebase = |child: &mut u32, count: u32| {
+        if count > 0 {
+            *child += first_object;
+        }
+    };
+    let mut entries = bvh.nodes.clone();
+    for n in &mut entries {
+        rebase(&mut n.child_a, n.count_a);
+        rebase(&mut n.child_b, n.count_b);
+    }
+    let xyz = |v: [f32; 4]| [v[0], v[1], v[2]];
+    entries.extend(bvh.objects.iter().map(|&o| {
+        let weight = transmitted[o as usize].to_bits();
+        match spheres.get(o as usize) {
+            Some(&s) => crate::bvh::Node {
+                lo_a: xyz(s),
+                child_a: o,
+                hi_a: [s[3], 0.0, 0.0],
+                count_a: weight,
+                lo_b: [0.0; 3],
+                child_b: 0,
+                hi_b: [0.0; 3],
+                count_b: 0,
+            },
+            None => {
+                let [a, b, c, plane] = triangles[o as usize - spheres.len()];
+                crate::bvh::Node {
+                    lo_a: xyz(a),
+                    child_a: o,
+                    hi_a: xyz(b),
+                    count_a: weight,
+                    lo_b: xyz(c),
+                    child_b: 0,
+                    hi_b: xyz(plane),
+                    count_b: plane[3].to_bits(),
+                }
+            }
+        }
+    }));
+    entries
 }
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -320,37 +408,27 @@ impl PreparedScene {
         let effects = SceneEffects::of(scene);
         let scene = &scene.camera_relative();
         let start = Instant::now();
+        // Over the rebased scene, as the CPU reference builds it: the same tree.
+        let bvh = (accel == Accel::Bvh).then(|| Bvh::of_scene(scene));
         let gpu = match precision {
-            Precision::F32 => single::scene(scene),
-            Precision::F64 => double::scene(scene),
+            Precision::F32 => single::scene(scene, bvh.as_ref()),
+            Precision::F64 => double::scene(scene, bvh.as_ref()),
         };
         let fits = |what: &str, bytes: usize| fits_one_buffer(ctx, precision, what, bytes);
         fits("spheres", gpu.spheres.len())?;
         fits("triangles", gpu.triangles.len())?;
-        // Over the rebased scene, as the CPU reference builds it: the same tree.
-        let bvh = (accel == Accel::Bvh).then(|| Bvh::of_scene(scene));
-        let (bvh_nodes, bvh_objects): (&[u8], &[u8]) = match &bvh {
-            Some(b) => (
-                bytemuck::cast_slice(&b.nodes),
-                bytemuck::cast_slice(&b.objects),
-            ),
-            None => (&[], &[]),
-        };
-        fits("BVH nodes", bvh_nodes.len())?;
+        fits("BVH entries", gpu.bvh_entries.len())?;
         fits("vertex normals", gpu.vertex_normals.len())?;
-        let arrays: [(&str, &[u8]); 7] = [
+        let arrays: [(&str, &[u8]); 6] = [
             ("spheres", &gpu.spheres),
             ("triangles", &gpu.triangles),
             ("materials", &gpu.materials),
             ("lights", &gpu.lights),
-            ("BVH nodes", bvh_nodes),
-            ("BVH objects", bvh_objects),
+            ("BVH entries", &gpu.bvh_entries),
             ("vertex normals", &gpu.vertex_normals),
         ];
-        let (
-            memory,
-            [spheres, triangles, materials, lights, bvh_nodes, bvh_objects, vertex_normals],
-        ) = upload_arrays(ctx, recorder, &arrays, asked)?;
+        let (memory, [spheres, triangles, materials, lights, bvh_entries, vertex_normals]) =
+            upload_arrays(ctx, recorder, &arrays, asked)?;
         Ok(PreparedScene {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             context_id,
@@ -364,8 +442,7 @@ impl PreparedScene {
             triangles,
             materials,
             lights,
-            bvh_nodes,
-            bvh_objects,
+            bvh_entries,
             vertex_normals,
             accel,
             bvh: bvh.map(|b| b.stats),

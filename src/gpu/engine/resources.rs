@@ -204,8 +204,7 @@ impl GpuEngine {
             (Binding::Triangles, &prepared.triangles),
             (Binding::Materials, &prepared.materials),
             (Binding::Lights, &prepared.lights),
-            (Binding::BvhNodes, &prepared.bvh_nodes),
-            (Binding::BvhObjects, &prepared.bvh_objects),
+            (Binding::BvhEntries, &prepared.bvh_entries),
             (Binding::ShadingNormals, &prepared.vertex_normals),
         ];
         let mut all: Vec<(u32, &Arc<Buffer>)> = scene_buffers

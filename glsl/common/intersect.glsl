@@ -5,18 +5,7 @@
 #ifndef PAPRSEK_INTERSECT_GLSL
 #define PAPRSEK_INTERSECT_GLSL
 
-// The unit roundoff of `real`: 2^-24 in float32, 2^-53 in float64.
-#ifdef PRECISION_F64
-const double UNIT_ROUNDOFF = 1.1102230246251565404236316680908203125e-16LF;
-#else
-const float UNIT_ROUNDOFF = 5.9604644775390625e-08;
-#endif
-
-// The bound on the relative error of n roundings, gamma(n) = n u / (1 - n u) (Higham;
-// pbrt-v4's `gamma`).
-real gamma_bound(real n) {
-    return n * UNIT_ROUNDOFF / (1.0 - n * UNIT_ROUNDOFF);
-}
+#include "exact.glsl"
 
 // Squared distance from the sphere's centre to the ray's line, D^2 of the thesis's step 3,
 // taken as |V - tc Rd|^2: the thesis's Vs - tc^2 cancels catastrophically in float32 when
@@ -72,24 +61,6 @@ real triangle_hit(real3 origin, real3 direction, Triangle tri) {
 
 // The sphere's two roots by the stable quadratic (Haines et al., Ray Tracing Gems ch. 7),
 // near first; false when the line misses. `direction` is of unit length.
-// |f|^2 - r^2 without the cancellation of two large squares: each square split into its
-// rounded value and its exact rounding error (fma), the large parts summed and differenced
-// first. For an eye 1 unit above a sphere of radius 1e5 this is the difference between
-// t off by 0.2% and t to float32 accuracy (hard case 2). `precise` keeps the compiler from
-// folding fma(a, a, -a*a) to zero.
-real squares_minus(real3 f, real r) {
-    precise real3 squares = f * f;
-    precise real3 errors = fma(f, f, -squares);
-    precise real rr = r * r;
-    precise real err_r = fma(r, r, -rr);
-    // The largest square first: the sum of the other two and the difference with r^2
-    // lose least.
-    precise real largest = max(squares.x, max(squares.y, squares.z));
-    precise real rest = squares.x + squares.y + squares.z - largest;
-    precise real head = (largest - rr) + rest;
-    return head + ((errors.x + errors.y + errors.z) - err_r);
-}
-
 // False also when the origin is clearly outside (by 1% of r^2) and the ray heads away:
 // then no root lies ahead, and the callers want only roots ahead.
 bool sphere_roots(real3 origin, real3 direction, real4 center_radius, out real near, out real far) {

@@ -356,6 +356,19 @@ fn misuse_is_an_error_not_undefined_behaviour() {
         e.to_string().contains("binds `Values` as StorageBuffer"),
         "{e}"
     );
+    // A texel binding takes only a buffer made for texels.
+    let texels = PipelineLayout::new(&p.ctx, &[DescriptorKind::UniformTexels], 16).unwrap();
+    let Err(e) = DescriptorSet::new(&p.ctx, &texels, &[(0, &values)]) else {
+        panic!("a storage buffer was bound as texels");
+    };
+    assert!(e.to_string().contains("UNIFORM_TEXEL_BUFFER"), "{e}");
+    let texel_buffer = Arc::new(p.buffer(
+        "texels",
+        64,
+        vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+        MemoryLocation::GpuOnly,
+    ));
+    DescriptorSet::new(&p.ctx, &texels, &[(0, &texel_buffer)]).unwrap();
     p.assert_valid();
 }
 

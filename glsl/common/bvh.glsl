@@ -306,12 +306,12 @@ void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 di
                        inout int best_object, inout Crossings c) {
     [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
         if (k < count) {
-            visit_object(walk, bvh_entries[first + k], origin, direction, shear, leaving,
+            visit_object(walk, bvh_entry(first + k), origin, direction, shear, leaving,
                          reach, limit, best_object, c);
         }
     }
     for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
-        visit_object(walk, bvh_entries[k], origin, direction, shear, leaving, reach, limit,
+        visit_object(walk, bvh_entry(k), origin, direction, shear, leaving, reach, limit,
                      best_object, c);
     }
 }
@@ -326,7 +326,7 @@ void walk_bvh_frugal(uint walk, real3 origin, real3 direction, int leaving, real
     uint node = 0u;
     while (true) {
         uvec3 first, second;
-        node_children(r, bvh_entries[node], limit, first, second);
+        node_children(r, bvh_entry(node), limit, first, second);
         uint next = 0u;
         if (first.z != 0u) {
             if (first.y > 0u) {
@@ -384,7 +384,7 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
     while (leaf.x < leaf.y || node != NO_NODE) {
         // One entry a turn, read before the branch: a driver that takes both sides
         // (llvmpipe) would otherwise read a node's and an object's.
-        BvhNode entry = bvh_entries[leaf.x < leaf.y ? leaf.x : node];
+        BvhNode entry = bvh_entry(leaf.x < leaf.y ? leaf.x : node);
         if (leaf.x < leaf.y) {
             visit_object(walk, entry, origin, direction, shear, leaving, reach, limit,
                          best_object, c);

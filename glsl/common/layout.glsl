@@ -162,12 +162,24 @@ struct BvhNode {
     vec3 hi_b;
     uint count_b;
 };
+// In the `uniform` variant (a CPU device) the entries are texels of four 32-bit words,
+// four to an entry, fetched a texel a lane at a time where a uniform block is read a word
+// a lane at a time (docs/gpu.md, "Where the scene's arrays live"); they are not bounded by
+// a uniform block's 64 KiB.
 #ifdef SCENE_IN_UNIFORMS
-layout(std140, set = 0, binding = 13) uniform BvhEntries {
-    BvhNode bvh_entries[UNIFORM_BLOCK_BYTES / 64];
-};
+layout(set = 0, binding = 13) uniform usamplerBuffer bvh_texels;
+BvhNode bvh_entry(uint i) {
+    int first = int(4u * i);
+    uvec4 a = texelFetch(bvh_texels, first);
+    uvec4 b = texelFetch(bvh_texels, first + 1);
+    uvec4 c = texelFetch(bvh_texels, first + 2);
+    uvec4 d = texelFetch(bvh_texels, first + 3);
+    return BvhNode(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w,
+                   uintBitsToFloat(c.xyz), c.w, uintBitsToFloat(d.xyz), d.w);
+}
 #else
 layout(std430, set = 0, binding = 13) readonly buffer BvhEntries { BvhNode bvh_entries[]; };
+BvhNode bvh_entry(uint i) { return bvh_entries[i]; }
 #endif
 
 // Specialization constant SPEC_COUNT_RAYS on the host: false for timing runs, where the

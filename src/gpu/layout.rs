@@ -151,11 +151,12 @@ impl std::fmt::Display for Precision {
 }
 
 /// Where the kernels read the scene's arrays (spheres, triangles, materials, lights, the
-/// BVH) from: storage buffers, or uniform blocks (declared `UNIFORM_BLOCK_BYTES` long) in
-/// every kernel's `uniform` variant (`SCENE_IN_UNIFORMS`). The pictures are the same bits;
-/// the speed is the driver's: llvmpipe reads a uniform block by a gather and a storage
-/// buffer lane by lane with a bounds check per word, while a GPU's uniform path serialises
-/// lanes that read different addresses. `SceneMemory::choose` decides.
+/// BVH) from: storage buffers, or in every kernel's `uniform` variant (`SCENE_IN_UNIFORMS`)
+/// uniform blocks (declared `UNIFORM_BLOCK_BYTES` long) and the tree's entries as texels
+/// (`Binding::kind`). The pictures are the same bits; the speed is the driver's: llvmpipe
+/// reads a storage buffer lane by lane with a bounds check per word, a uniform block lane
+/// by lane without one, and a texel with one 16-byte load a lane, while a GPU's uniform
+/// path serialises lanes that read different addresses. `SceneMemory::choose` decides.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SceneMemory {
@@ -174,10 +175,12 @@ impl SceneMemory {
         }
     }
 
-    /// The memory for a scene whose largest array takes `largest` bytes, on a device (a CPU
-    /// one, or not) that binds up to `max_uniform_range` bytes of a uniform buffer:
-    /// uniform blocks on a CPU device (llvmpipe) when every array fits one, else storage
-    /// buffers; `asked` overrides the device's preference but never the fit.
+    /// The memory for a scene whose largest array bound as a uniform block takes `largest`
+    /// bytes, on a device (a CPU one, or not) that binds up to `max_uniform_range` bytes of
+    /// a uniform buffer: the `uniform` variant on a CPU device (llvmpipe) when every such
+    /// array fits a block, else storage buffers; `asked` overrides the device's preference
+    /// but never the fit. (The upload also falls back to storage where the tree's entries
+    /// outgrow a texel buffer view.)
     pub fn choose(
         asked: Option<SceneMemory>,
         cpu_device: bool,
@@ -482,6 +485,11 @@ pub enum BlockContents {
         element: Element,
         length: Option<u32>,
     },
+    /// No block: texels of four 32-bit words (`DescriptorKind::UniformTexels`) that the
+    /// kernels read through the GLSL variable `variable`. The tree's entries are read so,
+    /// four texels an entry (`bvh_entry` in glsl/common/layout.glsl), with the layout that
+    /// the storage variants' block is checked for.
+    Texels { variable: &'static str },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -561,6 +569,10 @@ impl Binding {
     pub fn kind(self, memory: SceneMemory) -> DescriptorKind {
         match self {
             Binding::Frame => DescriptorKind::UniformBuffer,
+            // Read as texels on a CPU device: llvmpipe fetches a texel with one 16-byte
+            // load a lane, where it reads a uniform block word by word, and a texel buffer
+            // has no 64 KiB bound.
+            Binding::BvhEntries if memory == SceneMemory::Uniform => DescriptorKind::UniformTexels,
             b if b.is_scene() && memory == SceneMemory::Uniform => DescriptorKind::UniformBuffer,
             _ => DescriptorKind::StorageBuffer,
         }
@@ -597,6 +609,12 @@ impl Binding {
             element,
             length: uniform.then(|| UNIFORM_BLOCK_BYTES / element.bytes()),
         };
+        let bvh_node = Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT);
+        if self.kind(memory) == DescriptorKind::UniformTexels {
+            return BlockContents::Texels {
+                variable: "bvh_texels",
+            };
+        }
         match self {
             Binding::Frame => BlockContents::Struct(real.frame),
             Binding::Spheres => array("spheres", Element::Struct(real.sphere)),
@@ -624,10 +642,7 @@ impl Binding {
                 length: Some(QUEUE_STATE_WORDS),
             },
             Binding::Accumulator => array("sums", Element::Plain { bytes: 4 }),
-            Binding::BvhEntries => array(
-                "bvh_entries",
-                Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT),
-            ),
+            Binding::BvhEntries => array("bvh_entries", bvh_node),
             Binding::ShadingNormals => {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }
@@ -708,65 +723,83 @@ mod tests {
                 r.kind
             ));
         }
-        if r.block.name != b.block() {
+        let contents = b.contents(precision, memory);
+        if !matches!(contents, BlockContents::Texels { .. }) && r.block.name != b.block() {
             out.push(format!(
                 "{b:?}: block `{}` on the host, `{}` in the kernel",
                 b.block(),
                 r.block.name
             ));
         }
-        match b.contents(precision, memory) {
+        match contents {
+            BlockContents::Texels { variable } => {
+                if r.block.name != variable {
+                    out.push(format!(
+                        "{b:?}: texels `{variable}` on the host, `{}` in the kernel",
+                        r.block.name
+                    ));
+                }
+            }
             BlockContents::Struct(host) => out.extend(struct_differences(&host, &r.block)),
             BlockContents::Array {
                 member,
                 element,
                 length,
-            } => {
-                let [m] = r.block.members.as_slice() else {
-                    out.push(format!(
-                        "{b:?}: the kernel's block has {} members, the host one array",
-                        r.block.members.len()
-                    ));
-                    return out;
-                };
-                if m.name != member {
-                    out.push(format!(
-                        "{b:?}: member `{member}` on the host, `{}` in the kernel",
-                        m.name
-                    ));
+            } => out.extend(array_differences(b, (member, element, length), r)),
+        }
+        out
+    }
+
+    /// How a kernel's array block `r` differs from the host's one array of `element`s.
+    fn array_differences(
+        b: Binding,
+        (member, element, length): (&str, Element, Option<u32>),
+        r: &BindingLayout,
+    ) -> Vec<String> {
+        let mut out = Vec::new();
+        let [m] = r.block.members.as_slice() else {
+            out.push(format!(
+                "{b:?}: the kernel's block has {} members, the host one array",
+                r.block.members.len()
+            ));
+            return out;
+        };
+        if m.name != member {
+            out.push(format!(
+                "{b:?}: member `{member}` on the host, `{}` in the kernel",
+                m.name
+            ));
+        }
+        let TypeLayout::Array {
+            element: kernel_element,
+            length: kernel_length,
+            stride,
+        } = &m.layout
+        else {
+            out.push(format!("{b:?}: `{}` is not an array in the kernel", m.name));
+            return out;
+        };
+        if *kernel_length != length {
+            out.push(format!(
+                "{b:?}: length {length:?} on the host, {kernel_length:?} in the kernel"
+            ));
+        }
+        let host_stride = match element {
+            Element::Struct(s) => {
+                match kernel_element.as_ref() {
+                    TypeLayout::Struct(k) => out.extend(struct_differences(&s, k)),
+                    other => out.push(format!(
+                        "{b:?}: a struct on the host, {other:?} in the kernel"
+                    )),
                 }
-                let TypeLayout::Array {
-                    element: kernel_element,
-                    length: kernel_length,
-                    stride,
-                } = &m.layout
-                else {
-                    out.push(format!("{b:?}: `{}` is not an array in the kernel", m.name));
-                    return out;
-                };
-                if *kernel_length != length {
-                    out.push(format!(
-                        "{b:?}: length {length:?} on the host, {kernel_length:?} in the kernel"
-                    ));
-                }
-                let host_stride = match element {
-                    Element::Struct(s) => {
-                        match kernel_element.as_ref() {
-                            TypeLayout::Struct(k) => out.extend(struct_differences(&s, k)),
-                            other => out.push(format!(
-                                "{b:?}: a struct on the host, {other:?} in the kernel"
-                            )),
-                        }
-                        s.size
-                    }
-                    Element::Plain { bytes } => bytes,
-                };
-                if *stride != Some(host_stride) {
-                    out.push(format!(
-                        "{b:?}: stride {host_stride} on the host, {stride:?} in the kernel"
-                    ));
-                }
+                s.size
             }
+            Element::Plain { bytes } => bytes,
+        };
+        if *stride != Some(host_stride) {
+            out.push(format!(
+                "{b:?}: stride {host_stride} on the host, {stride:?} in the kernel"
+            ));
         }
         out
     }
@@ -918,5 +951,28 @@ mod tests {
         let f32_storage = (Precision::F32, SceneMemory::Storage);
         assert!(binding_differences(Binding::Spheres, f32_storage, &binding).is_empty());
         assert!(!binding_differences(Binding::Triangles, f32_storage, &binding).is_empty());
+    }
+
+    /// The tree's texels in the uniform variant: a block where the host says texels, or
+    /// texels under another name, is reported.
+    #[test]
+    fn the_interface_check_sees_texels_where_a_block_should_be_and_misnamed() {
+        let f32_storage = (Precision::F32, SceneMemory::Storage);
+        let texels = render_kernels()
+            .filter(|k| k.variant == "uniform")
+            .find_map(|k| {
+                reflect(k.spirv)
+                    .unwrap()
+                    .binding(0, Binding::BvhEntries.number())
+                    .cloned()
+            })
+            .expect("some kernel walks the tree");
+        assert_eq!(texels.kind, DescriptorKind::UniformTexels);
+        let f32_uniform = (Precision::F32, SceneMemory::Uniform);
+        assert!(binding_differences(Binding::BvhEntries, f32_uniform, &texels).is_empty());
+        assert!(!binding_differences(Binding::BvhEntries, f32_storage, &texels).is_empty());
+        let mut renamed = texels.clone();
+        renamed.block.name = "bvh_other".into();
+        assert!(!binding_differences(Binding::BvhEntries, f32_uniform, &renamed).is_empty());
     }
 }

@@ -5,11 +5,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::layout::{Precision, SceneMemory};
+use super::layout::{Binding, Precision, SceneMemory};
 use super::schedule::FrameSpec;
 use crate::bvh::{Accel, Bvh, BvhStats};
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
-use crate::vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Recorder};
+use crate::vk::{
+    vk, Buffer, BufferDesc, Context, DescriptorKind, MemoryLocation, Recorder, TEXEL_BUFFER_BYTES,
+};
 use crate::Result;
 
 /// The scene's objects, materials and lights in device-local buffers, and what a frame
@@ -263,20 +265,21 @@ fn fits_one_buffer(ctx: &Context, precision: Precision, what: &str, bytes: usize
     Ok(())
 }
 
-/// A device-local buffer called `name` for `data` in `memory` (a storage buffer, or a
+/// A device-local buffer called `name` for `data`, bound as `kind` (a storage buffer, a
 /// uniform buffer of the data's own size: the kernels declare blocks of
-/// `UNIFORM_BLOCK_BYTES` and read only the entries the scene has), and the staging buffer
-/// that holds `data` until it is copied over.
+/// `UNIFORM_BLOCK_BYTES` and read only the entries the scene has, or texels), and the
+/// staging buffer that holds `data` until it is copied over.
 fn staged(
     ctx: &Context,
-    memory: SceneMemory,
+    kind: DescriptorKind,
     name: &str,
     data: &[u8],
 ) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
     let size = data.len() as u64;
-    let usage = match memory {
-        SceneMemory::Storage => vk::BufferUsageFlags::STORAGE_BUFFER,
-        SceneMemory::Uniform => vk::BufferUsageFlags::UNIFORM_BUFFER,
+    let usage = match kind {
+        DescriptorKind::StorageBuffer => vk::BufferUsageFlags::STORAGE_BUFFER,
+        DescriptorKind::UniformBuffer => vk::BufferUsageFlags::UNIFORM_BUFFER,
+        DescriptorKind::UniformTexels => vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
     };
     let mut staging = Buffer::new(
         ctx,
@@ -306,19 +309,31 @@ fn staged(
 fn upload_arrays(
     ctx: &Context,
     recorder: &mut Recorder,
-    arrays: &[(&str, &[u8]); 6],
+    arrays: &[(Binding, &str, &[u8]); 6],
     asked: Option<SceneMemory>,
 ) -> Result<(SceneMemory, [Arc<Buffer>; 6])> {
-    let largest = arrays.iter().map(|(_, data)| data.len() as u64).max();
-    let memory = SceneMemory::choose(
+    // What the `uniform` variant binds as blocks must fit one; its texels, a view.
+    let bound_as = |kind| {
+        arrays
+            .iter()
+            .filter(move |(b, ..)| b.kind(SceneMemory::Uniform) == kind)
+            .map(|(.., data)| data.len() as u64)
+    };
+    let largest_block = bound_as(DescriptorKind::UniformBuffer).max();
+    let texel_limit = u64::from(ctx.info.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES;
+    let texels_fit = bound_as(DescriptorKind::UniformTexels).all(|bytes| bytes <= texel_limit);
+    let memory = match SceneMemory::choose(
         asked,
         ctx.info.is_cpu(),
-        largest.unwrap_or(0),
+        largest_block.unwrap_or(0),
         u64::from(ctx.info.max_uniform_buffer_range),
-    );
+    ) {
+        SceneMemory::Uniform if !texels_fit => SceneMemory::Storage,
+        chosen => chosen,
+    };
     let uploads = arrays
         .iter()
-        .map(|&(name, data)| staged(ctx, memory, name, data))
+        .map(|&(binding, name, data)| staged(ctx, binding.kind(memory), name, data))
         .collect::<Result<Vec<_>>>()?;
     recorder.begin()?;
     for (staging, device) in &uploads {
@@ -419,13 +434,17 @@ impl PreparedScene {
         fits("triangles", gpu.triangles.len())?;
         fits("BVH entries", gpu.bvh_entries.len())?;
         fits("vertex normals", gpu.vertex_normals.len())?;
-        let arrays: [(&str, &[u8]); 6] = [
-            ("spheres", &gpu.spheres),
-            ("triangles", &gpu.triangles),
-            ("materials", &gpu.materials),
-            ("lights", &gpu.lights),
-            ("BVH entries", &gpu.bvh_entries),
-            ("vertex normals", &gpu.vertex_normals),
+        let arrays: [(Binding, &str, &[u8]); 6] = [
+            (Binding::Spheres, "spheres", &gpu.spheres),
+            (Binding::Triangles, "triangles", &gpu.triangles),
+            (Binding::Materials, "materials", &gpu.materials),
+            (Binding::Lights, "lights", &gpu.lights),
+            (Binding::BvhEntries, "BVH entries", &gpu.bvh_entries),
+            (
+                Binding::ShadingNormals,
+                "vertex normals",
+                &gpu.vertex_normals,
+            ),
         ];
         let (memory, [spheres, triangles, materials, lights, bvh_entries, vertex_normals]) =
             upload_arrays(ctx, recorder, &arrays, asked)?;

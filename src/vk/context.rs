@@ -136,6 +136,8 @@ pub struct DeviceInfo {
     pub memory_budget: Option<u64>,
     pub max_storage_buffer_range: u32,
     pub max_uniform_buffer_range: u32,
+    /// Texels one texel buffer view may address (`maxTexelBufferElements`).
+    pub max_texel_buffer_elements: u32,
     pub max_workgroup_count_x: u32,
     /// Workgroups one dispatch may have along x, y and z (`maxComputeWorkGroupCount`).
     pub max_workgroup_count: [u32; 3],
@@ -479,6 +481,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             memory_budget,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
             max_uniform_buffer_range: props.limits.max_uniform_buffer_range,
+            max_texel_buffer_elements: props.limits.max_texel_buffer_elements,
             max_workgroup_count_x: props.limits.max_compute_work_group_count[0],
             max_workgroup_count: props.limits.max_compute_work_group_count,
             subgroup_size: subgroup.subgroup_size,

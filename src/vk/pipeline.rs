@@ -17,8 +17,14 @@ fn descriptor_type(kind: DescriptorKind) -> vk::DescriptorType {
     match kind {
         DescriptorKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
         DescriptorKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
+        DescriptorKind::UniformTexels => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
     }
 }
+
+/// The format a texel binding's view reads its buffer in (`DescriptorKind::UniformTexels`).
+pub const TEXEL_BUFFER_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
+/// Bytes of one texel in `TEXEL_BUFFER_FORMAT`.
+pub const TEXEL_BUFFER_BYTES: u64 = 16;
 
 /// Descriptor set layout (set 0, bindings 0..n, all visible to compute) plus one push
 /// constant range starting at byte 0.
@@ -349,12 +355,14 @@ impl Drop for ComputePipeline {
 }
 
 /// A descriptor set (from its own pool) binding one whole buffer to each binding of a
-/// layout; it keeps those buffers alive.
+/// layout, through a view of its own for a texel binding; it keeps those buffers alive.
 pub struct DescriptorSet {
     pub(super) shared: Arc<Shared>,
     pool: vk::DescriptorPool,
     pub(super) raw: vk::DescriptorSet,
     layout: Arc<PipelineLayout>,
+    /// The texel bindings' views, destroyed with the set.
+    views: Vec<vk::BufferView>,
     _buffers: Vec<Arc<Buffer>>,
 }
 
@@ -369,17 +377,7 @@ impl DescriptorSet {
         let ordered = in_binding_order(layout, buffers)?;
         check_bindings(ctx, layout, &ordered)?;
         let device = ctx.device();
-        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
-        for &kind in &layout.bindings {
-            let ty = descriptor_type(kind);
-            match sizes.iter_mut().find(|s| s.ty == ty) {
-                Some(s) => s.descriptor_count += 1,
-                None => sizes.push(vk::DescriptorPoolSize {
-                    ty,
-                    descriptor_count: 1,
-                }),
-            }
-        }
+        let sizes = pool_sizes(layout);
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
@@ -401,6 +399,17 @@ impl DescriptorSet {
                 return check(Err(result), "allocating the descriptor set");
             }
         };
+        let mut set = DescriptorSet {
+            shared: ctx.shared.clone(),
+            pool,
+            raw,
+            layout: layout.clone(),
+            views: Vec::new(),
+            _buffers: ordered.iter().map(|&b| b.clone()).collect(),
+        };
+        // Made before any write refers to them; a failure drops the set, and with it the
+        // pool and the views made so far.
+        let views = set.make_views(&ordered)?;
         let infos: Vec<vk::DescriptorBufferInfo> = ordered
             .iter()
             .map(|b| vk::DescriptorBufferInfo {
@@ -414,27 +423,68 @@ impl DescriptorSet {
             .iter()
             .enumerate()
             .map(|(i, &kind)| {
-                vk::WriteDescriptorSet::default()
+                let write = vk::WriteDescriptorSet::default()
                     .dst_set(raw)
                     .dst_binding(i as u32)
-                    .descriptor_type(descriptor_type(kind))
-                    .buffer_info(std::slice::from_ref(&infos[i]))
+                    .descriptor_type(descriptor_type(kind));
+                match kind {
+                    DescriptorKind::UniformTexels => {
+                        write.texel_buffer_view(std::slice::from_ref(&views[i]))
+                    }
+                    _ => write.buffer_info(std::slice::from_ref(&infos[i])),
+                }
             })
             .collect();
-        // SAFETY: every write names a live buffer and a binding of the set's layout.
+        // SAFETY: every write names a live buffer or view and a binding of the set's layout.
         unsafe { device.update_descriptor_sets(&writes, &[]) };
-        Ok(Arc::new(DescriptorSet {
-            shared: ctx.shared.clone(),
-            pool,
-            raw,
-            layout: layout.clone(),
-            _buffers: ordered.into_iter().cloned().collect(),
-        }))
+        Ok(Arc::new(set))
     }
 
     pub fn layout(&self) -> &Arc<PipelineLayout> {
         &self.layout
     }
+
+    /// A view per binding of `ordered`'s buffers: a texel binding's own, kept with the set
+    /// (so that a failure part way drops the ones made), null where a binding takes its
+    /// buffer itself.
+    fn make_views(&mut self, ordered: &[&Arc<Buffer>]) -> Result<Vec<vk::BufferView>> {
+        let mut views = Vec::with_capacity(ordered.len());
+        for (b, &kind) in ordered.iter().zip(&self.layout.bindings) {
+            if kind != DescriptorKind::UniformTexels {
+                views.push(vk::BufferView::null());
+                continue;
+            }
+            let info = vk::BufferViewCreateInfo::default()
+                .buffer(b.raw)
+                .format(TEXEL_BUFFER_FORMAT)
+                .offset(0)
+                .range(vk::WHOLE_SIZE);
+            // SAFETY: a live buffer made with UNIFORM_TEXEL_BUFFER (check_bindings).
+            let view = check(
+                unsafe { self.shared.device.create_buffer_view(&info, None) },
+                "creating a texel buffer view",
+            )?;
+            self.views.push(view);
+            views.push(view);
+        }
+        Ok(views)
+    }
+}
+
+/// The descriptors of each type that one set of `layout` takes.
+fn pool_sizes(layout: &PipelineLayout) -> Vec<vk::DescriptorPoolSize> {
+    let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+    for &kind in &layout.bindings {
+        let ty = descriptor_type(kind);
+        match sizes.iter_mut().find(|s| s.ty == ty) {
+            Some(s) => s.descriptor_count += 1,
+            None => sizes.push(vk::DescriptorPoolSize {
+                ty,
+                descriptor_count: 1,
+            }),
+        }
+    }
+    sizes
 }
 
 /// `buffers` (binding, buffer) in the order of `layout`'s bindings: an error unless every
@@ -486,17 +536,22 @@ fn check_bindings(ctx: &Context, layout: &PipelineLayout, ordered: &[&Arc<Buffer
         let (usage, limit, what) = match kind {
             DescriptorKind::StorageBuffer => (
                 vk::BufferUsageFlags::STORAGE_BUFFER,
-                ctx.info.max_storage_buffer_range,
+                u64::from(ctx.info.max_storage_buffer_range),
                 "a storage buffer",
             ),
             DescriptorKind::UniformBuffer => (
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
-                ctx.info.max_uniform_buffer_range,
+                u64::from(ctx.info.max_uniform_buffer_range),
                 "a uniform buffer",
+            ),
+            DescriptorKind::UniformTexels => (
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+                u64::from(ctx.info.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES,
+                "a texel buffer",
             ),
         };
         buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
-        if buffer.size > u64::from(limit) {
+        if buffer.size > limit {
             return Err(Error::Refused(format!(
                 "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \
                  bytes)",
@@ -512,7 +567,12 @@ fn check_bindings(ctx: &Context, layout: &PipelineLayout, ordered: &[&Arc<Buffer
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
         // SAFETY: destroying the pool frees the set; recordings hold the set until their
-        // submission has completed.
-        unsafe { self.shared.device.destroy_descriptor_pool(self.pool, None) };
+        // submission has completed, and with it its views.
+        unsafe {
+            for &view in &self.views {
+                self.shared.device.destroy_buffer_view(view, None);
+            }
+            self.shared.device.destroy_descriptor_pool(self.pool, None);
+        }
     }
 }

@@ -13,6 +13,10 @@ use std::collections::HashMap;
 pub enum DescriptorKind {
     UniformBuffer,
     StorageBuffer,
+    /// A uniform texel buffer read as texels of four 32-bit words (GLSL's
+    /// `usamplerBuffer`, bound through an `R32G32B32A32_UINT` view). llvmpipe fetches a
+    /// texel with one 16-byte load per lane, where it reads a uniform block word by word.
+    UniformTexels,
 }
 
 /// The byte layout of a type as the module declares it.
@@ -84,7 +88,8 @@ pub struct BindingLayout {
     pub set: u32,
     pub binding: u32,
     pub kind: DescriptorKind,
-    /// The block: its type name (`Spheres` in `buffer Spheres { ... }`) and members.
+    /// The block: its type name (`Spheres` in `buffer Spheres { ... }`) and members; for
+    /// texels, the variable's name and no members.
     pub block: StructLayout,
 }
 
@@ -139,6 +144,8 @@ mod op {
     pub const TYPE_FLOAT: u32 = 22;
     pub const TYPE_VECTOR: u32 = 23;
     pub const TYPE_MATRIX: u32 = 24;
+    pub const TYPE_IMAGE: u32 = 25;
+    pub const TYPE_SAMPLED_IMAGE: u32 = 27;
     pub const TYPE_ARRAY: u32 = 28;
     pub const TYPE_RUNTIME_ARRAY: u32 = 29;
     pub const TYPE_STRUCT: u32 = 30;
@@ -170,6 +177,7 @@ const MODE_LOCAL_SIZE: u32 = 17;
 const MODE_LOCAL_SIZE_ID: u32 = 38;
 
 mod storage {
+    pub const UNIFORM_CONSTANT: u32 = 0;
     pub const UNIFORM: u32 = 2;
     pub const PUSH_CONSTANT: u32 = 9;
     pub const STORAGE_BUFFER: u32 = 12;
@@ -195,7 +203,17 @@ enum Type {
     Struct(Vec<u32>),
     /// The pointee type.
     Pointer(u32),
+    /// An image's dimensionality (`Dim`) and whether it is sampled (1) or storage (2).
+    Image {
+        dim: u32,
+        sampled: u32,
+    },
+    /// The image type.
+    SampledImage(u32),
 }
+
+/// `Dim` of an image that is a texel buffer.
+const DIM_BUFFER: u32 = 5;
 
 impl Type {
     /// The type a type-declaring instruction (`opcode` with `args`) declares.
@@ -212,6 +230,11 @@ impl Type {
             op::TYPE_ARRAY => Type::Array(arg(1)?, arg(2)?),
             op::TYPE_RUNTIME_ARRAY => Type::RuntimeArray(arg(1)?),
             op::TYPE_STRUCT => Type::Struct(args[1..].to_vec()),
+            op::TYPE_IMAGE => Type::Image {
+                dim: arg(2)?,
+                sampled: arg(6)?,
+            },
+            op::TYPE_SAMPLED_IMAGE => Type::SampledImage(arg(1)?),
             _ => Type::Pointer(arg(2)?),
         })
     }
@@ -319,6 +342,8 @@ impl Module {
             | op::TYPE_ARRAY
             | op::TYPE_RUNTIME_ARRAY
             | op::TYPE_STRUCT
+            | op::TYPE_IMAGE
+            | op::TYPE_SAMPLED_IMAGE
             | op::TYPE_POINTER => {
                 self.types.insert(arg(0)?, Type::read(opcode, args, arg)?);
             }
@@ -446,6 +471,7 @@ impl Module {
                 storage::UNIFORM | storage::STORAGE_BUFFER => {
                     bindings.extend(self.buffer_binding(id, *pointee, class)?);
                 }
+                storage::UNIFORM_CONSTANT => bindings.extend(self.texel_binding(id, *pointee)?),
                 _ => {}
             }
         }
@@ -487,6 +513,39 @@ impl Module {
             binding,
             kind,
             block,
+        }))
+    }
+
+    /// The binding of variable `id` of type `pointee` in UniformConstant storage when it
+    /// is a sampled texel buffer (`samplerBuffer` and its kin), or `None`.
+    fn texel_binding(&self, id: u32, pointee: u32) -> Result<Option<BindingLayout>, String> {
+        let Some(Type::SampledImage(image)) = self.types.get(&pointee) else {
+            return Ok(None);
+        };
+        let Some(&Type::Image {
+            dim: DIM_BUFFER,
+            sampled: 1,
+        }) = self.types.get(image)
+        else {
+            return Ok(None);
+        };
+        let (Some(set), Some(binding)) = (
+            self.decoration_value(id, decoration::DESCRIPTOR_SET),
+            self.decoration_value(id, decoration::BINDING),
+        ) else {
+            return Err(format!(
+                "texel buffer `{}` has no set or binding",
+                self.name(id)
+            ));
+        };
+        Ok(Some(BindingLayout {
+            set,
+            binding,
+            kind: DescriptorKind::UniformTexels,
+            block: StructLayout {
+                name: self.name(id),
+                members: Vec::new(),
+            },
         }))
     }
 

@@ -12,6 +12,10 @@ use crate::vk::DeviceInfo;
 const MAGIC: &[u8; 8] = b"PAPRSEK\x01";
 /// Bytes of the header: the magic, the payload's length and its checksum (u64 each).
 const HEADER: usize = 24;
+/// Cache files of one device and driver kept in the folder, the most recently written:
+/// every build of the kernels writes its own, which nothing reads once that build is gone,
+/// and a few let someone go back and forth between versions without compiling again.
+pub const FILES_KEPT_PER_DEVICE: usize = 4;
 
 /// A hash of every compiled kernel (name, variant, SPIR-V, in the table's order): a new
 /// build of the kernels gets a new file. The build script computes it with the kernels.
@@ -81,8 +85,38 @@ pub fn save(path: &Path, data: &[u8]) {
             })
             .map_err(|e| e.to_string())
         });
-    if let Err(e) = written {
-        eprintln!("warning: the pipeline cache was not saved: {e}");
+    match written {
+        Ok(()) => remove_older_builds(path),
+        Err(e) => eprintln!("warning: the pipeline cache was not saved: {e}"),
+    }
+}
+
+/// Removes the cache files in `path`'s folder of the same device and driver as `path` (its
+/// name but the kernels' hash), all but the FILES_KEPT_PER_DEVICE most recently written;
+/// never `path` itself. A file that cannot be listed or removed stays: it costs disk, not
+/// a picture.
+fn remove_older_builds(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name().and_then(|n| n.to_str())) else {
+        return;
+    };
+    let Some((device, _)) = name.rsplit_once('-') else {
+        return;
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut others: Vec<(std::time::SystemTime, PathBuf)> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let n = e.file_name();
+            let n = n.to_string_lossy();
+            n != name && n.ends_with(".bin") && n.rsplit_once('-').is_some_and(|(d, _)| d == device)
+        })
+        .filter_map(|e| Some((e.metadata().ok()?.modified().ok()?, e.path())))
+        .collect();
+    others.sort_by_key(|(written, _)| std::cmp::Reverse(*written));
+    for (_, old) in others.iter().skip(FILES_KEPT_PER_DEVICE - 1) {
+        let _ = std::fs::remove_file(old);
     }
 }
 
@@ -102,6 +136,45 @@ mod tests {
                     .fold(h, |h, w| fnv::extend(h, &w.to_le_bytes()))
             });
         assert_eq!(kernels_hash(), computed);
+    }
+
+    #[test]
+    fn saving_keeps_the_newest_files_of_its_device_and_every_other_devices() {
+        let dir = tempfile::tempdir().unwrap();
+        let name = |device: &str, build: u32| {
+            dir.path()
+                .join(format!("pipelines-{device}-{build:016x}.bin"))
+        };
+        let now = std::time::SystemTime::now();
+        // Builds 0 (the oldest) to 5 of this device, and one of another device, oldest of all.
+        let other = name("10de-2330-00000002-ff", 9);
+        std::fs::write(&other, b"x").unwrap();
+        let aged = |path: &Path, age: u64| {
+            let file = std::fs::File::options().write(true).open(path).unwrap();
+            file.set_modified(now - std::time::Duration::from_secs(age))
+                .unwrap();
+        };
+        aged(&other, 10_000);
+        for build in 0..6 {
+            std::fs::write(name("10005-0000-00000001-76", build), b"x").unwrap();
+            aged(
+                &name("10005-0000-00000001-76", build),
+                100 * (6 - u64::from(build)),
+            );
+        }
+        let current = name("10005-0000-00000001-76", 6);
+        save(&current, b"the driver's bytes");
+        let kept = |build| name("10005-0000-00000001-76", build).exists();
+        assert_eq!(load(&current).as_deref(), Some(&b"the driver's bytes"[..]));
+        assert!(
+            other.exists(),
+            "another device's file is not this one's to remove"
+        );
+        assert_eq!(
+            (0..6).map(kept).collect::<Vec<_>>(),
+            [false, false, false, true, true, true],
+            "the newest FILES_KEPT_PER_DEVICE - 1 besides the one written"
+        );
     }
 
     #[test]

@@ -299,63 +299,6 @@ void node_children(BoxRay r, BvhNode n, real limit, out uvec3 first, out uvec3 s
     }
 }
 
-// A leaf's objects for FRUGAL_LOOPS: the first OBJECTS_PER_TURN without a loop turn (an
-// unrolled loop); a leaf holds that many, but for a few of identical objects.
-void visit_leaf_frugal(uint walk, uint first, uint count, real3 origin, real3 direction,
-                       Shear shear, int leaving, real reach, inout real limit,
-                       inout int best_object, inout Crossings c) {
-    [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-        if (k < count) {
-            visit_object(walk, bvh_entry(first + k), origin, direction, shear, leaving,
-                         reach, limit, best_object, c);
-        }
-    }
-    for (uint k = first + OBJECTS_PER_TURN; k < first + count; ++k) {
-        visit_object(walk, bvh_entry(k), origin, direction, shear, leaving, reach, limit,
-                     best_object, c);
-    }
-}
-
-// The walk of FRUGAL_LOOPS: a loop turn per node, whose leaves are visited within it.
-void walk_bvh_frugal(uint walk, real3 origin, real3 direction, int leaving, real reach,
-                     inout real limit, inout int best_object, inout Crossings c) {
-    BoxRay r = box_ray(origin, direction);
-    Shear shear = shear_of(direction);
-    uint stack[BVH_STACK_SIZE];
-    uint top = 0u;
-    uint node = 0u;
-    while (true) {
-        uvec3 first, second;
-        node_children(r, bvh_entry(node), limit, first, second);
-        uint next = 0u;
-        if (first.z != 0u) {
-            if (first.y > 0u) {
-                visit_leaf_frugal(walk, first.x, first.y, origin, direction, shear, leaving,
-                                  reach, limit, best_object, c);
-            } else {
-                next = first.x;
-            }
-        }
-        if (second.z != 0u) {
-            if (second.y > 0u) {
-                visit_leaf_frugal(walk, second.x, second.y, origin, direction, shear,
-                                  leaving, reach, limit, best_object, c);
-            } else if (next == 0u) {
-                next = second.x;
-            } else if (top < BVH_STACK_SIZE) {
-                stack[top++] = second.x;
-            }
-        }
-        if (next != 0u) {
-            node = next;
-        } else if (top == 0u) {
-            break;
-        } else {
-            node = stack[--top];
-        }
-    }
-}
-
 const uint NO_NODE = 0xFFFFFFFFu;
 
 // Walks the tree, nearest child first, for the nearest hit or a shadow ray (see
@@ -367,13 +310,13 @@ const uint NO_NODE = 0xFFFFFFFFu;
 // for a node and an object either way; a loop per leaf cost it an object more per leaf
 // and per node, for the turn that finds the leaf done (docs/BENCHMARKS.md, "One loop per
 // walk"). The objects are met in the order of a walk that visits a node's leaves within
-// its turn, so the crossings past MAX_SORTED_CROSSINGS multiply in the same order.
+// its turn. Every variant walks so, the frugal ones too: a frugal walk (a turn per node,
+// its leaves unrolled within it) took fewer turns but paid for eight object tests in each,
+// and was 3.8x slower on a mesh of 10^6 triangles on lavapipe, while this walk renders
+// even a fan of 10^5 slivers meeting at one point within llvmpipe's cap (docs/BENCHMARKS.md,
+// "The frugal walk dropped"). A walk cut short is caught by the loop guard.
 void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
               inout real limit, inout int best_object, inout Crossings c) {
-    if (FRUGAL_LOOPS) {
-        walk_bvh_frugal(walk, origin, direction, leaving, reach, limit, best_object, c);
-        return;
-    }
     BoxRay r = box_ray(origin, direction);
     Shear shear = shear_of(direction);
     uint stack[BVH_STACK_SIZE];

@@ -198,8 +198,9 @@ layout(constant_id = 6) const bool SPECULAR = true;
 // SPEC_ACCEL_BVH: rays traverse the BVH; false tests every object (the thesis's brute
 // force).
 layout(constant_id = 8) const bool ACCEL_BVH = true;
-// FRUGAL_LOOPS: searches spend as few loop turns as they can, for a driver that caps an
-// invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host). A kernel
+// FRUGAL_LOOPS: brute-force searches spend as few loop turns as they can, for a driver that
+// caps an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host). The
+// BVH's walk is the same in every variant (walk_bvh). A kernel
 // variant (`frugal`, FRUGAL_SEARCHES), not a specialization constant: its unrolled
 // searches are four fifths of a kernel's SPIR-V, which every other pipeline would carry to
 // the driver only to compile and drop (7x a pipeline's making on lavapipe).

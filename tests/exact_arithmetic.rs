@@ -5,13 +5,14 @@
 //! fma() is not fused (llvmpipe in Mesa 22.3 computes it as a rounded product plus the
 //! addend) fails here if the kernels lean on fma().
 
+mod common;
+
 use std::sync::Arc;
 
 use paprsek::gpu::kernels::kernel;
 use paprsek::vk::{
-    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorKind,
-    DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout,
-    Recorder,
+    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, DescriptorKind, DescriptorSet,
+    DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,
 };
 
 /// The steps of exact.glsl in `$real`, with the residue from `mul_add`.
@@ -86,21 +87,9 @@ struct Device {
 
 impl Device {
     fn new(float64: bool) -> Device {
-        let ctx = Context::new(&ContextOptions {
-            device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
-            validation: true,
-            sync_validation: true,
-            features: DeviceFeatures {
-                float64,
-                ..DeviceFeatures::default()
-            },
-            ..ContextOptions::default()
-        })
-        .unwrap_or_else(|e| {
-            panic!(
-                "the GPU tests need a Vulkan device (lavapipe will do) and the validation \
-                 layer: {e}\nRun .ci/setup, or set PAPRSEK_NO_GPU=1 to mark these tests as ignored."
-            )
+        let ctx = common::context(DeviceFeatures {
+            float64,
+            ..DeviceFeatures::default()
         });
         let layout = PipelineLayout::new(&ctx, &[DescriptorKind::StorageBuffer], 4).unwrap();
         let cache = PipelineCache::new(&ctx).unwrap();

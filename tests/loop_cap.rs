@@ -16,26 +16,16 @@ use paprsek::gpu::{loop_cap, Precision, SCHEDULES};
 use paprsek::render::RayStats;
 use paprsek::scene::{parse_file, Light, Material, Scene, Screen};
 use paprsek::trace::{self, CpuReference};
-use paprsek::vk::{Context, ContextOptions, Recorder};
+use paprsek::vk::{DeviceFeatures, Recorder};
 use paprsek::RenderSettings;
 
 /// The cap of llvmpipe in Mesa 22.3 (`LP_MAX_TGSI_LOOP_ITERATIONS`).
 const LLVMPIPE_CAP: u32 = 65_535;
 
-fn context() -> Context {
-    Context::new(&ContextOptions {
-        device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
-        validation: true,
-        sync_validation: true,
-        ..ContextOptions::default()
-    })
-    .expect("the GPU tests need a Vulkan device (lavapipe will do): run .ci/setup")
-}
-
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn the_probe_measures_the_drivers_cap_and_the_guard_sees_every_cut() {
-    let ctx = context();
+    let ctx = common::context(DeviceFeatures::default());
     let mut recorder = Recorder::new(&ctx).unwrap();
     let cap = loop_cap::measure(&ctx, &mut recorder).unwrap();
     let driver = ctx.info.driver_name.clone();

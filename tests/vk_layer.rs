@@ -12,26 +12,9 @@ use paprsek::vk::{
     Recorder, Specialization, TimestampPool,
 };
 
-fn options(features: DeviceFeatures) -> ContextOptions {
-    ContextOptions {
-        device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
-        validation: true,
-        sync_validation: true,
-        features,
-        where_present: DeviceFeatures::default(),
-        withhold: DeviceFeatures::default(),
-        ..ContextOptions::default()
-    }
-}
+mod common;
 
-fn context(features: DeviceFeatures) -> Context {
-    Context::new(&options(features)).unwrap_or_else(|e| {
-        panic!(
-            "the GPU tests need a Vulkan device (lavapipe will do) and the validation layer: {e}\n\
-             Run .ci/setup, or set PAPRSEK_NO_GPU=1 to mark these tests as ignored."
-        )
-    })
-}
+use common::{context, device_options as options};
 
 /// The push constants of probe.comp: grid width, height, depth, and what to add.
 fn push(grid: [u32; 3], add: u32) -> Vec<u8> {

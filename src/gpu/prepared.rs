@@ -9,9 +9,7 @@ use super::layout::{Binding, Precision, SceneMemory};
 use super::schedule::FrameSpec;
 use crate::bvh::{Accel, Bvh, BvhStats};
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
-use crate::vk::{
-    vk, Buffer, BufferDesc, Context, DescriptorKind, MemoryLocation, Recorder, TEXEL_BUFFER_BYTES,
-};
+use crate::vk::{vk, Buffer, BufferDesc, Context, DescriptorKind, MemoryLocation, Recorder};
 use crate::Result;
 
 /// The scene's objects, materials and lights in device-local buffers, and what a frame
@@ -276,11 +274,7 @@ fn staged(
     data: &[u8],
 ) -> Result<(Arc<Buffer>, Arc<Buffer>)> {
     let size = data.len() as u64;
-    let usage = match kind {
-        DescriptorKind::StorageBuffer => vk::BufferUsageFlags::STORAGE_BUFFER,
-        DescriptorKind::UniformBuffer => vk::BufferUsageFlags::UNIFORM_BUFFER,
-        DescriptorKind::UniformTexels => vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-    };
+    let usage = kind.buffer_usage();
     let mut staging = Buffer::new(
         ctx,
         &BufferDesc {
@@ -320,7 +314,7 @@ fn upload_arrays(
             .map(|(.., data)| data.len() as u64)
     };
     let largest_block = bound_as(DescriptorKind::UniformBuffer).max();
-    let texel_limit = u64::from(ctx.info.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES;
+    let texel_limit = DescriptorKind::UniformTexels.max_bytes(&ctx.info);
     let texels_fit = bound_as(DescriptorKind::UniformTexels).all(|bytes| bytes <= texel_limit);
     let memory = match SceneMemory::choose(
         asked,

@@ -21,6 +21,28 @@ fn descriptor_type(kind: DescriptorKind) -> vk::DescriptorType {
     }
 }
 
+impl DescriptorKind {
+    /// The usage a buffer must be made with to be bound as this kind.
+    pub fn buffer_usage(self) -> vk::BufferUsageFlags {
+        match self {
+            DescriptorKind::UniformBuffer => vk::BufferUsageFlags::UNIFORM_BUFFER,
+            DescriptorKind::StorageBuffer => vk::BufferUsageFlags::STORAGE_BUFFER,
+            DescriptorKind::UniformTexels => vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+        }
+    }
+
+    /// The most bytes of one buffer that a binding of this kind may address on `device`.
+    pub fn max_bytes(self, device: &DeviceInfo) -> u64 {
+        match self {
+            DescriptorKind::UniformBuffer => u64::from(device.max_uniform_buffer_range),
+            DescriptorKind::StorageBuffer => u64::from(device.max_storage_buffer_range),
+            DescriptorKind::UniformTexels => {
+                u64::from(device.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES
+            }
+        }
+    }
+}
+
 /// The format a texel binding's view reads its buffer in (`DescriptorKind::UniformTexels`).
 pub const TEXEL_BUFFER_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
 /// Bytes of one texel in `TEXEL_BUFFER_FORMAT`.
@@ -533,24 +555,13 @@ fn check_bindings(ctx: &Context, layout: &PipelineLayout, ordered: &[&Arc<Buffer
             )));
         }
         // The whole buffer is bound: it must fit the range the kind may address.
-        let (usage, limit, what) = match kind {
-            DescriptorKind::StorageBuffer => (
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                u64::from(ctx.info.max_storage_buffer_range),
-                "a storage buffer",
-            ),
-            DescriptorKind::UniformBuffer => (
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                u64::from(ctx.info.max_uniform_buffer_range),
-                "a uniform buffer",
-            ),
-            DescriptorKind::UniformTexels => (
-                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-                u64::from(ctx.info.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES,
-                "a texel buffer",
-            ),
+        let what = match kind {
+            DescriptorKind::StorageBuffer => "a storage buffer",
+            DescriptorKind::UniformBuffer => "a uniform buffer",
+            DescriptorKind::UniformTexels => "a texel buffer",
         };
-        buffer.check_usage(usage, &format!("{what} at binding {i}"))?;
+        let limit = kind.max_bytes(&ctx.info);
+        buffer.check_usage(kind.buffer_usage(), &format!("{what} at binding {i}"))?;
         if buffer.size > limit {
             return Err(Error::Refused(format!(
                 "binding {i}: `{}` ({} bytes) is larger than {what} of {} may be ({limit} \

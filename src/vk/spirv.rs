@@ -496,15 +496,7 @@ impl Module {
         } else {
             return Ok(None);
         };
-        let (Some(set), Some(binding)) = (
-            self.decoration_value(id, decoration::DESCRIPTOR_SET),
-            self.decoration_value(id, decoration::BINDING),
-        ) else {
-            return Err(format!(
-                "buffer variable `{}` has no set or binding",
-                self.name(id)
-            ));
-        };
+        let (set, binding) = self.set_and_binding(id, "buffer variable")?;
         let block = self
             .struct_layout(pointee)
             .ok_or_else(|| format!("binding {binding} is not a block"))?;
@@ -514,6 +506,18 @@ impl Module {
             kind,
             block,
         }))
+    }
+
+    /// The descriptor set and binding that variable `id` (a `what`, for the error) is
+    /// decorated with.
+    fn set_and_binding(&self, id: u32, what: &str) -> Result<(u32, u32), String> {
+        match (
+            self.decoration_value(id, decoration::DESCRIPTOR_SET),
+            self.decoration_value(id, decoration::BINDING),
+        ) {
+            (Some(set), Some(binding)) => Ok((set, binding)),
+            _ => Err(format!("{what} `{}` has no set or binding", self.name(id))),
+        }
     }
 
     /// The binding of variable `id` of type `pointee` in UniformConstant storage when it
@@ -529,15 +533,7 @@ impl Module {
         else {
             return Ok(None);
         };
-        let (Some(set), Some(binding)) = (
-            self.decoration_value(id, decoration::DESCRIPTOR_SET),
-            self.decoration_value(id, decoration::BINDING),
-        ) else {
-            return Err(format!(
-                "texel buffer `{}` has no set or binding",
-                self.name(id)
-            ));
-        };
+        let (set, binding) = self.set_and_binding(id, "texel buffer")?;
         Ok(Some(BindingLayout {
             set,
             binding,

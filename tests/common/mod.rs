@@ -7,20 +7,39 @@ use std::process::{Command, Output};
 use paprsek::compare::{compare_floats, difference_image, FloatTolerance};
 use paprsek::gpu::GpuRenderer;
 use paprsek::image::is_non_finite_bits;
-use paprsek::vk::ContextOptions;
+use paprsek::vk::{Context, ContextOptions, DeviceFeatures};
 use paprsek::Image;
 
-/// A renderer on the test device (`PAPRSEK_TEST_DEVICE`, default: the preferred one) with
-/// the validation layer on: its errors fail the test. Without a device the test fails
-/// with the fix; `PAPRSEK_NO_GPU=1` marks GPU tests as ignored instead.
-pub fn renderer() -> GpuRenderer {
-    let options = ContextOptions {
+/// What opens the test device (`PAPRSEK_TEST_DEVICE`, default: the preferred one) with
+/// `features`, the validation layer and its synchronization validation on: their errors
+/// fail the test.
+pub fn device_options(features: DeviceFeatures) -> ContextOptions {
+    ContextOptions {
         device: std::env::var("PAPRSEK_TEST_DEVICE").ok(),
         validation: true,
         sync_validation: true,
+        features,
         ..ContextOptions::default()
-    };
-    match GpuRenderer::new(&options) {
+    }
+}
+
+/// What a GPU test says when there is no device to open.
+fn no_device(e: impl std::fmt::Display) -> ! {
+    panic!(
+        "the GPU tests need a Vulkan device (lavapipe will do) and the validation layer: {e}\n\
+         Run .ci/setup to install them, or set PAPRSEK_NO_GPU=1 to mark these tests as ignored."
+    )
+}
+
+/// The test device (`device_options`) for the vk layer's own work.
+pub fn context(features: DeviceFeatures) -> Context {
+    Context::new(&device_options(features)).unwrap_or_else(|e| no_device(e))
+}
+
+/// A renderer on the test device (`device_options`). Without a device the test fails with
+/// the fix; `PAPRSEK_NO_GPU=1` marks GPU tests as ignored instead.
+pub fn renderer() -> GpuRenderer {
+    match GpuRenderer::new(&device_options(DeviceFeatures::default())) {
         Ok(r) => {
             let d = r.device();
             eprintln!(
@@ -29,10 +48,7 @@ pub fn renderer() -> GpuRenderer {
             );
             r
         }
-        Err(e) => panic!(
-            "the GPU tests need a Vulkan device (lavapipe will do) and the validation layer: {e}\n\
-             Run .ci/setup to install them, or set PAPRSEK_NO_GPU=1 to mark these tests as ignored."
-        ),
+        Err(e) => no_device(e),
     }
 }
 

@@ -149,7 +149,24 @@ fn main() -> ExitCode {
 /// Prints the error; exit code 2 for bad input, 1 for a failure while running.
 fn failure(error: &Error) -> ExitCode {
     eprintln!("error: {error}");
-    ExitCode::from(if error.is_bad_input() { 2 } else { 1 })
+    let code = if error.is_bad_input() { 2 } else { 1 };
+    if matches!(error, Error::Timeout { .. }) {
+        end_now(code);
+    }
+    ExitCode::from(code)
+}
+
+/// Ends the process at once with `code`, its output flushed. After a time limit the GPU
+/// may still run the work given up on, in the driver's own threads (lavapipe's), and the
+/// exit handlers of the driver and its compiler would free what those threads still use:
+/// glibc then aborted on `free(): invalid pointer` now and then. Every output is whole or
+/// absent by the time a command returns, so nothing is left to do.
+fn end_now(code: u8) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // SAFETY: _exit only ends the process.
+    unsafe { libc::_exit(i32::from(code)) }
 }
 
 #[cfg(test)]

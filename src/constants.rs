@@ -74,6 +74,10 @@ pub const OFFSET_DIVISOR: u32 = 10_000;
 /// Entries of the BVH traversal stack, in the kernels and on the CPU (`bvh::STACK_SIZE`):
 /// one per level below the root is enough, and the builder keeps every path shorter.
 pub const BVH_STACK_SIZE: u32 = 64;
+/// The bit of a BVH leaf's object count (`count_a`, `count_b` in the kernels' entries)
+/// that says its objects are triangles; a leaf without it holds spheres (no leaf holds
+/// both).
+pub const LEAF_OF_TRIANGLES: u32 = 1 << 31;
 /// Transparent crossings a shadow ray keeps in object order before it multiplies them
 /// (glsl/common/bvh.glsl): up to this many, its product is the same bits as brute
 /// force's; past it, later crossings are multiplied in the order the tree finds them.
@@ -87,7 +91,7 @@ const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 26] = [
+pub const GLSL_DEFINES: [(&str, u32); 27] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
     ("RAY_PRIMARY", RAY_PRIMARY),
     ("RAY_SHADOW", RAY_SHADOW),
@@ -103,6 +107,7 @@ pub const GLSL_DEFINES: [(&str, u32); 26] = [
     ("OFFSET_DIVISOR", OFFSET_DIVISOR),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),
+    ("LEAF_OF_TRIANGLES", LEAF_OF_TRIANGLES),
     ("QUEUE_STATE_WORDS", QUEUE_STATE_WORDS),
     ("RAY_LEVELS", RAY_LEVELS),
     ("RAY_KINDS", RAY_KINDS),

@@ -349,14 +349,20 @@ fn check_reports_counts_memory_and_effects() {
     let run = paprsek(&["check", "scenes/thesis/example.txt"]);
     assert!(run.status.success(), "{}", stderr(&run));
     let text = stdout(&run);
+    // Three objects: on a GPU too few for the wavefront's queues to pay; on a CPU device,
+    // which runs both sides of every branch, the wavefront is the faster still.
+    let picked = if text.contains(" (CPU): ") {
+        "GPU: auto picks the wavefront schedule on "
+    } else {
+        "GPU: auto picks the megakernel schedule on "
+    };
     for part in [
         "objects: 3 (1 sphere, 2 triangles); lights: 1; materials: 2",
         "800x600, depth 3 (no Screen block: defaults)",
         "bounds: (-90, -100, -150) to (100, 10, -50)",
         "effects: reflection, refraction, shadows, specular; depth 3 traced of 3 asked",
-        // Three objects: too few for the wavefront's queues to pay. The schedule that
-        // will run, its tiles and a time from a sample on the device.
-        "GPU: auto picks the megakernel schedule on ",
+        // The schedule that will run, its tiles and a time from a sample on the device.
+        picked,
         "1 tile of up to 480000 pixels",
         "ms a frame (a 200x150 sample took ",
         // SPEC section 2: about 153 MB at 800x600, depth 3.

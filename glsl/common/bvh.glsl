@@ -13,91 +13,99 @@
 
 #include "intersect.glsl"
 
-// What a ray tests of object o: a sphere's centre and radius, or a triangle's corners and
-// plane, and its material's refracted weight (for shadow rays). Read from the scene's
-// arrays (shape_of), or in the float32 walk from the tree's own entry for the object
-// (entry_shape), which carries the same float32 values.
-struct Shape {
-    real4 sphere;
+// A sphere as a search tests it: its object number, centre and radius, and its
+// material's refracted weight (for shadow rays). Read from the scene's arrays
+// (sphere_shape), or in the float32 walk from the tree's own entry for it (sphere_in),
+// which carries the same float32 values.
+struct SphereShape {
+    uint object;
+    real4 center_radius;
+    real transmitted;
+};
+
+// A triangle as a search tests it (see SphereShape): its corners and plane.
+struct TriangleShape {
+    uint object;
     Triangle triangle;
     real transmitted;
 };
 
-Shape shape_of(uint o) {
-    Shape s;
-    s.sphere = real4(0.0);
-    s.triangle = Triangle(real4(0.0), real4(0.0), real4(0.0), real4(0.0), real3(0.0), 0u);
-    if (o < frame.size.z) {
-        s.sphere = spheres[o].center_radius;
-        s.transmitted = materials[spheres[o].material].weights.z;
+// Sphere o of the scene's arrays (o < frame.size.z).
+SphereShape sphere_shape(uint o) {
+    return SphereShape(o, spheres[o].center_radius, materials[spheres[o].material].weights.z);
+}
+
+// Object o of the scene's arrays, a triangle (o >= frame.size.z).
+TriangleShape triangle_shape(uint o) {
+    Triangle t = triangles[o - frame.size.z];
+    return TriangleShape(o, t, materials[t.material].weights.z);
+}
+
+// Where the ray first meets the sphere at t > 0, or -1. With the robust methods, the
+// sphere it leaves (`leaves`) only where geometry allows: inwards, at its far side.
+real sphere_t(real3 origin, real3 direction, SphereShape s, bool leaves) {
+    if (!INTERSECT_ROBUST) return sphere_nearest(origin, direction, s.center_radius);
+    real near, far;
+    bool meets = allowed_roots(origin, direction, s.center_radius, leaves, near, far);
+    return meets ? nearest_root(near, far) : -1.0;
+}
+
+// Where the ray meets the triangle at t > 0, or -1; with the robust methods never the
+// triangle it leaves (it never meets that plane again). `shear` is shear_of(direction).
+real triangle_t(real3 origin, real3 direction, Shear shear, TriangleShape s, bool leaves) {
+    if (INTERSECT_ROBUST && leaves) return -1.0;
+    return triangle_any(origin, direction, shear, s.triangle);
+}
+
+// What crossing the sphere within `reach` leaves of a shadow ray's light: its refracted
+// weight once per crossing, 1 when it is not crossed.
+real sphere_factor(real3 origin, real3 direction, real reach, SphereShape s, bool leaves) {
+    int crossings;
+    if (!INTERSECT_ROBUST) {
+        crossings = sphere_crossings(origin, direction, s.center_radius, reach);
     } else {
-        s.triangle = triangles[o - frame.size.z];
-        s.transmitted = materials[s.triangle.material].weights.z;
-    }
-    return s;
-}
-
-// Where the ray first meets object o at t > 0, or -1. With the robust methods, the object
-// the ray leaves only where geometry allows (a sphere left inwards at its far side; a
-// triangle never).
-// `shear` is shear_of(direction).
-real object_t(real3 origin, real3 direction, Shear shear, uint o, Shape shape, int leaving) {
-    if (o < frame.size.z) {
-        real4 cr = shape.sphere;
-        if (!INTERSECT_ROBUST) return sphere_nearest(origin, direction, cr);
         real near, far;
-        bool meets = allowed_roots(origin, direction, cr, int(o) == leaving, near, far);
-        return meets ? nearest_root(near, far) : -1.0;
+        bool meets = allowed_roots(origin, direction, s.center_radius, leaves, near, far);
+        crossings = meets ? roots_within(near, far, reach) : 0;
     }
-    // A ray never meets the plane it leaves again.
-    if (INTERSECT_ROBUST && int(o) == leaving) return -1.0;
-    return triangle_any(origin, direction, shear, shape.triangle);
+    if (crossings == 0) return 1.0;
+    return crossings == 2 ? s.transmitted * s.transmitted : s.transmitted;
 }
 
-// What crossing object o within `reach` leaves of a shadow ray's light: its material's
-// refracted weight once per crossing, 1 when it is not crossed.
-real crossing_factor(real3 origin, real3 direction, Shear shear, real reach, uint o,
-                     Shape shape, int leaving) {
-    if (o < frame.size.z) {
-        real4 cr = shape.sphere;
-        int crossings;
-        if (!INTERSECT_ROBUST) {
-            crossings = sphere_crossings(origin, direction, cr, reach);
-        } else {
-            real near, far;
-            bool meets = allowed_roots(origin, direction, cr, int(o) == leaving, near, far);
-            crossings = meets ? roots_within(near, far, reach) : 0;
-        }
-        if (crossings == 0) return 1.0;
-        real wt = shape.transmitted;
-        return crossings == 2 ? wt * wt : wt;
-    }
-    if (INTERSECT_ROBUST && int(o) == leaving) return 1.0;
-    real t = triangle_any(origin, direction, shear, shape.triangle);
-    return t > 0.0 && t < reach ? shape.transmitted : 1.0;
+// The triangle's share of a shadow ray's light within `reach` (see sphere_factor).
+real triangle_factor(real3 origin, real3 direction, Shear shear, real reach, TriangleShape s,
+                     bool leaves) {
+    real t = triangle_t(origin, direction, shear, s, leaves);
+    return t > 0.0 && t < reach ? s.transmitted : 1.0;
 }
 
-// A leaf's object as the walk reads it: the tree's entry for it (BvhNode, past the
-// nodes), whose child_a is the object number. For the float32 kernels the entry also
-// carries the object's shape, so that a turn of the walk reads one entry whether it opens
-// a node or tests an object (llvmpipe reads every word lane by lane, and a turn that read
-// the object list, then the object, then its material, read 41 words where it now reads
-// 16). The host writes it (gpu::prepared, walk_entries):
+// A leaf's object as the walk reads it: the tree's entry for it (past the nodes), whose
+// child_a is the object number. For the float32 kernels the entry also carries the
+// object's shape, so that the walk reads the tree alone (llvmpipe reads every word lane by
+// lane, and a turn that read the object list, then the object, then its material, read 41
+// words where a sphere now takes 8 and a triangle 16: the compiler drops the reads of the
+// words a test does not use). The host writes it (gpu::prepared, walk_entries), in the
+// node's layout:
 //   lo_a  a triangle's a, or a sphere's centre    child_a  the object number
 //   hi_a  b, or (radius, 0, 0)                    count_a  the bits of its refracted weight
 //   lo_b  c                                       child_b  0
 //   hi_b  the plane's unit normal                 count_b  the bits of the plane's d
 // The float64 kernels read the shape from the scene's arrays.
-Shape entry_shape(BvhNode e) {
+SphereShape sphere_in(BvhNode e) {
 #ifdef PRECISION_F64
-    return shape_of(e.child_a);
+    return sphere_shape(e.child_a);
 #else
-    Shape s;
-    s.sphere = vec4(e.lo_a, e.hi_a.x);
-    s.triangle = Triangle(vec4(e.lo_a, 0.0), vec4(e.hi_a, 0.0), vec4(e.lo_b, 0.0),
+    return SphereShape(e.child_a, vec4(e.lo_a, e.hi_a.x), uintBitsToFloat(e.count_a));
+#endif
+}
+
+TriangleShape triangle_in(BvhNode e) {
+#ifdef PRECISION_F64
+    return triangle_shape(e.child_a);
+#else
+    Triangle t = Triangle(vec4(e.lo_a, 0.0), vec4(e.hi_a, 0.0), vec4(e.lo_b, 0.0),
                           vec4(e.hi_b, uintBitsToFloat(e.count_b)), vec3(0.0), 0u);
-    s.transmitted = uintBitsToFloat(e.count_a);
-    return s;
+    return TriangleShape(e.child_a, t, uintBitsToFloat(e.count_a));
 #endif
 }
 
@@ -152,22 +160,26 @@ const uint WALK_SHADOW = 1u;
 const uint WALK_SHADOW_SORTED = 2u;
 
 // A shadow ray's transparent crossings, and what it has found so far. Their product must
-// be the same bits as brute force's, which multiplies them in object order, and the tree
-// finds them in its own. The first walk (WALK_SHADOW) multiplies them as found while they
-// come in object order, and gives up at the first that does not, or at more than
-// MAX_SORTED_CROSSINGS: then a second walk (WALK_SHADOW_SORTED) keeps the first
-// MAX_SORTED_CROSSINGS as found, sorts them into object order when it is done, and
-// multiplies the rest as found. Most shadow rays cross at most one transparent object, and
-// storing crossings costs every step of a walk on a driver that does not jump over
-// branches (llvmpipe): 17% of a shadow ray for 8 of them. The arrays are indexed only by
-// constants (every loop over them is unrolled), so that compilers keep them in registers:
-// on llvmpipe an array indexed by a variable lives in memory.
+// be the same bits as brute force's, which multiplies them in object order (the spheres',
+// then the triangles'), and the tree finds them in its own, spheres and triangles side by
+// side. The first walk (WALK_SHADOW) multiplies the spheres' as found while they come in
+// object order and keeps up to two triangles' aside, to multiply in their order after the
+// spheres'; it gives up at a crossing that does not fit, or at MAX_SORTED_CROSSINGS of
+// them: then a second walk (WALK_SHADOW_SORTED) keeps the first MAX_SORTED_CROSSINGS as
+// found, sorts them into object order when it is done, and multiplies the rest as found.
+// Most shadow rays cross at most one transparent object, and storing crossings costs every
+// step of a walk on a driver that does not jump over branches (llvmpipe): 17% of a shadow
+// ray for 8 of them. The arrays are indexed only by constants (every loop over them is
+// unrolled), so that compilers keep them in registers: on llvmpipe an array indexed by a
+// variable lives in memory.
 struct Crossings {
     bool opaque;     // an opaque crossing: no light arrives
     uint count;
     // WALK_SHADOW
-    real kept;       // the product so far
-    uint last;       // the object last crossed
+    real kept;       // the spheres' product so far
+    uint last;       // the sphere last crossed
+    uvec2 triangle;  // the triangles crossed (NO_CROSSING for none), in object order
+    real2 triangle_factor;
     bool unsorted;   // a crossing out of object order, or too many: walk again, sorted
     // WALK_SHADOW_SORTED
     uint object[MAX_SORTED_CROSSINGS];  // NO_CROSSING past `count`
@@ -183,7 +195,9 @@ Crossings no_crossings() {
     c.opaque = false;
     c.count = 0u;
     c.kept = 1.0;
-    c.last = 0u;
+    c.last = NO_CROSSING;
+    c.triangle = uvec2(NO_CROSSING);
+    c.triangle_factor = real2(1.0);
     c.unsorted = false;
     [[unroll]] for (uint k = 0u; k < MAX_SORTED_CROSSINGS; ++k) {
         c.object[k] = NO_CROSSING;
@@ -193,13 +207,25 @@ Crossings no_crossings() {
     return c;
 }
 
-// Adds crossing (o, factor) to what `walk` keeps of them; false when the walk need go no
-// further (WALK_SHADOW has found them out of order).
-bool add_crossing(uint walk, inout Crossings c, uint o, real factor) {
+// Adds crossing (o, factor) of a sphere or a triangle to what `walk` keeps of them; false
+// when the walk need go no further (WALK_SHADOW has found one it cannot keep).
+bool add_crossing(uint walk, inout Crossings c, uint o, real factor, bool triangle) {
     if (walk == WALK_SHADOW) {
-        c.unsorted = (c.count > 0u && o < c.last) || c.count == MAX_SORTED_CROSSINGS;
-        c.kept *= factor;
-        c.last = o;
+        bool full = c.count == MAX_SORTED_CROSSINGS;
+        if (triangle) {
+            // The second is put in order with the first; a third does not fit.
+            bool second = c.triangle.x != NO_CROSSING;
+            c.unsorted = full || c.triangle.y != NO_CROSSING;
+            bool before = o < c.triangle.x;
+            c.triangle.y = second ? (before ? c.triangle.x : o) : NO_CROSSING;
+            c.triangle_factor.y = second ? (before ? c.triangle_factor.x : factor) : 1.0;
+            c.triangle_factor.x = !second || before ? factor : c.triangle_factor.x;
+            c.triangle.x = !second || before ? o : c.triangle.x;
+        } else {
+            c.unsorted = full || (c.last != NO_CROSSING && o < c.last);
+            c.kept *= factor;
+            c.last = o;
+        }
         ++c.count;
         return !c.unsorted;
     }
@@ -216,6 +242,11 @@ bool add_crossing(uint walk, inout Crossings c, uint o, real factor) {
     }
     ++c.count;
     return true;
+}
+
+// WALK_SHADOW's product: the spheres', then the triangles' in their order.
+real kept_product(Crossings c) {
+    return c.kept * c.triangle_factor.x * c.triangle_factor.y;
 }
 
 // Entries i and j of the crossings in object order.
@@ -252,31 +283,53 @@ real sorted_product(Crossings c) {
     return kept * c.later;
 }
 
-// A leaf's object (its entry), for the nearest hit (`walk` WALK_NEAREST: `limit`, `best_object`)
-// or for a shadow ray (`c`); nothing once the shadow ray's answer is known, when `limit`
-// becomes -1, which ends the walk.
-void visit_object(uint walk, BvhNode entry, real3 origin, real3 direction, Shear shear,
-                  int leaving, real reach, inout real limit, inout int best_object,
-                  inout Crossings c) {
-    uint o = entry.child_a;
-    Shape shape = entry_shape(entry);
-    if (walk == WALK_NEAREST) {
-        real t = object_t(origin, direction, shear, o, shape, leaving);
-        if (nearer(t, o, limit, best_object)) {
-            limit = t;
-            best_object = int(o);
-        }
-        return;
-    }
-    if (limit < 0.0) return;
-    real factor = crossing_factor(origin, direction, shear, reach, o, shape, leaving);
+// A shadow ray's crossing of object o, with what it leaves of the light (`factor`, 1 when
+// it does not cross); `limit` becomes -1 once the answer is known, which ends the walk.
+void record_crossing(uint walk, inout Crossings c, uint o, real factor, bool triangle,
+                     inout real limit) {
     if (factor == 1.0) return;
     if (factor == 0.0) {
         c.opaque = true;
         limit = -1.0;
-    } else if (!add_crossing(walk, c, o, factor)) {
+    } else if (!add_crossing(walk, c, o, factor, triangle)) {
         limit = -1.0;
     }
+}
+
+// A sphere for the nearest hit (`walk` WALK_NEAREST: `limit`, `best_object`) or for a
+// shadow ray (`c`); nothing once the shadow ray's answer is known (`limit` -1).
+void visit_sphere(uint walk, SphereShape s, real3 origin, real3 direction, int leaving,
+                  real reach, inout real limit, inout int best_object, inout Crossings c) {
+    bool leaves = int(s.object) == leaving;
+    if (walk == WALK_NEAREST) {
+        real t = sphere_t(origin, direction, s, leaves);
+        if (nearer(t, s.object, limit, best_object)) {
+            limit = t;
+            best_object = int(s.object);
+        }
+        return;
+    }
+    if (limit < 0.0) return;
+    real factor = sphere_factor(origin, direction, reach, s, leaves);
+    record_crossing(walk, c, s.object, factor, false, limit);
+}
+
+// A triangle, as visit_sphere a sphere.
+void visit_triangle(uint walk, TriangleShape s, real3 origin, real3 direction, Shear shear,
+                    int leaving, real reach, inout real limit, inout int best_object,
+                    inout Crossings c) {
+    bool leaves = int(s.object) == leaving;
+    if (walk == WALK_NEAREST) {
+        real t = triangle_t(origin, direction, shear, s, leaves);
+        if (nearer(t, s.object, limit, best_object)) {
+            limit = t;
+            best_object = int(s.object);
+        }
+        return;
+    }
+    if (limit < 0.0) return;
+    real factor = triangle_factor(origin, direction, shear, reach, s, leaves);
+    record_crossing(walk, c, s.object, factor, true, limit);
 }
 
 // The children of BVH node `n` that the segment t in (0, limit] may touch, the nearer
@@ -301,29 +354,116 @@ void node_children(BoxRay r, BvhNode n, real limit, out uvec3 first, out uvec3 s
 
 const uint NO_NODE = 0xFFFFFFFFu;
 
+// The range of leaf `child` (x the first entry, y its count with LEAF_OF_TRIANGLES, z 1
+// when the segment may touch it) if it holds triangles (`triangles`) or spheres, joined to
+// `range`: a node's two leaves lie side by side among the entries.
+uvec2 join_leaf(uvec2 range, uvec3 child, bool triangles) {
+    bool kind = (child.y & LEAF_OF_TRIANGLES) != 0u;
+    if (child.z == 0u || child.y == 0u || kind != triangles) return range;
+    uvec2 leaf = uvec2(child.x, child.x + (child.y & ~LEAF_OF_TRIANGLES));
+    return range.x < range.y ? uvec2(min(range.x, leaf.x), max(range.y, leaf.y)) : leaf;
+}
+
 // Walks the tree, nearest child first, for the nearest hit or a shadow ray (see
-// visit_object); `limit` starts as FAR (nearest) or the shadow ray's reach.
+// visit_sphere); `limit` starts as FAR (nearest) or the shadow ray's reach.
 //
-// One loop, each turn one step: the next object of the current leaf, or else the next
-// node, which names up to two leaves to visit and the node after them. A driver that runs
-// lanes in SIMD and does not jump over a branch no lane takes (llvmpipe) pays every turn
-// for a node and an object either way; a loop per leaf cost it an object more per leaf
-// and per node, for the turn that finds the leaf done (docs/BENCHMARKS.md, "One loop per
-// walk"). The objects are met in the order of a walk that visits a node's leaves within
-// its turn. Every variant walks so, the frugal ones too: a frugal walk (a turn per node,
-// its leaves unrolled within it) took fewer turns but paid for eight object tests in each,
-// and was 3.8x slower on a mesh of 10^6 triangles on lavapipe, while this walk renders
-// even a fan of 10^5 slivers meeting at one point within llvmpipe's cap (docs/BENCHMARKS.md,
-// "The frugal walk dropped"). A walk cut short is caught by the loop guard.
-void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
+// A driver that runs lanes in SIMD and does not jump over a branch no lane takes
+// (llvmpipe) pays, every turn of a loop, for all of its body: so each kind of step has a
+// loop of its own, whose body is that step alone. Each turn of the walk opens nodes until
+// one names a leaf (a node opened after another in the same turn), then tests the spheres
+// of its sphere leaves, then the triangles of its triangle leaves (no leaf holds both
+// kinds, and a node's two leaves of one kind lie side by side). Every inner loop is a
+// do-while, which takes the turns it counts and no turn more, and one turn when nothing is
+// left to do (a vector runs it with every lane masked off). docs/BENCHMARKS.md, "A loop per
+// step". The objects are met in the order of a walk that visits a node's leaves within
+// its turn. A vector's lanes take each loop together, so the walk takes more turns than one
+// whose lanes each take their own next step (walk_bvh_in_one_loop), which the frugal
+// variants keep. A walk cut short is caught by the loop guard.
+void walk_bvh_by_steps(uint walk, real3 origin, real3 direction, int leaving, real reach,
               inout real limit, inout int best_object, inout Crossings c) {
     BoxRay r = box_ray(origin, direction);
     Shear shear = shear_of(direction);
     uint stack[BVH_STACK_SIZE];
     uint top = 0u;
-    uint node = 0u;               // the next node to open; NO_NODE when none is left
-    uvec2 leaf = uvec2(0u);       // the leaf's entries [x, y) still to visit
-    uvec2 next_leaf = uvec2(0u);  // the second leaf of the node last opened
+    uint node = 0u;  // the next node to open; NO_NODE when none is left
+    do {
+        uvec2 spheres = uvec2(0u);
+        uvec2 triangles = uvec2(0u);
+        do {
+            uvec3 first, second;
+            node_children(r, bvh_entry(node), limit, first, second);
+            spheres = join_leaf(join_leaf(uvec2(0u), first, false), second, false);
+            triangles = join_leaf(join_leaf(uvec2(0u), first, true), second, true);
+            node = NO_NODE;
+            if (first.z != 0u && first.y == 0u) node = first.x;
+            if (second.z != 0u && second.y == 0u) {
+                if (node == NO_NODE) {
+                    node = second.x;
+                } else if (top < BVH_STACK_SIZE) {
+                    stack[top++] = second.x;
+                }
+            }
+            if (node == NO_NODE && top > 0u) node = stack[--top];
+        } while (node != NO_NODE && spheres.x == spheres.y && triangles.x == triangles.y);
+        do {
+            if (spheres.x < spheres.y) {
+                visit_sphere(walk, sphere_in(bvh_entry(spheres.x)), origin, direction, leaving, reach,
+                             limit, best_object, c);
+                // Once a shadow ray's answer is known (limit -1), nothing is left to visit.
+                spheres.x = limit < 0.0 ? spheres.y : spheres.x + 1u;
+            }
+        } while (spheres.x < spheres.y);
+        do {
+            if (triangles.x < triangles.y) {
+                visit_triangle(walk, triangle_in(bvh_entry(triangles.x)), origin, direction, shear,
+                               leaving, reach, limit, best_object, c);
+                triangles.x = limit < 0.0 ? triangles.y : triangles.x + 1u;
+            }
+        } while (triangles.x < triangles.y);
+        if (limit < 0.0) node = NO_NODE;
+    } while (node != NO_NODE);
+}
+
+// A leaf's entry, a sphere or a triangle, as visit_sphere or visit_triangle would visit it,
+// for a walk that meets both kinds in one loop: one update of what the walk keeps, after
+// both tests (a driver that takes both sides of a branch runs both tests either way).
+void visit_object(uint walk, BvhNode entry, real3 origin, real3 direction, Shear shear,
+                  int leaving, real reach, inout real limit, inout int best_object,
+                  inout Crossings c) {
+    uint o = entry.child_a;
+    bool sphere = o < frame.size.z;
+    bool leaves = int(o) == leaving;
+    if (walk == WALK_NEAREST) {
+        real t = sphere ? sphere_t(origin, direction, sphere_in(entry), leaves)
+                        : triangle_t(origin, direction, shear, triangle_in(entry), leaves);
+        if (nearer(t, o, limit, best_object)) {
+            limit = t;
+            best_object = int(o);
+        }
+        return;
+    }
+    if (limit < 0.0) return;
+    real factor = sphere
+        ? sphere_factor(origin, direction, reach, sphere_in(entry), leaves)
+        : triangle_factor(origin, direction, shear, reach, triangle_in(entry), leaves);
+    record_crossing(walk, c, o, factor, !sphere, limit);
+}
+
+// walk_bvh_by_steps's walk in one loop, each turn one step, which takes as few turns as a
+// walk can: the next object of the current leaves, or else the next node, which names up
+// to two leaves (side by side among the entries) and the node after them. Each lane takes
+// its own step, so every turn pays for a node, a sphere and a triangle test on llvmpipe;
+// the frugal variants (large scenes on a driver that caps loop turns) walk so, and render
+// even a fan of 10^5 slivers meeting at one point within llvmpipe's cap (tests/loop_cap.rs,
+// docs/BENCHMARKS.md "The frugal walk dropped").
+void walk_bvh_in_one_loop(uint walk, real3 origin, real3 direction, int leaving, real reach,
+                          inout real limit, inout int best_object, inout Crossings c) {
+    BoxRay r = box_ray(origin, direction);
+    Shear shear = shear_of(direction);
+    uint stack[BVH_STACK_SIZE];
+    uint top = 0u;
+    uint node = 0u;          // the next node to open; NO_NODE when none is left
+    uvec2 leaf = uvec2(0u);  // the leaves' entries [x, y) still to visit
     while (leaf.x < leaf.y || node != NO_NODE) {
         // One entry a turn, read before the branch: a driver that takes both sides
         // (llvmpipe) would otherwise read a node's and an object's.
@@ -335,32 +475,17 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
             if (limit < 0.0) {
                 // The answer is known: nothing is left to visit.
                 node = NO_NODE;
-                next_leaf = uvec2(0u);
                 leaf = uvec2(0u);
-            } else if (leaf.x == leaf.y) {
-                leaf = next_leaf;
-                next_leaf = uvec2(0u);
             }
         } else {
             uvec3 first, second;
             node_children(r, entry, limit, first, second);
+            leaf = join_leaf(join_leaf(join_leaf(join_leaf(uvec2(0u), first, false), second,
+                                                 false), first, true), second, true);
             node = NO_NODE;
-            if (first.z != 0u) {
-                if (first.y > 0u) {
-                    leaf = uvec2(first.x, first.x + first.y);
-                } else {
-                    node = first.x;
-                }
-            }
-            if (second.z != 0u) {
-                if (second.y > 0u) {
-                    uvec2 range = uvec2(second.x, second.x + second.y);
-                    if (leaf.x < leaf.y) {
-                        next_leaf = range;
-                    } else {
-                        leaf = range;
-                    }
-                } else if (node == NO_NODE) {
+            if (first.z != 0u && first.y == 0u) node = first.x;
+            if (second.z != 0u && second.y == 0u) {
+                if (node == NO_NODE) {
                     node = second.x;
                 } else if (top < BVH_STACK_SIZE) {
                     stack[top++] = second.x;
@@ -371,13 +496,50 @@ void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
     }
 }
 
-// Brute force's step: object o replaces the best (t, object) so far if it is nearer.
-void nearer_object(real3 origin, real3 direction, Shear shear, uint o, int leaving,
-                   inout real best_t, inout int best_object) {
-    real t = object_t(origin, direction, shear, o, shape_of(o), leaving);
-    if (nearer(t, o, best_t, best_object)) {
-        best_t = t;
-        best_object = int(o);
+// Walks the tree, nearest child first, for the nearest hit or a shadow ray: a loop per step
+// where turns are plenty, in one loop where they are few (FRUGAL_LOOPS).
+void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
+              inout real limit, inout int best_object, inout Crossings c) {
+    if (FRUGAL_LOOPS) {
+        walk_bvh_in_one_loop(walk, origin, direction, leaving, reach, limit, best_object, c);
+    } else {
+        walk_bvh_by_steps(walk, origin, direction, leaving, reach, limit, best_object, c);
+    }
+}
+
+// Brute force: the spheres, then the triangles, each kind in a loop of its own (a loop
+// that tested either would pay for both a turn on llvmpipe). With FRUGAL_LOOPS,
+// OBJECTS_PER_TURN objects a turn, then the rest one by one: each turn counts against a
+// driver's cap on loop turns (loop_guard.glsl).
+void nearest_by_brute_force(real3 origin, real3 direction, int leaving, inout real best_t,
+                            inout int best_object) {
+    Crossings unused = no_crossings();
+    uint o = 0u;
+    if (FRUGAL_LOOPS) {
+        for (; o + OBJECTS_PER_TURN <= frame.size.z; o += OBJECTS_PER_TURN) {
+            [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                visit_sphere(WALK_NEAREST, sphere_shape(o + k), origin, direction, leaving,
+                             FAR, best_t, best_object, unused);
+            }
+        }
+    }
+    for (; o < frame.size.z; ++o) {
+        visit_sphere(WALK_NEAREST, sphere_shape(o), origin, direction, leaving, FAR, best_t,
+                     best_object, unused);
+    }
+    Shear shear = shear_of(direction);
+    uint objects = frame.size.z + frame.size.w;
+    if (FRUGAL_LOOPS) {
+        for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
+            [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                visit_triangle(WALK_NEAREST, triangle_shape(o + k), origin, direction, shear,
+                               leaving, FAR, best_t, best_object, unused);
+            }
+        }
+    }
+    for (; o < objects; ++o) {
+        visit_triangle(WALK_NEAREST, triangle_shape(o), origin, direction, shear, leaving,
+                       FAR, best_t, best_object, unused);
     }
 }
 
@@ -389,59 +551,61 @@ int nearest_object(real3 origin, real3 direction, int leaving, out real t) {
         Crossings unused = no_crossings();
         walk_bvh(WALK_NEAREST, origin, direction, leaving, FAR, best_t, best_object, unused);
     } else {
-        // With FRUGAL_LOOPS, OBJECTS_PER_TURN objects a turn, then the rest one by one:
-        // each turn counts against a driver's cap on loop turns (loop_guard.glsl).
-        uint objects = frame.size.z + frame.size.w;
-        Shear shear = shear_of(direction);
-        uint o = 0u;
-        if (FRUGAL_LOOPS) {
-            for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
-                [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-                    nearer_object(origin, direction, shear, o + k, leaving, best_t,
-                                  best_object);
-                }
-            }
-        }
-        for (; o < objects; ++o) {
-            nearer_object(origin, direction, shear, o, leaving, best_t, best_object);
-        }
+        nearest_by_brute_force(origin, direction, leaving, best_t, best_object);
     }
     t = best_t;
     return best_object;
 }
 
+// A shadow ray by brute force: every object's factor, in object order, in batches as
+// nearest_by_brute_force's. Once `kept` is 0 it stays 0, so looking only after each batch
+// changes no bit of the answer.
+real transmission_by_brute_force(real3 origin, real3 direction, real reach, int leaving) {
+    real kept = 1.0;
+    uint o = 0u;
+    if (FRUGAL_LOOPS) {
+        for (; o + OBJECTS_PER_TURN <= frame.size.z; o += OBJECTS_PER_TURN) {
+            [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                kept *= sphere_factor(origin, direction, reach, sphere_shape(o + k),
+                                      int(o + k) == leaving);
+            }
+            if (kept == 0.0) return 0.0;
+        }
+    }
+    for (; o < frame.size.z; ++o) {
+        kept *= sphere_factor(origin, direction, reach, sphere_shape(o), int(o) == leaving);
+        if (kept == 0.0) return 0.0;
+    }
+    Shear shear = shear_of(direction);
+    uint objects = frame.size.z + frame.size.w;
+    if (FRUGAL_LOOPS) {
+        for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
+            [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
+                kept *= triangle_factor(origin, direction, shear, reach, triangle_shape(o + k),
+                                        int(o + k) == leaving);
+            }
+            if (kept == 0.0) return 0.0;
+        }
+    }
+    for (; o < objects; ++o) {
+        kept *= triangle_factor(origin, direction, shear, reach, triangle_shape(o),
+                                int(o) == leaving);
+        if (kept == 0.0) return 0.0;
+    }
+    return kept;
+}
+
 // Share of light that travels `reach` along the ray: every surface crossed keeps its
 // material's refracted weight. `leaving`: the object the shadow ray starts on.
 real transmission(real3 origin, real3 direction, real reach, int leaving) {
-    real kept = 1.0;
-    if (!ACCEL_BVH) {
-        // In batches, as nearest_object's brute force. Once `kept` is 0 it stays 0, so
-        // looking only after each batch changes no bit of the answer.
-        uint objects = frame.size.z + frame.size.w;
-        Shear shear = shear_of(direction);
-        uint o = 0u;
-        if (FRUGAL_LOOPS) {
-            for (; o + OBJECTS_PER_TURN <= objects; o += OBJECTS_PER_TURN) {
-                [[unroll]] for (uint k = 0u; k < OBJECTS_PER_TURN; ++k) {
-                    kept *= crossing_factor(origin, direction, shear, reach, o + k,
-                                            shape_of(o + k), leaving);
-                }
-                if (kept == 0.0) return 0.0;
-            }
-        }
-        for (; o < objects; ++o) {
-            kept *= crossing_factor(origin, direction, shear, reach, o, shape_of(o), leaving);
-            if (kept == 0.0) return 0.0;
-        }
-        return kept;
-    }
+    if (!ACCEL_BVH) return transmission_by_brute_force(origin, direction, reach, leaving);
     Crossings c = no_crossings();
     real limit = reach;
     int unused = NO_OBJECT;
     walk_bvh(WALK_SHADOW, origin, direction, leaving, reach, limit, unused, c);
     if (c.opaque) return 0.0;
     // 1 * f1 * ... * fn in object order: the bits of the sorted product.
-    if (!c.unsorted) return c.kept;
+    if (!c.unsorted) return kept_product(c);
     c = no_crossings();
     limit = reach;
     walk_bvh(WALK_SHADOW_SORTED, origin, direction, leaving, reach, limit, unused, c);

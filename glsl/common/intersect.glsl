@@ -1,6 +1,6 @@
 // Ray-object intersection: the thesis's tests (SPEC section 1) and the robust ones, the
 // float32 twins of src/trace/intersect.rs. `triangle_any` chooses by INTERSECT_ROBUST; the
-// sphere's choice is object_t's and crossing_factor's (bvh.glsl).
+// sphere's choice is sphere_t's and sphere_factor's (bvh.glsl).
 
 #ifndef PAPRSEK_INTERSECT_GLSL
 #define PAPRSEK_INTERSECT_GLSL

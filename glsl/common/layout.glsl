@@ -148,10 +148,11 @@ layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE
 layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
 
 // The flattened BVH (src/bvh/mod.rs, docs/bvh.md): its nodes, the root first, then an
-// entry per object of its leaves, in leaf order (entry_shape in bvh.glsl). Each node holds
+// entry per object of its leaves, in leaf order (sphere_in in bvh.glsl). Each node holds
 // both children's boxes (float32 in both precisions, rounded outward on the host). A child
-// with count > 0 is a leaf: `count` object entries from entry `child`; with count 0 it is
-// node `child`, or no child at all when `child` is 0 (the root is nobody's child).
+// with count > 0 is a leaf: `count & ~LEAF_OF_TRIANGLES` object entries from entry
+// `child`, triangles when the count has LEAF_OF_TRIANGLES and spheres when not; with count
+// 0 it is node `child`, or no child at all when `child` is 0 (the root is nobody's child).
 struct BvhNode {
     vec3 lo_a;
     uint child_a;

@@ -58,13 +58,18 @@ const PARALLEL_FROM: usize = 8192;
 struct Builder<'a> {
     boxes: &'a [Aabb],
     centroids: Vec<DVec3>,
+    /// Objects below this number are spheres, the rest triangles.
+    spheres: u32,
 }
 
-/// Builds the tree over `boxes` (one per object, in object order).
-pub(super) fn build(boxes: &[Aabb]) -> Built {
+/// Builds the tree over `boxes` (one per object, in object order, the first `spheres` of
+/// them spheres). No leaf holds both kinds: the kernels' walk tests a sphere and a
+/// triangle in every turn, each from a leaf of its own kind (glsl/common/bvh.glsl).
+pub(super) fn build(boxes: &[Aabb], spheres: usize) -> Built {
     let builder = Builder {
         boxes,
         centroids: boxes.iter().map(Aabb::centroid).collect(),
+        spheres: spheres.min(boxes.len()) as u32,
     };
     let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
     let (nodes, depth) = if boxes.is_empty() {
@@ -112,7 +117,7 @@ impl Builder<'_> {
             let deepest = self.fill(order, base, depth, &mut nodes);
             return (nodes, deepest);
         }
-        let Some((bounds, mid)) = self.split(order, depth) else {
+        let Some((bounds, mid)) = self.split_or_sort(order, depth) else {
             let mut nodes = Vec::new();
             let deepest = self.fill(order, base, depth, &mut nodes);
             return (nodes, deepest);
@@ -146,7 +151,7 @@ impl Builder<'_> {
     /// depth.
     fn fill(&self, order: &mut [u32], base: usize, depth: u32, nodes: &mut Vec<BuildNode>) -> u32 {
         let index = nodes.len();
-        let Some((bounds, mid)) = self.split(order, depth) else {
+        let Some((bounds, mid)) = self.split_or_sort(order, depth) else {
             nodes.push(BuildNode::Leaf {
                 bounds: self.bounds(order),
                 first: base as u32,
@@ -168,6 +173,21 @@ impl Builder<'_> {
             children: [left_at, right_at],
         };
         left_depth.max(right_depth)
+    }
+
+    /// [`Builder::split`], and a would-be leaf that holds both spheres and triangles split
+    /// into its spheres and its triangles.
+    fn split_or_sort(&self, order: &mut [u32], depth: u32) -> Option<(Aabb, usize)> {
+        if let Some(split) = self.split(order, depth) {
+            return Some(split);
+        }
+        let spheres = order.iter().filter(|&&o| o < self.spheres).count();
+        if spheres == 0 || spheres == order.len() {
+            return None;
+        }
+        // Object order puts the spheres first.
+        order.sort_unstable();
+        Some((self.bounds(order), spheres))
     }
 
     /// Whether and where the node over `order` at `depth` splits: its bounds and the
@@ -317,10 +337,12 @@ mod tests {
                 }
             })
             .collect();
-        let parallel = build(&boxes);
+        let spheres = boxes.len() / 3;
+        let parallel = build(&boxes, spheres);
         let builder = Builder {
             boxes: &boxes,
             centroids: boxes.iter().map(Aabb::centroid).collect(),
+            spheres: spheres as u32,
         };
         let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
         let mut nodes = Vec::new();

@@ -249,11 +249,12 @@ pub fn object_boxes(scene: &Scene) -> Vec<Aabb> {
 }
 
 impl Bvh {
-    /// Builds the tree over `boxes`, one per object in object order.
-    pub fn build(boxes: &[Aabb]) -> Bvh {
+    /// Builds the tree over `boxes`, one per object in object order, the first `spheres`
+    /// of them spheres and the rest triangles; no leaf holds both.
+    pub fn build(boxes: &[Aabb], spheres: usize) -> Bvh {
         let start = Instant::now();
         let padded: Vec<Aabb> = boxes.iter().map(|b| b.padded()).collect();
-        let built = build::build(&padded);
+        let built = build::build(&padded, spheres);
         let mut nodes = Vec::with_capacity(built.nodes.len() / 2 + 1);
         let mut leaves = 0;
         nodes.push(Node::zeroed());
@@ -289,7 +290,7 @@ impl Bvh {
 
     /// The tree over `scene`'s objects (rebased on the camera, as tracers see it).
     pub fn of_scene(scene: &Scene) -> Bvh {
-        Bvh::build(&object_boxes(scene))
+        Bvh::build(&object_boxes(scene), scene.spheres.len())
     }
 
     /// Calls `visit(object, &mut limit)` for every object in a leaf whose box the segment
@@ -480,13 +481,29 @@ mod tests {
             .collect()
     }
 
-    /// Every object in exactly one leaf; every child's box holds its subtree's objects.
-    fn check_structure(bvh: &Bvh, boxes: &[Aabb]) {
+    /// Every object in exactly one leaf; every child's box holds its subtree's objects; no
+    /// leaf holds both spheres (objects below `spheres`) and triangles, and a node's two
+    /// leaves lie side by side in the object list (the kernels join them).
+    fn check_structure(bvh: &Bvh, boxes: &[Aabb], spheres: usize) {
         let mut seen = vec![0u32; boxes.len()];
         for &o in &bvh.objects {
             seen[o as usize] += 1;
         }
         assert!(seen.iter().all(|&n| n == 1), "every object once");
+        for node in &bvh.nodes {
+            let [a, b] = node.children();
+            if a.count > 0 && b.count > 0 {
+                assert_eq!(a.child + a.count, b.child, "a node's leaves side by side");
+            }
+            for c in [a, b].iter().filter(|c| c.count > 0) {
+                let leaf = &bvh.objects[c.child as usize..(c.child + c.count) as usize];
+                let kinds = leaf.iter().filter(|&&o| (o as usize) < spheres).count();
+                assert!(
+                    kinds == 0 || kinds == leaf.len(),
+                    "a leaf of one kind: {leaf:?}"
+                );
+            }
+        }
         fn walk(bvh: &Bvh, node: u32, boxes: &[Aabb], depth: u32) -> u32 {
             let mut deepest = depth;
             for c in bvh.nodes[node as usize].children() {
@@ -518,9 +535,12 @@ mod tests {
     fn the_tree_holds_every_object_once_inside_its_boxes() {
         for n in [0, 1, 2, 3, 5, 17, 1000] {
             let boxes = random_boxes(n, n as u64);
-            let bvh = Bvh::build(&boxes);
-            check_structure(&bvh, &boxes);
-            assert_eq!(bvh.stats.objects, n as u64);
+            // All triangles, all spheres, and a third of them spheres.
+            for spheres in [0, n, n / 3] {
+                let bvh = Bvh::build(&boxes, spheres);
+                check_structure(&bvh, &boxes, spheres);
+                assert_eq!(bvh.stats.objects, n as u64);
+            }
         }
     }
 
@@ -533,8 +553,12 @@ mod tests {
             };
             5000
         ];
-        let bvh = Bvh::build(&same);
-        check_structure(&bvh, &same);
+        // Objects that cannot be told apart share a leaf, but for their kind.
+        let bvh = Bvh::build(&same, 2500);
+        check_structure(&bvh, &same, 2500);
+        let bvh = Bvh::build(&same[..12], 5);
+        check_structure(&bvh, &same[..12], 5);
+        assert_eq!(bvh.stats.leaves, 2, "the spheres' leaf and the triangles'");
         let spread: Vec<Aabb> = (0..2000)
             .map(|i| {
                 let x = 1.01f64.powi(i);
@@ -544,14 +568,14 @@ mod tests {
                 }
             })
             .collect();
-        let bvh = Bvh::build(&spread);
-        check_structure(&bvh, &spread);
+        let bvh = Bvh::build(&spread, 0);
+        check_structure(&bvh, &spread, 0);
     }
 
     #[test]
     fn the_build_is_the_same_every_time() {
         let boxes = random_boxes(3000, 7);
-        assert_eq!(Bvh::build(&boxes).nodes, Bvh::build(&boxes).nodes);
+        assert_eq!(Bvh::build(&boxes, 0).nodes, Bvh::build(&boxes, 0).nodes);
     }
 
     #[test]
@@ -573,7 +597,7 @@ mod tests {
     #[test]
     fn traversal_visits_every_box_a_ray_crosses() {
         let boxes = random_boxes(2000, 3);
-        let bvh = Bvh::build(&boxes);
+        let bvh = Bvh::build(&boxes, 0);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         for k in 0..300 {
             let origin = DVec3::new(

@@ -8,6 +8,7 @@ use std::time::Instant;
 use super::layout::{Binding, Precision, SceneMemory};
 use super::schedule::FrameSpec;
 use crate::bvh::{Accel, Bvh, BvhStats};
+use crate::constants::LEAF_OF_TRIANGLES;
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
 use crate::vk::{vk, Buffer, BufferDesc, Context, DescriptorKind, MemoryLocation, Recorder};
 use crate::Result;
@@ -357,15 +358,19 @@ fn walk_entries(
     transmitted: &[f32],
 ) -> Vec<crate::bvh::Node> {
     let first_object = bvh.nodes.len() as u32;
-    let rebase = |child: &mut u32, count: u32| {
-        if count > 0 {
+    // A leaf's first entry, and its kind in its count.
+    let rebase = |child: &mut u32, count: &mut u32| {
+        if *count > 0 {
+            if bvh.objects[*child as usize] as usize >= spheres.len() {
+                *count |= LEAF_OF_TRIANGLES;
+            }
             *child += first_object;
         }
     };
     let mut entries = bvh.nodes.clone();
     for n in &mut entries {
-        rebase(&mut n.child_a, n.count_a);
-        rebase(&mut n.child_b, n.count_b);
+        rebase(&mut n.child_a, &mut n.count_a);
+        rebase(&mut n.child_b, &mut n.count_b);
     }
     let xyz = |v: [f32; 4]| [v[0], v[1], v[2]];
     entries.extend(bvh.objects.iter().map(|&o| {
@@ -503,5 +508,72 @@ impl PreparedScene {
             Precision::F32 => single::frame(&values),
             Precision::F64 => double::frame(&values),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::Aabb;
+    use glam::DVec3;
+
+    /// Each leaf names its kind for the walk, which joins a node's two leaves of one kind
+    /// into one range of entries: every entry of a leaf is an object of that kind, with its
+    /// number and shape.
+    #[test]
+    fn the_walk_entries_name_each_leaf_s_kind() {
+        // Spheres and triangles in pairs at the same places, so that a leaf would hold both
+        // if the build allowed it.
+        let spheres = 6;
+        let boxes: Vec<Aabb> = (0..2 * spheres)
+            .map(|i| {
+                let c = DVec3::new((i % spheres) as f64 * 3.0, 0.0, 0.0);
+                Aabb {
+                    lo: c - 1.0,
+                    hi: c + 1.0,
+                }
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes, spheres);
+        let sphere_shapes: Vec<[f32; 4]> =
+            (0..spheres).map(|i| [i as f32, 0.0, 0.0, 1.0]).collect();
+        let triangle_shapes: Vec<[[f32; 4]; 4]> = (0..spheres)
+            .map(|i| {
+                [
+                    [i as f32, 1.0, 0.0, 0.0],
+                    [0.0; 4],
+                    [0.0; 4],
+                    [0.0, 0.0, 1.0, 2.0],
+                ]
+            })
+            .collect();
+        let transmitted: Vec<f32> = (0..2 * spheres).map(|i| i as f32 / 16.0).collect();
+        let entries = walk_entries(&bvh, &sphere_shapes, &triangle_shapes, &transmitted);
+        assert_eq!(entries.len(), bvh.nodes.len() + boxes.len());
+        let mut leaves = [0, 0];
+        for node in &entries[..bvh.nodes.len()] {
+            for (child, count) in [(node.child_a, node.count_a), (node.child_b, node.count_b)] {
+                if count == 0 {
+                    continue;
+                }
+                let triangles = count & LEAF_OF_TRIANGLES != 0;
+                leaves[usize::from(triangles)] += 1;
+                let n = count & !LEAF_OF_TRIANGLES;
+                for e in &entries[child as usize..(child + n) as usize] {
+                    let o = e.child_a as usize;
+                    assert_eq!(
+                        o >= spheres,
+                        triangles,
+                        "object {o} in a leaf of the other kind"
+                    );
+                    assert_eq!(e.count_a, transmitted[o].to_bits());
+                    assert_eq!(e.lo_a[0], (o % spheres) as f32);
+                }
+            }
+        }
+        assert!(
+            leaves[0] > 0 && leaves[1] > 0,
+            "leaves of both kinds: {leaves:?}"
+        );
     }
 }

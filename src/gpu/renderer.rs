@@ -128,6 +128,7 @@ impl GpuRenderer {
                 schedule(pick(
                     &frame,
                     device.subgroup_arithmetic,
+                    device.is_cpu(),
                     self.engine.loop_cap().turns,
                 ))
             }

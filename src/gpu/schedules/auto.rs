@@ -1,7 +1,7 @@
 //! How `auto` picks a schedule for a frame, and the bounds on loop turns the pick and the
 //! kernels' specialization rest on.
 
-use crate::constants::{LOOP_GUARD_TURNS, MAX_SORTED_CROSSINGS, OBJECTS_PER_TURN};
+use crate::constants::{LOOP_GUARD_TURNS, OBJECTS_PER_TURN};
 use crate::gpu::schedule::FrameSpec;
 
 /// The schedule `auto` picks for a frame, by the rule docs/gpu.md gives with its
@@ -11,7 +11,10 @@ use crate::gpu::schedule::FrameSpec;
 /// invocations that still have rays together while the megakernel's idle beside the
 /// busiest pixel of their group; the megakernel otherwise (ray casting, one ray per
 /// level, a handful of objects), where it is one launch with no queue traffic, and on a
-/// device without the subgroup operations the wavefront needs.
+/// device without the subgroup operations the wavefront needs. On a CPU device (`cpu`)
+/// a handful of objects is no reason for the megakernel: a driver that runs both sides of
+/// every branch (llvmpipe) pays in the megakernel for every lane's place in its ray tree,
+/// and the thesis's 3-object example ran 2x faster as a wavefront on lavapipe.
 ///
 /// On a driver that caps an invocation's loop turns (`loop_cap`, llvmpipe's 65 535:
 /// `gpu::loop_cap`), the megakernel is picked only where a bound on one invocation's
@@ -19,13 +22,13 @@ use crate::gpu::schedule::FrameSpec;
 /// trace one ray each.
 ///
 /// `subgroups`: the device has the subgroup operations (`DeviceInfo::subgroup_arithmetic`).
-pub fn pick(frame: &FrameSpec, subgroups: bool, loop_cap: Option<u32>) -> &'static str {
+pub fn pick(frame: &FrameSpec, subgroups: bool, cpu: bool, loop_cap: Option<u32>) -> &'static str {
     if !subgroups {
         return "megakernel";
     }
     let branching_work = frame.features.branching
         && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH
-        && frame.objects >= AUTO_WAVEFRONT_OBJECTS;
+        && (cpu || frame.objects >= AUTO_WAVEFRONT_OBJECTS);
     let past_the_cap = loop_cap.is_some_and(|cap| {
         megakernel_turns(frame, frugal_loops(frame, loop_cap))
             .saturating_add(u64::from(LOOP_GUARD_TURNS))
@@ -55,35 +58,40 @@ pub fn frugal_loops(frame: &FrameSpec, loop_cap: Option<u32>) -> bool {
 /// finds it done.
 const POWER_TURNS: u64 = 17 + 1;
 
-/// Loop turns a BVH walk may take per node it visits: the node's own turn, and for each of
-/// its two children a leaf loop of up to `bvh::MAX_EQUAL_LEAF` objects and the turn
-/// that ends it, each object with an insertion of up to `MAX_SORTED_CROSSINGS` shadow-ray
-/// crossings and the turn that ends it.
-const TURNS_PER_NODE: u64 = {
-    let leaf = crate::bvh::MAX_EQUAL_LEAF as u64;
-    1 + 2 * (leaf + 1) + 2 * leaf * (MAX_SORTED_CROSSINGS as u64 + 1)
-};
+/// An upper bound on the loop turns of one BVH walk through a tree of `nodes` nodes by a
+/// SIMD vector of rays (glsl/common/bvh.glsl, `walk_bvh`). Each turn of the walk's outer
+/// loop opens at least one node in every lane still walking, and a lane opens a node at most
+/// once, so there are at most `nodes` of them; within each, the node loop takes at most
+/// `nodes` turns, and each of the sphere and the triangle loop at most a node's two leaves,
+/// `2 * bvh::MAX_EQUAL_LEAF` objects (one turn when none). Loose, and tight enough for
+/// small trees. The frugal variants' walk, one loop of a node or an object a turn, takes at
+/// most `nodes + objects` turns, within it.
+fn walk_turns(nodes: u64) -> u64 {
+    let leaves = 2 * crate::bvh::MAX_EQUAL_LEAF as u64;
+    nodes.saturating_mul(nodes.saturating_add(1 + 2 * leaves))
+}
 
 /// An upper bound on the loop turns one megakernel invocation takes for `frame` (one
 /// pixel's whole tree). A search by brute force takes the same turns for every ray: one
-/// per object, or with `frugal` loops `objects / OBJECTS_PER_TURN` batches and at most
-/// `OBJECTS_PER_TURN - 1` single objects. A BVH walk visits each node at most once in every
-/// lane of a SIMD vector, and the vector takes a turn while any lane has a node to visit,
-/// so its turns are at most the nodes times [`TURNS_PER_NODE`]: loose, and tight enough for
-/// small trees. Every loop also takes one turn more than it counts, the turn that finds
-/// it done (a SIMD vector runs it with every lane masked off; `gpu::loop_cap` measures it).
+/// per object in a loop over the spheres and one over the triangles, or with `frugal`
+/// loops `OBJECTS_PER_TURN` objects a turn and at most `OBJECTS_PER_TURN - 1` single ones
+/// of each kind. Through the BVH a ray's search is a walk ([`walk_turns`]), and a shadow
+/// ray's up to two (the second keeps its crossings to sort them). Every loop also takes one
+/// turn more than it counts, the turn that finds it done (a SIMD vector runs it with every
+/// lane masked off; `gpu::loop_cap` measures it), but a do-while, as the walk's are.
 pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
     let objects = u64::from(frame.objects);
-    let search = match frame.accel {
-        crate::bvh::Accel::Bvh => frame
-            .bvh_nodes
-            .saturating_mul(TURNS_PER_NODE)
-            .saturating_add(1),
+    let (search, shadow_search) = match frame.accel {
+        crate::bvh::Accel::Bvh => {
+            let walk = walk_turns(frame.bvh_nodes);
+            (walk, walk.saturating_mul(2))
+        }
         crate::bvh::Accel::None if frugal => {
             let batch = u64::from(OBJECTS_PER_TURN);
-            (objects / batch + 1) + batch
+            let turns = objects / batch + 2 + 2 * batch;
+            (turns, turns)
         }
-        crate::bvh::Accel::None => objects + 1,
+        crate::bvh::Accel::None => (objects + 2, objects + 2),
     };
     let depth = frame.traced_depth();
     let rays = if frame.features.branching {
@@ -96,7 +104,7 @@ pub fn megakernel_turns(frame: &FrameSpec, frugal: bool) -> u64 {
     // and highlight; saturating throughout, since a bound past u64 is past every cap.
     let per_ray = search
         .saturating_add(lights + 2)
-        .saturating_add(lights.saturating_mul(search.saturating_add(POWER_TURNS)));
+        .saturating_add(lights.saturating_mul(shadow_search.saturating_add(POWER_TURNS)));
     rays.saturating_mul(per_ray).saturating_add(1)
 }
 
@@ -144,26 +152,36 @@ mod tests {
 
     #[test]
     fn auto_picks_the_wavefront_only_for_branching_trees_of_enough_objects() {
-        assert_eq!(pick(&frame(true, 4, 111), true, None), "wavefront");
+        assert_eq!(pick(&frame(true, 4, 111), true, false, None), "wavefront");
         assert_eq!(
-            pick(&frame(true, 4, 111), false, None),
+            pick(&frame(true, 4, 111), false, false, None),
             "megakernel",
             "no subgroups"
         );
         assert_eq!(
-            pick(&frame(false, 4, 111), true, None),
+            pick(&frame(false, 4, 111), true, false, None),
             "megakernel",
             "one ray per level"
         );
         assert_eq!(
-            pick(&frame(true, 0, 111), true, None),
+            pick(&frame(true, 0, 111), true, false, None),
             "megakernel",
             "ray casting"
         );
         assert_eq!(
-            pick(&frame(true, 4, 3), true, None),
+            pick(&frame(true, 4, 3), true, false, None),
             "megakernel",
             "a handful of objects"
+        );
+        assert_eq!(
+            pick(&frame(true, 4, 3), true, true, Some(65_535)),
+            "wavefront",
+            "a handful of objects on a CPU device"
+        );
+        assert_eq!(
+            pick(&frame(false, 4, 3), true, true, Some(65_535)),
+            "megakernel",
+            "one ray per level on a CPU device"
         );
     }
 
@@ -174,41 +192,49 @@ mod tests {
             ..frame(branching, depth, objects)
         };
         // One ray per level, 4 levels, 30 000 objects and 1 light, frugal: searches of
-        // 7501 + 4 turns, 4 * (1 + 7505 + 2 + (7505 + 18)) + 1.
+        // 7500 + 2 + 8 turns, 4 * (1 + 7510 + 2 + (7510 + 18)) + 1.
         assert!(frugal_loops(&brute(false, 3, 30_000), Some(65_535)));
-        assert_eq!(megakernel_turns(&brute(false, 3, 30_000), true), 60_125);
-        let picked = |objects, cap| pick(&brute(false, 3, objects), true, Some(cap));
+        assert_eq!(megakernel_turns(&brute(false, 3, 30_000), true), 60_165);
+        let picked = |objects, cap| pick(&brute(false, 3, objects), true, false, Some(cap));
         assert_eq!(picked(30_000, 65_535), "megakernel");
-        assert_eq!(picked(30_000, 60_126), "wavefront");
-        assert_eq!(picked(30_000, 60_127), "megakernel");
-        // Fewer than FRUGAL_FROM_OBJECTS: one turn per object, 4 * (1 + 301 + 2 + 319) + 1.
+        assert_eq!(picked(30_000, 60_166), "wavefront");
+        assert_eq!(picked(30_000, 60_167), "megakernel");
+        // Fewer than FRUGAL_FROM_OBJECTS: one turn per object and one per loop (the
+        // spheres' and the triangles'), 4 * (1 + 302 + 2 + 320) + 1.
         assert!(!frugal_loops(&brute(false, 3, 300), Some(65_535)));
         assert!(
             !frugal_loops(&brute(false, 3, 30_000), None),
             "no cap, no frugality"
         );
-        assert_eq!(megakernel_turns(&brute(false, 3, 300), false), 2493);
-        assert_eq!(picked(300, 2_494), "wavefront");
-        assert_eq!(picked(300, 2_495), "megakernel");
+        assert_eq!(megakernel_turns(&brute(false, 3, 300), false), 2501);
+        assert_eq!(picked(300, 2_502), "wavefront");
+        assert_eq!(picked(300, 2_503), "megakernel");
         // Branching at depth 64: no bound fits in a u64, and none overflows.
         assert_eq!(megakernel_turns(&brute(true, 64, 3000), true), u64::MAX);
         assert_eq!(
-            pick(&brute(true, 64, 3000), true, Some(65_535)),
+            pick(&brute(true, 64, 3000), true, false, Some(65_535)),
             "wavefront"
         );
-        // Through a BVH of 3 nodes, ray casting with 1 light: 1 * (1 + s + 2 + (s + 18)) + 1,
-        // with s = 3 * 323 + 1.
-        let s = 3 * TURNS_PER_NODE + 1;
-        assert_eq!(megakernel_turns(&frame(false, 0, 4), false), 22 + 2 * s);
-        assert_eq!(pick(&frame(false, 0, 4), true, Some(65_535)), "megakernel");
+        // Through a BVH of 3 nodes, ray casting with 1 light: 1 * (1 + w + 2 + (2w + 18)) + 1,
+        // with w = 3 * (3 + 1 + 64) turns a walk.
+        let w = walk_turns(3);
+        assert_eq!(w, 204);
+        assert_eq!(megakernel_turns(&frame(false, 0, 4), false), 22 + 3 * w);
+        assert_eq!(
+            pick(&frame(false, 0, 4), true, false, Some(65_535)),
+            "megakernel"
+        );
         let big_tree = FrameSpec {
             bvh_nodes: 1000,
             ..frame(false, 0, 4)
         };
-        assert_eq!(pick(&big_tree, true, Some(65_535)), "wavefront");
-        assert_eq!(pick(&big_tree, true, None), "megakernel");
+        assert_eq!(pick(&big_tree, true, false, Some(65_535)), "wavefront");
+        assert_eq!(pick(&big_tree, true, false, None), "megakernel");
         // Without subgroups there is no wavefront, and the guard refuses a cut frame.
-        assert_eq!(pick(&frame(false, 0, 4), false, Some(65_535)), "megakernel");
+        assert_eq!(
+            pick(&frame(false, 0, 4), false, false, Some(65_535)),
+            "megakernel"
+        );
         for name in SCHEDULES.iter().filter(|&&n| n != "auto") {
             let s = schedule(name).unwrap();
             assert_eq!(

@@ -606,9 +606,14 @@ real transmission(real3 origin, real3 direction, real reach, int leaving) {
     if (c.opaque) return 0.0;
     // 1 * f1 * ... * fn in object order: the bits of the sorted product.
     if (!c.unsorted) return kept_product(c);
+    // The second walk in one loop wherever the first took a loop per step: a vector whose
+    // rays all kept their crossings in order still runs one turn of each of the second
+    // walk's loops with every lane masked off, and one turn of one loop costs a third of
+    // one turn of three (`shadow` 0.9x on time.txt; docs/BENCHMARKS.md, "A loop per step").
     c = no_crossings();
     limit = reach;
-    walk_bvh(WALK_SHADOW_SORTED, origin, direction, leaving, reach, limit, unused, c);
+    walk_bvh_in_one_loop(WALK_SHADOW_SORTED, origin, direction, leaving, reach, limit, unused,
+                         c);
     return c.opaque ? 0.0 : sorted_product(c);
 }
 

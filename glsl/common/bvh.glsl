@@ -115,6 +115,14 @@ bool nearer(real t, uint o, real best_t, int best_object) {
     return t > 0.0 && (t < best_t || (t == best_t && int(o) < best_object));
 }
 
+// (t, o) becomes the nearest hit so far (`limit`, `best_object`) if it is nearer.
+void keep_nearer(real t, uint o, inout real limit, inout int best_object) {
+    if (nearer(t, o, limit, best_object)) {
+        limit = t;
+        best_object = int(o);
+    }
+}
+
 // The far distance of a box grown by 2 gamma(3), the bound of its three roundings (Ize,
 // "Robust BVH Ray Traversal", 2013), so that no rounding loses a box the ray touches. The
 // f64 constant is a double literal, not a widened float32.
@@ -302,11 +310,7 @@ void visit_sphere(uint walk, SphereShape s, real3 origin, real3 direction, int l
                   real reach, inout real limit, inout int best_object, inout Crossings c) {
     bool leaves = int(s.object) == leaving;
     if (walk == WALK_NEAREST) {
-        real t = sphere_t(origin, direction, s, leaves);
-        if (nearer(t, s.object, limit, best_object)) {
-            limit = t;
-            best_object = int(s.object);
-        }
+        keep_nearer(sphere_t(origin, direction, s, leaves), s.object, limit, best_object);
         return;
     }
     if (limit < 0.0) return;
@@ -320,11 +324,8 @@ void visit_triangle(uint walk, TriangleShape s, real3 origin, real3 direction, S
                     inout Crossings c) {
     bool leaves = int(s.object) == leaving;
     if (walk == WALK_NEAREST) {
-        real t = triangle_t(origin, direction, shear, s, leaves);
-        if (nearer(t, s.object, limit, best_object)) {
-            limit = t;
-            best_object = int(s.object);
-        }
+        keep_nearer(triangle_t(origin, direction, shear, s, leaves), s.object, limit,
+                    best_object);
         return;
     }
     if (limit < 0.0) return;
@@ -354,14 +355,43 @@ void node_children(BoxRay r, BvhNode n, real limit, out uvec3 first, out uvec3 s
 
 const uint NO_NODE = 0xFFFFFFFFu;
 
-// The range of leaf `child` (x the first entry, y its count with LEAF_OF_TRIANGLES, z 1
-// when the segment may touch it) if it holds triangles (`triangles`) or spheres, joined to
-// `range`: a node's two leaves lie side by side among the entries.
-uvec2 join_leaf(uvec2 range, uvec3 child, bool triangles) {
+// The entries [x, y) of leaf `child` (x the first entry, y its count with
+// LEAF_OF_TRIANGLES, z 1 when the segment may touch it) if the segment may touch it and it
+// holds triangles (`triangles`) or spheres; empty otherwise.
+uvec2 leaf_range(uvec3 child, bool triangles) {
     bool kind = (child.y & LEAF_OF_TRIANGLES) != 0u;
-    if (child.z == 0u || child.y == 0u || kind != triangles) return range;
-    uvec2 leaf = uvec2(child.x, child.x + (child.y & ~LEAF_OF_TRIANGLES));
-    return range.x < range.y ? uvec2(min(range.x, leaf.x), max(range.y, leaf.y)) : leaf;
+    if (child.z == 0u || child.y == 0u || kind != triangles) return uvec2(0u);
+    return uvec2(child.x, child.x + (child.y & ~LEAF_OF_TRIANGLES));
+}
+
+// Two ranges of entries side by side as one (a node's two leaves lie so).
+uvec2 joined(uvec2 a, uvec2 b) {
+    if (a.x == a.y) return b;
+    if (b.x == b.y) return a;
+    return uvec2(min(a.x, b.x), max(a.y, b.y));
+}
+
+// What opening a node gives a walk: the entries of its sphere leaves and of its triangle
+// leaves that the segment may touch, the node child to open next (the nearer, NO_NODE for
+// none), and the one that waits on the stack (NO_NODE for none).
+struct Opened {
+    uvec2 spheres;
+    uvec2 triangles;
+    uint next;
+    uint later;
+};
+
+Opened open_node(BoxRay r, BvhNode n, real limit) {
+    uvec3 first, second;
+    node_children(r, n, limit, first, second);
+    Opened o;
+    o.spheres = joined(leaf_range(first, false), leaf_range(second, false));
+    o.triangles = joined(leaf_range(first, true), leaf_range(second, true));
+    bool first_node = first.z != 0u && first.y == 0u;
+    bool second_node = second.z != 0u && second.y == 0u;
+    o.next = first_node ? first.x : (second_node ? second.x : NO_NODE);
+    o.later = first_node && second_node ? second.x : NO_NODE;
+    return o;
 }
 
 // Walks the tree, nearest child first, for the nearest hit or a shadow ray (see
@@ -390,19 +420,11 @@ void walk_bvh_by_steps(uint walk, real3 origin, real3 direction, int leaving, re
         uvec2 spheres = uvec2(0u);
         uvec2 triangles = uvec2(0u);
         do {
-            uvec3 first, second;
-            node_children(r, bvh_entry(node), limit, first, second);
-            spheres = join_leaf(join_leaf(uvec2(0u), first, false), second, false);
-            triangles = join_leaf(join_leaf(uvec2(0u), first, true), second, true);
-            node = NO_NODE;
-            if (first.z != 0u && first.y == 0u) node = first.x;
-            if (second.z != 0u && second.y == 0u) {
-                if (node == NO_NODE) {
-                    node = second.x;
-                } else if (top < BVH_STACK_SIZE) {
-                    stack[top++] = second.x;
-                }
-            }
+            Opened opened = open_node(r, bvh_entry(node), limit);
+            spheres = opened.spheres;
+            triangles = opened.triangles;
+            node = opened.next;
+            if (opened.later != NO_NODE && top < BVH_STACK_SIZE) stack[top++] = opened.later;
             if (node == NO_NODE && top > 0u) node = stack[--top];
         } while (node != NO_NODE && spheres.x == spheres.y && triangles.x == triangles.y);
         do {
@@ -436,10 +458,7 @@ void visit_object(uint walk, BvhNode entry, real3 origin, real3 direction, Shear
     if (walk == WALK_NEAREST) {
         real t = sphere ? sphere_t(origin, direction, sphere_in(entry), leaves)
                         : triangle_t(origin, direction, shear, triangle_in(entry), leaves);
-        if (nearer(t, o, limit, best_object)) {
-            limit = t;
-            best_object = int(o);
-        }
+        keep_nearer(t, o, limit, best_object);
         return;
     }
     if (limit < 0.0) return;
@@ -478,19 +497,10 @@ void walk_bvh_in_one_loop(uint walk, real3 origin, real3 direction, int leaving,
                 leaf = uvec2(0u);
             }
         } else {
-            uvec3 first, second;
-            node_children(r, entry, limit, first, second);
-            leaf = join_leaf(join_leaf(join_leaf(join_leaf(uvec2(0u), first, false), second,
-                                                 false), first, true), second, true);
-            node = NO_NODE;
-            if (first.z != 0u && first.y == 0u) node = first.x;
-            if (second.z != 0u && second.y == 0u) {
-                if (node == NO_NODE) {
-                    node = second.x;
-                } else if (top < BVH_STACK_SIZE) {
-                    stack[top++] = second.x;
-                }
-            }
+            Opened opened = open_node(r, entry, limit);
+            leaf = joined(opened.spheres, opened.triangles);
+            node = opened.next;
+            if (opened.later != NO_NODE && top < BVH_STACK_SIZE) stack[top++] = opened.later;
             if (node == NO_NODE && top > 0u) node = stack[--top];
         }
     }

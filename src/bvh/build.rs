@@ -63,8 +63,8 @@ struct Builder<'a> {
 }
 
 /// Builds the tree over `boxes` (one per object, in object order, the first `spheres` of
-/// them spheres). No leaf holds both kinds: the kernels' walk tests a sphere and a
-/// triangle in every turn, each from a leaf of its own kind (glsl/common/bvh.glsl).
+/// them spheres). No leaf holds both kinds: the kernels' walk tests each kind in a loop of
+/// its own (glsl/common/bvh.glsl).
 pub(super) fn build(boxes: &[Aabb], spheres: usize) -> Built {
     let builder = Builder {
         boxes,

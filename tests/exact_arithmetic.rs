@@ -11,8 +11,8 @@ use std::sync::Arc;
 
 use paprsek::gpu::kernels::kernel;
 use paprsek::vk::{
-    vk, Access, Buffer, BufferDesc, ComputePipeline, Context, DescriptorKind, DescriptorSet,
-    DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout, Recorder,
+    vk, Access, Buffer, BufferDesc, ComputePipeline, DescriptorSet, DeviceFeatures, KernelCode,
+    MemoryLocation,
 };
 
 /// The steps of exact.glsl in `$real`, with the residue from `mul_add`.
@@ -78,28 +78,16 @@ fn cases(n: usize) -> Vec<[f64; 4]> {
         .collect()
 }
 
-struct Device {
-    ctx: Context,
-    layout: Arc<PipelineLayout>,
-    cache: PipelineCache,
-    recorder: Recorder,
-}
+/// exact.comp's device: its layout takes one u32 of push constants.
+type Device = common::Kernels;
 
 impl Device {
     fn new(float64: bool) -> Device {
-        let ctx = common::context(DeviceFeatures {
+        let features = DeviceFeatures {
             float64,
             ..DeviceFeatures::default()
-        });
-        let layout = PipelineLayout::new(&ctx, &[DescriptorKind::StorageBuffer], 4).unwrap();
-        let cache = PipelineCache::new(&ctx).unwrap();
-        let recorder = Recorder::new(&ctx).unwrap();
-        Device {
-            ctx,
-            layout,
-            cache,
-            recorder,
-        }
+        };
+        Device::open(features, 4)
     }
 
     /// Runs exact.comp's `variant` over `values` (pairs of entries of 4 reals, `real_bytes`

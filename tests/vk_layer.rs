@@ -8,8 +8,8 @@ use std::sync::Arc;
 use paprsek::gpu::kernels::kernel;
 use paprsek::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorKind,
-    DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineCache, PipelineLayout,
-    Recorder, Specialization, TimestampPool,
+    DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineLayout, Recorder,
+    Specialization, TimestampPool,
 };
 
 mod common;
@@ -24,25 +24,12 @@ fn push(grid: [u32; 3], add: u32) -> Vec<u8> {
         .collect()
 }
 
-struct Probe {
-    ctx: Context,
-    layout: Arc<PipelineLayout>,
-    cache: PipelineCache,
-    recorder: Recorder,
-}
+/// probe.comp's device: its layout takes `push`'s 16 bytes.
+type Probe = common::Kernels;
 
 impl Probe {
     fn new(features: DeviceFeatures) -> Probe {
-        let ctx = context(features);
-        let layout = PipelineLayout::new(&ctx, &[DescriptorKind::StorageBuffer], 16).unwrap();
-        let cache = PipelineCache::new(&ctx).unwrap();
-        let recorder = Recorder::new(&ctx).unwrap();
-        Probe {
-            ctx,
-            layout,
-            cache,
-            recorder,
-        }
+        Probe::open(features, 16)
     }
 
     fn pipeline(

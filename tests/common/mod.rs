@@ -7,7 +7,10 @@ use std::process::{Command, Output};
 use paprsek::compare::{compare_floats, difference_image, FloatTolerance};
 use paprsek::gpu::GpuRenderer;
 use paprsek::image::is_non_finite_bits;
-use paprsek::vk::{Context, ContextOptions, DeviceFeatures};
+use paprsek::vk::{
+    Context, ContextOptions, DescriptorKind, DeviceFeatures, PipelineCache, PipelineLayout,
+    Recorder,
+};
 use paprsek::Image;
 
 /// What opens the test device (`PAPRSEK_TEST_DEVICE`, default: the preferred one) with
@@ -34,6 +37,33 @@ fn no_device(e: impl std::fmt::Display) -> ! {
 /// The test device (`device_options`) for the vk layer's own work.
 pub fn context(features: DeviceFeatures) -> Context {
     Context::new(&device_options(features)).unwrap_or_else(|e| no_device(e))
+}
+
+/// What a test that runs kernels of its own needs: a context on the test device
+/// (`context`), a pipeline layout of one storage buffer and push constants, a pipeline
+/// cache and a recorder.
+pub struct Kernels {
+    pub ctx: Context,
+    pub layout: std::sync::Arc<PipelineLayout>,
+    pub cache: PipelineCache,
+    pub recorder: Recorder,
+}
+
+impl Kernels {
+    /// Opens the test device with `features`; the layout has `push_bytes` of push constants.
+    pub fn open(features: DeviceFeatures, push_bytes: u32) -> Kernels {
+        let ctx = context(features);
+        let layout =
+            PipelineLayout::new(&ctx, &[DescriptorKind::StorageBuffer], push_bytes).unwrap();
+        let cache = PipelineCache::new(&ctx).unwrap();
+        let recorder = Recorder::new(&ctx).unwrap();
+        Kernels {
+            ctx,
+            layout,
+            cache,
+            recorder,
+        }
+    }
 }
 
 /// A renderer on the test device (`device_options`). Without a device the test fails with

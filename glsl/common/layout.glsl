@@ -75,7 +75,43 @@ layout(std140, set = 0, binding = 0) uniform FrameParams {
                     // LOOP_GUARD_SEED (loop_guard.glsl)
     real4 constants; // ambient, background r, g, b
     real4 cutoff;    // contribution cutoff (traced_weight), 0, 0, 0
-} frame;
+} frame_params;
+
+// The kernels read FrameParams and Step through `frame` and `step`, copies taken as each
+// invocation starts, because of one driver. lavapipe (Mesa's llvmpipe) compiles a kernel
+// again at every dispatch when its branches or loops depend on values of a uniform block
+// or of the push constants: it folds the values into a copy of the kernel and optimizes
+// that copy (uniform inlining). For the wavefront's trace kernel that was about 6 ms of
+// every dispatch, 13% of a 700x700 frame (docs/BENCHMARKS.md, "Kernels compiled once"). A
+// value passed through subgroupBroadcastFirst is the same value, but not one the driver
+// can fold, so where the host sets SPEC_OPAQUE_UNIFORMS (on CPU devices) the kernels that
+// have subgroup operations (SUBGROUP_KERNEL) take their copies through it. Elsewhere a
+// copy is the plain value, which compilers fold away.
+#ifdef SUBGROUP_KERNEL
+#extension GL_KHR_shader_subgroup_ballot : require
+layout(constant_id = 11) const bool OPAQUE_UNIFORMS = false;
+uint opaque_uniform(uint v) { return OPAQUE_UNIFORMS ? subgroupBroadcastFirst(v) : v; }
+uvec4 opaque_uniform(uvec4 v) { return OPAQUE_UNIFORMS ? subgroupBroadcastFirst(v) : v; }
+#else
+uint opaque_uniform(uint v) { return v; }
+uvec4 opaque_uniform(uvec4 v) { return v; }
+#endif
+
+// FrameParams's members, in its order. Its floats are not in any kernel's branches.
+struct FrameValues {
+    real4 origin;
+    real4 forward;
+    real4 right;
+    real4 up;
+    uvec4 size;
+    uvec4 counts;
+    real4 constants;
+    real4 cutoff;
+};
+FrameValues frame = FrameValues(
+    frame_params.origin, frame_params.forward, frame_params.right, frame_params.up,
+    opaque_uniform(frame_params.size), opaque_uniform(frame_params.counts),
+    frame_params.constants, frame_params.cutoff);
 
 // The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or uniform blocks of
 // UNIFORM_BLOCK_BYTES in the `uniform` variant of every kernel (SCENE_IN_UNIFORMS, the
@@ -258,7 +294,26 @@ layout(push_constant) uniform Step {
     uint queue_capacity;   // wavefront: rays one ray queue holds
     uint shadow_capacity;  // wavefront: rays the shadow queue holds
     uint sample_index;     // which of the pixel's frame.counts.z samples is traced
-} step;
+} step_params;
+
+// Step's members, in its order.
+struct StepValues {
+    uint slot;
+    uint color_pos;
+    uint tile_start;
+    uint tile_pixels;
+    uint level;
+    uint ray_kind;
+    uint queue_capacity;
+    uint shadow_capacity;
+    uint sample_index;
+};
+StepValues step = StepValues(
+    opaque_uniform(step_params.slot), opaque_uniform(step_params.color_pos),
+    opaque_uniform(step_params.tile_start), opaque_uniform(step_params.tile_pixels),
+    opaque_uniform(step_params.level), opaque_uniform(step_params.ray_kind),
+    opaque_uniform(step_params.queue_capacity), opaque_uniform(step_params.shadow_capacity),
+    opaque_uniform(step_params.sample_index));
 
 const int NO_OBJECT = -1;
 const real FAR = 3.402823e38;

@@ -8,6 +8,7 @@
 // variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#define SUBGROUP_KERNEL
 #include "../common/kernel.glsl"
 #include "../common/camera.glsl"
 #include "wavefront.glsl"

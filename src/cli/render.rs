@@ -184,7 +184,7 @@ fn render_on_gpu(
         // Measured, not assumed: docs/BENCHMARKS.md holds the runs.
         note(
             "note: this Vulkan device runs on the CPU, where `--backend cpu` (the f64 \
-             reference) is faster today: 1.2x to 1.6x on the bench scenes at 700x700 \
+             reference) is faster today: 1.1x to 1.4x on the bench scenes at 700x700 \
              (docs/BENCHMARKS.md)",
         );
     }

@@ -458,13 +458,19 @@ pub const SPEC_ACCEL_BVH: u32 = 8;
 /// Specialization constant `SMOOTH_NORMALS` (bool): some triangle is shaded with its vertex
 /// normals (`scene::Features::smooth`); false compiles smooth shading out.
 pub const SPEC_SMOOTH_NORMALS: u32 = 10;
+/// Specialization constant `OPAQUE_UNIFORMS` (bool): the kernels with subgroup operations
+/// read the frame's and the step's values through `subgroupBroadcastFirst`, where the
+/// driver would otherwise compile them again at every dispatch for those values
+/// (lavapipe's uniform inlining; glsl/common/layout.glsl). Set on CPU devices.
+pub const SPEC_OPAQUE_UNIFORMS: u32 = 11;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 10] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 11] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
+    ("OPAQUE_UNIFORMS", SPEC_OPAQUE_UNIFORMS),
     ("REFLECTION", SPEC_REFLECTION),
     ("REFRACTION", SPEC_REFRACTION),
     ("SHADOWS", SPEC_SHADOWS),

@@ -30,8 +30,8 @@ use crate::gpu::environment::pipeline_cache_dir;
 use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
-    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS,
-    SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_OPAQUE_UNIFORMS, SPEC_REFLECTION,
+    SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
@@ -410,8 +410,13 @@ impl GpuEngine {
         Ok((image, profile))
     }
 
-    /// The specialization of every kernel for `frame` and `options`.
-    fn specialization(frame: &FrameSpec, options: &FrameOptions) -> [Specialization; 10] {
+    /// The specialization of every kernel for `frame` and `options` on a device that is a
+    /// CPU driver (`cpu_device`) or not.
+    fn specialization(
+        frame: &FrameSpec,
+        options: &FrameOptions,
+        cpu_device: bool,
+    ) -> [Specialization; 11] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -437,6 +442,7 @@ impl GpuEngine {
                 value: frame.traced_depth() + 1,
             },
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
+            flag(SPEC_OPAQUE_UNIFORMS, cpu_device),
         ]
     }
 }

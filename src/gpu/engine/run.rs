@@ -35,7 +35,7 @@ impl GpuEngine {
         options: FrameOptions,
         progress: Option<&mut (dyn FnMut(u64, u64) + 'f)>,
     ) -> Result<(Rendered, FrameProfile, u32)> {
-        let spec = Self::specialization(frame_spec, &options);
+        let spec = Self::specialization(frame_spec, &options, self.ctx.info.is_cpu());
         let variant = kernel_variant(
             frame_spec.precision,
             prepared.memory,

@@ -99,6 +99,28 @@ mod tests {
     }
 
     #[test]
+    fn every_wavefront_kernel_can_hide_its_uniforms_from_the_driver() {
+        // Without OPAQUE_UNIFORMS, lavapipe compiles the kernel again at every dispatch
+        // (glsl/common/layout.glsl); the host's switch would do nothing, and nothing else
+        // would tell.
+        use crate::gpu::layout::SPEC_OPAQUE_UNIFORMS;
+        for k in wavefront::WavefrontSchedule.kernels() {
+            for (precision, memory, frugal) in KERNEL_VARIANTS {
+                let variant = kernel_variant(precision, memory, frugal);
+                let compiled = kernel(k.path, variant).expect("every variant is built");
+                let declared = crate::vk::spirv::reflect(compiled.spirv)
+                    .unwrap()
+                    .spec_constants;
+                assert!(
+                    declared.iter().any(|c| c.id == SPEC_OPAQUE_UNIFORMS),
+                    "{} ({variant}) does not declare OPAQUE_UNIFORMS",
+                    k.path
+                );
+            }
+        }
+    }
+
+    #[test]
     fn the_thesis_kernels_table_follows_the_enum() {
         use thesis::walk::ThesisKernel;
         for (i, k) in ThesisKernel::ALL.into_iter().enumerate() {

@@ -383,10 +383,10 @@ fn timeout_stops_render_profile_bench_and_accuracy_with_exit_1() {
             "--timeout",
             "2",
         ],
+        // The full grid, not --quick: the quick one now ends in about 2 s on lavapipe.
         vec![
             "accuracy",
             "scenes/thesis/example.txt",
-            "--quick",
             "--no-cache",
             "-o",
             arg(&accuracy),

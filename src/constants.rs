@@ -56,13 +56,16 @@ pub const ACCUMULATOR_PIXEL_WORDS: u32 = 8;
 
 /// Words of one level's queue state: the indirect dispatch size (x, y, z) of its trace
 /// kernel and the fill count of its ray queue, then the same for its shadow kernel and
-/// queue (glsl/wavefront/wavefront.glsl).
-pub const QUEUE_LEVEL_WORDS: u32 = 8;
+/// queue, and for the sorted shadow kernel and its list of the shadow rays to sort
+/// (glsl/wavefront/wavefront.glsl).
+pub const QUEUE_LEVEL_WORDS: u32 = 12;
 /// Offsets in a level's queue state words.
 pub const QUEUE_TRACE_ARGS: u32 = 0;
 pub const QUEUE_RAY_COUNT: u32 = 3;
 pub const QUEUE_SHADOW_ARGS: u32 = 4;
 pub const QUEUE_SHADOW_COUNT: u32 = 7;
+pub const QUEUE_SORTED_ARGS: u32 = 8;
+pub const QUEUE_SORTED_COUNT: u32 = 11;
 /// Words of the wavefront's queue state (`QueueState`): every level's.
 pub const QUEUE_STATE_WORDS: u32 = QUEUE_LEVEL_WORDS * RAY_LEVELS;
 
@@ -91,7 +94,7 @@ const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 27] = [
+pub const GLSL_DEFINES: [(&str, u32); 29] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
     ("RAY_PRIMARY", RAY_PRIMARY),
     ("RAY_SHADOW", RAY_SHADOW),
@@ -104,6 +107,8 @@ pub const GLSL_DEFINES: [(&str, u32); 27] = [
     ("QUEUE_RAY_COUNT", QUEUE_RAY_COUNT),
     ("QUEUE_SHADOW_ARGS", QUEUE_SHADOW_ARGS),
     ("QUEUE_SHADOW_COUNT", QUEUE_SHADOW_COUNT),
+    ("QUEUE_SORTED_ARGS", QUEUE_SORTED_ARGS),
+    ("QUEUE_SORTED_COUNT", QUEUE_SORTED_COUNT),
     ("OFFSET_DIVISOR", OFFSET_DIVISOR),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("MAX_SORTED_CROSSINGS", MAX_SORTED_CROSSINGS),

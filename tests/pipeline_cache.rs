@@ -123,7 +123,10 @@ fn a_frame_makes_only_the_pipelines_it_does_not_find_kept() {
         (gpu.pipelines_made() - before, common::bits(&image))
     };
     let (first, picture) = made(&mut gpu, &settings);
-    assert_eq!(first, 4, "generate, trace, shadow and resolve");
+    assert_eq!(
+        first, 5,
+        "generate, trace, shadow, shadow_sorted and resolve"
+    );
     settings.depth = 3;
     assert_eq!(made(&mut gpu, &settings).0, 0, "another depth");
     gpu.options_mut().numerics.offset = paprsek::scene::OffsetMethod::Thesis;

@@ -605,26 +605,47 @@ real transmission_by_brute_force(real3 origin, real3 direction, real reach, int 
     return kept;
 }
 
-// Share of light that travels `reach` along the ray: every surface crossed keeps its
-// material's refracted weight. `leaving`: the object the shadow ray starts on.
-real transmission(real3 origin, real3 direction, real reach, int leaving) {
-    if (!ACCEL_BVH) return transmission_by_brute_force(origin, direction, reach, leaving);
+// The first walk of a shadow ray (WALK_SHADOW): true with the share of light that travels
+// `reach` along the ray (`kept`) when its crossings came in an order it can multiply in,
+// false when they must be walked again and sorted (transmission_sorted). `leaving`: the
+// object the shadow ray starts on.
+bool transmission_in_order(real3 origin, real3 direction, real reach, int leaving,
+                           out real kept) {
+    if (!ACCEL_BVH) {
+        kept = transmission_by_brute_force(origin, direction, reach, leaving);
+        return true;
+    }
     Crossings c = no_crossings();
     real limit = reach;
     int unused = NO_OBJECT;
     walk_bvh(WALK_SHADOW, origin, direction, leaving, reach, limit, unused, c);
-    if (c.opaque) return 0.0;
     // 1 * f1 * ... * fn in object order: the bits of the sorted product.
-    if (!c.unsorted) return kept_product(c);
-    // The second walk in one loop wherever the first took a loop per step: a vector whose
-    // rays all kept their crossings in order still runs one turn of each of the second
-    // walk's loops with every lane masked off, and one turn of one loop costs a third of
-    // one turn of three (`shadow` 0.9x on time.txt; docs/BENCHMARKS.md, "A loop per step").
-    c = no_crossings();
-    limit = reach;
+    kept = c.opaque ? 0.0 : kept_product(c);
+    return c.opaque || !c.unsorted;
+}
+
+// The second walk (WALK_SHADOW_SORTED), for a shadow ray whose first walk gave up. It walks
+// in one loop wherever the first took a loop per step: in a vector of rays of which only some
+// need it, one turn of one loop costs a third of one turn of three.
+real transmission_sorted(real3 origin, real3 direction, real reach, int leaving) {
+    Crossings c = no_crossings();
+    real limit = reach;
+    int unused = NO_OBJECT;
     walk_bvh_in_one_loop(WALK_SHADOW_SORTED, origin, direction, leaving, reach, limit, unused,
                          c);
     return c.opaque ? 0.0 : sorted_product(c);
+}
+
+// Share of light that travels `reach` along the ray: every surface crossed keeps its
+// material's refracted weight. `leaving`: the object the shadow ray starts on. Both walks
+// in one invocation; the wavefront runs the second in a kernel of its own
+// (wavefront/shadow_sorted.comp), so that the rays that need no second walk do not pay a
+// turn of its loop with their lanes masked off (`shadow` 0.85x; docs/BENCHMARKS.md,
+// "Shadow rays sorted apart").
+real transmission(real3 origin, real3 direction, real reach, int leaving) {
+    real kept;
+    if (transmission_in_order(origin, direction, reach, leaving, kept)) return kept;
+    return transmission_sorted(origin, direction, reach, leaving);
 }
 
 #endif

@@ -176,12 +176,15 @@ struct ShadowRay {
 };
 layout(std430, set = 0, binding = 9) buffer RayQueues { QueuedRay queued[]; };
 layout(std430, set = 0, binding = 10) buffer ShadowQueue { ShadowRay shadows[]; };
-// Indirect dispatch sizes of the trace and the shadow kernel (x, y, z, pad), then the
-// fill counts of the two ray queues and of the shadow queue.
+// Per level: indirect dispatch sizes and fill counts of the wavefront's queues
+// (wavefront.glsl).
 layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE_STATE_WORDS]; };
 // Per pixel of the tile: r, g, b as 64-bit fixed-point integers (low, high words; 32
 // fraction bits), then 2 unused words. Integer sums do not depend on the order of adding.
 layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
+// The shadow queue's entries whose crossings the wavefront's `shadow` could not multiply in
+// order, for `shadow_sorted` to walk again.
+layout(std430, set = 0, binding = 15) buffer ShadowsToSort { uint to_sort[]; };
 
 // The flattened BVH (src/bvh/mod.rs, docs/bvh.md): its nodes, the root first, then an
 // entry per object of its leaves, in leaf order (sphere_in in bvh.glsl). Each node holds

@@ -1,7 +1,9 @@
 // Wavefront step 3, per level: one invocation per queued shadow ray. What reaches the light
 // through the scene's surfaces (transmission) scales the light's share, which goes to the
-// ray's pixel.
-// Reads: the shadow queue, QueueState, scene. Writes: Accumulator.
+// ray's pixel. A ray whose crossings did not come in an order the first walk can multiply
+// in is listed for `shadow_sorted` instead, which walks it again and sorts them.
+// Reads: the shadow queue, QueueState, scene. Writes: Accumulator, ShadowsToSort,
+// QueueState.
 // variant f64: PRECISION_F64
 // variant uniform: SCENE_IN_UNIFORMS
 // variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
@@ -16,10 +18,23 @@
 
 void trace_shadow_ray() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= min(queue_state[shadow_count_word(step.level)], step.shadow_capacity)) return;
-    ShadowRay s = shadows[i];
-    real kept = transmission(s.origin_reach.xyz, s.direction, s.origin_reach.w, s.leaving);
-    if (kept > 0.0) accumulate(s.pixel, kept * s.contribution);
+    uint capacity = step.shadow_capacity;
+    // Invocations without a ray stay to the end: the list's entries are taken by the
+    // whole subgroup together (take_block).
+    bool has_ray = i < min(queue_state[shadow_count_word(step.level)], capacity);
+    bool sorts = false;
+    if (has_ray) {
+        ShadowRay s = shadows[i];
+        real kept;
+        sorts = !transmission_in_order(s.origin_reach.xyz, s.direction, s.origin_reach.w,
+                                       s.leaving, kept);
+        if (!sorts && kept > 0.0) accumulate(s.pixel, kept * s.contribution);
+    }
+    uint first = take_block(sorted_count_word(step.level), sorted_args(step.level), capacity,
+                            subgroupAdd(sorts ? 1u : 0u));
+    uint listed;
+    uint entry = run_entry(first, sorts, listed);
+    if (sorts && entry < capacity) to_sort[entry] = i;
 }
 
 void main() {

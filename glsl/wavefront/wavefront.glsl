@@ -4,11 +4,14 @@
 // Level 0 has no queue: its trace makes each pixel's primary ray itself, and sets the
 // pixel's sums with its first contribution (no zeroing pass).
 //
-// Queue state (QueueState, zeroed by `generate` for each tile), for every tree level L:
-//   words 8L .. 8L+2   indirect dispatch size of `trace` at level L (x, y, z)
-//   word  8L+3         rays in level L's queue
-//   words 8L+4 .. 8L+6 indirect dispatch size of `shadow` at level L
-//   word  8L+7         shadow rays queued at level L
+// Queue state (QueueState, zeroed by `generate` for each tile), for every tree level L
+// (QUEUE_LEVEL_WORDS, 12, a level):
+//   words 12L .. 12L+2     indirect dispatch size of `trace` at level L (x, y, z)
+//   word  12L+3            rays in level L's queue
+//   words 12L+4 .. 12L+6   indirect dispatch size of `shadow` at level L
+//   word  12L+7            shadow rays queued at level L
+//   words 12L+8 .. 12L+10  indirect dispatch size of `shadow_sorted` at level L
+//   word  12L+11           level L's shadow rays listed in ShadowsToSort
 // Every level has its own words, so no kernel resets a count that another reads: the
 // kernels that fill a queue also raise its dispatch size (atomicMax), and nothing goes
 // back to the host between levels. Ray queues of levels 1 and deeper alternate between two
@@ -26,6 +29,8 @@ uint trace_args(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_TRACE_ARG
 uint ray_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_RAY_COUNT; }
 uint shadow_args(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_ARGS; }
 uint shadow_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_COUNT; }
+uint sorted_args(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SORTED_ARGS; }
+uint sorted_count_word(uint level) { return QUEUE_LEVEL_WORDS * level + QUEUE_SORTED_COUNT; }
 
 // The queue entry `i` of level `level`'s ray queue.
 uint queue_slot(uint level, uint i) { return (level % 2u) * step.queue_capacity + i; }

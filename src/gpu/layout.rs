@@ -533,11 +533,12 @@ pub enum Binding {
     Accumulator = 12,
     BvhEntries = 13,
     ShadingNormals = 14,
+    ShadowsToSort = 15,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 15] = [
+    pub const ALL: [Binding; 16] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -553,6 +554,7 @@ impl Binding {
         Binding::Accumulator,
         Binding::BvhEntries,
         Binding::ShadingNormals,
+        Binding::ShadowsToSort,
     ];
 
     pub fn number(self) -> u32 {
@@ -602,6 +604,7 @@ impl Binding {
             Binding::Accumulator => "Accumulator",
             Binding::BvhEntries => "BvhEntries",
             Binding::ShadingNormals => "ShadingNormals",
+            Binding::ShadowsToSort => "ShadowsToSort",
         }
     }
 
@@ -652,6 +655,7 @@ impl Binding {
             Binding::ShadingNormals => {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }
+            Binding::ShadowsToSort => array("to_sort", Element::Plain { bytes: 4 }),
         }
     }
 

@@ -4,7 +4,9 @@
 //! place rather than queued), adds its ambient light to its
 //! pixel, queues its shadow rays and the reflected and refracted rays its material and the
 //! cutoff call for into the next level's queue; `shadow` traces the shadow rays and adds
-//! what reaches each light. `resolve` turns the pixels' sums into colours.
+//! what reaches each light, and `shadow_sorted` walks again the few whose transparent
+//! crossings must be sorted to multiply (glsl/common/bvh.glsl, `Crossings`), so that the
+//! others do not pay for that walk. `resolve` turns the pixels' sums into colours.
 //!
 //! - Queues are compacted on the GPU (each spawned ray takes the next entry with an atomic
 //!   counter), and the kernels that fill a queue also write the dispatch size that drains
@@ -20,7 +22,8 @@
 use bytemuck::Zeroable;
 
 use crate::constants::{
-    QUEUE_LEVEL_WORDS, QUEUE_SHADOW_ARGS, QUEUE_STATE_WORDS, QUEUE_TRACE_ARGS, RAY_LEVELS,
+    QUEUE_LEVEL_WORDS, QUEUE_SHADOW_ARGS, QUEUE_SORTED_ARGS, QUEUE_STATE_WORDS, QUEUE_TRACE_ARGS,
+    RAY_LEVELS,
 };
 use crate::gpu::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
@@ -57,6 +60,17 @@ static SHADOW: KernelDecl = KernelDecl {
     path: "wavefront/shadow",
     reads: &[Binding::ShadowQueue],
     writes: &[
+        Binding::ShadowsToSort,
+        Binding::QueueState,
+        Binding::Accumulator,
+        Binding::RayCounters,
+    ],
+    indirect: Some(Binding::QueueState),
+};
+static SHADOW_SORTED: KernelDecl = KernelDecl {
+    path: "wavefront/shadow_sorted",
+    reads: &[Binding::ShadowQueue, Binding::ShadowsToSort],
+    writes: &[
         Binding::QueueState,
         Binding::Accumulator,
         Binding::RayCounters,
@@ -70,7 +84,7 @@ static RESOLVE: KernelDecl = KernelDecl {
     indirect: None,
 };
 
-static KERNELS: [&KernelDecl; 4] = [&GENERATE, &TRACE, &SHADOW, &RESOLVE];
+static KERNELS: [&KernelDecl; 5] = [&GENERATE, &TRACE, &SHADOW, &SHADOW_SORTED, &RESOLVE];
 
 /// Bytes of the queue state, which does not grow with the tile.
 const QUEUE_STATE_BYTES: u64 = 4 * QUEUE_STATE_WORDS as u64;
@@ -82,6 +96,10 @@ fn trace_args(level: u32) -> u64 {
 
 fn shadow_args(level: u32) -> u64 {
     4 * u64::from(QUEUE_LEVEL_WORDS * level + QUEUE_SHADOW_ARGS)
+}
+
+fn sorted_args(level: u32) -> u64 {
+    4 * u64::from(QUEUE_LEVEL_WORDS * level + QUEUE_SORTED_ARGS)
 }
 
 impl WavefrontSchedule {
@@ -112,6 +130,8 @@ impl WavefrontSchedule {
                 Binding::ShadowQueue,
                 shadows_per_pixel * frame.precision.shadow_ray_bytes(),
             ),
+            // One entry of the shadow queue, a u32, per shadow ray at most.
+            (Binding::ShadowsToSort, shadows_per_pixel * 4),
             (Binding::Accumulator, ACCUMULATOR_PIXEL_BYTES),
             (Binding::FrameBuffer, PIXEL_BYTES),
         ];
@@ -125,7 +145,12 @@ impl WavefrontSchedule {
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
-        let shadow_launches = if frame.features.shadows { levels } else { 0 };
+        // `shadow` and `shadow_sorted` at every level.
+        let shadow_launches = if frame.features.shadows {
+            2 * levels
+        } else {
+            0
+        };
         Ok(FramePlan {
             launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
             queue_rays_per_pixel: rays_per_pixel,
@@ -215,6 +240,8 @@ impl Schedule for WavefrontSchedule {
                     if frame.features.shadows {
                         let at = shadow_args(level);
                         recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;
+                        let at = sorted_args(level);
+                        recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
                     }
                 }
                 recording.dispatch(&RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;

@@ -48,7 +48,7 @@ pub fn pick(frame: &FrameSpec, subgroups: bool, cpu: bool, loop_cap: Option<u32>
 pub const FRUGAL_FROM_OBJECTS: u32 = 16_384;
 
 /// Whether `frame`'s kernels are specialized to spend as few loop turns as they can
-/// (`SPEC_FRUGAL_LOOPS`): on a driver that caps them, for scenes of
+/// (the `frugal` kernel variants): on a driver that caps them, for scenes of
 /// [`FRUGAL_FROM_OBJECTS`] objects or more.
 pub fn frugal_loops(frame: &FrameSpec, loop_cap: Option<u32>) -> bool {
     loop_cap.is_some() && frame.objects >= FRUGAL_FROM_OBJECTS

@@ -69,12 +69,12 @@ static SHADOW: KernelDecl = KernelDecl {
 };
 static SHADOW_SORTED: KernelDecl = KernelDecl {
     path: "wavefront/shadow_sorted",
-    reads: &[Binding::ShadowQueue, Binding::ShadowsToSort],
-    writes: &[
+    reads: &[
+        Binding::ShadowQueue,
+        Binding::ShadowsToSort,
         Binding::QueueState,
-        Binding::Accumulator,
-        Binding::RayCounters,
     ],
+    writes: &[Binding::Accumulator, Binding::RayCounters],
     indirect: Some(Binding::QueueState),
 };
 static RESOLVE: KernelDecl = KernelDecl {

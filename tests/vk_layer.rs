@@ -1,7 +1,8 @@
 //! The vk layer on its own, with the validation layer on: specialization constants (a
 //! workgroup size among them), 3-D and indirect dispatch, buffer-range barriers, build-time
 //! kernel variants, optional device features, recordings that keep what they use alive,
-//! and the errors that safe code gets for misuse. Runs the test kernel glsl/test/probe.comp.
+//! the huge-page advice for a CPU device's buffers, and the errors that safe code gets for
+//! misuse. Runs the test kernel glsl/test/probe.comp.
 
 use std::sync::Arc;
 
@@ -656,4 +657,55 @@ fn a_submission_past_its_limit_is_abandoned_and_the_recorder_refuses_more() {
     drop(buffer);
     drop(recorder);
     drop(ctx);
+}
+
+/// The `VmFlags` of the mapping in /proc/self/smaps that holds `address`.
+fn mapping_flags(address: usize) -> Option<String> {
+    let smaps = std::fs::read_to_string("/proc/self/smaps").ok()?;
+    let mut inside = false;
+    for line in smaps.lines() {
+        let range = line.split_whitespace().next().unwrap_or("");
+        if let Some((lo, hi)) = range.split_once('-') {
+            if let (Ok(lo), Ok(hi)) = (usize::from_str_radix(lo, 16), usize::from_str_radix(hi, 16))
+            {
+                inside = (lo..hi).contains(&address);
+                continue;
+            }
+        }
+        if inside {
+            if let Some(flags) = line.strip_prefix("VmFlags:") {
+                return Some(flags.trim().to_owned());
+            }
+        }
+    }
+    None
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_cpu_devices_large_buffers_are_advised_for_huge_pages() {
+    let ctx = context(DeviceFeatures::default());
+    if !ctx.info.is_cpu() || !std::path::Path::new("/sys/kernel/mm/transparent_hugepage").exists() {
+        eprintln!("skipped: not a CPU device on a kernel with transparent huge pages");
+        return;
+    }
+    let buffer = Buffer::new(
+        &ctx,
+        &BufferDesc {
+            name: "queues",
+            size: 16 << 20,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::GpuOnly,
+        },
+    )
+    .unwrap();
+    // A CPU device's memory is the host's, mapped: its middle lies in whole huge pages.
+    let bytes = buffer.read().unwrap();
+    let middle = bytes.as_ptr() as usize + bytes.len() / 2;
+    let flags = mapping_flags(middle).expect("the buffer's memory is mapped");
+    // `hg`: the mapping was advised with MADV_HUGEPAGE.
+    assert!(
+        flags.split_whitespace().any(|f| f == "hg"),
+        "flags of the buffer's mapping: {flags}"
+    );
 }

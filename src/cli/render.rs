@@ -184,7 +184,7 @@ fn render_on_gpu(
         // Measured, not assumed: docs/BENCHMARKS.md holds the runs.
         note(
             "note: this Vulkan device runs on the CPU, where `--backend cpu` (the f64 \
-             reference) is as fast or faster today: this path takes 1.0x to 1.35x its time on \
+             reference) is as fast or faster today: this path takes 1.0x to 1.4x its time on \
              the bench scenes at 700x700 (docs/BENCHMARKS.md)",
         );
     }

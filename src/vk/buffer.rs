@@ -93,6 +93,40 @@ fn allocate(
     })
 }
 
+/// The huge page size of x86-64 and arm64 Linux: the kernel backs a range advised with
+/// `MADV_HUGEPAGE` with pages of this size where the range covers whole ones.
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Asks the kernel to back the whole huge pages inside `allocation` with huge pages, where
+/// the allocation is mapped host memory. On a CPU device (lavapipe) device memory is the
+/// host's, taken from `malloc`, and a shader's first write to each 4 KiB page of a fresh
+/// buffer is a page fault in the thread that runs it, the kernel finding and zeroing a
+/// page: tens of thousands of them for buffers of a hundred megabytes (docs/gpu.md,
+/// "Memory that is the host's"). Advice only: a kernel without transparent huge pages, or
+/// memory it cannot back so, leaves the pages as they are, and so does any error.
+fn advise_huge_pages(allocation: &Allocation) {
+    #[cfg(target_os = "linux")]
+    if let Some(start) = allocation.mapped_ptr() {
+        let start = start.as_ptr() as usize;
+        let end = start.saturating_add(usize::try_from(allocation.size()).unwrap_or(0));
+        let first = start.next_multiple_of(HUGE_PAGE);
+        let last = end - end % HUGE_PAGE;
+        if last > first {
+            // SAFETY: [first, last) lies inside a mapping the allocation holds, and
+            // MADV_HUGEPAGE changes how pages are backed, never their contents.
+            unsafe {
+                libc::madvise(
+                    first as *mut libc::c_void,
+                    last - first,
+                    libc::MADV_HUGEPAGE,
+                );
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (allocation, HUGE_PAGE);
+}
+
 impl Buffer {
     pub fn new(ctx: &Context, desc: &BufferDesc<'_>) -> Result<Buffer> {
         let device = ctx.device();
@@ -113,6 +147,9 @@ impl Buffer {
                 return Err(e);
             }
         };
+        if ctx.info.is_cpu() {
+            advise_huge_pages(&allocation);
+        }
         let buffer = Buffer {
             shared: ctx.shared.clone(),
             raw,

@@ -99,20 +99,7 @@ impl Image {
     /// memory first, so a failure writes nothing.
     pub fn write_png_to_stdout(&self) -> Result<()> {
         self.refuse_non_finite()?;
-        let mut bytes = Vec::new();
-        let fail = |reason: String| Error::Write {
-            path: "<stdout>".into(),
-            reason,
-        };
-        self.encode(ImageFormat::Png, &mut bytes).map_err(fail)?;
-        let _writing = WRITING
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
-        let mut stdout = std::io::stdout().lock();
-        stdout
-            .write_all(&bytes)
-            .and_then(|()| stdout.flush())
-            .map_err(|e| fail(e.to_string()))
+        write_to_stdout(|out| self.encode(ImageFormat::Png, out))
     }
 
     fn refuse_non_finite(&self) -> Result<()> {
@@ -125,17 +112,7 @@ impl Image {
     /// The image in `format`, written to `out`.
     fn encode(&self, format: ImageFormat, out: &mut dyn Write) -> std::result::Result<(), String> {
         match format {
-            ImageFormat::Png => {
-                use image::ImageEncoder;
-                image::codecs::png::PngEncoder::new(out)
-                    .write_image(
-                        &self.to_rgb8(),
-                        self.width,
-                        self.height,
-                        image::ExtendedColorType::Rgb8,
-                    )
-                    .map_err(|e| e.to_string())
-            }
+            ImageFormat::Png => encode_png(&self.to_rgb8(), self.width, self.height, out),
             ImageFormat::Exr => {
                 // The EXR encoder seeks, so the file is built in memory first.
                 let float = self.to_rgb32f();
@@ -202,6 +179,73 @@ impl Image {
             description,
         ))
     }
+}
+
+/// An image already quantized to 8-bit RGB, three bytes a pixel, rows from the top: what a
+/// PNG holds. The GPU makes one for a PNG output, so that a quarter of the float frame's
+/// bytes come back to the host; [`Image::to_rgb8`] of the float frame gives the same bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rgb8Image {
+    pub width: u32,
+    pub height: u32,
+    pub bytes: Vec<u8>,
+}
+
+impl Rgb8Image {
+    /// Writes the image to `path`, whose name must end in .png, as [`Image::save`] writes
+    /// one: to a temporary file renamed over `path` once complete.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        match ImageFormat::from_path(path)? {
+            ImageFormat::Png => write_atomically(path, |out| {
+                encode_png(&self.bytes, self.width, self.height, out)
+            }),
+            other => Err(Error::Invalid(format!(
+                "{}: an 8-bit image is written as a PNG, not as a {}",
+                path.display(),
+                other.describe()
+            ))),
+        }
+    }
+
+    /// Writes the image as a PNG to standard output, whole, as
+    /// [`Image::write_png_to_stdout`] does.
+    pub fn write_png_to_stdout(&self) -> Result<()> {
+        write_to_stdout(|out| encode_png(&self.bytes, self.width, self.height, out))
+    }
+}
+
+/// 8-bit RGB bytes as a PNG, written to `out`.
+fn encode_png(
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+    out: &mut dyn Write,
+) -> std::result::Result<(), String> {
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new(out)
+        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| e.to_string())
+}
+
+/// What `encode` writes, to standard output, whole: it is encoded in memory first, so a
+/// failure writes nothing.
+fn write_to_stdout(
+    encode: impl FnOnce(&mut dyn Write) -> std::result::Result<(), String>,
+) -> Result<()> {
+    let mut bytes = Vec::new();
+    let fail = |reason: String| Error::Write {
+        path: "<stdout>".into(),
+        reason,
+    };
+    encode(&mut bytes).map_err(fail)?;
+    let _writing = WRITING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(&bytes)
+        .and_then(|()| stdout.flush())
+        .map_err(|e| fail(e.to_string()))
 }
 
 /// True for NaN and both infinities: an f32 whose 8 exponent bits are all set.

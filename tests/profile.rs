@@ -120,7 +120,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 40] = [
+const FIELDS: [(&str, &str); 41] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -154,6 +154,7 @@ const FIELDS: [(&str, &str); 40] = [
     ("scene_upload_ms", "number"),
     ("download_ms", "number"),
     ("host_ms", "number"),
+    ("readback_bytes", "integer"),
     ("rays", "object"),
     ("rays_by_level", "array"),
     ("full_tree_rays", "number"),
@@ -249,6 +250,8 @@ fn check_thesis_profile_json(p: &serde_json::Value) {
     }
     assert_eq!(p["version"], PROFILE_VERSION);
     assert_eq!(p["repeats"], 3);
+    // Float RGB, 12 bytes a pixel.
+    assert_eq!(p["readback_bytes"], 48 * 48 * 12);
     // time.txt's 111 objects fit uniform blocks, which a CPU device takes.
     let cpu = p["device"].as_str().is_some_and(|d| d.contains("llvmpipe"));
     assert_eq!(p["scene_memory"], if cpu { "uniform" } else { "storage" });
@@ -373,4 +376,29 @@ fn the_megakernel_reports_rays_per_invocation_not_a_share() {
     let table = stderr(&run);
     assert!(table.contains("rays per invocation: "), "{table}");
     assert!(!table.contains("useful work"), "{table}");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn png_frames_read_back_a_quarter_of_the_bytes() {
+    let run = paprsek(&[
+        "profile",
+        "scenes/thesis/time.txt",
+        "--width",
+        "48",
+        "--height",
+        "48",
+        "--repeat",
+        "1",
+        "--warmup",
+        "0",
+        "--png",
+        "--json",
+        "-",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let p: serde_json::Value = serde_json::from_str(&stdout(&run)).unwrap();
+    assert_eq!(p["readback_bytes"], 48 * 48 * 3);
+    assert!(p["frame_ms"].as_f64().is_some_and(|ms| ms > 0.0));
+    assert!(stderr(&run).contains("of 0.01 MB"), "{}", stderr(&run));
 }

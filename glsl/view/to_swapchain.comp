@@ -4,6 +4,8 @@
 // order of the swapchain's format, opaque. A transfer then copies them into the image.
 // Reads: `frame`. Writes: `texels`, one 32-bit texel per pixel.
 #version 450
+#extension GL_GOOGLE_include_directive : require
+#include "../common/quantize.glsl"
 layout(local_size_x = 64) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame { float frame[]; };
@@ -15,17 +17,6 @@ layout(push_constant) uniform Present {
     uint bgra;
     uint unused;
 } present;
-
-// Clamped to [0, 1], times 255, rounded half away from zero: Rust's `round`. The fraction
-// y - floor(y) is exact below 2^23, so the tie is decided exactly. NaN gives 0, as the
-// host's `as u8` does.
-uint quantize(float v) {
-    if (!(v > 0.0)) return 0u;
-    if (v >= 1.0) return 255u;
-    float y = v * 255.0;
-    float q = floor(y);
-    return uint(q) + (y - q >= 0.5 ? 1u : 0u);
-}
 
 void main() {
     uint x = gl_GlobalInvocationID.x;

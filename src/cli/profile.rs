@@ -43,6 +43,11 @@ pub(crate) struct ProfileArgs {
     /// Run the kernels specialized without the ray counters (pure timing).
     #[arg(long)]
     pub(crate) no_ray_counts: bool,
+    /// Frames as `render` makes them for a PNG: quantized to 8 bits on the GPU, 3 bytes a
+    /// pixel read back instead of 12 floats' worth; the frame time includes the quantizing
+    /// kernel.
+    #[arg(long)]
+    pub(crate) png: bool,
     #[command(flatten)]
     pub(crate) overrides: OverrideArgs,
     #[command(flatten)]
@@ -67,14 +72,20 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     let mut renderer = args.tiles.apply(renderer);
     // One upload; every frame, warm-up included, renders the same prepared scene.
     let prepared = renderer.prepare(&scene)?;
+    let mut frame = || match args.png {
+        true => renderer.render_rgb8(&prepared, &settings).map(|(_, p)| p),
+        false => renderer
+            .render_prepared(&prepared, &settings)
+            .map(|(_, p)| p),
+    };
     let bar = progress_bar(u64::from(args.warmup + args.repeat), "frames");
     for _ in 0..args.warmup {
-        renderer.render_prepared(&prepared, &settings)?;
+        frame()?;
         bar.inc(1);
     }
     let mut frames = Vec::new();
     for _ in 0..args.repeat {
-        frames.push(renderer.render_prepared(&prepared, &settings)?.1);
+        frames.push(frame()?);
         bar.inc(1);
     }
     bar.finish_and_clear();

@@ -67,8 +67,13 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
     detail(Features::of(&scene, &settings, cutoff).summary());
     // What renders goes out before the work, so that a long render is not silent.
     let image = match args.backend {
-        Backend::Cpu => render_on_cpu(args, &scene, &settings)?,
-        Backend::Vulkan => render_on_gpu(args, &scene, &settings)?,
+        Backend::Cpu => Picture::Float(render_on_cpu(args, &scene, &settings)?),
+        Backend::Vulkan => {
+            let png = to_stdout
+                || paprsek::image::ImageFormat::from_path(&output)?
+                    == paprsek::image::ImageFormat::Png;
+            render_on_gpu(args, &scene, &settings, png)?
+        }
     };
     if to_stdout {
         image.write_png_to_stdout()?;
@@ -93,6 +98,28 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
         }
     ));
     Ok(())
+}
+
+/// A rendered picture: float, or already quantized for a PNG (on the GPU).
+enum Picture {
+    Float(paprsek::Image),
+    Rgb8(paprsek::image::Rgb8Image),
+}
+
+impl Picture {
+    fn save(&self, path: &Path) -> Result<()> {
+        match self {
+            Picture::Float(image) => image.save(path),
+            Picture::Rgb8(image) => image.save(path),
+        }
+    }
+
+    fn write_png_to_stdout(&self) -> Result<()> {
+        match self {
+            Picture::Float(image) => image.write_png_to_stdout(),
+            Picture::Rgb8(image) => image.write_png_to_stdout(),
+        }
+    }
 }
 
 /// Refuses an unknown output format or schedule, an output that cannot be written, or
@@ -148,12 +175,14 @@ fn render_on_cpu(
     Ok(image)
 }
 
-/// The GPU's picture, with the device, the schedule, the frame's cost and its rays said.
+/// The GPU's picture, with the device, the schedule, the frame's cost and its rays said:
+/// quantized on the GPU for a PNG (`png`), float otherwise.
 fn render_on_gpu(
     args: &RenderArgs,
     scene: &paprsek::Scene,
     settings: &RenderSettings,
-) -> Result<paprsek::Image> {
+    png: bool,
+) -> Result<Picture> {
     let options = paprsek::gpu::context_options(args.device.clone());
     let renderer = GpuRenderer::new(&options)?
         .with_schedule(args.schedule.name())?
@@ -192,15 +221,23 @@ fn render_on_gpu(
     no_eta_until_started(&bar, "launches");
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let mut started = false;
-    let (image, profile) =
-        renderer.render_prepared_with_progress(&prepared, settings, &mut |done, all| {
-            if done > 0 && !started {
-                started = true;
-                with_eta(&bar, "launches");
-            }
-            bar.set_length(all);
-            bar.set_position(done);
-        })?;
+    let mut progress = |done, all| {
+        if done > 0 && !started {
+            started = true;
+            with_eta(&bar, "launches");
+        }
+        bar.set_length(all);
+        bar.set_position(done);
+    };
+    let (image, profile) = if png {
+        let (image, profile) =
+            renderer.render_rgb8_with_progress(&prepared, settings, &mut progress)?;
+        (Picture::Rgb8(image), profile)
+    } else {
+        let (image, profile) =
+            renderer.render_prepared_with_progress(&prepared, settings, &mut progress)?;
+        (Picture::Float(image), profile)
+    };
     bar.finish_and_clear();
     detail(paprsek::bvh::describe(prepared.bvh.as_ref()));
     print_gpu_frame(&profile);

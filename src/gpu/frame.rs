@@ -43,6 +43,9 @@ pub struct FrameProfile {
     pub plan: FramePlan,
     /// Host wall time of reading the frame back into an Image.
     pub download_ms: f64,
+    /// Bytes of the frame the host read back: 12 a pixel as floats, 3 quantized for a PNG,
+    /// none for a frame left on the device.
+    pub readback_bytes: u64,
     /// Host wall time from the start of recording to the image being ready.
     pub host_ms: f64,
     /// False when the frame ran with the counters specialized away (all counts 0).

@@ -7,7 +7,7 @@ use super::layout::Precision;
 use super::prepared::PreparedScene;
 use super::schedule::Schedule;
 use super::schedules::{pick, schedule};
-use crate::image::Image;
+use crate::image::{Image, Rgb8Image};
 use crate::render::{Rendered, Renderer};
 use crate::scene::{RenderSettings, Scene};
 use crate::vk::{ContextOptions, DeviceInfo};
@@ -214,6 +214,36 @@ impl GpuRenderer {
     ) -> Result<(Image, FrameProfile)> {
         let schedule = self.schedule_for(prepared, settings)?;
         self.engine.render(
+            prepared,
+            settings,
+            schedule.as_ref(),
+            self.options,
+            Some(progress),
+        )
+    }
+
+    /// One frame of a prepared scene for a PNG: quantized to 8 bits on the device, the
+    /// bytes `Image::to_rgb8` gives of the float frame (`GpuEngine::render_rgb8`).
+    pub fn render_rgb8(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+    ) -> Result<(Rgb8Image, FrameProfile)> {
+        let schedule = self.schedule_for(prepared, settings)?;
+        self.engine
+            .render_rgb8(prepared, settings, schedule.as_ref(), self.options, None)
+    }
+
+    /// As [`GpuRenderer::render_rgb8`], telling `progress` as
+    /// [`GpuRenderer::render_prepared_with_progress`] does.
+    pub fn render_rgb8_with_progress(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<(Rgb8Image, FrameProfile)> {
+        let schedule = self.schedule_for(prepared, settings)?;
+        self.engine.render_rgb8(
             prepared,
             settings,
             schedule.as_ref(),

@@ -175,6 +175,8 @@ pub struct Profile {
     /// frame (recording, submission, wait, readback).
     pub download_ms: f64,
     pub host_ms: f64,
+    /// Bytes of each frame read back to the host: 12 a pixel as floats, 3 with `--png`.
+    pub readback_bytes: u64,
     pub rays: RaysJson,
     pub rays_by_level: Vec<LevelRaysJson>,
     /// Rays of the thesis's full ray tree at the depth asked for (every pixel's
@@ -352,6 +354,7 @@ pub fn aggregate(
         scene_upload_ms,
         download_ms: median(frames.iter().map(|f| f.download_ms).collect()),
         host_ms: median(frames.iter().map(|f| f.host_ms).collect()),
+        readback_bytes: last.readback_bytes,
         rays: totals.into(),
         rays_by_level: rays_by_level(&last.rays),
         full_tree_rays: full_tree,
@@ -554,8 +557,10 @@ impl Profile {
         );
         let _ = writeln!(
             w,
-            "per frame: download {:.3} ms, host wall {:.3} ms",
-            self.download_ms, self.host_ms
+            "per frame: download {:.3} ms of {:.2} MB, host wall {:.3} ms",
+            self.download_ms,
+            self.readback_bytes as f64 / 1e6,
+            self.host_ms
         );
     }
 

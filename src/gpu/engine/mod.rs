@@ -13,6 +13,7 @@
 
 mod pipelines;
 mod resources;
+mod rgb8;
 mod run;
 
 use std::path::PathBuf;
@@ -37,7 +38,7 @@ use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
-use crate::image::Image;
+use crate::image::{Image, Rgb8Image};
 use crate::scene::{
     check_cutoff, check_samples, IntersectMethod, OffsetMethod, RenderSettings, Scene,
 };
@@ -65,6 +66,8 @@ pub struct GpuEngine {
     cache_read: Option<u64>,
     /// The device's cap on loop turns, measured when the engine opens.
     loop_cap: LoopCap,
+    /// The kernel that quantizes frames for a PNG, made on the first such frame.
+    rgb8: Option<rgb8::Rgb8Kernel>,
     ctx: Context,
     id: u64,
 }
@@ -95,6 +98,7 @@ impl GpuEngine {
             cache_file,
             cache_read: stored.as_deref().map(pipeline_store::fingerprint),
             loop_cap,
+            rgb8: None,
             ctx,
             id: NEXT_CONTEXT.fetch_add(1, Ordering::Relaxed),
         };
@@ -241,7 +245,58 @@ impl GpuEngine {
         )?;
         match frame {
             Rendered::Host(image) => Ok((image, profile)),
-            Rendered::Device(_) => Err(Error::Gpu("a host frame stayed on the device".into())),
+            _ => Err(Error::Gpu("a float frame was not read back".into())),
+        }
+    }
+
+    /// As [`GpuEngine::render`], for a PNG: the frame quantized to 8 bits on the device
+    /// (`rgb8`), the same bytes as [`Image::to_rgb8`] of the float frame, a quarter of its
+    /// bytes read back. A frame with a NaN or infinite value is refused
+    /// (`Error::NonFinite`), as writing a float image with one is. A frame whose floats
+    /// the device cannot bind as one storage buffer is quantized on the host instead.
+    pub fn render_rgb8(
+        &mut self,
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        schedule: &dyn Schedule,
+        options: FrameOptions,
+        progress: Option<&mut dyn FnMut(u64, u64)>,
+    ) -> Result<(Rgb8Image, FrameProfile)> {
+        let float_bytes = settings.pixel_count() as u64 * PIXEL_BYTES;
+        if float_bytes > u64::from(self.ctx.info.max_storage_buffer_range) {
+            let (image, profile) = self.render(prepared, settings, schedule, options, progress)?;
+            let non_finite = image.non_finite_count();
+            if non_finite > 0 {
+                return Err(Error::NonFinite { count: non_finite });
+            }
+            let bytes = image.to_rgb8();
+            return Ok((
+                Rgb8Image {
+                    width: image.width,
+                    height: image.height,
+                    bytes,
+                },
+                profile,
+            ));
+        }
+        if self.rgb8.is_none() {
+            self.rgb8 = Some(rgb8::Rgb8Kernel::new(&self.ctx, &self.cache)?);
+            self.check_validation()?;
+        }
+        let (frame, profile) = self.render_to(
+            prepared,
+            settings,
+            schedule,
+            options,
+            progress,
+            Destination::HostRgb8,
+        )?;
+        match frame {
+            Rendered::HostRgb8(_, non_finite) if non_finite > 0 => Err(Error::NonFinite {
+                count: non_finite as usize,
+            }),
+            Rendered::HostRgb8(image, _) => Ok((image, profile)),
+            _ => Err(Error::Gpu("an 8-bit frame was not read back".into())),
         }
     }
 
@@ -264,7 +319,7 @@ impl GpuEngine {
         )?;
         match frame {
             Rendered::Device(frame) => Ok((frame, profile)),
-            Rendered::Host(_) => Err(Error::Gpu("a device frame was read back".into())),
+            _ => Err(Error::Gpu("a device frame was read back".into())),
         }
     }
 
@@ -467,11 +522,15 @@ enum Destination {
     Host,
     /// Left in device memory (`DeviceFrame`).
     Device,
+    /// Quantized to 8 bits on the device and read back (`rgb8`).
+    HostRgb8,
 }
 
 enum Rendered {
     Host(Image),
     Device(DeviceFrame),
+    /// The bytes, and how many of the frame's values were NaN or infinite.
+    HostRgb8(Rgb8Image, u64),
 }
 
 /// One try at rendering a frame: the plan, how many larger plans came before it, and when

@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use super::rgb8::Rgb8Buffers;
 use super::{Destination, GpuEngine};
 use crate::gpu::layout::{Binding, Precision, PIXEL_BYTES, RAY_COUNTER_BYTES};
 use crate::gpu::prepared::PreparedScene;
@@ -21,8 +22,10 @@ pub(super) struct FrameResources {
     pub(super) buffers: HashMap<Binding, Arc<Buffer>>,
     pub(super) readback: Arc<Buffer>,
     /// The whole frame in device memory, for frames that stay on the device (made on the
-    /// first such frame).
+    /// first such frame, or the first quantized on the device).
     pub(super) device_frame: Option<Arc<Buffer>>,
+    /// Where frames quantized on the device go (made on the first such frame).
+    pub(super) rgb8: Option<Rgb8Buffers>,
     pub(super) counters_readback: Arc<Buffer>,
     pub(super) timestamps: Option<Arc<TimestampPool>>,
     /// The descriptor set for the last scene rendered with these resources.
@@ -38,7 +41,7 @@ impl FrameResources {
     pub(super) fn target(&self, destination: Destination) -> Arc<Buffer> {
         match destination {
             Destination::Host => self.readback.clone(),
-            Destination::Device => self
+            Destination::Device | Destination::HostRgb8 => self
                 .device_frame
                 .clone()
                 .expect("made with the resources for device frames"),
@@ -144,6 +147,7 @@ impl GpuEngine {
             buffers,
             readback,
             device_frame: None,
+            rgb8: None,
             counters_readback,
             timestamps,
             set: None,
@@ -171,16 +175,29 @@ impl GpuEngine {
             }
             Err(e) => return Err(e),
         };
-        if destination == Destination::Device && self.frames[index].device_frame.is_none() {
+        if destination != Destination::Host && self.frames[index].device_frame.is_none() {
+            // A whole number of 16-byte vectors, which the 8-bit kernel reads.
             let buffer = self.buffer(
                 "device frame",
-                pixels * PIXEL_BYTES,
+                (pixels * PIXEL_BYTES).next_multiple_of(16),
                 vk::BufferUsageFlags::STORAGE_BUFFER
                     | vk::BufferUsageFlags::TRANSFER_DST
                     | vk::BufferUsageFlags::TRANSFER_SRC,
                 MemoryLocation::GpuOnly,
             )?;
             self.frames[index].device_frame = Some(buffer);
+        }
+        if destination == Destination::HostRgb8 && self.frames[index].rgb8.is_none() {
+            let kernel = self
+                .rgb8
+                .as_ref()
+                .ok_or_else(|| Error::Gpu("the 8-bit kernel was not made".into()))?;
+            let frame = self.frames[index]
+                .device_frame
+                .as_ref()
+                .expect("made above");
+            let buffers = Rgb8Buffers::new(&self.ctx, kernel, frame, pixels)?;
+            self.frames[index].rgb8 = Some(buffers);
         }
         Ok(index)
     }

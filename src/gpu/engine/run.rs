@@ -4,11 +4,14 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::resources::FrameResources;
 use super::{ms, Attempt, Destination, GpuEngine, Rendered};
 use crate::constants::{RAY_KINDS, RAY_LEVELS, STATUS_WORD};
 use crate::gpu::frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 use crate::gpu::kernels::kernel;
-use crate::gpu::layout::{kernel_variant, Binding, RayKind, SceneMemory, RAY_COUNTER_BYTES};
+use crate::gpu::layout::{
+    kernel_variant, Binding, RayKind, SceneMemory, PIXEL_BYTES, RAY_COUNTER_BYTES,
+};
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
     FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
@@ -57,6 +60,7 @@ impl GpuEngine {
                 target: &target,
                 pipelines,
                 params: &params,
+                destination: attempt.destination,
             },
             schedule,
             frame_spec,
@@ -129,8 +133,17 @@ impl GpuEngine {
         let frame_start = recording.stamp()?;
         schedule.record(&mut recording, frame_spec, plan)?;
         let (recorder, recorded) = recording.finish();
-        // The host reads the frame once the copies are done.
-        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        match (with.destination, &frame.rgb8, &self.rgb8) {
+            // The frame's floats become its PNG's bytes, which the host reads.
+            (Destination::HostRgb8, Some(buffers), Some(kernel)) => {
+                buffers.record(recorder, kernel)?
+            }
+            (Destination::HostRgb8, ..) => {
+                return Err(Error::Gpu("an 8-bit frame without its kernel".into()))
+            }
+            // The host reads the frame once the copies are done.
+            _ => recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?,
+        }
         let frame_end = match &frame.timestamps {
             Some(t) => Some(recorder.timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)?),
             None => None,
@@ -199,15 +212,7 @@ impl GpuEngine {
             None => (None, Vec::new()),
         };
         let download_start = Instant::now();
-        let image = match attempt.destination {
-            Destination::Host => Rendered::Host(read_image(&frame.readback, settings)?),
-            Destination::Device => Rendered::Device(DeviceFrame {
-                buffer: target,
-                readback: frame.readback.clone(),
-                width: settings.width,
-                height: settings.height,
-            }),
-        };
+        let (image, readback_bytes) = read_frame(frame, attempt.destination, settings, target)?;
         let download_ms = ms(download_start);
         let (rays, status) = read_counters(&frame.counters_readback)?;
         let kernels = schedule.kernels();
@@ -236,6 +241,7 @@ impl GpuEngine {
             one_ray_per_invocation: schedule.one_ray_per_invocation(),
             plan: attempt.plan.clone(),
             download_ms,
+            readback_bytes,
             host_ms: ms(attempt.host_start),
             ray_counting: options.count_rays,
             numerics: options.numerics,
@@ -271,6 +277,41 @@ struct Recording<'a> {
     pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
     /// The frame's constants.
     params: &'a [u8],
+    /// Where the frame's pixels end up.
+    destination: Destination,
+}
+
+/// The frame where `destination` puts it, and the bytes of it the host read back.
+fn read_frame(
+    frame: &FrameResources,
+    destination: Destination,
+    settings: &RenderSettings,
+    target: Arc<Buffer>,
+) -> Result<(Rendered, u64)> {
+    let pixels = settings.pixel_count() as u64;
+    Ok(match destination {
+        Destination::Host => (
+            Rendered::Host(read_image(&frame.readback, settings)?),
+            pixels * PIXEL_BYTES,
+        ),
+        Destination::HostRgb8 => {
+            let buffers = frame
+                .rgb8
+                .as_ref()
+                .ok_or_else(|| Error::Gpu("an 8-bit frame without its buffers".into()))?;
+            let (image, non_finite) = buffers.read(settings.width, settings.height)?;
+            (Rendered::HostRgb8(image, non_finite), 3 * pixels)
+        }
+        Destination::Device => (
+            Rendered::Device(DeviceFrame {
+                buffer: target,
+                readback: frame.readback.clone(),
+                width: settings.width,
+                height: settings.height,
+            }),
+            0,
+        ),
+    })
 }
 
 fn read_timings(

@@ -191,3 +191,33 @@ fn frames_quantized_on_the_gpu_are_the_host_quantization_of_their_floats() {
     assert!(passes_one, "no value passed 1");
     assert!(renderer.validation_enabled());
 }
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_frame_too_large_to_bind_is_quantized_on_the_host_to_the_same_bytes() {
+    let mut renderer = common::renderer();
+    // The smallest square whose floats pass what one storage buffer may bind.
+    let range = u64::from(renderer.device().max_storage_buffer_range);
+    let side = ((range / 12) as f64).sqrt() as u32 + 1;
+    if u64::from(side) * u64::from(side) > paprsek::scene::MAX_PIXELS {
+        eprintln!("skipped: this device binds any frame's floats");
+        return;
+    }
+    let scene = paprsek::scene::parse_file("scenes/thesis/example.txt".as_ref())
+        .unwrap()
+        .scene;
+    let settings = RenderSettings {
+        width: side,
+        height: side,
+        depth: 0,
+    };
+    let prepared = renderer.prepare(&scene).unwrap();
+    let (bytes, profile) = renderer.render_rgb8(&prepared, &settings).unwrap();
+    // Read back as floats, 12 bytes a pixel.
+    assert_eq!(
+        profile.readback_bytes,
+        12 * u64::from(side) * u64::from(side)
+    );
+    let (float, _) = renderer.render_prepared(&prepared, &settings).unwrap();
+    assert!(bytes.bytes == float.to_rgb8(), "the bytes differ");
+}

@@ -145,6 +145,7 @@ impl GpuEngine {
     pub fn release_cached(&mut self) {
         self.pipelines.clear();
         self.frames.clear();
+        self.rgb8 = None;
     }
 
     /// Uploads `scene` once, for any number of frames computed in `precision`, with its
@@ -262,7 +263,7 @@ impl GpuEngine {
         options: FrameOptions,
         progress: Option<&mut dyn FnMut(u64, u64)>,
     ) -> Result<(Rgb8Image, FrameProfile)> {
-        let float_bytes = settings.pixel_count() as u64 * PIXEL_BYTES;
+        let float_bytes = resources::device_frame_bytes(settings.pixel_count() as u64);
         if float_bytes > u64::from(self.ctx.info.max_storage_buffer_range) {
             let (image, profile) = self.render(prepared, settings, schedule, options, progress)?;
             let non_finite = image.non_finite_count();

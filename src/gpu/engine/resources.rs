@@ -32,6 +32,12 @@ pub(super) struct FrameResources {
     pub(super) set: Option<(u64, Arc<DescriptorSet>)>,
 }
 
+/// The bytes of a device frame of `pixels`: their floats, in a whole number of 16-byte
+/// vectors, which the 8-bit kernel reads (glsl/output/to_rgb8.comp).
+pub(super) fn device_frame_bytes(pixels: u64) -> u64 {
+    (pixels * PIXEL_BYTES).next_multiple_of(16)
+}
+
 /// How many plans' resources are kept: enough to alternate between two sizes without
 /// reallocating, few enough not to hoard device memory.
 const KEPT_FRAMES: usize = 2;
@@ -176,10 +182,9 @@ impl GpuEngine {
             Err(e) => return Err(e),
         };
         if destination != Destination::Host && self.frames[index].device_frame.is_none() {
-            // A whole number of 16-byte vectors, which the 8-bit kernel reads.
             let buffer = self.buffer(
                 "device frame",
-                (pixels * PIXEL_BYTES).next_multiple_of(16),
+                device_frame_bytes(pixels),
                 vk::BufferUsageFlags::STORAGE_BUFFER
                     | vk::BufferUsageFlags::TRANSFER_DST
                     | vk::BufferUsageFlags::TRANSFER_SRC,

@@ -194,9 +194,10 @@ fn frames_quantized_on_the_gpu_are_the_host_quantization_of_their_floats() {
 
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
-fn a_frame_too_large_to_bind_is_quantized_on_the_host_to_the_same_bytes() {
+fn a_frame_whose_floats_no_buffer_could_bind_is_quantized_tile_by_tile() {
     let mut renderer = common::renderer();
-    // The smallest square whose floats pass what one storage buffer may bind.
+    // The smallest square whose floats pass what one storage buffer may bind: the tiles
+    // are bounded by it, and the frame's bytes are never bound.
     let range = u64::from(renderer.device().max_storage_buffer_range);
     let side = ((range / 12) as f64).sqrt() as u32 + 1;
     if u64::from(side) * u64::from(side) > paprsek::scene::MAX_PIXELS {
@@ -213,11 +214,11 @@ fn a_frame_too_large_to_bind_is_quantized_on_the_host_to_the_same_bytes() {
     };
     let prepared = renderer.prepare(&scene).unwrap();
     let (bytes, profile) = renderer.render_rgb8(&prepared, &settings).unwrap();
-    // Read back as floats, 12 bytes a pixel.
     assert_eq!(
         profile.readback_bytes,
-        12 * u64::from(side) * u64::from(side)
+        3 * u64::from(side) * u64::from(side)
     );
+    assert!(profile.plan.tiles > 1, "{} tiles", profile.plan.tiles);
     let (float, _) = renderer.render_prepared(&prepared, &settings).unwrap();
     assert!(bytes.bytes == float.to_rgb8(), "the bytes differ");
 }

@@ -182,7 +182,7 @@ fn running_out_of_device_or_host_memory_is_reported_with_what_to_try() {
 #[test]
 #[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
 fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
-    // 64 KiB: the frame's readback (48 x 32 pixels, 18 KiB) and the scene fit, and the
+    // 64 KiB: the frame's bytes (48 x 32 pixels, 4.5 KiB) and the scene fit, and the
     // wavefront's queues are planned in half of it, 24 tiles of 64 pixels: the image is
     // the same as without the budget.
     let plenty = scratch();
@@ -201,8 +201,8 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
         std::fs::read(plenty.path().join("out.png")).unwrap(),
         std::fs::read(tight.path().join("out.png")).unwrap()
     );
-    // 16 KiB: not even the megakernel's frame readback fits; a runtime failure, nothing
-    // written.
+    // 16 KiB: not even the megakernel's tile and the PNG's bytes (4.5 KiB, quantized on the
+    // GPU) fit; a runtime failure, nothing written.
     let (dir, old) = folder_with_an_old_output();
     let run = run_render(
         &[("PAPRSEK_MEMORY_BUDGET", "16384")],
@@ -212,7 +212,7 @@ fn a_tiny_memory_budget_makes_small_tiles_and_then_runs_out() {
     assert_failed_cleanly(
         &run,
         1,
-        &["out of", "memory", "frame readback"],
+        &["out of", "memory", "8-bit frame"],
         dir.path(),
         &old,
     );

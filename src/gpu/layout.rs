@@ -698,12 +698,12 @@ mod tests {
     }
 
     /// The kernels that use the common layout: all but the vk layer's own test kernels,
-    /// the loop-cap probe (gpu::loop_cap) and the window's present kernel
-    /// (src/view/present.rs checks its own); the pipelines of those check their own
-    /// layouts when they are made.
+    /// the loop-cap probe (gpu::loop_cap), the 8-bit output kernel (gpu::engine's rgb8)
+    /// and the window's present kernel (src/view/present.rs checks its own); the pipelines
+    /// of those check their own layouts when they are made.
     fn render_kernels() -> impl Iterator<Item = &'static crate::gpu::kernels::Kernel> {
         KERNELS.iter().filter(|k| {
-            !["test/", "view/", "probe/"]
+            !["test/", "view/", "probe/", "output/"]
                 .iter()
                 .any(|p| k.name.starts_with(p))
         })

@@ -253,8 +253,7 @@ impl GpuEngine {
     /// As [`GpuEngine::render`], for a PNG: the frame quantized to 8 bits on the device
     /// (`rgb8`), the same bytes as [`Image::to_rgb8`] of the float frame, a quarter of its
     /// bytes read back. A frame with a NaN or infinite value is refused
-    /// (`Error::NonFinite`), as writing a float image with one is. A frame whose floats
-    /// the device cannot bind as one storage buffer is quantized on the host instead.
+    /// (`Error::NonFinite`), as writing a float image with one is.
     pub fn render_rgb8(
         &mut self,
         prepared: &PreparedScene,
@@ -263,23 +262,6 @@ impl GpuEngine {
         options: FrameOptions,
         progress: Option<&mut dyn FnMut(u64, u64)>,
     ) -> Result<(Rgb8Image, FrameProfile)> {
-        let float_bytes = resources::device_frame_bytes(settings.pixel_count() as u64);
-        if float_bytes > u64::from(self.ctx.info.max_storage_buffer_range) {
-            let (image, profile) = self.render(prepared, settings, schedule, options, progress)?;
-            let non_finite = image.non_finite_count();
-            if non_finite > 0 {
-                return Err(Error::NonFinite { count: non_finite });
-            }
-            let bytes = image.to_rgb8();
-            return Ok((
-                Rgb8Image {
-                    width: image.width,
-                    height: image.height,
-                    bytes,
-                },
-                profile,
-            ));
-        }
         if self.rgb8.is_none() {
             self.rgb8 = Some(rgb8::Rgb8Kernel::new(&self.ctx, &self.cache)?);
             self.check_validation()?;

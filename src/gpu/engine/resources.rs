@@ -20,9 +20,11 @@ pub(super) type FrameKey = (&'static str, FramePlan, u64, Precision);
 pub(super) struct FrameResources {
     pub(super) key: FrameKey,
     pub(super) buffers: HashMap<Binding, Arc<Buffer>>,
-    pub(super) readback: Arc<Buffer>,
+    /// The frame's floats where the host reads them, for frames read back as floats or
+    /// left on the device (made on the first such frame: a frame for a PNG needs none).
+    pub(super) readback: Option<Arc<Buffer>>,
     /// The whole frame in device memory, for frames that stay on the device (made on the
-    /// first such frame, or the first quantized on the device).
+    /// first such frame).
     pub(super) device_frame: Option<Arc<Buffer>>,
     /// Where frames quantized on the device go (made on the first such frame).
     pub(super) rgb8: Option<Rgb8Buffers>,
@@ -32,25 +34,18 @@ pub(super) struct FrameResources {
     pub(super) set: Option<(u64, Arc<DescriptorSet>)>,
 }
 
-/// The bytes of a device frame of `pixels`: their floats, in a whole number of 16-byte
-/// vectors, which the 8-bit kernel reads (glsl/output/to_rgb8.comp).
-pub(super) fn device_frame_bytes(pixels: u64) -> u64 {
-    (pixels * PIXEL_BYTES).next_multiple_of(16)
-}
-
 /// How many plans' resources are kept: enough to alternate between two sizes without
 /// reallocating, few enough not to hoard device memory.
 const KEPT_FRAMES: usize = 2;
 
 impl FrameResources {
-    /// Where the schedule's copies put the finished pixels.
-    pub(super) fn target(&self, destination: Destination) -> Arc<Buffer> {
+    /// Where the schedule's copies put the finished floats: none for a frame quantized for
+    /// a PNG, whose tiles go through the 8-bit kernel (`rgb8`).
+    pub(super) fn target(&self, destination: Destination) -> Option<Arc<Buffer>> {
         match destination {
             Destination::Host => self.readback.clone(),
-            Destination::Device | Destination::HostRgb8 => self
-                .device_frame
-                .clone()
-                .expect("made with the resources for device frames"),
+            Destination::Device => self.device_frame.clone(),
+            Destination::HostRgb8 => None,
         }
     }
 }
@@ -131,14 +126,8 @@ impl GpuEngine {
         while self.frames.len() >= KEPT_FRAMES {
             self.frames.remove(0);
         }
-        let (_, plan, pixels, precision) = &key;
+        let (_, plan, _, precision) = &key;
         let buffers = self.frame_buffers(plan, *precision)?;
-        let readback = self.buffer(
-            "frame readback",
-            pixels * PIXEL_BYTES,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
         let counters_readback = self.buffer(
             "ray counters readback",
             RAY_COUNTER_BYTES,
@@ -151,7 +140,7 @@ impl GpuEngine {
         self.frames.push(FrameResources {
             key,
             buffers,
-            readback,
+            readback: None,
             device_frame: None,
             rgb8: None,
             counters_readback,
@@ -181,10 +170,19 @@ impl GpuEngine {
             }
             Err(e) => return Err(e),
         };
-        if destination != Destination::Host && self.frames[index].device_frame.is_none() {
+        if destination != Destination::HostRgb8 && self.frames[index].readback.is_none() {
+            let buffer = self.buffer(
+                "frame readback",
+                pixels * PIXEL_BYTES,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?;
+            self.frames[index].readback = Some(buffer);
+        }
+        if destination == Destination::Device && self.frames[index].device_frame.is_none() {
             let buffer = self.buffer(
                 "device frame",
-                device_frame_bytes(pixels),
+                pixels * PIXEL_BYTES,
                 vk::BufferUsageFlags::STORAGE_BUFFER
                     | vk::BufferUsageFlags::TRANSFER_DST
                     | vk::BufferUsageFlags::TRANSFER_SRC,
@@ -197,11 +195,12 @@ impl GpuEngine {
                 .rgb8
                 .as_ref()
                 .ok_or_else(|| Error::Gpu("the 8-bit kernel was not made".into()))?;
-            let frame = self.frames[index]
-                .device_frame
-                .as_ref()
-                .expect("made above");
-            let buffers = Rgb8Buffers::new(&self.ctx, kernel, frame, pixels)?;
+            let tile_frame = self.frames[index]
+                .buffers
+                .get(&Binding::FrameBuffer)
+                .ok_or_else(|| Error::Gpu("the plan has no tile frame buffer".into()))?;
+            let buffers =
+                Rgb8Buffers::new(&self.ctx, kernel, tile_frame, plan.tile_pixels, pixels)?;
             self.frames[index].rgb8 = Some(buffers);
         }
         Ok(index)

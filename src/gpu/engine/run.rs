@@ -14,7 +14,7 @@ use crate::gpu::layout::{
 };
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
-    FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
+    FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule, TileOutput,
 };
 use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
@@ -57,7 +57,7 @@ impl GpuEngine {
             index,
             Recording {
                 set: &set,
-                target: &target,
+                target: target.as_ref(),
                 pipelines,
                 params: &params,
                 destination: attempt.destination,
@@ -120,6 +120,17 @@ impl GpuEngine {
         }
         recorder.update(&frame.buffers[&Binding::Frame], 0, with.params)?;
         recorder.fill(&frame.buffers[&Binding::RayCounters], 0)?;
+        let output = match (with.destination, &frame.rgb8, &self.rgb8, with.target) {
+            (Destination::HostRgb8, Some(buffers), Some(kernel), _) => {
+                buffers.zero_count(recorder)?;
+                buffers.tile_output(kernel)
+            }
+            (Destination::HostRgb8, ..) => {
+                return Err(Error::Gpu("an 8-bit frame without its kernel".into()))
+            }
+            (_, _, _, Some(target)) => TileOutput::Floats(target),
+            _ => return Err(Error::Gpu("a float frame without its target".into())),
+        };
         // The kernels read the frame's constants and count into zeroed counters.
         recorder.barrier(Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE)?;
         let mut recording = FrameRecording::new(
@@ -128,21 +139,16 @@ impl GpuEngine {
             with.pipelines,
             frame.timestamps.as_ref(),
             &frame.buffers,
-            with.target,
+            output,
         );
         let frame_start = recording.stamp()?;
         schedule.record(&mut recording, frame_spec, plan)?;
         let (recorder, recorded) = recording.finish();
-        match (with.destination, &frame.rgb8, &self.rgb8) {
-            // The frame's floats become its PNG's bytes, which the host reads.
-            (Destination::HostRgb8, Some(buffers), Some(kernel)) => {
-                buffers.record(recorder, kernel)?
-            }
-            (Destination::HostRgb8, ..) => {
-                return Err(Error::Gpu("an 8-bit frame without its kernel".into()))
-            }
-            // The host reads the frame once the copies are done.
-            _ => recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?,
+        // The host reads the frame once the copies are done (and, for a PNG, the count of
+        // non-finite values once the kernels have added to it).
+        recorder.barrier(Access::TRANSFER_WRITE, Access::HOST_READ)?;
+        if with.destination == Destination::HostRgb8 {
+            recorder.barrier(Access::COMPUTE_READ_WRITE, Access::HOST_READ)?;
         }
         let frame_end = match &frame.timestamps {
             Some(t) => Some(recorder.timestamp(t, vk::PipelineStageFlags::BOTTOM_OF_PIPE)?),
@@ -266,14 +272,14 @@ struct Finished {
     recorded: RecordedFrame,
     /// The timestamps opening and closing the frame.
     span: Option<(u32, u32)>,
-    target: Arc<Buffer>,
+    target: Option<Arc<Buffer>>,
 }
 
 /// What a frame is recorded with, besides the schedule and its plan.
 struct Recording<'a> {
     set: &'a Arc<DescriptorSet>,
-    /// Where the schedule's copies put the finished pixels.
-    target: &'a Arc<Buffer>,
+    /// Where the schedule's copies put the finished floats (none for a PNG's bytes).
+    target: Option<&'a Arc<Buffer>>,
     pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
     /// The frame's constants.
     params: &'a [u8],
@@ -286,12 +292,12 @@ fn read_frame(
     frame: &FrameResources,
     destination: Destination,
     settings: &RenderSettings,
-    target: Arc<Buffer>,
+    target: Option<Arc<Buffer>>,
 ) -> Result<(Rendered, u64)> {
     let pixels = settings.pixel_count() as u64;
     Ok(match destination {
         Destination::Host => (
-            Rendered::Host(read_image(&frame.readback, settings)?),
+            Rendered::Host(read_image(&*float_readback(frame)?, settings)?),
             pixels * PIXEL_BYTES,
         ),
         Destination::HostRgb8 => {
@@ -304,14 +310,23 @@ fn read_frame(
         }
         Destination::Device => (
             Rendered::Device(DeviceFrame {
-                buffer: target,
-                readback: frame.readback.clone(),
+                buffer: target
+                    .ok_or_else(|| Error::Gpu("a device frame without its buffer".into()))?,
+                readback: float_readback(frame)?,
                 width: settings.width,
                 height: settings.height,
             }),
             0,
         ),
     })
+}
+
+/// The frame's float readback, which frames read back as floats or left on the device have.
+fn float_readback(frame: &FrameResources) -> Result<Arc<Buffer>> {
+    frame
+        .readback
+        .clone()
+        .ok_or_else(|| Error::Gpu("a float frame without its readback".into()))
 }
 
 fn read_timings(

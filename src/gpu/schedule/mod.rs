@@ -12,7 +12,7 @@ mod recording;
 pub mod tiles;
 
 pub use kernel::KernelDecl;
-pub use recording::{FrameRecording, LaunchLabel, Mark, RecordedFrame};
+pub use recording::{FrameRecording, LaunchLabel, Mark, Quantizer, RecordedFrame, TileOutput};
 
 use super::layout::{Binding, Precision};
 use crate::constants::MAX_STREAM_DEPTH;

@@ -34,6 +34,10 @@ pub struct RecordedFrame {
     pub invocations: Vec<u64>,
 }
 
+/// Workgroups along x of a quantizer's dispatch, within every device's
+/// `maxComputeWorkGroupCount` (at least 65 535); larger tiles take rows of them along y.
+const QUANTIZER_GROUPS_PER_ROW: u64 = 32_768;
+
 /// Sets of bindings, one bit per binding number.
 type Bindings = u32;
 
@@ -59,6 +63,26 @@ struct Pending {
     read_by_transfer: Bindings,
 }
 
+/// Where [`FrameRecording::copy_tile_to_readback`] puts a tile's finished pixels.
+pub enum TileOutput<'a> {
+    /// Their floats, copied into this buffer at the tile's place.
+    Floats(&'a Arc<Buffer>),
+    /// Quantized to 8-bit RGB for a PNG, then copied into a buffer at the tile's place.
+    Rgb8(Quantizer<'a>),
+}
+
+/// A kernel that quantizes the tile frame buffer's floats for a PNG (glsl/output/to_rgb8.comp),
+/// with what it reads and writes.
+pub struct Quantizer<'a> {
+    pub pipeline: &'a Arc<ComputePipeline>,
+    /// Binds the tile frame buffer, `tile_bytes` and the count of non-finite values.
+    pub set: &'a Arc<DescriptorSet>,
+    /// Where the kernel writes a tile's bytes, four values a word.
+    pub tile_bytes: &'a Arc<Buffer>,
+    /// Where the frame's bytes go, three a pixel.
+    pub bytes: &'a Arc<Buffer>,
+}
+
 /// A frame being recorded.
 pub struct FrameRecording<'a> {
     recorder: &'a mut Recorder,
@@ -70,14 +94,16 @@ pub struct FrameRecording<'a> {
     timestamps: Option<&'a Arc<TimestampPool>>,
     marks: Vec<Mark>,
     buffers: &'a HashMap<Binding, Arc<Buffer>>,
-    readback: &'a Arc<Buffer>,
+    output: TileOutput<'a>,
     pending: Pending,
+    /// A copy has read the quantizer's tile bytes since the last barrier after transfers.
+    tile_bytes_copied: bool,
 }
 
 impl<'a> FrameRecording<'a> {
     /// A recording into `recorder` (between its `begin` and its submission) of launches
-    /// with `pipelines` bound to `set`, whose frame buffers are `buffers`, copying the
-    /// finished pixels into `readback`. Everything recorded before it is taken as made
+    /// with `pipelines` bound to `set`, whose frame buffers are `buffers`, putting the
+    /// finished pixels where `output` says. Everything recorded before it is taken as made
     /// visible to the kernels.
     pub fn new(
         recorder: &'a mut Recorder,
@@ -85,7 +111,7 @@ impl<'a> FrameRecording<'a> {
         pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
         timestamps: Option<&'a Arc<TimestampPool>>,
         buffers: &'a HashMap<Binding, Arc<Buffer>>,
-        readback: &'a Arc<Buffer>,
+        output: TileOutput<'a>,
     ) -> Self {
         FrameRecording {
             recorder,
@@ -96,8 +122,9 @@ impl<'a> FrameRecording<'a> {
             timestamps,
             marks: Vec::new(),
             buffers,
-            readback,
+            output,
             pending: Pending::default(),
+            tile_bytes_copied: false,
         }
     }
 
@@ -233,15 +260,61 @@ impl<'a> FrameRecording<'a> {
             .ok_or_else(|| Error::Gpu(format!("the plan has no {binding:?} buffer")))
     }
 
-    /// Copies the tile frame buffer's first `tile_pixels` pixels to their place in the
-    /// frame's readback buffer.
+    /// Puts the tile frame buffer's first `tile_pixels` pixels in their place in the
+    /// frame's output: their floats, or their bytes for a PNG (`TileOutput`).
     pub fn copy_tile_to_readback(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
-        self.copy_to_readback(
-            Binding::FrameBuffer,
-            0,
-            tile_start * PIXEL_BYTES,
-            tile_pixels * PIXEL_BYTES,
-        )
+        match &self.output {
+            TileOutput::Floats(_) => self.copy_to_readback(
+                Binding::FrameBuffer,
+                0,
+                tile_start * PIXEL_BYTES,
+                tile_pixels * PIXEL_BYTES,
+            ),
+            TileOutput::Rgb8(_) => self.quantize_tile(tile_start, tile_pixels),
+        }
+    }
+
+    /// Quantizes the tile's pixels into the quantizer's tile bytes and copies those to
+    /// their place among the frame's bytes, once the kernels that wrote the pixels are
+    /// done and the last tile's bytes were copied.
+    fn quantize_tile(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
+        let TileOutput::Rgb8(q) = &self.output else {
+            return Err(Error::Gpu("this frame's pixels are not quantized".into()));
+        };
+        let (pipeline, set, tile_bytes, bytes) = (q.pipeline, q.set, q.tile_bytes, q.bytes);
+        let pixels = bits(&[Binding::FrameBuffer]);
+        if pixels & self.pending.written != 0 {
+            self.recorder
+                .barrier(Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ_WRITE)?;
+            (self.pending.written, self.pending.read) = (0, 0);
+        }
+        if self.tile_bytes_copied {
+            self.recorder
+                .barrier(Access::TRANSFER_READ, Access::COMPUTE_READ_WRITE)?;
+            self.tile_bytes_copied = false;
+        }
+        let values = u32::try_from(3 * tile_pixels)
+            .map_err(|_| Error::Gpu(format!("{tile_pixels} pixels in one tile")))?;
+        let width = u64::from(pipeline.workgroup_size[0]);
+        let groups = u64::from(values).div_ceil(4).div_ceil(width);
+        // Rows of workgroups along y, within every device's maxComputeWorkGroupCount.
+        let x = groups.clamp(1, QUANTIZER_GROUPS_PER_ROW);
+        let y = groups.div_ceil(x);
+        self.recorder.dispatch(
+            pipeline,
+            set,
+            &values.to_ne_bytes(),
+            [x as u32, y as u32, 1],
+        )?;
+        // The next kernel to write the tile's pixels waits for this one's reads.
+        self.pending.read |= pixels;
+        self.recorder
+            .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
+        self.pending.unseen_by_transfer = 0;
+        self.recorder
+            .copy(tile_bytes, 0, bytes, 3 * tile_start, u64::from(values))?;
+        self.tile_bytes_copied = true;
+        Ok(())
     }
 
     /// Copies `bytes` from the frame buffer bound at `binding`, at `src_offset`, into the
@@ -261,8 +334,11 @@ impl<'a> FrameRecording<'a> {
         }
         self.pending.read_by_transfer |= source;
         let src = self.buffer(binding)?.clone();
+        let TileOutput::Floats(readback) = &self.output else {
+            return Err(Error::Gpu("this frame's floats are not read back".into()));
+        };
         Ok(self
             .recorder
-            .copy(&src, src_offset, self.readback, dst_offset, bytes)?)
+            .copy(&src, src_offset, readback, dst_offset, bytes)?)
     }
 }

@@ -199,8 +199,7 @@ impl GpuEngine {
                 .buffers
                 .get(&Binding::FrameBuffer)
                 .ok_or_else(|| Error::Gpu("the plan has no tile frame buffer".into()))?;
-            let buffers =
-                Rgb8Buffers::new(&self.ctx, kernel, tile_frame, plan.tile_pixels, pixels)?;
+            let buffers = Rgb8Buffers::new(self, kernel, tile_frame, plan.tile_pixels, pixels)?;
             self.frames[index].rgb8 = Some(buffers);
         }
         Ok(index)

@@ -7,11 +7,12 @@
 
 use std::sync::Arc;
 
+use super::GpuEngine;
 use crate::gpu::kernels::kernel;
 use crate::gpu::schedule::{Quantizer, TileOutput};
 use crate::image::Rgb8Image;
 use crate::vk::{
-    vk, Buffer, BufferDesc, ComputePipeline, Context, DescriptorKind, DescriptorSet, KernelCode,
+    vk, Buffer, ComputePipeline, Context, DescriptorKind, DescriptorSet, KernelCode,
     MemoryLocation, PipelineCache, PipelineLayout, Recorder,
 };
 use crate::{Error, Result};
@@ -51,32 +52,19 @@ pub(super) struct Rgb8Buffers {
     bytes: Arc<Buffer>,
     non_finite: Arc<Buffer>,
     set: Arc<DescriptorSet>,
-    /// The frame's bytes: three a pixel.
-    frame_bytes: usize,
 }
 
 impl Rgb8Buffers {
     /// Buffers for frames of `pixels` in tiles of up to `tile_pixels`, whose floats the
     /// schedule leaves in `tile_frame`.
     pub(super) fn new(
-        ctx: &Context,
+        engine: &GpuEngine,
         kernel: &Rgb8Kernel,
         tile_frame: &Arc<Buffer>,
         tile_pixels: u64,
         pixels: u64,
     ) -> Result<Rgb8Buffers> {
-        let buffer = |name: &str, size: u64, usage, location| {
-            Buffer::new(
-                ctx,
-                &BufferDesc {
-                    name,
-                    size,
-                    usage,
-                    location,
-                },
-            )
-            .map(Arc::new)
-        };
+        let buffer = |name, size, usage, location| engine.buffer(name, size, usage, location);
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let tile_bytes = buffer(
             "8-bit tile",
@@ -97,7 +85,7 @@ impl Rgb8Buffers {
             MemoryLocation::GpuToCpu,
         )?;
         let set = DescriptorSet::new(
-            ctx,
+            &engine.ctx,
             &kernel.layout,
             &[(0, tile_frame), (1, &tile_bytes), (2, &non_finite)],
         )?;
@@ -106,8 +94,6 @@ impl Rgb8Buffers {
             bytes,
             non_finite,
             set,
-            frame_bytes: usize::try_from(3 * pixels)
-                .map_err(|_| Error::Gpu(format!("{pixels} pixels in one frame")))?,
         })
     }
 
@@ -126,10 +112,11 @@ impl Rgb8Buffers {
         })
     }
 
-    /// The frame's bytes, once the GPU is done, and how many of its values were NaN or
-    /// infinite.
+    /// The bytes of the frame of `width` x `height`, once the GPU is done, and how many of
+    /// its values were NaN or infinite.
     pub(super) fn read(&self, width: u32, height: u32) -> Result<(Rgb8Image, u64)> {
-        let bytes = self.bytes.read()?[..self.frame_bytes].to_vec();
+        let frame_bytes = 3 * width as usize * height as usize;
+        let bytes = self.bytes.read()?[..frame_bytes].to_vec();
         let count: &[u32] = bytemuck::try_cast_slice(&self.non_finite.read()?[..4])
             .map_err(|e| Error::Gpu(format!("reading the non-finite count: {e}")))?;
         Ok((

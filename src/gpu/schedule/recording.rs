@@ -64,6 +64,7 @@ struct Pending {
 }
 
 /// Where [`FrameRecording::copy_tile_to_readback`] puts a tile's finished pixels.
+#[derive(Clone, Copy)]
 pub enum TileOutput<'a> {
     /// Their floats, copied into this buffer at the tile's place.
     Floats(&'a Arc<Buffer>),
@@ -73,6 +74,7 @@ pub enum TileOutput<'a> {
 
 /// A kernel that quantizes the tile frame buffer's floats for a PNG (glsl/output/to_rgb8.comp),
 /// with what it reads and writes.
+#[derive(Clone, Copy)]
 pub struct Quantizer<'a> {
     pub pipeline: &'a Arc<ComputePipeline>,
     /// Binds the tile frame buffer, `tile_bytes` and the count of non-finite values.
@@ -263,25 +265,21 @@ impl<'a> FrameRecording<'a> {
     /// Puts the tile frame buffer's first `tile_pixels` pixels in their place in the
     /// frame's output: their floats, or their bytes for a PNG (`TileOutput`).
     pub fn copy_tile_to_readback(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
-        match &self.output {
+        match self.output {
             TileOutput::Floats(_) => self.copy_to_readback(
                 Binding::FrameBuffer,
                 0,
                 tile_start * PIXEL_BYTES,
                 tile_pixels * PIXEL_BYTES,
             ),
-            TileOutput::Rgb8(_) => self.quantize_tile(tile_start, tile_pixels),
+            TileOutput::Rgb8(q) => self.quantize_tile(q, tile_start, tile_pixels),
         }
     }
 
-    /// Quantizes the tile's pixels into the quantizer's tile bytes and copies those to
-    /// their place among the frame's bytes, once the kernels that wrote the pixels are
-    /// done and the last tile's bytes were copied.
-    fn quantize_tile(&mut self, tile_start: u64, tile_pixels: u64) -> Result<()> {
-        let TileOutput::Rgb8(q) = &self.output else {
-            return Err(Error::Gpu("this frame's pixels are not quantized".into()));
-        };
-        let (pipeline, set, tile_bytes, bytes) = (q.pipeline, q.set, q.tile_bytes, q.bytes);
+    /// Quantizes the tile's pixels with `q` into its tile bytes and copies those to their
+    /// place among the frame's bytes, once the kernels that wrote the pixels are done and
+    /// the last tile's bytes were copied.
+    fn quantize_tile(&mut self, q: Quantizer<'a>, tile_start: u64, tile_pixels: u64) -> Result<()> {
         let pixels = bits(&[Binding::FrameBuffer]);
         if pixels & self.pending.written != 0 {
             self.recorder
@@ -295,14 +293,14 @@ impl<'a> FrameRecording<'a> {
         }
         let values = u32::try_from(3 * tile_pixels)
             .map_err(|_| Error::Gpu(format!("{tile_pixels} pixels in one tile")))?;
-        let width = u64::from(pipeline.workgroup_size[0]);
+        let width = u64::from(q.pipeline.workgroup_size[0]);
         let groups = u64::from(values).div_ceil(4).div_ceil(width);
         // Rows of workgroups along y, within every device's maxComputeWorkGroupCount.
         let x = groups.clamp(1, QUANTIZER_GROUPS_PER_ROW);
         let y = groups.div_ceil(x);
         self.recorder.dispatch(
-            pipeline,
-            set,
+            q.pipeline,
+            q.set,
             &values.to_ne_bytes(),
             [x as u32, y as u32, 1],
         )?;
@@ -312,7 +310,7 @@ impl<'a> FrameRecording<'a> {
             .barrier(Access::COMPUTE_READ_WRITE, Access::TRANSFER_READ)?;
         self.pending.unseen_by_transfer = 0;
         self.recorder
-            .copy(tile_bytes, 0, bytes, 3 * tile_start, u64::from(values))?;
+            .copy(q.tile_bytes, 0, q.bytes, 3 * tile_start, u64::from(values))?;
         self.tile_bytes_copied = true;
         Ok(())
     }

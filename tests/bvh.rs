@@ -5,14 +5,12 @@
 
 mod common;
 
-use glam::DVec3;
-use rand::{Rng, SeedableRng};
-
+use common::generated::{glass_stack, random_scene};
 use common::{bits, committed_scenes, renderer, small};
 use paprsek::bvh::Accel;
 use paprsek::gpu::Precision;
-use paprsek::scene::{Camera, Light, Material, RenderSettings, Scene, Screen};
 use paprsek::scene::{Features, IntersectMethod, Numerics, OffsetMethod, DEFAULT_CUTOFF};
+use paprsek::scene::{RenderSettings, Scene};
 use paprsek::trace::{self, CpuReference};
 
 const METHODS: [Numerics; 2] = [
@@ -25,119 +23,6 @@ const METHODS: [Numerics; 2] = [
         offset: OffsetMethod::Thesis,
     },
 ];
-
-/// A scene of `spheres` spheres and `triangles` triangles scattered in a box in front of
-/// the camera, a fifth of them exact copies of another (equal t, other object number), in
-/// opaque, mirror and glass materials, with three lights.
-fn random_scene(seed: u64, spheres: usize, triangles: usize) -> Scene {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let point = |rng: &mut rand_chacha::ChaCha8Rng| {
-        DVec3::new(
-            rng.random_range(-4.0..4.0),
-            rng.random_range(-3.0..3.0),
-            rng.random_range(-8.0..0.0),
-        )
-    };
-    let materials = vec![
-        Material {
-            shininess: 20,
-            specular: 40,
-            reflection: 0.0,
-            refraction: 1.0,
-            transparency: 0.0,
-        },
-        Material {
-            shininess: 50,
-            specular: 80,
-            reflection: 0.6,
-            refraction: 1.0,
-            transparency: 0.0,
-        },
-        Material {
-            shininess: 10,
-            specular: 30,
-            reflection: 0.1,
-            refraction: 1.4,
-            transparency: 0.8,
-        },
-        Material {
-            shininess: 0,
-            specular: 0,
-            reflection: 0.0,
-            refraction: 1.0,
-            transparency: 0.5,
-        },
-    ];
-    let mut scene = Scene {
-        camera: Camera {
-            position: DVec3::new(0.0, 0.0, 6.0),
-            direction: DVec3::new(0.0, 0.0, -1.0),
-            up: DVec3::Y,
-            right: DVec3::X,
-            zoom: 40.0,
-        },
-        screen: Some(Screen {
-            width: 64,
-            height: 48,
-            depth: 4,
-        }),
-        lights: vec![
-            Light {
-                position: DVec3::new(5.0, 6.0, 4.0),
-                color: DVec3::new(0.8, 0.8, 0.8),
-            },
-            Light {
-                position: DVec3::new(-6.0, 2.0, 1.0),
-                color: DVec3::new(0.4, 0.3, 0.5),
-            },
-            // Inside the cloud: shadow rays cross objects on both sides.
-            Light {
-                position: DVec3::new(0.0, 0.0, -4.0),
-                color: DVec3::new(0.3, 0.3, 0.3),
-            },
-        ],
-        spheres: Vec::new(),
-        triangles: Vec::new(),
-        materials,
-        meshes: Vec::new(),
-    };
-    for _ in 0..spheres {
-        let s = if !scene.spheres.is_empty() && rng.random_bool(0.2) {
-            scene.spheres[rng.random_range(0..scene.spheres.len())]
-        } else {
-            common::sphere(
-                point(&mut rng),
-                rng.random_range(0.05..1.0),
-                DVec3::new(rng.random(), rng.random(), rng.random()),
-                rng.random_range(0..4),
-            )
-        };
-        scene.spheres.push(s);
-    }
-    for _ in 0..triangles {
-        let t = if !scene.triangles.is_empty() && rng.random_bool(0.2) {
-            scene.triangles[rng.random_range(0..scene.triangles.len())]
-        } else {
-            let a = point(&mut rng);
-            let e = |rng: &mut rand_chacha::ChaCha8Rng| {
-                DVec3::new(
-                    rng.random_range(-1.5..1.5),
-                    rng.random_range(-1.5..1.5),
-                    rng.random_range(-1.5..1.5),
-                )
-            };
-            common::triangle(
-                a,
-                a + e(&mut rng),
-                a + e(&mut rng),
-                DVec3::new(rng.random(), rng.random(), rng.random()),
-                rng.random_range(0..4),
-            )
-        };
-        scene.triangles.push(t);
-    }
-    scene
-}
 
 fn cpu_pair(scene: &Scene, settings: &RenderSettings, numerics: Numerics, label: &str) {
     let run = |accel| {
@@ -181,34 +66,6 @@ fn the_cpu_bvh_matches_brute_force_on_random_scenes() {
             );
         }
     }
-}
-
-/// A glass stack: twelve transparent panes between a floor and the light, more crossings
-/// than the GPU sorts (MAX_SORTED_CROSSINGS); the CPU still matches bit for bit.
-fn glass_stack() -> Scene {
-    let mut scene = random_scene(99, 1, 0);
-    scene.spheres[0] = common::sphere(DVec3::new(0.0, -2.0, -4.0), 1.0, DVec3::ONE, 0);
-    scene.lights = vec![Light {
-        position: DVec3::new(0.3, 8.0, -4.0),
-        color: DVec3::ONE,
-    }];
-    for k in 0..12 {
-        let y = -0.5 + 0.5 * f64::from(k);
-        let (a, b, c, d) = (
-            DVec3::new(-5.0, y, 0.0),
-            DVec3::new(5.0, y, 0.0),
-            DVec3::new(5.0, y, -9.0),
-            DVec3::new(-5.0, y, -9.0),
-        );
-        let glass = 3;
-        scene
-            .triangles
-            .push(common::triangle(a, b, c, DVec3::splat(0.9), glass));
-        scene
-            .triangles
-            .push(common::triangle(a, c, d, DVec3::splat(0.9), glass));
-    }
-    scene
 }
 
 #[test]

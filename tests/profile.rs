@@ -120,7 +120,7 @@ fn the_trace_has_one_slice_per_launch() {
 }
 
 /// The documented JSON fields (docs/profile.md), with their JSON types.
-const FIELDS: [(&str, &str); 41] = [
+const FIELDS: [(&str, &str); 42] = [
     ("version", "integer"),
     ("scene", "string"),
     ("schedule", "string"),
@@ -131,6 +131,7 @@ const FIELDS: [(&str, &str); 41] = [
     ("samples", "integer"),
     ("accel", "string"),
     ("scene_memory", "string"),
+    ("kernel_shape", "string"),
     ("bvh", "object"),
     ("width", "integer"),
     ("height", "integer"),
@@ -255,6 +256,7 @@ fn check_thesis_profile_json(p: &serde_json::Value) {
     // time.txt's 111 objects fit uniform blocks, which a CPU device takes.
     let cpu = p["device"].as_str().is_some_and(|d| d.contains("llvmpipe"));
     assert_eq!(p["scene_memory"], if cpu { "uniform" } else { "storage" });
+    assert_eq!(p["kernel_shape"], if cpu { "cpu" } else { "gpu" });
     let kernels = p["kernels"].as_array().unwrap();
     let names: Vec<_> = kernels
         .iter()

@@ -507,10 +507,11 @@ void walk_bvh_in_one_loop(uint walk, real3 origin, real3 direction, int leaving,
 }
 
 // Walks the tree, nearest child first, for the nearest hit or a shadow ray: a loop per step
-// where turns are plenty, in one loop where they are few (FRUGAL_LOOPS).
+// on a CPU driver where turns are plenty (WALK_BY_STEPS), in one loop on a GPU and where
+// turns are few (FRUGAL_LOOPS).
 void walk_bvh(uint walk, real3 origin, real3 direction, int leaving, real reach,
               inout real limit, inout int best_object, inout Crossings c) {
-    if (FRUGAL_LOOPS) {
+    if (FRUGAL_LOOPS || !WALK_BY_STEPS) {
         walk_bvh_in_one_loop(walk, origin, direction, leaving, reach, limit, best_object, c);
     } else {
         walk_bvh_by_steps(walk, origin, direction, leaving, reach, limit, best_object, c);
@@ -638,10 +639,10 @@ real transmission_sorted(real3 origin, real3 direction, real reach, int leaving)
 
 // Share of light that travels `reach` along the ray: every surface crossed keeps its
 // material's refracted weight. `leaving`: the object the shadow ray starts on. Both walks
-// in one invocation; the wavefront runs the second in a kernel of its own
-// (wavefront/shadow_sorted.comp), so that the rays that need no second walk do not pay a
-// turn of its loop with their lanes masked off (`shadow` 0.85x; docs/BENCHMARKS.md,
-// "Shadow rays sorted apart").
+// in one invocation; the wavefront on a CPU driver runs the second in a kernel of its own
+// (SHADOWS_SORTED_APART, wavefront/shadow_sorted.comp), so that the rays that need no
+// second walk do not pay a turn of its loop with their lanes masked off (`shadow` 0.85x;
+// docs/BENCHMARKS.md, "Shadow rays sorted apart").
 real transmission(real3 origin, real3 direction, real reach, int leaving) {
     real kept;
     if (transmission_in_order(origin, direction, reach, leaving, kept)) return kept;

@@ -239,8 +239,8 @@ layout(constant_id = 6) const bool SPECULAR = true;
 // force).
 layout(constant_id = 8) const bool ACCEL_BVH = true;
 // FRUGAL_LOOPS: brute-force searches spend as few loop turns as they can, for a driver that
-// caps an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host). The
-// BVH's walk is the same in every variant (walk_bvh). A kernel
+// caps an invocation's loop turns (loop_guard.glsl; gpu::frugal_loops on the host), and
+// the BVH's walk takes the fewest turns (walk_bvh). A kernel
 // variant (`frugal`, FRUGAL_SEARCHES), not a specialization constant: its unrolled
 // searches are four fifths of a kernel's SPIR-V, which every other pipeline would carry to
 // the driver only to compile and drop (7x a pipeline's making on lavapipe).
@@ -249,6 +249,17 @@ const bool FRUGAL_LOOPS = true;
 #else
 const bool FRUGAL_LOOPS = false;
 #endif
+// SPEC_WALK_BY_STEPS and SPEC_SHADOWS_SORTED_APART: the shapes of loop and kernel that suit
+// a CPU driver, set in the CPU shape (gpu::KernelShape). llvmpipe runs a subgroup
+// as one SIMD vector and pays, every turn of a loop, for all of its body, whichever lanes
+// take it: there the BVH's walk takes a loop per kind of step (walk_bvh_by_steps) and the
+// wavefront walks the few shadow rays whose crossings must be sorted again in a kernel of
+// their own (wavefront/shadow_sorted.comp). A GPU skips what no lane of a warp takes and
+// pays for the extra loops and launches instead: there the walk is one loop
+// (walk_bvh_in_one_loop) and `shadow` sorts its own rays' crossings (docs/BENCHMARKS.md,
+// "Kernels shaped for the device").
+layout(constant_id = 9) const bool WALK_BY_STEPS = false;
+layout(constant_id = 12) const bool SHADOWS_SORTED_APART = false;
 // SPEC_SMOOTH_NORMALS: some triangle is shaded with vertex normals (smooth.glsl); false
 // compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
 layout(constant_id = 10) const bool SMOOTH_NORMALS = false;

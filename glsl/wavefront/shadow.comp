@@ -1,7 +1,8 @@
 // Wavefront step 3, per level: one invocation per queued shadow ray. What reaches the light
 // through the scene's surfaces (transmission) scales the light's share, which goes to the
 // ray's pixel. A ray whose crossings did not come in an order the first walk can multiply
-// in is listed for `shadow_sorted` instead, which walks it again and sorts them.
+// in is walked again to sort them: here on a GPU, or, on a CPU driver
+// (SHADOWS_SORTED_APART), listed for `shadow_sorted`, which does it.
 // Reads: the shadow queue, QueueState, scene. Writes: Accumulator, ShadowsToSort,
 // QueueState.
 // variant f64: PRECISION_F64
@@ -28,8 +29,14 @@ void trace_shadow_ray() {
         real kept;
         sorts = !transmission_in_order(s.origin_reach.xyz, s.direction, s.origin_reach.w,
                                        s.leaving, kept);
+        if (sorts && !SHADOWS_SORTED_APART) {
+            kept = transmission_sorted(s.origin_reach.xyz, s.direction, s.origin_reach.w,
+                                       s.leaving);
+            sorts = false;
+        }
         if (!sorts && kept > 0.0) accumulate(s.pixel, kept * s.contribution);
     }
+    if (!SHADOWS_SORTED_APART) return;
     uint first = take_block(sorted_count_word(step.level), sorted_args(step.level), capacity,
                             subgroupAdd(sorts ? 1u : 0u));
     uint listed;

@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use crate::gpu::layout::SceneMemory;
+use crate::gpu::schedule::KernelShape;
 use crate::vk::{ContextOptions, DeviceFeatures, Faults};
 
 /// The options every command opens its device with: `PAPRSEK_VALIDATION=1` (validation,
@@ -82,6 +83,17 @@ pub fn scene_memory() -> Option<SceneMemory> {
     text.trim()
         .parse()
         .inspect_err(|e| eprintln!("warning: PAPRSEK_SCENE_MEMORY: {e}; it is ignored"))
+        .ok()
+}
+
+/// The kernel shape asked for by `PAPRSEK_KERNEL_SHAPE` (`cpu` or `gpu`, for testing and
+/// measuring both on one device), else None, the shape that suits the device
+/// (`KernelShape::of`). Another value is reported and ignored.
+pub fn kernel_shape() -> Option<KernelShape> {
+    let text = std::env::var("PAPRSEK_KERNEL_SHAPE").ok()?;
+    text.trim()
+        .parse()
+        .inspect_err(|e| eprintln!("warning: PAPRSEK_KERNEL_SHAPE: {e}; it is ignored"))
         .ok()
 }
 

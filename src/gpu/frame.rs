@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use crate::bvh::Accel;
 use crate::gpu::layout::{Precision, SceneMemory};
-use crate::gpu::schedule::FramePlan;
+use crate::gpu::schedule::{FramePlan, KernelShape};
 use crate::render::RayStats;
 use crate::scene::{Features, Numerics, DEFAULT_CUTOFF};
 use crate::vk::Buffer;
@@ -58,6 +58,8 @@ pub struct FrameProfile {
     pub accel: Accel,
     /// Where the kernels read the scene's arrays from.
     pub scene_memory: SceneMemory,
+    /// The shapes of loop and kernel the kernels took.
+    pub kernel_shape: KernelShape,
     pub bvh: Option<crate::bvh::BvhStats>,
     /// The effects the frame ran with, its effective depth and cutoff.
     pub features: Features,
@@ -111,6 +113,10 @@ pub struct FrameOptions {
     /// Where scenes are prepared to keep their arrays; None: where the device reads them
     /// fastest (`SceneMemory::choose`), or `PAPRSEK_SCENE_MEMORY=storage|uniform`.
     pub scene_memory: Option<SceneMemory>,
+    /// The shapes of loop and kernel the kernels take; None: those that suit the device
+    /// (`KernelShape::of`). `GpuRenderer::new` takes it from `PAPRSEK_KERNEL_SHAPE=cpu|gpu`,
+    /// for testing and measuring both on one device.
+    pub kernel_shape: Option<KernelShape>,
 }
 
 impl Default for FrameOptions {
@@ -124,6 +130,7 @@ impl Default for FrameOptions {
             samples: 1,
             accel: Accel::Bvh,
             scene_memory: None,
+            kernel_shape: None,
         }
     }
 }

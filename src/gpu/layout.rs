@@ -463,9 +463,16 @@ pub const SPEC_SMOOTH_NORMALS: u32 = 10;
 /// driver would otherwise compile them again at every dispatch for those values
 /// (lavapipe's uniform inlining; glsl/common/layout.glsl). Set on CPU devices.
 pub const SPEC_OPAQUE_UNIFORMS: u32 = 11;
+/// Specialization constants `WALK_BY_STEPS` and `SHADOWS_SORTED_APART` (bool): the BVH's
+/// walk takes a loop per kind of step, and the wavefront sorts a shadow ray's crossings in
+/// a kernel of its own: shapes that suit a CPU driver and cost a GPU
+/// (glsl/common/layout.glsl).
+/// Set in the CPU shape (`KernelShape::Cpu`).
+pub const SPEC_WALK_BY_STEPS: u32 = 9;
+pub const SPEC_SHADOWS_SORTED_APART: u32 = 12;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 11] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 13] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
@@ -474,9 +481,11 @@ pub const SPEC_CONSTANTS: [(&str, u32); 11] = [
     ("REFLECTION", SPEC_REFLECTION),
     ("REFRACTION", SPEC_REFRACTION),
     ("SHADOWS", SPEC_SHADOWS),
+    ("SHADOWS_SORTED_APART", SPEC_SHADOWS_SORTED_APART),
     ("SMOOTH_NORMALS", SPEC_SMOOTH_NORMALS),
     ("SPECULAR", SPEC_SPECULAR),
     ("STACK_SIZE", SPEC_STACK_SIZE),
+    ("WALK_BY_STEPS", SPEC_WALK_BY_STEPS),
 ];
 
 /// What a binding's block holds, as the host sees it.

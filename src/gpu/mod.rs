@@ -20,7 +20,9 @@ pub use frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 pub use layout::{Precision, SceneMemory};
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
-pub use schedule::{FramePlan, FrameRecording, FrameSpec, LaunchLabel, PlannedBuffer, Schedule};
+pub use schedule::{
+    FramePlan, FrameRecording, FrameSpec, KernelShape, LaunchLabel, PlannedBuffer, Schedule,
+};
 pub use schedules::megakernel::MegakernelSchedule;
 pub use schedules::wavefront::WavefrontSchedule;
 pub use schedules::{

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::{Binding, Precision, SceneMemory};
-use super::schedule::FrameSpec;
+use super::schedule::{FrameSpec, KernelShape};
 use crate::bvh::{Accel, Bvh, BvhStats};
 use crate::constants::LEAF_OF_TRIANGLES;
 use crate::scene::{Camera, Features, RenderSettings, Scene, SceneEffects, Screen, View};
@@ -43,6 +43,8 @@ pub struct PreparedScene {
     pub(super) vertex_normals: Arc<Buffer>,
     /// How frames of this scene find hits.
     pub accel: Accel,
+    /// The kernel shape that suits the device it was uploaded to.
+    shape: KernelShape,
     /// The tree's size and build time, when it has one.
     pub bvh: Option<BvhStats>,
     /// Host wall time of the upload, staging included (the BVH's build is not).
@@ -463,6 +465,7 @@ impl PreparedScene {
             bvh_entries,
             vertex_normals,
             accel,
+            shape: KernelShape::of(&ctx.info),
             bvh: bvh.map(|b| b.stats),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
         })
@@ -475,8 +478,15 @@ impl PreparedScene {
 
     /// What a frame of this scene at `settings` under `cutoff`, with `samples` per pixel,
     /// is asked to do: the effects it calls for, its lights and its objects as uploaded
-    /// (degenerate triangles dropped), at the scene's precision.
-    pub fn frame(&self, settings: &RenderSettings, cutoff: f32, samples: u32) -> FrameSpec {
+    /// (degenerate triangles dropped), at the scene's precision, in the kernel shape
+    /// `asked` or else the one that suits the scene's device.
+    pub fn frame(
+        &self,
+        settings: &RenderSettings,
+        cutoff: f32,
+        samples: u32,
+        asked: Option<KernelShape>,
+    ) -> FrameSpec {
         FrameSpec {
             settings: *settings,
             features: self.effects.at(settings.depth, cutoff),
@@ -486,6 +496,7 @@ impl PreparedScene {
             samples,
             accel: self.accel,
             bvh_nodes: self.bvh.map_or(0, |b| b.nodes),
+            shape: asked.unwrap_or(self.shape),
         }
     }
 

@@ -27,7 +27,10 @@ impl GpuRenderer {
         Ok(GpuRenderer {
             engine: GpuEngine::new(options)?,
             schedule: None,
-            options: FrameOptions::default(),
+            options: FrameOptions {
+                kernel_shape: super::environment::kernel_shape(),
+                ..FrameOptions::default()
+            },
         })
     }
 
@@ -123,12 +126,16 @@ impl GpuRenderer {
         match &self.schedule {
             Some(s) => schedule(s.name()),
             None => {
-                let frame = prepared.frame(settings, self.options.cutoff, self.options.samples);
+                let frame = prepared.frame(
+                    settings,
+                    self.options.cutoff,
+                    self.options.samples,
+                    self.options.kernel_shape,
+                );
                 let device = self.engine.device();
                 schedule(pick(
                     &frame,
                     device.subgroup_arithmetic,
-                    device.is_cpu(),
                     self.engine.loop_cap().turns,
                 ))
             }
@@ -143,7 +150,12 @@ impl GpuRenderer {
         settings: &RenderSettings,
     ) -> Result<(Box<dyn Schedule>, crate::gpu::FramePlan)> {
         let schedule = self.schedule_for(prepared, settings)?;
-        let frame = prepared.frame(settings, self.options.cutoff, self.options.samples);
+        let frame = prepared.frame(
+            settings,
+            self.options.cutoff,
+            self.options.samples,
+            self.options.kernel_shape,
+        );
         let plan = schedule.plan(self.engine.device(), &frame, self.options.tile_budget)?;
         Ok((schedule, plan))
     }

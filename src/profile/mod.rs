@@ -13,7 +13,7 @@ use crate::scene::RenderSettings;
 pub use trace::chrome_trace;
 
 /// Version of the JSON layout; raised whenever a field changes meaning or goes away.
-pub const PROFILE_VERSION: u32 = 7;
+pub const PROFILE_VERSION: u32 = 8;
 
 /// One kernel over the repeats: medians of per-frame values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -130,6 +130,9 @@ pub struct Profile {
     pub accel: crate::bvh::Accel,
     /// Where the kernels read the scene's arrays: "storage" or "uniform" (docs/gpu.md).
     pub scene_memory: crate::gpu::SceneMemory,
+    /// The shapes of loop and kernel the kernels took: "cpu" or "gpu" (docs/gpu.md,
+    /// "Kernels shaped for the device").
+    pub kernel_shape: crate::gpu::KernelShape,
     /// The scene's tree, built once on the host before the frames: its objects, nodes,
     /// depth, bytes, build time and SAH cost. Null with `--accel none`.
     pub bvh: Option<crate::bvh::BvhStats>,
@@ -330,6 +333,7 @@ pub fn aggregate(
         samples: last.samples,
         accel: last.accel,
         scene_memory: last.scene_memory,
+        kernel_shape: last.kernel_shape,
         bvh: last.bvh,
         width: settings.width,
         height: settings.height,
@@ -430,13 +434,14 @@ impl Profile {
         let _ = writeln!(w, "device: {} / driver: {}", self.device, self.driver);
         let _ = writeln!(
             w,
-            "{}: {}x{}, depth {}, {} schedule, {} intersection, {} offsets; medians of {} \
-             frames after {} warm-up",
+            "{}: {}x{}, depth {}, {} schedule ({} kernel shape), {} intersection, {} offsets; \
+             medians of {} frames after {} warm-up",
             self.scene,
             self.width,
             self.height,
             self.depth,
             self.schedule,
+            self.kernel_shape.name(),
             self.intersect,
             self.offset,
             self.repeats,

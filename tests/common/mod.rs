@@ -1,6 +1,8 @@
 //! Helpers shared by the tests: the GPU renderer they use, and the binary they run.
 #![allow(dead_code)]
 
+pub mod generated;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

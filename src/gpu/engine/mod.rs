@@ -32,12 +32,13 @@ use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
     SPEC_INTERSECT_ROBUST, SPEC_OFFSET_ROBUST, SPEC_OPAQUE_UNIFORMS, SPEC_REFLECTION,
-    SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SHADOWS_SORTED_APART, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR,
+    SPEC_STACK_SIZE, SPEC_WALK_BY_STEPS,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
 use crate::gpu::prepared::PreparedScene;
-use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
+use crate::gpu::schedule::{FramePlan, FrameSpec, KernelShape, Schedule};
 use crate::image::{Image, Rgb8Image};
 use crate::scene::{
     check_cutoff, check_samples, IntersectMethod, OffsetMethod, RenderSettings, Scene,
@@ -353,7 +354,12 @@ impl GpuEngine {
             )));
         }
         let host_start = Instant::now();
-        let frame = prepared.frame(settings, options.cutoff, options.samples);
+        let frame = prepared.frame(
+            settings,
+            options.cutoff,
+            options.samples,
+            options.kernel_shape,
+        );
         let mut plan = schedule.plan(&self.ctx.info, &frame, options.tile_budget)?;
         let mut regrown = 0;
         loop {
@@ -454,8 +460,9 @@ impl GpuEngine {
         frame: &FrameSpec,
         options: &FrameOptions,
         cpu_device: bool,
-    ) -> [Specialization; 11] {
+    ) -> [Specialization; 13] {
         let f = &frame.features;
+        let cpu_shape = frame.shape == KernelShape::Cpu;
         let flag = |id, on: bool| Specialization {
             id,
             value: u32::from(on),
@@ -481,6 +488,8 @@ impl GpuEngine {
             },
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
             flag(SPEC_OPAQUE_UNIFORMS, cpu_device),
+            flag(SPEC_WALK_BY_STEPS, cpu_shape),
+            flag(SPEC_SHADOWS_SORTED_APART, cpu_shape),
         ]
     }
 }

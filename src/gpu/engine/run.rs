@@ -254,6 +254,7 @@ impl GpuEngine {
             precision: frame_spec.precision,
             accel: frame_spec.accel,
             scene_memory: prepared.memory,
+            kernel_shape: frame_spec.shape,
             bvh: prepared.bvh,
             samples: frame_spec.samples,
             features: frame_spec.features,

@@ -46,6 +46,53 @@ pub struct FrameSpec {
     pub accel: crate::bvh::Accel,
     /// Nodes of the scene's BVH (0 without one), for bounds on a search's loop turns.
     pub bvh_nodes: u64,
+    /// The shapes of loop and kernel the kernels take.
+    pub shape: KernelShape,
+}
+
+/// The shapes of loop and kernel that suit how a device runs a subgroup's lanes: the same
+/// work, the same bits, in the order the device pays least for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KernelShape {
+    /// A CPU driver (llvmpipe) runs a subgroup as one SIMD vector and pays, every turn of a
+    /// loop, for all of its body whichever lanes take it: the BVH's walk takes a loop per
+    /// kind of step (`SPEC_WALK_BY_STEPS`), and the wavefront sorts the few shadow rays
+    /// that need it in a kernel of its own (`SPEC_SHADOWS_SORTED_APART`).
+    Cpu,
+    /// A GPU skips what no lane of a warp takes and pays for more loops and launches
+    /// instead: one loop for the walk, and `shadow` sorts its own rays' crossings.
+    Gpu,
+}
+
+impl KernelShape {
+    pub const ALL: [KernelShape; 2] = [KernelShape::Cpu, KernelShape::Gpu];
+
+    /// The shape that suits `device`.
+    pub fn of(device: &DeviceInfo) -> KernelShape {
+        if device.is_cpu() {
+            KernelShape::Cpu
+        } else {
+            KernelShape::Gpu
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelShape::Cpu => "cpu",
+            KernelShape::Gpu => "gpu",
+        }
+    }
+}
+
+impl std::str::FromStr for KernelShape {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        KernelShape::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("`{s}` is not a kernel shape: cpu or gpu"))
+    }
 }
 
 impl FrameSpec {

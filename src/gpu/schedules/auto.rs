@@ -2,7 +2,7 @@
 //! kernels' specialization rest on.
 
 use crate::constants::{LOOP_GUARD_TURNS, OBJECTS_PER_TURN};
-use crate::gpu::schedule::FrameSpec;
+use crate::gpu::schedule::{FrameSpec, KernelShape};
 
 /// The schedule `auto` picks for a frame, by the rule docs/gpu.md gives with its
 /// measurements (docs/BENCHMARKS.md): the wavefront where a hit can spawn two rays,
@@ -11,10 +11,11 @@ use crate::gpu::schedule::FrameSpec;
 /// invocations that still have rays together while the megakernel's idle beside the
 /// busiest pixel of their group; the megakernel otherwise (ray casting, one ray per
 /// level, a handful of objects), where it is one launch with no queue traffic, and on a
-/// device without the subgroup operations the wavefront needs. On a CPU device (`cpu`)
-/// a handful of objects is no reason for the megakernel: a driver that runs both sides of
-/// every branch (llvmpipe) pays in the megakernel for every lane's place in its ray tree,
-/// and the thesis's 3-object example ran 2x faster as a wavefront on lavapipe.
+/// device without the subgroup operations the wavefront needs. In the CPU shape
+/// (`KernelShape::Cpu`) a handful of objects is no reason for the megakernel: a
+/// driver that runs both sides of every branch (llvmpipe) pays in the megakernel for every
+/// lane's place in its ray tree, and the thesis's 3-object example ran 2x faster as a
+/// wavefront on lavapipe.
 ///
 /// On a driver that caps an invocation's loop turns (`loop_cap`, llvmpipe's 65 535:
 /// `gpu::loop_cap`), the megakernel is picked only where a bound on one invocation's
@@ -22,13 +23,13 @@ use crate::gpu::schedule::FrameSpec;
 /// trace one ray each.
 ///
 /// `subgroups`: the device has the subgroup operations (`DeviceInfo::subgroup_arithmetic`).
-pub fn pick(frame: &FrameSpec, subgroups: bool, cpu: bool, loop_cap: Option<u32>) -> &'static str {
+pub fn pick(frame: &FrameSpec, subgroups: bool, loop_cap: Option<u32>) -> &'static str {
     if !subgroups {
         return "megakernel";
     }
     let branching_work = frame.features.branching
         && frame.traced_depth() >= AUTO_WAVEFRONT_DEPTH
-        && (cpu || frame.objects >= AUTO_WAVEFRONT_OBJECTS);
+        && (frame.shape == KernelShape::Cpu || frame.objects >= AUTO_WAVEFRONT_OBJECTS);
     let past_the_cap = loop_cap.is_some_and(|cap| {
         megakernel_turns(frame, frugal_loops(frame, loop_cap))
             .saturating_add(u64::from(LOOP_GUARD_TURNS))
@@ -147,39 +148,47 @@ mod tests {
             precision: Precision::F32,
             samples: 1,
             bvh_nodes: 3,
+            shape: KernelShape::Gpu,
+        }
+    }
+
+    fn on_cpu(frame: FrameSpec) -> FrameSpec {
+        FrameSpec {
+            shape: KernelShape::Cpu,
+            ..frame
         }
     }
 
     #[test]
     fn auto_picks_the_wavefront_only_for_branching_trees_of_enough_objects() {
-        assert_eq!(pick(&frame(true, 4, 111), true, false, None), "wavefront");
+        assert_eq!(pick(&frame(true, 4, 111), true, None), "wavefront");
         assert_eq!(
-            pick(&frame(true, 4, 111), false, false, None),
+            pick(&frame(true, 4, 111), false, None),
             "megakernel",
             "no subgroups"
         );
         assert_eq!(
-            pick(&frame(false, 4, 111), true, false, None),
+            pick(&frame(false, 4, 111), true, None),
             "megakernel",
             "one ray per level"
         );
         assert_eq!(
-            pick(&frame(true, 0, 111), true, false, None),
+            pick(&frame(true, 0, 111), true, None),
             "megakernel",
             "ray casting"
         );
         assert_eq!(
-            pick(&frame(true, 4, 3), true, false, None),
+            pick(&frame(true, 4, 3), true, None),
             "megakernel",
             "a handful of objects"
         );
         assert_eq!(
-            pick(&frame(true, 4, 3), true, true, Some(65_535)),
+            pick(&on_cpu(frame(true, 4, 3)), true, Some(65_535)),
             "wavefront",
             "a handful of objects on a CPU device"
         );
         assert_eq!(
-            pick(&frame(false, 4, 3), true, true, Some(65_535)),
+            pick(&on_cpu(frame(false, 4, 3)), true, Some(65_535)),
             "megakernel",
             "one ray per level on a CPU device"
         );
@@ -195,7 +204,7 @@ mod tests {
         // 7500 + 2 + 8 turns, 4 * (1 + 7510 + 2 + (7510 + 18)) + 1.
         assert!(frugal_loops(&brute(false, 3, 30_000), Some(65_535)));
         assert_eq!(megakernel_turns(&brute(false, 3, 30_000), true), 60_165);
-        let picked = |objects, cap| pick(&brute(false, 3, objects), true, false, Some(cap));
+        let picked = |objects, cap| pick(&brute(false, 3, objects), true, Some(cap));
         assert_eq!(picked(30_000, 65_535), "megakernel");
         assert_eq!(picked(30_000, 60_166), "wavefront");
         assert_eq!(picked(30_000, 60_167), "megakernel");
@@ -212,7 +221,7 @@ mod tests {
         // Branching at depth 64: no bound fits in a u64, and none overflows.
         assert_eq!(megakernel_turns(&brute(true, 64, 3000), true), u64::MAX);
         assert_eq!(
-            pick(&brute(true, 64, 3000), true, false, Some(65_535)),
+            pick(&brute(true, 64, 3000), true, Some(65_535)),
             "wavefront"
         );
         // Through a BVH of 3 nodes, ray casting with 1 light: 1 * (1 + w + 2 + (2w + 18)) + 1,
@@ -220,21 +229,15 @@ mod tests {
         let w = walk_turns(3);
         assert_eq!(w, 204);
         assert_eq!(megakernel_turns(&frame(false, 0, 4), false), 22 + 3 * w);
-        assert_eq!(
-            pick(&frame(false, 0, 4), true, false, Some(65_535)),
-            "megakernel"
-        );
+        assert_eq!(pick(&frame(false, 0, 4), true, Some(65_535)), "megakernel");
         let big_tree = FrameSpec {
             bvh_nodes: 1000,
             ..frame(false, 0, 4)
         };
-        assert_eq!(pick(&big_tree, true, false, Some(65_535)), "wavefront");
-        assert_eq!(pick(&big_tree, true, false, None), "megakernel");
+        assert_eq!(pick(&big_tree, true, Some(65_535)), "wavefront");
+        assert_eq!(pick(&big_tree, true, None), "megakernel");
         // Without subgroups there is no wavefront, and the guard refuses a cut frame.
-        assert_eq!(
-            pick(&frame(false, 0, 4), false, false, Some(65_535)),
-            "megakernel"
-        );
+        assert_eq!(pick(&frame(false, 0, 4), false, Some(65_535)), "megakernel");
         for name in SCHEDULES.iter().filter(|&&n| n != "auto") {
             let s = schedule(name).unwrap();
             assert_eq!(

@@ -4,9 +4,10 @@
 //! place rather than queued), adds its ambient light to its
 //! pixel, queues its shadow rays and the reflected and refracted rays its material and the
 //! cutoff call for into the next level's queue; `shadow` traces the shadow rays and adds
-//! what reaches each light, and `shadow_sorted` walks again the few whose transparent
-//! crossings must be sorted to multiply (glsl/common/bvh.glsl, `Crossings`), so that the
-//! others do not pay for that walk. `resolve` turns the pixels' sums into colours.
+//! what reaches each light, walking again the few whose transparent crossings must be
+//! sorted to multiply (glsl/common/bvh.glsl, `Crossings`); in the CPU shape (`KernelShape`)
+//! `shadow_sorted` does that instead, so that the others' SIMD lanes do not pay for that walk.
+//! `resolve` turns the pixels' sums into colours.
 //!
 //! - Queues are compacted on the GPU (each spawned ray takes the next entry with an atomic
 //!   counter), and the kernels that fill a queue also write the dispatch size that drains
@@ -28,7 +29,8 @@ use crate::constants::{
 use crate::gpu::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
 use crate::gpu::schedule::{
-    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
+    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, KernelShape, LaunchLabel,
+    Schedule,
 };
 use crate::render::RayStats;
 use crate::vk::DeviceInfo;
@@ -145,11 +147,11 @@ impl WavefrontSchedule {
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
-        // `shadow` and `shadow_sorted` at every level.
-        let shadow_launches = if frame.features.shadows {
-            2 * levels
-        } else {
-            0
+        // `shadow` at every level, and `shadow_sorted` after it in the CPU shape.
+        let shadow_launches = match (frame.features.shadows, frame.shape) {
+            (false, _) => 0,
+            (true, KernelShape::Gpu) => levels,
+            (true, KernelShape::Cpu) => 2 * levels,
         };
         Ok(FramePlan {
             launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
@@ -240,8 +242,11 @@ impl Schedule for WavefrontSchedule {
                     if frame.features.shadows {
                         let at = shadow_args(level);
                         recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;
-                        let at = sorted_args(level);
-                        recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
+                        // In the GPU shape `shadow` sorts its own rays' crossings.
+                        if frame.shape == KernelShape::Cpu {
+                            let at = sorted_args(level);
+                            recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
+                        }
                     }
                 }
                 recording.dispatch(&RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;

@@ -1,0 +1,177 @@
+//! The kernels' two shapes (`KernelShape`: the CPU driver's loop per step and shadow rays
+//! sorted in a kernel of their own, the GPU's one-loop walk and `shadow` sorting its own)
+//! give the same picture and the same ray counts, bit for bit, under every schedule, with
+//! the validation layer on. lavapipe takes the CPU shape of its own accord; these tests ask
+//! for both, so that the GPU shape, which CI's driver would never run, is held to the
+//! same bits there.
+
+mod common;
+
+use common::generated::{glass_stack, random_scene};
+use common::{bits, committed_scenes, renderer, small};
+use paprsek::gpu::{FrameProfile, KernelShape};
+use paprsek::scene::{Features, RenderSettings, Scene, DEFAULT_CUTOFF};
+use paprsek::Image;
+
+/// Every committed scene at 40 pixels wide, random scenes full of ties and glass, and the
+/// glass stack, whose shadow rays cross more panes than the kernels sort in order; sorted
+/// so that scenes calling for the same effects share their pipelines.
+fn scenes() -> Vec<(String, Scene, RenderSettings)> {
+    let mut scenes: Vec<(String, Scene, RenderSettings)> = committed_scenes()
+        .into_iter()
+        .map(|(name, scene)| {
+            let settings = small(&scene, 40);
+            (name, scene, settings)
+        })
+        .collect();
+    for seed in [5, 23] {
+        let scene = random_scene(seed, 30, 60);
+        let settings = scene.settings();
+        scenes.push((format!("random {seed}"), scene, settings));
+    }
+    let stack = glass_stack();
+    let settings = stack.settings();
+    scenes.push(("glass stack".to_owned(), stack, settings));
+    scenes.sort_by_key(|(_, scene, settings)| {
+        let f = Features::of(scene, settings, DEFAULT_CUTOFF);
+        (
+            f.reflection,
+            f.refraction,
+            f.shadows,
+            f.specular,
+            f.effective_depth,
+        )
+    });
+    scenes
+}
+
+fn launches(profile: &FrameProfile, kernel: &str) -> usize {
+    profile
+        .launches
+        .iter()
+        .filter(|(name, _)| *name == kernel)
+        .map(|(_, n)| n)
+        .sum()
+}
+
+fn both_shapes_agree(schedule: &str) {
+    let mut gpu = renderer().with_schedule(schedule).unwrap();
+    let mut sorted_apart = 0;
+    for (name, scene, settings) in &scenes() {
+        // The thesis's schedule walks the full tree: it stops at depth 12.
+        let mut settings = *settings;
+        if schedule == "thesis" {
+            settings.depth = settings.depth.min(6);
+        }
+        let mut run = |shape| -> (Image, FrameProfile) {
+            gpu.options_mut().kernel_shape = Some(shape);
+            let (image, profile) = gpu.render_profiled(scene, &settings).unwrap();
+            assert_eq!(profile.kernel_shape, shape, "{name}: the shape asked for");
+            (image, profile)
+        };
+        let (cpu_image, cpu) = run(KernelShape::Cpu);
+        let (gpu_image, gpu_shaped) = run(KernelShape::Gpu);
+        let label = format!("{name} ({schedule})");
+        assert_eq!(cpu.schedule, gpu_shaped.schedule, "{label}: schedule");
+        assert!(
+            bits(&cpu_image) == bits(&gpu_image),
+            "{label}: the GPU shape changed the picture"
+        );
+        assert_eq!(cpu.rays, gpu_shaped.rays, "{label}: rays");
+        // Only the CPU shape sorts shadow rays in a kernel of its own.
+        assert_eq!(launches(&gpu_shaped, "shadow_sorted"), 0, "{label}");
+        if cpu.features.shadows && cpu.schedule == "wavefront" {
+            assert_eq!(
+                launches(&cpu, "shadow_sorted"),
+                launches(&cpu, "shadow"),
+                "{label}: shadow_sorted after every shadow"
+            );
+            sorted_apart += 1;
+        }
+    }
+    if schedule == "wavefront" {
+        assert!(sorted_apart > 10, "{sorted_apart} scenes sorted apart");
+    }
+}
+
+// One test per schedule, so that the harness runs them side by side: most of each is
+// making pipelines, which one thread does (`common::one_test_per_schedule`).
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn both_shapes_give_the_same_bits_in_the_wavefront() {
+    both_shapes_agree("wavefront");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn both_shapes_give_the_same_bits_in_the_megakernel() {
+    both_shapes_agree("megakernel");
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn both_shapes_give_the_same_bits_in_the_thesis_schedule() {
+    both_shapes_agree("thesis");
+}
+
+#[test]
+fn every_schedule_has_its_shape_test() {
+    common::one_test_per_schedule(&["wavefront", "megakernel", "thesis"]);
+}
+
+#[test]
+fn shapes_are_named_as_the_environment_names_them() {
+    for shape in KernelShape::ALL {
+        assert_eq!(shape.name().parse::<KernelShape>(), Ok(shape));
+    }
+    let refused = "vector".parse::<KernelShape>().unwrap_err();
+    assert!(refused.contains("cpu or gpu"), "{refused}");
+}
+
+/// `PAPRSEK_KERNEL_SHAPE` asks the command for a shape, the profile says which ran, and a
+/// value that names none is reported and ignored.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_environment_asks_the_cli_for_a_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("p.json");
+    let profile = |shape: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_paprsek"))
+            .args([
+                "profile",
+                "scenes/thesis/time.txt",
+                "--width",
+                "16",
+                "--height",
+                "16",
+            ])
+            .args([
+                "--repeat",
+                "1",
+                "--warmup",
+                "0",
+                "--json",
+                common::arg(&json),
+            ])
+            .env("PAPRSEK_VALIDATION", "1")
+            .env("PAPRSEK_KERNEL_SHAPE", shape)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let text = std::fs::read_to_string(&json).unwrap();
+        let p: serde_json::Value = serde_json::from_str(&text).unwrap();
+        (
+            p["kernel_shape"].as_str().unwrap().to_owned(),
+            common::stderr(&out),
+        )
+    };
+    assert_eq!(profile("gpu").0, "gpu");
+    assert_eq!(profile("cpu").0, "cpu");
+    let (ran, said) = profile("vector");
+    let device = renderer();
+    assert_eq!(ran, KernelShape::of(device.device()).name());
+    assert!(
+        said.contains("PAPRSEK_KERNEL_SHAPE: `vector` is not a kernel shape: cpu or gpu"),
+        "{said}"
+    );
+}

@@ -90,14 +90,22 @@ struct Timed {
     kernels_ms: f64,
 }
 
-/// How long frames are rendered untimed before a point is timed. The host's work between
-/// points (making the mesh, building the tree: 1.5 s at 10^6 triangles) leaves the GPU
-/// idle, and an idle H100 drops its clock to 345 MHz; one warm-up frame of a millisecond
-/// does not bring it back to 1980 MHz, half a second of frames does.
+/// How long frames are rendered untimed before a point is timed, at least. The host's work
+/// between points (making the mesh, building the tree: 1.5 s at 10^6 triangles) leaves the
+/// GPU idle, and an idle H100 drops its clock to 345 MHz; one warm-up frame of a millisecond
+/// does not bring it back to 1980 MHz, and half a second of frames read back did not
+/// either, the GPU idle while the host read each (an H100 and an H200 were seen at 345 to
+/// 435 MHz through whole points at 20% to 40% utilization).
 const WARM_UP: std::time::Duration = std::time::Duration::from_millis(500);
+/// The warm-up goes on past [`WARM_UP`] until the frames' times settle, up to this long.
+const WARM_UP_MOST: std::time::Duration = std::time::Duration::from_secs(5);
+/// Frames compared at a time: the warm-up has settled when the median of the last
+/// `SETTLE_FRAMES` is no more than [`SETTLE_SHARE`] below the median of the ones before.
+const SETTLE_FRAMES: usize = 8;
+const SETTLE_SHARE: f64 = 0.02;
 
-/// Median times of `repeat` frames after [`WARM_UP`] of untimed ones (at least one),
-/// without the ray counters.
+/// Median times of `repeat` frames after [`WARM_UP`] of untimed ones (at least one), or
+/// longer until their times settle, without the ray counters.
 fn time_frames(
     gpu: &mut GpuRenderer,
     prepared: &crate::gpu::PreparedScene,
@@ -106,9 +114,15 @@ fn time_frames(
 ) -> Result<Timed> {
     gpu.options_mut().count_rays = false;
     let start = std::time::Instant::now();
+    let mut warm: Vec<f64> = Vec::new();
     loop {
-        gpu.render_prepared(prepared, settings)?;
-        if start.elapsed() >= WARM_UP {
+        // Left on the device: a frame read back leaves the GPU idle while the host reads
+        // it (at 10^6 triangles, most of the time), and a GPU busy a third of the time
+        // lowers its clock even as frames run.
+        let (_, profile) = gpu.render_on_device(prepared, settings)?;
+        warm.push(profile.frame_ms.unwrap_or(f64::NAN));
+        let elapsed = start.elapsed();
+        if elapsed >= WARM_UP_MOST || (elapsed >= WARM_UP && settled(&warm)) {
             break;
         }
     }
@@ -122,6 +136,19 @@ fn time_frames(
         frame_ms: median(frames),
         kernels_ms: median(kernels),
     })
+}
+
+/// Whether the last [`SETTLE_FRAMES`] of `times` are, by their median, no more than
+/// [`SETTLE_SHARE`] faster than the ones before them: a clock still rising makes each
+/// frame faster than the last. Frames without a time never settle (the cap ends them).
+fn settled(times: &[f64]) -> bool {
+    if times.len() < 2 * SETTLE_FRAMES {
+        return false;
+    }
+    let n = times.len();
+    let last = median(times[n - SETTLE_FRAMES..].to_vec());
+    let before = median(times[n - 2 * SETTLE_FRAMES..n - SETTLE_FRAMES].to_vec());
+    last >= before * (1.0 - SETTLE_SHARE)
 }
 
 /// Runs the benchmark on `gpu` (its schedule and numerics as set), telling `progress` the
@@ -423,4 +450,30 @@ pub fn write_report(
     };
     written.extend(write_chart(dir, "meshes", &chart)?);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{settled, SETTLE_FRAMES};
+
+    #[test]
+    fn a_warm_up_settles_once_frames_stop_getting_faster() {
+        let flat = vec![1.0; 2 * SETTLE_FRAMES];
+        assert!(settled(&flat));
+        assert!(!settled(&flat[1..]), "too few frames to tell");
+        // A clock on its way up: each frame 1% faster than the last, 8% a window.
+        let rising: Vec<f64> = (0..2 * SETTLE_FRAMES)
+            .map(|i| 0.99f64.powi(i as i32))
+            .collect();
+        assert!(!settled(&rising));
+        // Slower frames (a clock that dropped) count as settled: waiting would not help.
+        let slower: Vec<f64> = (0..2 * SETTLE_FRAMES)
+            .map(|i| 1.0 + i as f64 * 0.01)
+            .collect();
+        assert!(settled(&slower));
+        assert!(
+            !settled(&[f64::NAN; 2 * SETTLE_FRAMES]),
+            "no times, no settling"
+        );
+    }
 }

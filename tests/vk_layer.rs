@@ -10,7 +10,7 @@ use paprsek::gpu::kernels::kernel;
 use paprsek::vk::{
     vk, Access, Buffer, BufferDesc, ComputePipeline, Context, ContextOptions, DescriptorKind,
     DescriptorSet, DeviceFeatures, KernelCode, MemoryLocation, PipelineLayout, Recorder,
-    Specialization, TimestampPool,
+    Specialization, TimestampPool, DEDICATED_READBACK_FROM,
 };
 
 mod common;
@@ -708,4 +708,30 @@ fn a_cpu_devices_large_buffers_are_advised_for_huge_pages() {
         flags.split_whitespace().any(|f| f == "hg"),
         "flags of the buffer's mapping: {flags}"
     );
+}
+
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn large_readbacks_get_memory_of_their_own() {
+    let ctx = context(DeviceFeatures::default());
+    let readback = |name, size| {
+        Buffer::new(
+            &ctx,
+            &BufferDesc {
+                name,
+                size,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: MemoryLocation::GpuToCpu,
+            },
+        )
+        .unwrap()
+    };
+    // A small readback first, as the ray counters' is, takes the start of a shared block.
+    let counters = readback("counters", 4096);
+    let frame = readback("frame", DEDICATED_READBACK_FROM);
+    assert_eq!(frame.placement(), (0, true), "the frame's readback");
+    let (_, counters_own) = counters.placement();
+    assert!(!counters_own, "a small readback shares a block");
+    let second = readback("second small", 4096);
+    assert!(!second.placement().1);
 }

@@ -36,12 +36,20 @@ pub struct Buffer {
     usage: vk::BufferUsageFlags,
 }
 
-/// Memory of `requirements` for the buffer `desc` describes (`size` bytes), from the
-/// context's allocator and counted against its forced budget; out of memory where the
+/// Buffers the host reads back from this size up get memory of their own (a dedicated
+/// allocation) rather than a place inside a block they share. Where in its memory a buffer
+/// sits decides how fast the GPU copies into it: a frame's readback placed after a small
+/// buffer in a shared block took an H100 about 0.08 ms longer to fill (5.9 MB) than one at
+/// the start of its memory (docs/BENCHMARKS.md, "A readback of its own").
+pub const DEDICATED_READBACK_FROM: u64 = 1 << 20;
+
+/// Memory of `requirements` for the buffer `raw` that `desc` describes (`size` bytes), from
+/// the context's allocator and counted against its forced budget; out of memory where the
 /// budget or the allocator runs out, or where a simulated fault says so.
 fn allocate(
     ctx: &Context,
     desc: &BufferDesc<'_>,
+    raw: vk::Buffer,
     requirements: vk::MemoryRequirements,
     size: u64,
 ) -> Result<Allocation> {
@@ -77,12 +85,18 @@ fn allocate(
         refund();
         return Err(Error::Refused("the allocator lock is poisoned".into()));
     };
+    let allocation_scheme =
+        if desc.location == MemoryLocation::GpuToCpu && size >= DEDICATED_READBACK_FROM {
+            AllocationScheme::DedicatedBuffer(raw)
+        } else {
+            AllocationScheme::GpuAllocatorManaged
+        };
     let allocated = allocator.allocate(&AllocationCreateDesc {
         name: desc.name,
         requirements,
         location: desc.location,
         linear: true,
-        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        allocation_scheme,
     });
     allocated.map_err(|e| {
         refund();
@@ -139,7 +153,7 @@ impl Buffer {
         let raw = check(unsafe { device.create_buffer(&info, None) }, desc.name)?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = match allocate(ctx, desc, requirements, size) {
+        let allocation = match allocate(ctx, desc, raw, requirements, size) {
             Ok(allocation) => allocation,
             Err(e) => {
                 // SAFETY: the buffer has no memory bound and is not in use.
@@ -181,6 +195,14 @@ impl Buffer {
 
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Where the buffer's bytes begin in the device memory that holds them, and whether
+    /// that memory is the buffer's own (a dedicated allocation).
+    pub fn placement(&self) -> (u64, bool) {
+        self.allocation
+            .as_ref()
+            .map_or((0, false), |a| (a.offset(), a.is_dedicated()))
     }
 
     /// An error unless the buffer was made with `usage` (`what` says for what).

@@ -13,7 +13,7 @@ pub mod spirv;
 mod swapchain;
 mod timestamps;
 
-pub use buffer::{Buffer, BufferDesc};
+pub use buffer::{Buffer, BufferDesc, DEDICATED_READBACK_FROM};
 pub use commands::{Access, Recorder};
 pub use context::{
     list_devices, Context, ContextOptions, DeviceFeatures, DeviceInfo, Faults,

@@ -40,7 +40,7 @@ pub struct Buffer {
 /// allocation) rather than a place inside a block they share. Where in its memory a buffer
 /// sits decides how fast the GPU copies into it: a frame's readback placed after a small
 /// buffer in a shared block took an H100 about 0.08 ms longer to fill (5.9 MB) than one at
-/// the start of its memory (docs/BENCHMARKS.md, "A readback of its own").
+/// the start of its memory (docs/BENCHMARKS.md, "Kernels shaped for the device").
 pub const DEDICATED_READBACK_FROM: u64 = 1 << 20;
 
 /// Memory of `requirements` for the buffer `raw` that `desc` describes (`size` bytes), from

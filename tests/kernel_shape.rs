@@ -10,6 +10,7 @@ mod common;
 use common::generated::{glass_stack, random_scene};
 use common::{bits, committed_scenes, renderer, small};
 use paprsek::gpu::{FrameProfile, KernelShape};
+use paprsek::profile::aggregate;
 use paprsek::scene::{Features, RenderSettings, Scene, DEFAULT_CUTOFF};
 use paprsek::Image;
 
@@ -78,8 +79,14 @@ fn both_shapes_agree(schedule: &str) {
             "{label}: the GPU shape changed the picture"
         );
         assert_eq!(cpu.rays, gpu_shaped.rays, "{label}: rays");
-        // Only the CPU shape sorts shadow rays in a kernel of its own.
+        // Only the CPU shape sorts shadow rays in a kernel of its own; the profile shows
+        // the kernel the GPU shape never launches at 0 ms (+0, not -0).
         assert_eq!(launches(&gpu_shaped, "shadow_sorted"), 0, "{label}");
+        let profile = aggregate(name, &settings, std::slice::from_ref(&gpu_shaped), 0, 0.0);
+        for k in profile.kernels.iter().filter(|k| k.launches == 0) {
+            let times = [k.total_ms, k.total_min_ms, k.total_max_ms];
+            assert!(times.iter().all(|t| t.to_bits() == 0), "{label}: {times:?}");
+        }
         if cpu.features.shadows && cpu.schedule == "wavefront" {
             assert_eq!(
                 launches(&cpu, "shadow_sorted"),

@@ -242,8 +242,11 @@ fn kernel_stats(frames: &[FrameProfile], share_of: &dyn Fn(f64) -> f64) -> Vec<K
                         .collect(),
                 )
             };
-            let total_ms = of(|v| v.iter().sum());
-            let totals: Vec<f64> = per_frame.iter().map(|v| v.iter().sum()).collect();
+            // Folded from +0: a kernel launched in no frame (shadow_sorted in the GPU kernel
+            // shape) totals 0, not the -0 of an empty `sum`.
+            let sum = |v: &[f64]| v.iter().fold(0.0, |a, b| a + b);
+            let total_ms = of(sum);
+            let totals: Vec<f64> = per_frame.iter().map(|v| sum(v)).collect();
             KernelStats {
                 name,
                 launches,

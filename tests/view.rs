@@ -43,6 +43,9 @@ impl Xvfb {
                 "640x480x24",
             ])
             .args(["-nolisten", "tcp"])
+            // No auto-repeat: on loaded cores a key's release can reach the server after
+            // the repeat delay, and one press of Down became two (depth 4 to 2).
+            .arg("-r")
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()

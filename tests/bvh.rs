@@ -9,7 +9,7 @@ use common::generated::{glass_stack, random_scene};
 use common::{bits, committed_scenes, renderer, small};
 use paprsek::bvh::Accel;
 use paprsek::gpu::Precision;
-use paprsek::scene::{Features, IntersectMethod, Numerics, OffsetMethod, DEFAULT_CUTOFF};
+use paprsek::scene::{IntersectMethod, Numerics, OffsetMethod};
 use paprsek::scene::{RenderSettings, Scene};
 use paprsek::trace::{self, CpuReference};
 
@@ -121,19 +121,7 @@ fn gpu_bvh_matches_brute_force(schedule: &str, methods: &[Numerics]) {
         let settings = scene.settings();
         scenes.push((format!("random {seed}"), scene, settings));
     }
-    // Scenes that call for the same effects to the same depth share their pipelines, and
-    // next to each other they still find them kept: lavapipe compiles every
-    // specialization anew, which is most of this test's time.
-    scenes.sort_by_key(|(_, scene, settings)| {
-        let f = Features::of(scene, settings, DEFAULT_CUTOFF);
-        (
-            f.reflection,
-            f.refraction,
-            f.shadows,
-            f.specular,
-            f.effective_depth,
-        )
-    });
+    common::side_by_side_by_effects(&mut scenes);
     let mut gpu = renderer().with_schedule(schedule).unwrap();
     let float64 = gpu.device().features.float64;
     for (name, scene, settings) in &scenes {

@@ -11,12 +11,12 @@ use common::generated::{glass_stack, random_scene};
 use common::{bits, committed_scenes, renderer, small};
 use paprsek::gpu::{FrameProfile, KernelShape};
 use paprsek::profile::aggregate;
-use paprsek::scene::{Features, RenderSettings, Scene, DEFAULT_CUTOFF};
+use paprsek::scene::{RenderSettings, Scene};
 use paprsek::Image;
 
 /// Every committed scene at 40 pixels wide, random scenes full of ties and glass, and the
-/// glass stack, whose shadow rays cross more panes than the kernels sort in order; sorted
-/// so that scenes calling for the same effects share their pipelines.
+/// glass stack, whose shadow rays cross more panes than the kernels sort in order, side by
+/// side by the effects they call for.
 fn scenes() -> Vec<(String, Scene, RenderSettings)> {
     let mut scenes: Vec<(String, Scene, RenderSettings)> = committed_scenes()
         .into_iter()
@@ -33,16 +33,7 @@ fn scenes() -> Vec<(String, Scene, RenderSettings)> {
     let stack = glass_stack();
     let settings = stack.settings();
     scenes.push(("glass stack".to_owned(), stack, settings));
-    scenes.sort_by_key(|(_, scene, settings)| {
-        let f = Features::of(scene, settings, DEFAULT_CUTOFF);
-        (
-            f.reflection,
-            f.refraction,
-            f.shadows,
-            f.specular,
-            f.effective_depth,
-        )
-    });
+    common::side_by_side_by_effects(&mut scenes);
     scenes
 }
 

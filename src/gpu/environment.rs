@@ -79,21 +79,23 @@ fn withheld_from_env() -> DeviceFeatures {
 /// (`storage` or `uniform`, for measuring and testing both on one device), else None, the
 /// device's preference (`SceneMemory::choose`). Another value is reported and ignored.
 pub fn scene_memory() -> Option<SceneMemory> {
-    let text = std::env::var("PAPRSEK_SCENE_MEMORY").ok()?;
-    text.trim()
-        .parse()
-        .inspect_err(|e| eprintln!("warning: PAPRSEK_SCENE_MEMORY: {e}; it is ignored"))
-        .ok()
+    env_choice("PAPRSEK_SCENE_MEMORY")
 }
 
 /// The kernel shape asked for by `PAPRSEK_KERNEL_SHAPE` (`cpu` or `gpu`, for testing and
 /// measuring both on one device), else None, the shape that suits the device
 /// (`KernelShape::of`). Another value is reported and ignored.
 pub fn kernel_shape() -> Option<KernelShape> {
-    let text = std::env::var("PAPRSEK_KERNEL_SHAPE").ok()?;
+    env_choice("PAPRSEK_KERNEL_SHAPE")
+}
+
+/// One of a setting's named values from an environment variable; a value that names none
+/// is reported (with what the names are) and ignored.
+fn env_choice<T: std::str::FromStr<Err = String>>(name: &str) -> Option<T> {
+    let text = std::env::var(name).ok()?;
     text.trim()
         .parse()
-        .inspect_err(|e| eprintln!("warning: PAPRSEK_KERNEL_SHAPE: {e}; it is ignored"))
+        .inspect_err(|e| eprintln!("warning: {name}: {e}; it is ignored"))
         .ok()
 }
 

@@ -253,6 +253,22 @@ pub fn small(scene: &paprsek::Scene, width: u32) -> paprsek::RenderSettings {
     }
 }
 
+/// Orders named scenes so that those calling for the same effects to the same depth lie
+/// side by side: they share their pipelines, and next to each other they still find them
+/// kept, where lavapipe compiles every specialization anew (most of a GPU test's time).
+pub fn side_by_side_by_effects(scenes: &mut [(String, paprsek::Scene, paprsek::RenderSettings)]) {
+    scenes.sort_by_key(|(_, scene, settings)| {
+        let f = paprsek::scene::Features::of(scene, settings, paprsek::scene::DEFAULT_CUTOFF);
+        (
+            f.reflection,
+            f.refraction,
+            f.shadows,
+            f.specular,
+            f.effective_depth,
+        )
+    });
+}
+
 /// Every scene under scenes/ (the meshes' OBJ files resolved).
 pub fn committed_scenes() -> Vec<(String, paprsek::Scene)> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");

@@ -38,7 +38,7 @@ use crate::gpu::layout::{
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
 use crate::gpu::prepared::PreparedScene;
-use crate::gpu::schedule::{FramePlan, FrameSpec, KernelShape, Schedule};
+use crate::gpu::schedule::{FramePlan, FrameSpec, Schedule};
 use crate::image::{Image, Rgb8Image};
 use crate::scene::{
     check_cutoff, check_samples, IntersectMethod, OffsetMethod, RenderSettings, Scene,
@@ -462,7 +462,6 @@ impl GpuEngine {
         cpu_device: bool,
     ) -> [Specialization; 13] {
         let f = &frame.features;
-        let cpu_shape = frame.shape == KernelShape::Cpu;
         let flag = |id, on: bool| Specialization {
             id,
             value: u32::from(on),
@@ -488,8 +487,8 @@ impl GpuEngine {
             },
             flag(SPEC_ACCEL_BVH, frame.accel == Accel::Bvh),
             flag(SPEC_OPAQUE_UNIFORMS, cpu_device),
-            flag(SPEC_WALK_BY_STEPS, cpu_shape),
-            flag(SPEC_SHADOWS_SORTED_APART, cpu_shape),
+            flag(SPEC_WALK_BY_STEPS, frame.shape.walks_by_steps()),
+            flag(SPEC_SHADOWS_SORTED_APART, frame.shape.sorts_shadows_apart()),
         ]
     }
 }

@@ -77,6 +77,18 @@ impl KernelShape {
         }
     }
 
+    /// The BVH's walk takes a loop per kind of step (`SPEC_WALK_BY_STEPS`), else one loop.
+    pub fn walks_by_steps(self) -> bool {
+        self == KernelShape::Cpu
+    }
+
+    /// The wavefront walks again the shadow rays whose crossings must be sorted in
+    /// `shadow_sorted`, launched after every `shadow` (`SPEC_SHADOWS_SORTED_APART`), else
+    /// `shadow` does.
+    pub fn sorts_shadows_apart(self) -> bool {
+        self == KernelShape::Cpu
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             KernelShape::Cpu => "cpu",

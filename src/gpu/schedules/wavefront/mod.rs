@@ -29,8 +29,7 @@ use crate::constants::{
 use crate::gpu::layout::{Binding, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
 use crate::gpu::schedule::{
-    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, KernelShape, LaunchLabel,
-    Schedule,
+    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
 };
 use crate::render::RayStats;
 use crate::vk::DeviceInfo;
@@ -147,11 +146,12 @@ impl WavefrontSchedule {
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
-        // `shadow` at every level, and `shadow_sorted` after it in the CPU shape.
-        let shadow_launches = match (frame.features.shadows, frame.shape) {
-            (false, _) => 0,
-            (true, KernelShape::Gpu) => levels,
-            (true, KernelShape::Cpu) => 2 * levels,
+        // `shadow` at every level, and `shadow_sorted` after it where the shape says.
+        let shadow_kernels = 1 + u64::from(frame.shape.sorts_shadows_apart());
+        let shadow_launches = if frame.features.shadows {
+            shadow_kernels * levels
+        } else {
+            0
         };
         Ok(FramePlan {
             launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
@@ -242,8 +242,8 @@ impl Schedule for WavefrontSchedule {
                     if frame.features.shadows {
                         let at = shadow_args(level);
                         recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;
-                        // In the GPU shape `shadow` sorts its own rays' crossings.
-                        if frame.shape == KernelShape::Cpu {
+                        // Else `shadow` sorts its own rays' crossings.
+                        if frame.shape.sorts_shadows_apart() {
                             let at = sorted_args(level);
                             recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
                         }

@@ -176,6 +176,72 @@ struct ShadowRay {
 };
 layout(std430, set = 0, binding = 9) buffer RayQueues { QueuedRay queued[]; };
 layout(std430, set = 0, binding = 10) buffer ShadowQueue { ShadowRay shadows[]; };
+
+// The queues' entries as the kernels that drain them read them: in the `uniform` variant
+// (a CPU device) as texels of four 32-bit words of views of the same buffers (bindings 16
+// and 17), elsewhere from the storage buffers. llvmpipe reads a storage buffer word by word
+// and lane by lane, each word put into its vector through memory, and a texel with one
+// 16-byte load a lane: loading a 48-byte shadow ray cost `shadow` about a fifth of its time
+// (docs/BENCHMARKS.md, "Queue entries read as texels"). The words are the structs' std430
+// bytes (the host's GpuQueuedRay and GpuShadowRay), four to a texel.
+#ifdef SCENE_IN_UNIFORMS
+layout(set = 0, binding = 16) uniform usamplerBuffer queued_texels;
+layout(set = 0, binding = 17) uniform usamplerBuffer shadow_texels;
+#ifdef PRECISION_F64
+// Two doubles from a texel's four words (low word first, as the host lays them out).
+dvec2 doubles(uvec4 t) { return dvec2(packDouble2x32(t.xy), packDouble2x32(t.zw)); }
+#endif
+#endif
+
+// Entry `entry` of RayQueues.
+QueuedRay queued_ray(uint entry) {
+#ifndef SCENE_IN_UNIFORMS
+    return queued[entry];
+#elif defined(PRECISION_F64)
+    // origin_weight bytes 0-31, direction 32-55, leaving 56, pixel 60, kind 64 (96 bytes).
+    int t = 6 * int(entry);
+    uvec4 c = texelFetch(queued_texels, t + 2);
+    uvec4 d = texelFetch(queued_texels, t + 3);
+    return QueuedRay(dvec4(doubles(texelFetch(queued_texels, t)),
+                           doubles(texelFetch(queued_texels, t + 1))),
+                     dvec3(doubles(c), packDouble2x32(d.xy)), int(d.z), d.w,
+                     texelFetch(queued_texels, t + 4).x);
+#else
+    // origin_weight bytes 0-15, direction 16-27, leaving 28, pixel 32, kind 36 (48 bytes).
+    int t = 3 * int(entry);
+    uvec4 b = texelFetch(queued_texels, t + 1);
+    uvec4 c = texelFetch(queued_texels, t + 2);
+    return QueuedRay(uintBitsToFloat(texelFetch(queued_texels, t)), uintBitsToFloat(b.xyz),
+                     int(b.w), c.x, c.y);
+#endif
+}
+
+// Entry `entry` of ShadowQueue.
+ShadowRay shadow_ray(uint entry) {
+#ifndef SCENE_IN_UNIFORMS
+    return shadows[entry];
+#elif defined(PRECISION_F64)
+    // origin_reach bytes 0-31, direction 32-55, leaving 56, contribution 64-87, pixel 88
+    // (96 bytes).
+    int t = 6 * int(entry);
+    uvec4 c = texelFetch(shadow_texels, t + 2);
+    uvec4 d = texelFetch(shadow_texels, t + 3);
+    uvec4 f = texelFetch(shadow_texels, t + 5);
+    return ShadowRay(dvec4(doubles(texelFetch(shadow_texels, t)),
+                           doubles(texelFetch(shadow_texels, t + 1))),
+                     dvec3(doubles(c), packDouble2x32(d.xy)), int(d.z),
+                     dvec3(doubles(texelFetch(shadow_texels, t + 4)), packDouble2x32(f.xy)),
+                     f.z);
+#else
+    // origin_reach bytes 0-15, direction 16-27, leaving 28, contribution 32-43, pixel 44
+    // (48 bytes).
+    int t = 3 * int(entry);
+    uvec4 b = texelFetch(shadow_texels, t + 1);
+    uvec4 c = texelFetch(shadow_texels, t + 2);
+    return ShadowRay(uintBitsToFloat(texelFetch(shadow_texels, t)), uintBitsToFloat(b.xyz),
+                     int(b.w), uintBitsToFloat(c.xyz), c.w);
+#endif
+}
 // Per level: indirect dispatch sizes and fill counts of the wavefront's queues
 // (wavefront.glsl).
 layout(std430, set = 0, binding = 11) buffer QueueState { uint queue_state[QUEUE_STATE_WORDS]; };

@@ -25,7 +25,7 @@ void trace_shadow_ray() {
     bool has_ray = i < min(queue_state[shadow_count_word(step.level)], capacity);
     bool sorts = false;
     if (has_ray) {
-        ShadowRay s = shadows[i];
+        ShadowRay s = shadow_ray(i);
         real kept;
         sorts = !transmission_in_order(s.origin_reach.xyz, s.direction, s.origin_reach.w,
                                        s.leaving, kept);

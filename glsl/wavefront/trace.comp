@@ -31,7 +31,7 @@ void trace_queued_ray() {
         ray = level == 0u
             ? QueuedRay(real4(frame.origin.xyz, 1.0), primary_direction(step.tile_start + i),
                         NO_OBJECT, i, RAY_PRIMARY)
-            : queued[queue_slot(level, i)];
+            : queued_ray(queue_slot(level, i));
         path = float(ray.origin_weight.w);
         count_rays(ray.kind, level, 1u);
         hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);

@@ -543,11 +543,16 @@ pub enum Binding {
     BvhEntries = 13,
     ShadingNormals = 14,
     ShadowsToSort = 15,
+    /// RayQueues again, as texels, for the kernels that drain the ray queues in the
+    /// `uniform` variant (`queued_ray` in glsl/common/layout.glsl); only in that layout.
+    RayQueueTexels = 16,
+    /// ShadowQueue again, as texels (`shadow_ray`), as RayQueueTexels.
+    ShadowQueueTexels = 17,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 16] = [
+    pub const ALL: [Binding; 18] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -564,6 +569,8 @@ impl Binding {
         Binding::BvhEntries,
         Binding::ShadingNormals,
         Binding::ShadowsToSort,
+        Binding::RayQueueTexels,
+        Binding::ShadowQueueTexels,
     ];
 
     pub fn number(self) -> u32 {
@@ -583,6 +590,28 @@ impl Binding {
         )
     }
 
+    /// The buffer binding whose buffer this one views as texels, for the bindings that
+    /// only give another's buffer a second kind of descriptor.
+    pub fn texels_of(self) -> Option<Binding> {
+        match self {
+            Binding::RayQueueTexels => Some(Binding::RayQueues),
+            Binding::ShadowQueueTexels => Some(Binding::ShadowQueue),
+            _ => None,
+        }
+    }
+
+    /// Whether the pipeline layout for `memory` has the binding: the queues' texel views
+    /// only in the `uniform` variant's.
+    pub fn in_layout(self, memory: SceneMemory) -> bool {
+        self.texels_of().is_none() || memory == SceneMemory::Uniform
+    }
+
+    /// Whether some layout reads the binding's buffer as texels too (its buffer must allow
+    /// it, and fit a texel view).
+    pub fn read_as_texels(self) -> bool {
+        Binding::ALL.iter().any(|b| b.texels_of() == Some(self))
+    }
+
     pub fn kind(self, memory: SceneMemory) -> DescriptorKind {
         match self {
             Binding::Frame => DescriptorKind::UniformBuffer,
@@ -590,6 +619,7 @@ impl Binding {
             // load a lane, where it reads a uniform block word by word, and a texel buffer
             // has no 64 KiB bound.
             Binding::BvhEntries if memory == SceneMemory::Uniform => DescriptorKind::UniformTexels,
+            Binding::RayQueueTexels | Binding::ShadowQueueTexels => DescriptorKind::UniformTexels,
             b if b.is_scene() && memory == SceneMemory::Uniform => DescriptorKind::UniformBuffer,
             _ => DescriptorKind::StorageBuffer,
         }
@@ -614,6 +644,8 @@ impl Binding {
             Binding::BvhEntries => "BvhEntries",
             Binding::ShadingNormals => "ShadingNormals",
             Binding::ShadowsToSort => "ShadowsToSort",
+            Binding::RayQueueTexels => "RayQueueTexels",
+            Binding::ShadowQueueTexels => "ShadowQueueTexels",
         }
     }
 
@@ -630,7 +662,7 @@ impl Binding {
         let bvh_node = Element::Struct(<crate::bvh::Node as ShaderStruct>::LAYOUT);
         if self.kind(memory) == DescriptorKind::UniformTexels {
             return BlockContents::Texels {
-                variable: "bvh_texels",
+                variable: self.texel_variable(),
             };
         }
         match self {
@@ -665,12 +697,28 @@ impl Binding {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }
             Binding::ShadowsToSort => array("to_sort", Element::Plain { bytes: 4 }),
+            Binding::RayQueueTexels | Binding::ShadowQueueTexels => BlockContents::Texels {
+                variable: self.texel_variable(),
+            },
+        }
+    }
+
+    /// The GLSL variable of the binding where it is read as texels.
+    fn texel_variable(self) -> &'static str {
+        match self {
+            Binding::RayQueueTexels => "queued_texels",
+            Binding::ShadowQueueTexels => "shadow_texels",
+            _ => "bvh_texels",
         }
     }
 
     /// The descriptor kinds in binding order: the pipeline layout.
     pub fn layout(memory: SceneMemory) -> Vec<DescriptorKind> {
-        Binding::ALL.iter().map(|b| b.kind(memory)).collect()
+        Binding::ALL
+            .iter()
+            .filter(|b| b.in_layout(memory))
+            .map(|b| b.kind(memory))
+            .collect()
     }
 }
 

@@ -497,6 +497,7 @@ impl PreparedScene {
             accel: self.accel,
             bvh_nodes: self.bvh.map_or(0, |b| b.nodes),
             shape: asked.unwrap_or(self.shape),
+            memory: self.memory,
         }
     }
 

@@ -22,6 +22,7 @@ pub use context::{
 pub use error::{Error, Memory, Result, TimeLimit};
 pub use pipeline::{
     ComputePipeline, DescriptorSet, KernelCode, PipelineCache, PipelineLayout, Specialization,
+    TEXEL_BUFFER_BYTES,
 };
 pub use spirv::DescriptorKind;
 pub use swapchain::{Acquired, ByteOrder, Presented, Surface, Swapchain, TEXEL_BYTES};

@@ -79,6 +79,14 @@ impl GpuEngine {
                 MemoryLocation::GpuOnly,
             )?,
         );
+        // The queues are read as texels too, in the `uniform` variant.
+        let texels = |b: Binding| {
+            if b.read_as_texels() {
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
+            } else {
+                vk::BufferUsageFlags::empty()
+            }
+        };
         for planned in &plan.buffers {
             let name = format!("{:?}", planned.binding);
             // Kernels write the sizes of later dispatches into the queue state.
@@ -92,20 +100,24 @@ impl GpuEngine {
                 self.buffer(
                     &name,
                     planned.bytes,
-                    storage | vk::BufferUsageFlags::TRANSFER_SRC | indirect,
+                    storage
+                        | vk::BufferUsageFlags::TRANSFER_SRC
+                        | indirect
+                        | texels(planned.binding),
                     MemoryLocation::GpuOnly,
                 )?,
             );
         }
-        // Bindings the schedule does not use still need a buffer in the set.
+        // Bindings the schedule does not use still need a buffer in the set; a texel
+        // binding takes the buffer it views (descriptor_set).
         for b in Binding::ALL {
-            if !buffers.contains_key(&b) && !b.is_scene() {
+            if !buffers.contains_key(&b) && !b.is_scene() && b.texels_of().is_none() {
                 buffers.insert(
                     b,
                     self.buffer(
                         &format!("{b:?} (unused)"),
                         16,
-                        storage,
+                        storage | texels(b),
                         MemoryLocation::GpuOnly,
                     )?,
                 );
@@ -232,6 +244,15 @@ impl GpuEngine {
             .map(|(b, buf)| (b.number(), *buf))
             .collect();
         all.extend(frame.buffers.iter().map(|(b, buf)| (b.number(), buf)));
+        for view in Binding::ALL {
+            if let Some(viewed) = view.texels_of().filter(|_| view.in_layout(prepared.memory)) {
+                let buffer = frame
+                    .buffers
+                    .get(&viewed)
+                    .ok_or_else(|| Error::Gpu(format!("no {viewed:?} buffer for its texels")))?;
+                all.push((view.number(), buffer));
+            }
+        }
         let set = DescriptorSet::new(&self.ctx, &layout, &all)?;
         frame.set = Some((prepared.id, set.clone()));
         Ok(set)

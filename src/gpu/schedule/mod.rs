@@ -48,6 +48,8 @@ pub struct FrameSpec {
     pub bvh_nodes: u64,
     /// The shapes of loop and kernel the kernels take.
     pub shape: KernelShape,
+    /// Where the kernels read the scene's arrays, and so how they read the queues.
+    pub memory: crate::gpu::SceneMemory,
 }
 
 /// The shapes of loop and kernel that suit how a device runs a subgroup's lanes: the same

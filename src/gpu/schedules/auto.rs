@@ -149,6 +149,7 @@ mod tests {
             samples: 1,
             bvh_nodes: 3,
             shape: KernelShape::Gpu,
+            memory: crate::gpu::SceneMemory::Storage,
         }
     }
 

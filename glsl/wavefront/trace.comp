@@ -33,7 +33,6 @@ void trace_queued_ray() {
                         NO_OBJECT, i, RAY_PRIMARY)
             : queued_ray(queue_slot(level, i));
         path = float(ray.origin_weight.w);
-        count_rays(ray.kind, level, 1u);
         hit = nearest_hit(ray.origin_weight.xyz, ray.direction, ray.leaving);
         if (hit.object < 0) {
             real3 background = path * frame.constants.yzw;
@@ -44,6 +43,7 @@ void trace_queued_ray() {
             }
         }
     }
+    count_subgroup_rays(has_ray, has_ray ? ray.kind : RAY_KINDS, level);
     bool shaded = has_ray && hit.object >= 0;
     Shade s = flat_shade(real3(0.0), real3(0.0));
     Surface surface = Surface(real3(0.0), 0u);
@@ -77,9 +77,9 @@ void trace_queued_ray() {
                 lit += light_share(s.light_point, s.normal, mirrored, origin, surface, m, j, l,
                                    reach, share) ? 1u : 0u;
             }
-            count_rays(RAY_SHADOW, level, lit);
         }
         uint lit_in_subgroup = subgroupAdd(lit);
+        if (subgroupElect()) count_rays(RAY_SHADOW, level, lit_in_subgroup);
         uint first = take_block(shadow_count_word(level), shadow_args(level),
                                 step.shadow_capacity, lit_in_subgroup);
         // Every invocation takes every turn (the ballots are the subgroup's), while any

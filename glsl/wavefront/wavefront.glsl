@@ -66,6 +66,18 @@ uint run_entry(uint first, bool wants, out uint length) {
     return first + subgroupBallotExclusiveBitCount(ballot);
 }
 
+// Counts the subgroup's rays (`counted`, of kind `kind`) at `level` with one atomic per
+// kind instead of one per ray: llvmpipe takes a vector's atomics one lane at a time, and
+// the two cores' lanes all add to the same few words. Every invocation of the subgroup must
+// call it together.
+void count_subgroup_rays(bool counted, uint kind, uint level) {
+    if (!COUNT_RAYS) return;
+    [[unroll]] for (uint k = 0u; k < RAY_KINDS; ++k) {
+        uint n = subgroupAdd(counted && kind == k ? 1u : 0u);
+        if (subgroupElect()) count_rays(k, level, n);
+    }
+}
+
 // Channel value v (0 or more) as a 64-bit fixed-point number, 32 integer and 32 fraction
 // bits, in (low, high) words; NaN and values of 0 or less give 0.
 void fixed_point(real v, out uint low, out uint high) {

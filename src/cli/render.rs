@@ -213,8 +213,8 @@ fn render_on_gpu(
         // Measured, not assumed: docs/BENCHMARKS.md holds the runs.
         note(
             "note: this Vulkan device runs on the CPU, where `--backend cpu` (the f64 \
-             reference) is as fast or faster today: this path takes 1.0x to 1.4x its time on \
-             the bench scenes at 700x700 (docs/BENCHMARKS.md)",
+             reference) is about as fast or faster today: this path takes 0.9x to 1.3x its \
+             time on the bench scenes at 700x700 (docs/BENCHMARKS.md)",
         );
     }
     let bar = progress_bar(0, "launches");

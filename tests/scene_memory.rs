@@ -49,19 +49,18 @@ fn both_memories_give_the_same_bits_on_every_committed_scene() {
             SceneMemory::Storage,
             "{name}: storage was asked for"
         );
-        // 64 KiB holds 819 triangles at f32: the knot's 4 355 objects stay in storage.
-        let fits = scene.spheres.len() + scene.triangles.len() < 800;
-        let expected = if fits {
-            SceneMemory::Uniform
-        } else {
-            SceneMemory::Storage
-        };
-        assert_eq!(used[1], expected, "{name}: where the arrays went");
+        // The spheres, triangles and normals are texels, unbounded by a block: every
+        // committed scene's materials and lights fit one, the knot's 4 355 objects too.
+        assert_eq!(
+            used[1],
+            SceneMemory::Uniform,
+            "{name}: where the arrays went"
+        );
         uniform += usize::from(used[1] == SceneMemory::Uniform);
     }
     assert!(
-        uniform >= 20,
-        "only {uniform} scenes were rendered from uniform blocks"
+        uniform >= 30,
+        "only {uniform} scenes were rendered from the uniform variant"
     );
 }
 
@@ -91,8 +90,9 @@ fn both_memories_give_the_same_bits_in_every_schedule_and_precision() {
 #[test]
 fn a_scene_goes_to_uniform_blocks_only_where_it_fits_and_the_device_gains() {
     let block = u64::from(paprsek::constants::UNIFORM_BLOCK_BYTES);
-    let choose = SceneMemory::choose;
-    // A CPU device (llvmpipe) prefers uniform blocks; a GPU storage buffers.
+    // A scene of 4 355 objects whose largest block (materials or lights) takes `largest`.
+    let choose = |asked, cpu, largest, range| SceneMemory::choose(asked, cpu, 4355, largest, range);
+    // A CPU device (llvmpipe) prefers the uniform variant; a GPU storage buffers.
     assert_eq!(choose(None, true, block, block), SceneMemory::Uniform);
     assert_eq!(choose(None, false, block, block), SceneMemory::Storage);
     // Asked for, either is taken where the scene fits...

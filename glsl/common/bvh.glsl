@@ -32,12 +32,13 @@ struct TriangleShape {
 
 // Sphere o of the scene's arrays (o < frame.size.z).
 SphereShape sphere_shape(uint o) {
-    return SphereShape(o, spheres[o].center_radius, materials[spheres[o].material].weights.z);
+    Sphere s = sphere_at(o);
+    return SphereShape(o, s.center_radius, materials[s.material].weights.z);
 }
 
 // Object o of the scene's arrays, a triangle (o >= frame.size.z).
 TriangleShape triangle_shape(uint o) {
-    Triangle t = triangles[o - frame.size.z];
+    Triangle t = triangle_at(o - frame.size.z);
     return TriangleShape(o, t, materials[t.material].weights.z);
 }
 

@@ -113,33 +113,90 @@ FrameValues frame = FrameValues(
     opaque_uniform(frame_params.size), opaque_uniform(frame_params.counts),
     frame_params.constants, frame_params.cutoff);
 
-// The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or uniform blocks of
-// UNIFORM_BLOCK_BYTES in the `uniform` variant of every kernel (SCENE_IN_UNIFORMS, the
-// host's `SceneMemory::Uniform`): a small scene on a driver that reads uniform blocks
-// faster. llvmpipe (lavapipe) reads a storage buffer lane by lane, a bounds check and a
-// branch per lane and word, and a uniform block by a gather. The layouts are the same
-// (every struct is a multiple of 16 bytes).
+// The scene's arrays (bindings 1-4, 13 and 14) are storage buffers, or in the `uniform`
+// variant of every kernel (SCENE_IN_UNIFORMS, the host's `SceneMemory::Uniform`, a CPU
+// device) texels of four 32-bit words for the spheres, triangles and vertex normals, and
+// uniform blocks of UNIFORM_BLOCK_BYTES for the materials and lights. llvmpipe (lavapipe)
+// reads a storage buffer lane by lane, a bounds check, a branch and a trip through memory
+// per lane and word, a uniform block by a gather, or by one load where every lane reads the
+// same word (a loop over the lights), and a texel with one 16-byte load a lane; a texel
+// buffer has no 64 KiB bound. The bytes are the same (every struct is a multiple of 16
+// bytes, and the kernels decode the host's std430 layout from the texels: sphere_at,
+// triangle_at, vertex_normals_at).
 #ifdef SCENE_IN_UNIFORMS
 #ifdef PRECISION_F64
 #define REAL_BYTES 8
+// Texels of one real4.
+#define REAL4_TEXELS 2
+// Two doubles from a texel's four words (low word first, as the host lays them out).
+dvec2 doubles(uvec4 t) { return dvec2(packDouble2x32(t.xy), packDouble2x32(t.zw)); }
 #else
 #define REAL_BYTES 4
+#define REAL4_TEXELS 1
 #endif
-layout(std140, set = 0, binding = 1) uniform Spheres {
-    Sphere spheres[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
-};
-layout(std140, set = 0, binding = 2) uniform Triangles {
-    Triangle triangles[UNIFORM_BLOCK_BYTES / (20 * REAL_BYTES)];
-};
+layout(set = 0, binding = 1) uniform usamplerBuffer sphere_texels;
+layout(set = 0, binding = 2) uniform usamplerBuffer triangle_texels;
 layout(std140, set = 0, binding = 3) uniform Materials {
     Material materials[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
 };
 layout(std140, set = 0, binding = 4) uniform Lights {
     Light lights[UNIFORM_BLOCK_BYTES / (8 * REAL_BYTES)];
 };
-layout(std140, set = 0, binding = 14) uniform ShadingNormals {
-    VertexNormals vertex_normals[UNIFORM_BLOCK_BYTES / (12 * REAL_BYTES)];
-};
+layout(set = 0, binding = 14) uniform usamplerBuffer normal_texels;
+
+// The real4 from texel t on, and t moved past it.
+real4 texel_real4(usamplerBuffer texels, inout int t) {
+#ifdef PRECISION_F64
+    dvec4 v = dvec4(doubles(texelFetch(texels, t)), doubles(texelFetch(texels, t + 1)));
+#else
+    vec4 v = uintBitsToFloat(texelFetch(texels, t));
+#endif
+    t += REAL4_TEXELS;
+    return v;
+}
+
+// A real3 and the uint after it (in the real3's fourth word at f32, after its 24 bytes at
+// f64) from texel t on, and t moved past them.
+void texel_real3_uint(usamplerBuffer texels, inout int t, out real3 v, out uint u) {
+#ifdef PRECISION_F64
+    uvec4 b = texelFetch(texels, t + 1);
+    v = dvec3(doubles(texelFetch(texels, t)), packDouble2x32(b.xy));
+    u = b.z;
+#else
+    uvec4 a = texelFetch(texels, t);
+    v = uintBitsToFloat(a.xyz);
+    u = a.w;
+#endif
+    t += REAL4_TEXELS;
+}
+
+Sphere sphere_at(uint o) {
+    int t = int(2u * REAL4_TEXELS * o);
+    Sphere s;
+    s.center_radius = texel_real4(sphere_texels, t);
+    texel_real3_uint(sphere_texels, t, s.color, s.material);
+    return s;
+}
+
+Triangle triangle_at(uint i) {
+    int t = int(5u * REAL4_TEXELS * i);
+    Triangle tri;
+    tri.a = texel_real4(triangle_texels, t);
+    tri.b = texel_real4(triangle_texels, t);
+    tri.c = texel_real4(triangle_texels, t);
+    tri.plane = texel_real4(triangle_texels, t);
+    texel_real3_uint(triangle_texels, t, tri.color, tri.material);
+    return tri;
+}
+
+VertexNormals vertex_normals_at(uint i) {
+    int t = int(3u * REAL4_TEXELS * i);
+    VertexNormals n;
+    n.a = texel_real4(normal_texels, t);
+    n.b = texel_real4(normal_texels, t);
+    n.c = texel_real4(normal_texels, t);
+    return n;
+}
 #else
 layout(std430, set = 0, binding = 1) readonly buffer Spheres { Sphere spheres[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Triangles { Triangle triangles[]; };
@@ -148,6 +205,10 @@ layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
 layout(std430, set = 0, binding = 14) readonly buffer ShadingNormals {
     VertexNormals vertex_normals[];
 };
+
+Sphere sphere_at(uint o) { return spheres[o]; }
+Triangle triangle_at(uint i) { return triangles[i]; }
+VertexNormals vertex_normals_at(uint i) { return vertex_normals[i]; }
 #endif
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
@@ -187,10 +248,6 @@ layout(std430, set = 0, binding = 10) buffer ShadowQueue { ShadowRay shadows[]; 
 #ifdef SCENE_IN_UNIFORMS
 layout(set = 0, binding = 16) uniform usamplerBuffer queued_texels;
 layout(set = 0, binding = 17) uniform usamplerBuffer shadow_texels;
-#ifdef PRECISION_F64
-// Two doubles from a texel's four words (low word first, as the host lays them out).
-dvec2 doubles(uvec4 t) { return dvec2(packDouble2x32(t.xy), packDouble2x32(t.zw)); }
-#endif
 #endif
 
 // Entry `entry` of RayQueues.

@@ -68,9 +68,10 @@ struct Surface {
 Surface surface_of(int object) {
     uint sphere_count = frame.size.z;
     if (uint(object) < sphere_count) {
-        return Surface(spheres[object].color, spheres[object].material);
+        Sphere s = sphere_at(uint(object));
+        return Surface(s.color, s.material);
     }
-    Triangle tri = triangles[uint(object) - sphere_count];
+    Triangle tri = triangle_at(uint(object) - sphere_count);
     return Surface(tri.color, tri.material);
 }
 

@@ -39,9 +39,9 @@ Shade shade_at(int object, real3 p, real3 direction, real3 facing) {
     Shade unbent = flat_shade(p, facing);
     if (!SMOOTH_NORMALS || uint(object) < frame.size.z) return unbent;
     uint t = uint(object) - frame.size.z;
-    VertexNormals vn = vertex_normals[t];
+    VertexNormals vn = vertex_normals_at(t);
     if (vn.a.w == 0.0) return unbent;
-    Triangle tri = triangles[t];
+    Triangle tri = triangle_at(t);
     real3 w = barycentric(p, tri.a.xyz, tri.b.xyz, tri.c.xyz);
     real3 interpolated = w.x * vn.a.xyz + w.y * vn.b.xyz + w.z * vn.c.xyz;
     if (!(dot(interpolated, interpolated) > 0.0)) return unbent;

@@ -26,7 +26,7 @@ Hit nearest_hit(real3 origin, real3 direction, int leaving) {
     if (hit.object < 0) return hit;
     real3 p = origin + hit.t * direction;
     if (uint(hit.object) < frame.size.z) {
-        real4 cr = spheres[hit.object].center_radius;
+        real4 cr = sphere_at(uint(hit.object)).center_radius;
         if (INTERSECT_ROBUST) p = sphere_point(origin, direction, hit.t, cr);
         // Renormalised: in float32 the hit point is a little off the surface. A sphere
         // smaller than the precision of its centre can put the point on the centre itself
@@ -39,7 +39,7 @@ Hit nearest_hit(real3 origin, real3 direction, int leaving) {
                    : largest > 0.0 ? normalize(outward / largest)
                    : -direction;
     } else {
-        Triangle tri = triangles[uint(hit.object) - frame.size.z];
+        Triangle tri = triangle_at(uint(hit.object) - frame.size.z);
         if (INTERSECT_ROBUST) {
             real3 w;
             triangle_watertight(origin, shear_of(direction), tri, w);

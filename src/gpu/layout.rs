@@ -175,20 +175,24 @@ impl SceneMemory {
         }
     }
 
-    /// The memory for a scene whose largest array bound as a uniform block takes `largest`
-    /// bytes, on a device (a CPU one, or not) that binds up to `max_uniform_range` bytes of
-    /// a uniform buffer: the `uniform` variant on a CPU device (llvmpipe) when every such
-    /// array fits a block, else storage buffers; `asked` overrides the device's preference
-    /// but never the fit. (The upload also falls back to storage where the tree's entries
-    /// outgrow a texel buffer view.)
+    /// The memory for a scene of `objects` spheres and triangles whose largest array bound
+    /// as a uniform block (the materials or the lights) takes `largest` bytes, on a device
+    /// (a CPU one, or not) that binds up to `max_uniform_range` bytes of a uniform buffer:
+    /// the `uniform` variant on a CPU device (llvmpipe) when every such array fits a block,
+    /// else storage buffers; `asked` overrides the device's preference but never the fit.
+    /// A scene large enough for the frugal searches (`gpu::frugal_loops`) keeps storage
+    /// buffers, since no kernel is built frugal in the `uniform` variant. (The upload also
+    /// falls back to storage where an array read as texels outgrows a texel buffer view.)
     pub fn choose(
         asked: Option<SceneMemory>,
         cpu_device: bool,
+        objects: u32,
         largest: u64,
         max_uniform_range: u64,
     ) -> SceneMemory {
         let block = u64::from(UNIFORM_BLOCK_BYTES);
-        if largest > block || max_uniform_range < block {
+        let frugal = objects >= crate::gpu::FRUGAL_FROM_OBJECTS;
+        if frugal || largest > block || max_uniform_range < block {
             return SceneMemory::Storage;
         }
         let preferred = if cpu_device {
@@ -617,8 +621,16 @@ impl Binding {
             Binding::Frame => DescriptorKind::UniformBuffer,
             // Read as texels on a CPU device: llvmpipe fetches a texel with one 16-byte
             // load a lane, where it reads a uniform block word by word, and a texel buffer
-            // has no 64 KiB bound.
-            Binding::BvhEntries if memory == SceneMemory::Uniform => DescriptorKind::UniformTexels,
+            // has no 64 KiB bound. The materials and lights stay blocks: a loop over the
+            // lights reads every lane's same word, which llvmpipe loads once.
+            Binding::BvhEntries
+            | Binding::Spheres
+            | Binding::Triangles
+            | Binding::ShadingNormals
+                if memory == SceneMemory::Uniform =>
+            {
+                DescriptorKind::UniformTexels
+            }
             Binding::RayQueueTexels | Binding::ShadowQueueTexels => DescriptorKind::UniformTexels,
             b if b.is_scene() && memory == SceneMemory::Uniform => DescriptorKind::UniformBuffer,
             _ => DescriptorKind::StorageBuffer,
@@ -708,6 +720,9 @@ impl Binding {
         match self {
             Binding::RayQueueTexels => "queued_texels",
             Binding::ShadowQueueTexels => "shadow_texels",
+            Binding::Spheres => "sphere_texels",
+            Binding::Triangles => "triangle_texels",
+            Binding::ShadingNormals => "normal_texels",
             _ => "bvh_texels",
         }
     }
@@ -728,23 +743,17 @@ mod tests {
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
 
-    /// No kernel is built frugal with the scene in uniform blocks, and none need be: a
-    /// scene that takes the frugal searches has too many objects for them. Half its objects
-    /// or more are spheres or triangles, and either array then outgrows a block.
+    /// No kernel is built frugal in the `uniform` variant, and none need be: a scene large
+    /// enough for the frugal searches keeps storage buffers, asked or not.
     #[test]
-    fn frugal_scenes_never_fit_uniform_blocks_and_no_such_kernel_is_built() {
+    fn frugal_scenes_keep_storage_buffers_and_no_such_kernel_is_built() {
         use crate::gpu::FRUGAL_FROM_OBJECTS;
-        let smallest = [
-            std::mem::size_of::<single::GpuSphere>(),
-            std::mem::size_of::<single::GpuTriangle>(),
-            std::mem::size_of::<double::GpuSphere>(),
-            std::mem::size_of::<double::GpuTriangle>(),
-        ]
-        .into_iter()
-        .min()
-        .unwrap();
-        let half = FRUGAL_FROM_OBJECTS.div_ceil(2) as usize;
-        assert!(half * smallest > UNIFORM_BLOCK_BYTES as usize);
+        let block = u64::from(UNIFORM_BLOCK_BYTES);
+        for asked in [None, Some(SceneMemory::Uniform)] {
+            let chosen = |objects| SceneMemory::choose(asked, true, objects, 64, block);
+            assert_eq!(chosen(FRUGAL_FROM_OBJECTS - 1), SceneMemory::Uniform);
+            assert_eq!(chosen(FRUGAL_FROM_OBJECTS), SceneMemory::Storage);
+        }
         for precision in Precision::ALL {
             let variant = kernel_variant(precision, SceneMemory::Uniform, true);
             assert!(

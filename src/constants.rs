@@ -88,9 +88,9 @@ pub const MAX_SORTED_CROSSINGS: u32 = 8;
 // glsl/common/bvh.glsl sorts them with a network made for exactly 8.
 const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 
-/// Bytes each scene array's uniform block is declared with in the kernels' `uniform`
-/// variants (`gpu::SceneMemory::Uniform`), the most a scene may put in one: the range
-/// lavapipe and most devices bind, though Vulkan promises only 16 KiB.
+/// Bytes the materials' and the lights' uniform blocks are declared with in the kernels'
+/// `uniform` variants (`gpu::SceneMemory::Uniform`), the most a scene may put in one: the
+/// range lavapipe and most devices bind, though Vulkan promises only 16 KiB.
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
 /// The macros every kernel is compiled with: name and value.

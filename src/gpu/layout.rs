@@ -151,12 +151,14 @@ impl std::fmt::Display for Precision {
 }
 
 /// Where the kernels read the scene's arrays (spheres, triangles, materials, lights, the
-/// BVH) from: storage buffers, or in every kernel's `uniform` variant (`SCENE_IN_UNIFORMS`)
-/// uniform blocks (declared `UNIFORM_BLOCK_BYTES` long) and the tree's entries as texels
-/// (`Binding::kind`). The pictures are the same bits; the speed is the driver's: llvmpipe
-/// reads a storage buffer lane by lane with a bounds check per word, a uniform block lane
-/// by lane without one, and a texel with one 16-byte load a lane, while a GPU's uniform
-/// path serialises lanes that read different addresses. `SceneMemory::choose` decides.
+/// BVH, the vertex normals) from: storage buffers, or in every kernel's `uniform` variant
+/// (`SCENE_IN_UNIFORMS`, a CPU device's) the shapes, the normals and the tree's entries as
+/// texels and the materials and lights from uniform blocks (declared `UNIFORM_BLOCK_BYTES`
+/// long), and the wavefront's queue entries as texels too (`Binding::kind`). The pictures
+/// are the same bits; the speed is the driver's: llvmpipe reads a storage buffer lane by
+/// lane with a bounds check per word, a uniform block lane by lane without one, and a texel
+/// with one 16-byte load a lane, while a GPU's uniform path serialises lanes that read
+/// different addresses. `SceneMemory::choose` decides.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SceneMemory {
@@ -217,9 +219,9 @@ impl std::str::FromStr for SceneMemory {
 /// The compiled variant of a kernel for `precision` and `memory`, with the searches that
 /// spend as few loop turns as they can where `frugal` (its file's `// variant` lines): "",
 /// "f64", "uniform", "f64_uniform", "frugal" or "f64_frugal". Frugal searches are for
-/// scenes too large for uniform blocks (`gpu::frugal_loops`), so no kernel is built frugal
-/// with the scene in uniform blocks: that pair names a variant no kernel has, which the
-/// engine refuses.
+/// scenes of `FRUGAL_FROM_OBJECTS` objects or more (`gpu::frugal_loops`), which
+/// `SceneMemory::choose` keeps in storage buffers, so no kernel is built frugal in the
+/// `uniform` variant: that pair names a variant no kernel has, which the engine refuses.
 pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -> &'static str {
     match (precision, memory, frugal) {
         (Precision::F32, SceneMemory::Storage, false) => "",

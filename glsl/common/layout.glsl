@@ -212,6 +212,34 @@ VertexNormals vertex_normals_at(uint i) { return vertex_normals[i]; }
 #endif
 layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
+
+// The thesis schedule's stacks as the kernels read them: in the `uniform` variant (a CPU
+// device) as texels of views of the same buffers (bindings 18 and 19), for the reason the
+// queues are (`queued_ray` below); elsewhere from the storage buffers, through which every
+// kernel writes them.
+#ifdef SCENE_IN_UNIFORMS
+layout(set = 0, binding = 18) uniform usamplerBuffer node_texels;
+layout(set = 0, binding = 19) uniform usamplerBuffer color_texels;
+
+Node node_at(uint k) {
+    int t = int(3u * REAL4_TEXELS * k);
+    Node n;
+    n.origin_weight = texel_real4(node_texels, t);
+    n.direction_t = texel_real4(node_texels, t);
+    uint object;
+    texel_real3_uint(node_texels, t, n.normal, object);
+    n.object = int(object);
+    return n;
+}
+
+real4 color_at(uint k) {
+    int t = int(REAL4_TEXELS * k);
+    return texel_real4(color_texels, t);
+}
+#else
+Node node_at(uint k) { return nodes[k]; }
+real4 color_at(uint k) { return colors[k]; }
+#endif
 // The tile's pixels as linear RGB, three floats each (no padding: the frame is copied to
 // host memory as it is, and every byte crosses the bus).
 layout(std430, set = 0, binding = 7) buffer FrameBuffer { float pixels[]; };

@@ -18,7 +18,7 @@
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    Node n = nodes[node_index(step.slot, i)];
+    Node n = node_at(node_index(step.slot, i));
     int object = n.object;
     Node reflected = empty_node();
     Node refracted = empty_node();

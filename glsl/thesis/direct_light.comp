@@ -17,7 +17,7 @@
 void direct_light() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    Node n = nodes[node_index(step.slot, i)];
+    Node n = node_at(node_index(step.slot, i));
     float weight = float(n.origin_weight.w);
     int object = n.object;
     real3 local = frame.constants.yzw;  // background

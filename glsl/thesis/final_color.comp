@@ -14,5 +14,5 @@
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    store_sample(i, step.tile_start + i, colors[color_index(0u, i)].rgb);
+    store_sample(i, step.tile_start + i, color_at(color_index(0u, i)).rgb);
 }

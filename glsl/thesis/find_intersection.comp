@@ -18,7 +18,7 @@ void find_intersection() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
     uint k = node_index(step.slot, i);
-    Node n = nodes[k];
+    Node n = node_at(k);
     // Before the search, the node's object is the one the ray leaves.
     Hit hit = Hit(NO_OBJECT, FAR, real3(0.0), real3(0.0));
     if (n.origin_weight.w > 0.0) {

@@ -15,8 +15,8 @@
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= step.tile_pixels) return;
-    real4 own = colors[color_index(step.color_pos, i)];
-    real3 reflected = colors[color_index(step.color_pos + 1u, i)].rgb;
-    real3 refracted = colors[color_index(step.color_pos + 2u, i)].rgb;
+    real4 own = color_at(color_index(step.color_pos, i));
+    real3 reflected = color_at(color_index(step.color_pos + 1u, i)).rgb;
+    real3 refracted = color_at(color_index(step.color_pos + 2u, i)).rgb;
     colors[color_index(step.color_pos, i)] = real4(own.rgb + reflected + refracted, own.w);
 }

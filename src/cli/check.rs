@@ -208,6 +208,7 @@ pub(crate) fn print_frame_cost(
                 settings.depth,
                 paprsek::gpu::Precision::F32,
                 None,
+                d.is_cpu(),
             ),
             d,
         )

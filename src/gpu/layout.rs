@@ -554,11 +554,15 @@ pub enum Binding {
     RayQueueTexels = 16,
     /// ShadowQueue again, as texels (`shadow_ray`), as RayQueueTexels.
     ShadowQueueTexels = 17,
+    /// The thesis schedule's hit stack again, as texels (`node_at`), as RayQueueTexels.
+    HitStackTexels = 18,
+    /// Its colour stack again, as texels (`color_at`), as RayQueueTexels.
+    ColorStackTexels = 19,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 18] = [
+    pub const ALL: [Binding; 20] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -577,6 +581,8 @@ impl Binding {
         Binding::ShadowsToSort,
         Binding::RayQueueTexels,
         Binding::ShadowQueueTexels,
+        Binding::HitStackTexels,
+        Binding::ColorStackTexels,
     ];
 
     pub fn number(self) -> u32 {
@@ -602,6 +608,8 @@ impl Binding {
         match self {
             Binding::RayQueueTexels => Some(Binding::RayQueues),
             Binding::ShadowQueueTexels => Some(Binding::ShadowQueue),
+            Binding::HitStackTexels => Some(Binding::HitStack),
+            Binding::ColorStackTexels => Some(Binding::ColorStack),
             _ => None,
         }
     }
@@ -633,7 +641,10 @@ impl Binding {
             {
                 DescriptorKind::UniformTexels
             }
-            Binding::RayQueueTexels | Binding::ShadowQueueTexels => DescriptorKind::UniformTexels,
+            Binding::RayQueueTexels
+            | Binding::ShadowQueueTexels
+            | Binding::HitStackTexels
+            | Binding::ColorStackTexels => DescriptorKind::UniformTexels,
             b if b.is_scene() && memory == SceneMemory::Uniform => DescriptorKind::UniformBuffer,
             _ => DescriptorKind::StorageBuffer,
         }
@@ -660,6 +671,8 @@ impl Binding {
             Binding::ShadowsToSort => "ShadowsToSort",
             Binding::RayQueueTexels => "RayQueueTexels",
             Binding::ShadowQueueTexels => "ShadowQueueTexels",
+            Binding::HitStackTexels => "HitStackTexels",
+            Binding::ColorStackTexels => "ColorStackTexels",
         }
     }
 
@@ -711,7 +724,10 @@ impl Binding {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }
             Binding::ShadowsToSort => array("to_sort", Element::Plain { bytes: 4 }),
-            Binding::RayQueueTexels | Binding::ShadowQueueTexels => BlockContents::Texels {
+            Binding::RayQueueTexels
+            | Binding::ShadowQueueTexels
+            | Binding::HitStackTexels
+            | Binding::ColorStackTexels => BlockContents::Texels {
                 variable: self.texel_variable(),
             },
         }
@@ -722,6 +738,8 @@ impl Binding {
         match self {
             Binding::RayQueueTexels => "queued_texels",
             Binding::ShadowQueueTexels => "shadow_texels",
+            Binding::HitStackTexels => "node_texels",
+            Binding::ColorStackTexels => "color_texels",
             Binding::Spheres => "sphere_texels",
             Binding::Triangles => "triangle_texels",
             Binding::ShadingNormals => "normal_texels",

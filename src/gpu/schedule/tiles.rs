@@ -3,7 +3,7 @@
 
 use crate::constants::WORKGROUP_WIDTH;
 use crate::gpu::layout::Binding;
-use crate::vk::DeviceInfo;
+use crate::vk::{DeviceInfo, TEXEL_BUFFER_BYTES};
 use crate::{Error, Result};
 
 use super::PlannedBuffer;
@@ -19,6 +19,10 @@ pub struct TileNeeds<'a> {
     pub fixed: &'a [(Binding, u64)],
     /// The most pixels a tile may have for reasons of the schedule's own.
     pub most_pixels: u64,
+    /// Whether the frame's kernels read the buffers that have texel views
+    /// (`Binding::read_as_texels`) through them too (the `uniform` variant): such a buffer
+    /// must also fit a view, `maxTexelBufferElements` texels.
+    pub texel_reads: bool,
 }
 
 /// A frame cut into tiles.
@@ -46,11 +50,19 @@ pub fn plan_tiles(
     let all: u64 = needs.per_pixel.iter().map(|(_, b)| b).sum();
     let fixed: u64 = needs.fixed.iter().map(|(_, b)| b).sum();
     let range = u64::from(device.max_storage_buffer_range);
+    let texels = u64::from(device.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES;
+    let range_of = |binding: Binding| {
+        if needs.texel_reads && binding.read_as_texels() {
+            range.min(texels)
+        } else {
+            range
+        }
+    };
     let budget = budget.unwrap_or_else(|| default_tile_budget(device));
     let limit = needs
         .per_pixel
         .iter()
-        .map(|(_, b)| range / b)
+        .map(|&(binding, b)| range_of(binding) / b)
         .chain([
             budget.saturating_sub(fixed) / all.max(1),
             u64::from(device.max_workgroup_count_x) * group,

@@ -63,6 +63,7 @@ impl Schedule for MegakernelSchedule {
             per_pixel: &[(Binding::FrameBuffer, PIXEL_BYTES)],
             fixed: &[],
             most_pixels: u64::MAX,
+            texel_reads: false,
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         Ok(FramePlan {

@@ -50,7 +50,15 @@ impl Schedule for ThesisSchedule {
                 }
             )));
         }
-        let mut plan = plan_tiles(device, frame.pixels(), depth, frame.precision, budget)?;
+        let texel_reads = frame.memory == crate::gpu::SceneMemory::Uniform;
+        let mut plan = plan_tiles(
+            device,
+            frame.pixels(),
+            depth,
+            frame.precision,
+            budget,
+            texel_reads,
+        )?;
         plan.launches *= u64::from(frame.samples);
         Ok(plan)
     }

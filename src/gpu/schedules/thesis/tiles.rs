@@ -25,15 +25,17 @@ pub fn bytes_per_pixel(depth: u32, precision: Precision) -> [(Binding, u64); 3] 
     ]
 }
 
-/// The largest tiles whose stacks fit `maxStorageBufferRange`, the workgroup-count limit,
-/// and `budget` bytes for all three per-tile buffers together (by default half the
-/// largest device-local heap).
+/// The largest tiles whose stacks fit `maxStorageBufferRange` (and a texel view, where the
+/// kernels read them as texels: `texel_reads`), the workgroup-count limit, and `budget`
+/// bytes for all three per-tile buffers together (by default half the largest
+/// device-local heap).
 pub fn plan_tiles(
     device: &DeviceInfo,
     pixels: u64,
     depth: u32,
     precision: Precision,
     budget: Option<u64>,
+    texel_reads: bool,
 ) -> Result<FramePlan> {
     let per_pixel = bytes_per_pixel(depth, precision);
     let what = format!("stacks (depth {depth})");
@@ -42,6 +44,7 @@ pub fn plan_tiles(
         per_pixel: &per_pixel,
         fixed: &[],
         most_pixels: u64::MAX,
+        texel_reads,
     };
     let tiling = tiles::plan_tiles(device, pixels, budget, needs)?;
     let per_tile = launches_per_tile(depth);

@@ -32,7 +32,7 @@ use crate::gpu::schedule::{
     check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
 };
 use crate::render::RayStats;
-use crate::vk::{DeviceInfo, TEXEL_BUFFER_BYTES};
+use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
 /// The wavefront schedule.
@@ -136,22 +136,14 @@ impl WavefrontSchedule {
             (Binding::Accumulator, ACCUMULATOR_PIXEL_BYTES),
             (Binding::FrameBuffer, PIXEL_BYTES),
         ];
-        // The `uniform` variant reads the queues through texel views too, which address at
-        // most maxTexelBufferElements texels.
-        let texel_bytes = u64::from(device.max_texel_buffer_elements) * TEXEL_BUFFER_BYTES;
-        let texel_pixels = per_pixel
-            .iter()
-            .filter(|(b, _)| frame.memory == SceneMemory::Uniform && b.read_as_texels())
-            .map(|(_, bytes)| texel_bytes / bytes)
-            .min()
-            .unwrap_or(u64::MAX);
         // Queue capacities travel as u32 push constants.
         let what = format!("ray queues ({rays_per_pixel} rays)");
         let needs = TileNeeds {
             what: &what,
             per_pixel: &per_pixel,
             fixed: &[(Binding::QueueState, QUEUE_STATE_BYTES)],
-            most_pixels: (u64::from(u32::MAX) / shadows_per_pixel).min(texel_pixels),
+            most_pixels: u64::from(u32::MAX) / shadows_per_pixel,
+            texel_reads: frame.memory == SceneMemory::Uniform,
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;

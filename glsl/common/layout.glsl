@@ -278,7 +278,8 @@ layout(set = 0, binding = 16) uniform usamplerBuffer queued_texels;
 layout(set = 0, binding = 17) uniform usamplerBuffer shadow_texels;
 #endif
 
-// Entry `entry` of RayQueues.
+// Entry `entry` of RayQueues. Its pixel and kind follow `leaving` in the same texel at f64
+// and in the next at f32, so it is decoded by hand rather than by texel_real3_uint.
 QueuedRay queued_ray(uint entry) {
 #ifndef SCENE_IN_UNIFORMS
     return queued[entry];
@@ -301,30 +302,19 @@ QueuedRay queued_ray(uint entry) {
 #endif
 }
 
-// Entry `entry` of ShadowQueue.
+// Entry `entry` of ShadowQueue: a real4, then two (real3, word) pairs, as a Node is.
 ShadowRay shadow_ray(uint entry) {
 #ifndef SCENE_IN_UNIFORMS
     return shadows[entry];
-#elif defined(PRECISION_F64)
-    // origin_reach bytes 0-31, direction 32-55, leaving 56, contribution 64-87, pixel 88
-    // (96 bytes).
-    int t = 6 * int(entry);
-    uvec4 c = texelFetch(shadow_texels, t + 2);
-    uvec4 d = texelFetch(shadow_texels, t + 3);
-    uvec4 f = texelFetch(shadow_texels, t + 5);
-    return ShadowRay(dvec4(doubles(texelFetch(shadow_texels, t)),
-                           doubles(texelFetch(shadow_texels, t + 1))),
-                     dvec3(doubles(c), packDouble2x32(d.xy)), int(d.z),
-                     dvec3(doubles(texelFetch(shadow_texels, t + 4)), packDouble2x32(f.xy)),
-                     f.z);
 #else
-    // origin_reach bytes 0-15, direction 16-27, leaving 28, contribution 32-43, pixel 44
-    // (48 bytes).
-    int t = 3 * int(entry);
-    uvec4 b = texelFetch(shadow_texels, t + 1);
-    uvec4 c = texelFetch(shadow_texels, t + 2);
-    return ShadowRay(uintBitsToFloat(texelFetch(shadow_texels, t)), uintBitsToFloat(b.xyz),
-                     int(b.w), uintBitsToFloat(c.xyz), c.w);
+    int t = int(3u * REAL4_TEXELS * entry);
+    ShadowRay s;
+    s.origin_reach = texel_real4(shadow_texels, t);
+    uint leaving;
+    texel_real3_uint(shadow_texels, t, s.direction, leaving);
+    s.leaving = int(leaving);
+    texel_real3_uint(shadow_texels, t, s.contribution, s.pixel);
+    return s;
 #endif
 }
 // Per level: indirect dispatch sizes and fill counts of the wavefront's queues

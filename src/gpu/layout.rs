@@ -614,8 +614,8 @@ impl Binding {
         }
     }
 
-    /// Whether the pipeline layout for `memory` has the binding: the queues' texel views
-    /// only in the `uniform` variant's.
+    /// Whether the pipeline layout for `memory` has the binding: the texel views of the
+    /// queues and stacks only in the `uniform` variant's.
     pub fn in_layout(self, memory: SceneMemory) -> bool {
         self.texels_of().is_none() || memory == SceneMemory::Uniform
     }

@@ -79,7 +79,7 @@ impl GpuEngine {
                 MemoryLocation::GpuOnly,
             )?,
         );
-        // The queues are read as texels too, in the `uniform` variant.
+        // The queues and the thesis stacks are read as texels too, in the `uniform` variant.
         let texels = |b: Binding| {
             if b.read_as_texels() {
                 vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER

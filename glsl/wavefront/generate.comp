@@ -6,6 +6,8 @@
 // variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
 // variant frugal: FRUGAL_SEARCHES
 // variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
+// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #define SUBGROUP_KERNEL

@@ -182,19 +182,18 @@ impl SceneMemory {
     /// (a CPU one, or not) that binds up to `max_uniform_range` bytes of a uniform buffer:
     /// the `uniform` variant on a CPU device (llvmpipe) when every such array fits a block,
     /// else storage buffers; `asked` overrides the device's preference but never the fit.
-    /// A scene large enough for the frugal searches (`gpu::frugal_loops`) keeps storage
-    /// buffers, since no kernel is built frugal in the `uniform` variant. (The upload also
-    /// falls back to storage where an array read as texels outgrows a texel buffer view.)
+    /// A scene large enough for the frugal searches (`gpu::frugal_loops`) is chosen so too:
+    /// those kernels are built in both memories, and the number of objects bounds neither
+    /// (the spheres and triangles are texels there). (The upload falls back to storage
+    /// where an array read as texels outgrows a texel buffer view.)
     pub fn choose(
         asked: Option<SceneMemory>,
         cpu_device: bool,
-        objects: u32,
         largest: u64,
         max_uniform_range: u64,
     ) -> SceneMemory {
         let block = u64::from(UNIFORM_BLOCK_BYTES);
-        let frugal = objects >= crate::gpu::FRUGAL_FROM_OBJECTS;
-        if frugal || largest > block || max_uniform_range < block {
+        if largest > block || max_uniform_range < block {
             return SceneMemory::Storage;
         }
         let preferred = if cpu_device {
@@ -218,10 +217,9 @@ impl std::str::FromStr for SceneMemory {
 
 /// The compiled variant of a kernel for `precision` and `memory`, with the searches that
 /// spend as few loop turns as they can where `frugal` (its file's `// variant` lines): "",
-/// "f64", "uniform", "f64_uniform", "frugal" or "f64_frugal". Frugal searches are for
-/// scenes of `FRUGAL_FROM_OBJECTS` objects or more (`gpu::frugal_loops`), which
-/// `SceneMemory::choose` keeps in storage buffers, so no kernel is built frugal in the
-/// `uniform` variant: that pair names a variant no kernel has, which the engine refuses.
+/// "f64", "uniform", "f64_uniform", "frugal", "f64_frugal", "uniform_frugal" or
+/// "f64_uniform_frugal". Frugal searches are for scenes of `FRUGAL_FROM_OBJECTS` objects
+/// or more on a driver that caps loops (`gpu::frugal_loops`).
 pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -> &'static str {
     match (precision, memory, frugal) {
         (Precision::F32, SceneMemory::Storage, false) => "",
@@ -236,13 +234,15 @@ pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -
 }
 
 /// Every (precision, memory, frugal) a kernel variant is built for.
-pub const KERNEL_VARIANTS: [(Precision, SceneMemory, bool); 6] = [
+pub const KERNEL_VARIANTS: [(Precision, SceneMemory, bool); 8] = [
     (Precision::F32, SceneMemory::Storage, false),
     (Precision::F64, SceneMemory::Storage, false),
     (Precision::F32, SceneMemory::Uniform, false),
     (Precision::F64, SceneMemory::Uniform, false),
     (Precision::F32, SceneMemory::Storage, true),
     (Precision::F64, SceneMemory::Storage, true),
+    (Precision::F32, SceneMemory::Uniform, true),
+    (Precision::F64, SceneMemory::Uniform, true),
 ];
 
 /// The member tables of the structs whose members are `real`, at one precision.
@@ -762,26 +762,6 @@ mod tests {
     use super::*;
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};
-
-    /// No kernel is built frugal in the `uniform` variant, and none need be: a scene large
-    /// enough for the frugal searches keeps storage buffers, asked or not.
-    #[test]
-    fn frugal_scenes_keep_storage_buffers_and_no_such_kernel_is_built() {
-        use crate::gpu::FRUGAL_FROM_OBJECTS;
-        let block = u64::from(UNIFORM_BLOCK_BYTES);
-        for asked in [None, Some(SceneMemory::Uniform)] {
-            let chosen = |objects| SceneMemory::choose(asked, true, objects, 64, block);
-            assert_eq!(chosen(FRUGAL_FROM_OBJECTS - 1), SceneMemory::Uniform);
-            assert_eq!(chosen(FRUGAL_FROM_OBJECTS), SceneMemory::Storage);
-        }
-        for precision in Precision::ALL {
-            let variant = kernel_variant(precision, SceneMemory::Uniform, true);
-            assert!(
-                KERNELS.iter().all(|k| k.variant != variant),
-                "{variant} was built"
-            );
-        }
-    }
 
     /// The kernels that use the common layout: all but the vk layer's own test kernels,
     /// the loop-cap probe (gpu::loop_cap), the 8-bit output kernel (gpu::engine's rgb8)

@@ -58,12 +58,6 @@ struct SceneCounts {
     lights: u32,
 }
 
-impl SceneCounts {
-    fn objects(&self) -> u32 {
-        self.spheres.saturating_add(self.triangles)
-    }
-}
-
 /// The scene's buffers as the kernels read them at one precision, and its counts.
 struct SceneBytes {
     spheres: Vec<u8>,
@@ -313,7 +307,6 @@ fn upload_arrays(
     ctx: &Context,
     recorder: &mut Recorder,
     arrays: &[(Binding, &str, &[u8]); 6],
-    objects: u32,
     asked: Option<SceneMemory>,
 ) -> Result<(SceneMemory, [Arc<Buffer>; 6])> {
     // What the `uniform` variant binds as blocks must fit one; its texels, a view.
@@ -329,7 +322,6 @@ fn upload_arrays(
     let memory = match SceneMemory::choose(
         asked,
         ctx.info.is_cpu(),
-        objects,
         largest_block.unwrap_or(0),
         u64::from(ctx.info.max_uniform_buffer_range),
     ) {
@@ -456,7 +448,7 @@ impl PreparedScene {
             ),
         ];
         let (memory, [spheres, triangles, materials, lights, bvh_entries, vertex_normals]) =
-            upload_arrays(ctx, recorder, &arrays, gpu.counts.objects(), asked)?;
+            upload_arrays(ctx, recorder, &arrays, asked)?;
         Ok(PreparedScene {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             context_id,

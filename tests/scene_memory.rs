@@ -98,7 +98,7 @@ fn a_scene_for_the_frugal_searches_gives_the_same_bits_in_both_memories() {
     // FRUGAL_FROM_OBJECTS objects: on a driver that caps loops (llvmpipe) the kernels are
     // the `frugal` and `uniform_frugal` variants, whose searches are unrolled apart from the
     // others'. Through the tree in every schedule and precision, and by brute force (16
-    // pixels wide, which holds its time to a second or two) in the megakernel.
+    // pixels wide, which holds it to about 5 s on lavapipe) in the megakernel.
     let objects = paprsek::gpu::FRUGAL_FROM_OBJECTS as usize;
     let scene = random_scene(27, 64, objects - 64);
     for (schedule, accel, width, precisions) in [

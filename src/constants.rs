@@ -32,8 +32,15 @@ pub const LOOP_GUARD_TURNS: u32 = 2;
 /// are the longest loops a ray takes. The BVH's leaves hold at most `bvh::MAX_LEAF` (4)
 /// objects, so a leaf takes no turn at all.
 pub const OBJECTS_PER_TURN: u32 = 4;
-/// Words of the counters buffer in all (the status word padded to 16 bytes).
-pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 4;
+/// Where the counters buffer keeps, as a 64-bit count (low, high words), the workgroups
+/// the thesis schedule launched below the root from its lists of live workgroups
+/// (`KernelShape::launches_live_groups`): at the tree's inner nodes, then at its leaves.
+/// The host makes the launches' invocations of them.
+pub const INNER_GROUPS_WORD: u32 = STATUS_WORD + 4;
+pub const LEAF_GROUPS_WORD: u32 = INNER_GROUPS_WORD + 2;
+/// Words of the counters buffer in all (the status word padded to 16 bytes, then the
+/// counts of launched workgroups, padded).
+pub const COUNTER_WORDS: u32 = RAY_COUNT_WORDS + 8;
 /// Deepest tree the megakernel and the wavefront accept (their stacks and queues do not
 /// grow with 2^depth): `scene::MAX_DEPTH`.
 pub const MAX_STREAM_DEPTH: u32 = RAY_LEVELS - 1;
@@ -94,7 +101,7 @@ const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 29] = [
+pub const GLSL_DEFINES: [(&str, u32); 31] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
     ("RAY_PRIMARY", RAY_PRIMARY),
     ("RAY_SHADOW", RAY_SHADOW),
@@ -118,6 +125,8 @@ pub const GLSL_DEFINES: [(&str, u32); 29] = [
     ("RAY_KINDS", RAY_KINDS),
     ("COUNTER_WORDS", COUNTER_WORDS),
     ("STATUS_WORD", STATUS_WORD),
+    ("INNER_GROUPS_WORD", INNER_GROUPS_WORD),
+    ("LEAF_GROUPS_WORD", LEAF_GROUPS_WORD),
     ("STATUS_QUEUE_OVERFLOW", STATUS_QUEUE_OVERFLOW),
     ("STATUS_LOOPS_CUT", STATUS_LOOPS_CUT),
     ("OBJECTS_PER_TURN", OBJECTS_PER_TURN),

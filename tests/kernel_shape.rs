@@ -37,6 +37,21 @@ fn scenes() -> Vec<(String, Scene, RenderSettings)> {
     scenes
 }
 
+fn invocations(profile: &FrameProfile, kernel: &str) -> u64 {
+    profile
+        .invocations
+        .iter()
+        .filter(|(name, _)| *name == kernel)
+        .map(|(_, n)| n)
+        .sum()
+}
+
+/// Rays traced (not shadow rays): one slot of a thesis walk each.
+fn traced(profile: &FrameProfile) -> u64 {
+    let r = profile.rays.total();
+    r.primary + r.reflected + r.refracted
+}
+
 fn launches(profile: &FrameProfile, kernel: &str) -> usize {
     profile
         .launches
@@ -48,7 +63,7 @@ fn launches(profile: &FrameProfile, kernel: &str) -> usize {
 
 fn both_shapes_agree(schedule: &str) {
     let mut gpu = renderer().with_schedule(schedule).unwrap();
-    let mut sorted_apart = 0;
+    let (mut sorted_apart, mut fewer_launched) = (0, 0);
     for (name, scene, settings) in &scenes() {
         // The thesis's schedule walks the full tree: it stops at depth 12.
         let mut settings = *settings;
@@ -78,6 +93,25 @@ fn both_shapes_agree(schedule: &str) {
             let times = [k.total_ms, k.total_min_ms, k.total_max_ms];
             assert!(times.iter().all(|t| t.to_bits() == 0), "{label}: {times:?}");
         }
+        if schedule == "thesis" {
+            // The GPU shape launches every slot of the full tree; the CPU shape only
+            // whole workgroups that hold a ray, so at least every traced ray's slot.
+            let pixels = u64::from(settings.width * settings.height);
+            let nodes = (2u64 << cpu.features.effective_depth) - 1;
+            let all = invocations(&gpu_shaped, "find_intersection");
+            let live = invocations(&cpu, "find_intersection");
+            assert_eq!(all, nodes * pixels, "{label}");
+            assert!(
+                traced(&cpu) <= live && live <= all,
+                "{label}: {live} of {all}"
+            );
+            assert_eq!(
+                (live - pixels) % 64,
+                0,
+                "{label}: whole workgroups below the root"
+            );
+            fewer_launched += usize::from(live < all);
+        }
         if cpu.features.shadows && cpu.schedule == "wavefront" {
             assert_eq!(
                 launches(&cpu, "shadow_sorted"),
@@ -90,6 +124,56 @@ fn both_shapes_agree(schedule: &str) {
     if schedule == "wavefront" {
         assert!(sorted_apart > 10, "{sorted_apart} scenes sorted apart");
     }
+    if schedule == "thesis" {
+        assert!(
+            fewer_launched > 10,
+            "{fewer_launched} scenes launched where rays are"
+        );
+    }
+}
+
+/// In the CPU shape the thesis schedule launches a node below the root only in the
+/// workgroups where its ray was spawned: where every primary ray misses (example.txt's
+/// camera turned round), only the root's launches have invocations, and the picture, the
+/// background, is the GPU shape's, which launches the whole tree.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn the_thesis_schedule_launches_nothing_below_a_miss_in_the_cpu_shape() {
+    let mut scene = paprsek::scene::parse_file("scenes/thesis/example.txt".as_ref())
+        .unwrap()
+        .scene;
+    scene.camera.direction = -scene.camera.direction;
+    scene.camera.right = -scene.camera.right;
+    let settings = RenderSettings {
+        width: 96,
+        height: 40,
+        depth: 5,
+    };
+    let mut gpu = renderer().with_schedule("thesis").unwrap();
+    let mut run = |shape| {
+        gpu.options_mut().kernel_shape = Some(shape);
+        gpu.render_profiled(&scene, &settings).unwrap()
+    };
+    let (cpu_image, cpu) = run(KernelShape::Cpu);
+    let (gpu_image, gpu_shaped) = run(KernelShape::Gpu);
+    assert!(bits(&cpu_image) == bits(&gpu_image));
+    let pixels = 96 * 40;
+    assert_eq!(traced(&cpu), pixels, "the primary rays only");
+    assert_eq!(cpu.features.effective_depth, 5);
+    for kernel in [
+        "find_intersection",
+        "direct_light",
+        "continue_ray",
+        "indirect_light",
+    ] {
+        assert_eq!(invocations(&cpu, kernel), pixels, "{kernel}: the root's");
+        assert_eq!(
+            launches(&cpu, kernel),
+            launches(&gpu_shaped, kernel),
+            "{kernel}"
+        );
+    }
+    assert_eq!(invocations(&gpu_shaped, "find_intersection"), 63 * pixels);
 }
 
 // One test per schedule, so that the harness runs them side by side: most of each is

@@ -278,22 +278,32 @@ fn check_thesis_profile_json(p: &serde_json::Value) {
         }
     }
     // time.txt at depth 4: one level per depth, each with its find_intersection launches
-    // (2^level of them), and every pixel an invocation of every launch.
+    // (2^level of them), and every pixel an invocation of every launch; in the CPU shape,
+    // below the root, whole workgroups where the node has a ray.
     let levels = p["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 5);
-    assert_eq!(
-        kernels
-            .iter()
-            .find(|k| k["name"] == "find_intersection")
-            .unwrap()["invocations"],
-        31 * 48 * 48
-    );
-    let useful = p["useful_share"].as_f64().unwrap();
+    let invocations = kernels
+        .iter()
+        .find(|k| k["name"] == "find_intersection")
+        .unwrap()["invocations"]
+        .as_u64()
+        .unwrap();
     let traced = p["rays"]["primary"].as_u64().unwrap()
         + p["rays"]["reflected"].as_u64().unwrap()
         + p["rays"]["refracted"].as_u64().unwrap();
+    if cpu {
+        let below_root = invocations - 48 * 48;
+        assert!(below_root % 64 == 0 && below_root > 0, "{invocations}");
+        assert!(
+            traced <= invocations && invocations < 31 * 48 * 48,
+            "{invocations}"
+        );
+    } else {
+        assert_eq!(invocations, 31 * 48 * 48);
+    }
+    let useful = p["useful_share"].as_f64().unwrap();
     assert!(
-        (useful - traced as f64 / (31.0 * 48.0 * 48.0)).abs() < 1e-12,
+        (useful - traced as f64 / invocations as f64).abs() < 1e-12,
         "{useful}"
     );
     assert_eq!(p["rays_per_invocation"], p["useful_share"]);

@@ -214,12 +214,12 @@ layout(std430, set = 0, binding = 5) buffer HitStack { Node nodes[]; };
 layout(std430, set = 0, binding = 6) buffer ColorStack { real4 colors[]; };
 
 // The thesis schedule's stacks as the kernels read them: in the `uniform` variant (a CPU
-// device) as texels of views of the same buffers (bindings 18 and 19), for the reason the
+// device) as texels of views of the same buffers (bindings 19 and 20), for the reason the
 // queues are (`queued_ray` below); elsewhere from the storage buffers, through which every
 // kernel writes them.
 #ifdef SCENE_IN_UNIFORMS
-layout(set = 0, binding = 18) uniform usamplerBuffer node_texels;
-layout(set = 0, binding = 19) uniform usamplerBuffer color_texels;
+layout(set = 0, binding = 19) uniform usamplerBuffer node_texels;
+layout(set = 0, binding = 20) uniform usamplerBuffer color_texels;
 
 Node node_at(uint k) {
     int t = int(3u * REAL4_TEXELS * k);
@@ -267,15 +267,15 @@ layout(std430, set = 0, binding = 9) buffer RayQueues { QueuedRay queued[]; };
 layout(std430, set = 0, binding = 10) buffer ShadowQueue { ShadowRay shadows[]; };
 
 // The queues' entries as the kernels that drain them read them: in the `uniform` variant
-// (a CPU device) as texels of four 32-bit words of views of the same buffers (bindings 16
-// and 17), elsewhere from the storage buffers. llvmpipe reads a storage buffer word by word
+// (a CPU device) as texels of four 32-bit words of views of the same buffers (bindings 17
+// and 18), elsewhere from the storage buffers. llvmpipe reads a storage buffer word by word
 // and lane by lane, each word put into its vector through memory, and a texel with one
 // 16-byte load a lane: loading a 48-byte shadow ray cost `shadow` about a fifth of its time
 // (docs/BENCHMARKS.md, "Queue entries read as texels"). The words are the structs' std430
 // bytes (the host's GpuQueuedRay and GpuShadowRay), four to a texel.
 #ifdef SCENE_IN_UNIFORMS
-layout(set = 0, binding = 16) uniform usamplerBuffer queued_texels;
-layout(set = 0, binding = 17) uniform usamplerBuffer shadow_texels;
+layout(set = 0, binding = 17) uniform usamplerBuffer queued_texels;
+layout(set = 0, binding = 18) uniform usamplerBuffer shadow_texels;
 #endif
 
 // Entry `entry` of RayQueues. Its pixel and kind follow `leaving` in the same texel at f64
@@ -326,6 +326,9 @@ layout(std430, set = 0, binding = 12) buffer Accumulator { uint sums[]; };
 // The shadow queue's entries whose crossings the wavefront's `shadow` could not multiply in
 // order, for `shadow_sorted` to walk again.
 layout(std430, set = 0, binding = 15) buffer ShadowsToSort { uint to_sort[]; };
+// The thesis schedule's lists of the workgroups where each node of its walk has a ray, and
+// their dispatch sizes (glsl/thesis/live_groups.glsl).
+layout(std430, set = 0, binding = 16) buffer LiveGroups { uint live_groups[]; };
 
 // The flattened BVH (src/bvh/mod.rs, docs/bvh.md): its nodes, the root first, then an
 // entry per object of its leaves, in leaf order (sphere_in in bvh.glsl). Each node holds
@@ -401,6 +404,10 @@ const bool FRUGAL_LOOPS = false;
 // "Kernels shaped for the device").
 layout(constant_id = 9) const bool WALK_BY_STEPS = false;
 layout(constant_id = 12) const bool SHADOWS_SORTED_APART = false;
+// SPEC_LIVE_GROUPS: the thesis schedule launches each node below the root only for the
+// workgroups its parent spawned a ray in (glsl/thesis/live_groups.glsl), set in the CPU
+// shape: llvmpipe pays for an invocation whose slot holds no ray as for one that traces.
+layout(constant_id = 13) const bool LIVE_GROUPS = false;
 // SPEC_SMOOTH_NORMALS: some triangle is shaded with vertex normals (smooth.glsl); false
 // compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
 layout(constant_id = 10) const bool SMOOTH_NORMALS = false;
@@ -449,6 +456,7 @@ layout(push_constant) uniform Step {
     uint queue_capacity;   // wavefront: rays one ray queue holds
     uint shadow_capacity;  // wavefront: rays the shadow queue holds
     uint sample_index;     // which of the pixel's frame.counts.z samples is traced
+    uint node;             // thesis: the node's place in the walk's preorder (0 = root)
 } step_params;
 
 // Step's members, in its order.
@@ -462,13 +470,14 @@ struct StepValues {
     uint queue_capacity;
     uint shadow_capacity;
     uint sample_index;
+    uint node;
 };
 StepValues step = StepValues(
     opaque_uniform(step_params.slot), opaque_uniform(step_params.color_pos),
     opaque_uniform(step_params.tile_start), opaque_uniform(step_params.tile_pixels),
     opaque_uniform(step_params.level), opaque_uniform(step_params.ray_kind),
     opaque_uniform(step_params.queue_capacity), opaque_uniform(step_params.shadow_capacity),
-    opaque_uniform(step_params.sample_index));
+    opaque_uniform(step_params.sample_index), opaque_uniform(step_params.node));
 
 const int NO_OBJECT = -1;
 const real FAR = 3.402823e38;

@@ -4,7 +4,10 @@
 // A child's weight is its weight along the path; a ray the material does not call for, or
 // that the cutoff stops, gets weight 0. Total internal reflection sends the refracted share
 // along the mirror direction.
-// Reads: hit-stack slot `step.slot`, scene. Writes: slots `step.slot` and `step.slot + 1`.
+// With LIVE_GROUPS it puts its workgroup on the list of each child it spawned a ray for in
+// some pixel (live_groups.glsl).
+// Reads: hit-stack slot `step.slot`, scene. Writes: slots `step.slot` and `step.slot + 1`,
+// LiveGroups, the counts of launched workgroups.
 // variant f64: PRECISION_F64
 // variant uniform: SCENE_IN_UNIFORMS
 // variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
@@ -16,9 +19,10 @@
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"
 #include "../common/trace.glsl"
+#include "live_groups.glsl"
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = launched_pixel();
     if (i >= step.tile_pixels) return;
     Node n = node_at(node_index(step.slot, i));
     int object = n.object;
@@ -36,10 +40,12 @@ void main() {
         if (wr > 0.0) {
             reflected_ray(p, direction, s, origin, dir);
             reflected = ray_node(origin, dir, wr, object);
+            if (LIVE_GROUPS) spawn_in_group(RAY_REFLECTED, i / WORKGROUP_WIDTH);
         }
         if (wt > 0.0) {
             refracted_ray(p, direction, n.normal, m.optics.y, s, origin, dir);
             refracted = ray_node(origin, dir, wt, object);
+            if (LIVE_GROUPS) spawn_in_group(RAY_REFRACTED, i / WORKGROUP_WIDTH);
         }
     }
     nodes[node_index(step.slot + 1u, i)] = reflected;

@@ -15,9 +15,10 @@
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"
 #include "../common/shading.glsl"
+#include "live_groups.glsl"
 
 void direct_light() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = launched_pixel();
     if (i >= step.tile_pixels) return;
     Node n = node_at(node_index(step.slot, i));
     float weight = float(n.origin_weight.w);

@@ -15,9 +15,10 @@
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"
 #include "../common/trace.glsl"
+#include "live_groups.glsl"
 
 void find_intersection() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = launched_pixel();
     if (i >= step.tile_pixels) return;
     uint k = node_index(step.slot, i);
     Node n = node_at(k);

@@ -188,8 +188,9 @@ pub(crate) fn print_frame_cost(
     let segments = ((2u128 << settings.depth) - 1) as f64 * pixels as f64;
     data_line(format_args!(
         "cost, thesis schedule (with --schedule thesis): {} kernel launches per tile; {per_pixel} B of stacks and frame \
-         buffer per pixel, {:.1} MiB in all; it traces every segment of the full tree, {} \
-         segments and up to {} shadow rays ({}x the CPU reference's {} rays)",
+         buffer per pixel, {:.1} MiB in all; on a GPU it launches every segment of the full \
+         tree, {} segments and up to {} shadow rays ({}x the CPU reference's {} rays), on a \
+         CPU device only the workgroups that hold rays",
         launches_per_tile(settings.depth),
         (pixels * per_pixel) as f64 / (1024.0 * 1024.0),
         human(segments),
@@ -209,6 +210,7 @@ pub(crate) fn print_frame_cost(
                 paprsek::gpu::Precision::F32,
                 None,
                 d.is_cpu(),
+                paprsek::gpu::KernelShape::of(d).launches_live_groups(),
             ),
             d,
         )

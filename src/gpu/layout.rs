@@ -419,6 +419,9 @@ shader_struct! {
         /// Which of the pixel's samples the dispatch traces (`FrameParams::counts[2]` in
         /// all).
         pub sample_index: u32,
+        /// Thesis: the node's place in its walk's preorder of the full ray tree (0 = the
+        /// primary ray), which numbers its list of live workgroups.
+        pub node: u32,
     }
 }
 
@@ -476,12 +479,18 @@ pub const SPEC_OPAQUE_UNIFORMS: u32 = 11;
 /// Set in the CPU shape (`KernelShape::Cpu`).
 pub const SPEC_WALK_BY_STEPS: u32 = 9;
 pub const SPEC_SHADOWS_SORTED_APART: u32 = 12;
+/// Specialization constant `LIVE_GROUPS` (bool): the thesis schedule launches each node
+/// below the root only for the workgroups where its ray was spawned, from lists its
+/// kernels keep (glsl/thesis/live_groups.glsl). Set in the CPU shape
+/// (`KernelShape::launches_live_groups`).
+pub const SPEC_LIVE_GROUPS: u32 = 13;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 13] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 14] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
+    ("LIVE_GROUPS", SPEC_LIVE_GROUPS),
     ("OFFSET_ROBUST", SPEC_OFFSET_ROBUST),
     ("OPAQUE_UNIFORMS", SPEC_OPAQUE_UNIFORMS),
     ("REFLECTION", SPEC_REFLECTION),
@@ -549,20 +558,24 @@ pub enum Binding {
     BvhEntries = 13,
     ShadingNormals = 14,
     ShadowsToSort = 15,
+    /// The thesis schedule's lists of the workgroups with a ray at each node of its walk,
+    /// and their dispatch sizes (glsl/thesis/live_groups.glsl); used in the CPU shape.
+    LiveGroups = 16,
     /// RayQueues again, as texels, for the kernels that drain the ray queues in the
-    /// `uniform` variant (`queued_ray` in glsl/common/layout.glsl); only in that layout.
-    RayQueueTexels = 16,
+    /// `uniform` variant (`queued_ray` in glsl/common/layout.glsl); only in that layout,
+    /// whose last bindings the texel views are.
+    RayQueueTexels = 17,
     /// ShadowQueue again, as texels (`shadow_ray`), as RayQueueTexels.
-    ShadowQueueTexels = 17,
+    ShadowQueueTexels = 18,
     /// The thesis schedule's hit stack again, as texels (`node_at`), as RayQueueTexels.
-    HitStackTexels = 18,
+    HitStackTexels = 19,
     /// Its colour stack again, as texels (`color_at`), as RayQueueTexels.
-    ColorStackTexels = 19,
+    ColorStackTexels = 20,
 }
 
 impl Binding {
     /// Every binding, in binding order.
-    pub const ALL: [Binding; 20] = [
+    pub const ALL: [Binding; 21] = [
         Binding::Frame,
         Binding::Spheres,
         Binding::Triangles,
@@ -579,6 +592,7 @@ impl Binding {
         Binding::BvhEntries,
         Binding::ShadingNormals,
         Binding::ShadowsToSort,
+        Binding::LiveGroups,
         Binding::RayQueueTexels,
         Binding::ShadowQueueTexels,
         Binding::HitStackTexels,
@@ -673,6 +687,7 @@ impl Binding {
             Binding::ShadowQueueTexels => "ShadowQueueTexels",
             Binding::HitStackTexels => "HitStackTexels",
             Binding::ColorStackTexels => "ColorStackTexels",
+            Binding::LiveGroups => "LiveGroups",
         }
     }
 
@@ -724,6 +739,7 @@ impl Binding {
                 array("vertex_normals", Element::Struct(real.vertex_normals))
             }
             Binding::ShadowsToSort => array("to_sort", Element::Plain { bytes: 4 }),
+            Binding::LiveGroups => array("live_groups", Element::Plain { bytes: 4 }),
             Binding::RayQueueTexels
             | Binding::ShadowQueueTexels
             | Binding::HitStackTexels

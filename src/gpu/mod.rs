@@ -21,7 +21,8 @@ pub use layout::{Precision, SceneMemory};
 pub use prepared::PreparedScene;
 pub use renderer::GpuRenderer;
 pub use schedule::{
-    FramePlan, FrameRecording, FrameSpec, KernelShape, LaunchLabel, PlannedBuffer, Schedule,
+    FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelShape, LaunchLabel, PlannedBuffer,
+    Schedule,
 };
 pub use schedules::megakernel::MegakernelSchedule;
 pub use schedules::wavefront::WavefrontSchedule;

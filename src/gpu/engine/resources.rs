@@ -89,8 +89,9 @@ impl GpuEngine {
         };
         for planned in &plan.buffers {
             let name = format!("{:?}", planned.binding);
-            // Kernels write the sizes of later dispatches into the queue state.
-            let indirect = if planned.binding == Binding::QueueState {
+            // Kernels write the sizes of later dispatches into the queue state and the
+            // thesis schedule's lists of live workgroups.
+            let indirect = if matches!(planned.binding, Binding::QueueState | Binding::LiveGroups) {
                 vk::BufferUsageFlags::INDIRECT_BUFFER
             } else {
                 vk::BufferUsageFlags::empty()

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use super::resources::FrameResources;
 use super::{ms, Attempt, Destination, GpuEngine, Rendered};
-use crate::constants::{RAY_KINDS, RAY_LEVELS, STATUS_WORD};
+use crate::constants::{INNER_GROUPS_WORD, LEAF_GROUPS_WORD, RAY_KINDS, RAY_LEVELS, STATUS_WORD};
 use crate::gpu::frame::{DeviceFrame, DispatchTiming, FrameOptions, FrameProfile};
 use crate::gpu::kernels::kernel;
 use crate::gpu::layout::{
@@ -14,7 +14,8 @@ use crate::gpu::layout::{
 };
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
-    FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule, TileOutput,
+    FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
+    TileOutput,
 };
 use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
@@ -220,12 +221,17 @@ impl GpuEngine {
         let download_start = Instant::now();
         let (image, readback_bytes) = read_frame(frame, attempt.destination, settings, target)?;
         let download_ms = ms(download_start);
-        let (rays, status) = read_counters(&frame.counters_readback)?;
+        let (rays, status, [inner_groups, leaf_groups]) = read_counters(&frame.counters_readback)?;
+        let counts = FrameCounts {
+            rays: &rays,
+            inner_groups,
+            leaf_groups,
+        };
         let kernels = schedule.kernels();
         let invocations = kernels
             .iter()
             .zip(recorded.invocations)
-            .map(|(&k, n)| (k.name(), n + schedule.indirect_invocations(k, &rays)))
+            .map(|(&k, n)| (k.name(), n + schedule.indirect_invocations(k, &counts)))
             .collect();
         let launches = kernels
             .iter()
@@ -366,8 +372,9 @@ pub(super) fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result
     })
 }
 
-/// The ray counts by level and kind, and the status word.
-fn read_counters(readback: &Buffer) -> Result<(RayStats, u32)> {
+/// The ray counts by level and kind, the status word, and the workgroups launched from
+/// lists of live workgroups at inner nodes and at leaves (`FrameCounts`).
+fn read_counters(readback: &Buffer) -> Result<(RayStats, u32, [u64; 2])> {
     let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
         .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
     let levels = (0..RAY_LEVELS as usize)
@@ -384,5 +391,10 @@ fn read_counters(readback: &Buffer) -> Result<(RayStats, u32)> {
             }
         })
         .collect();
-    Ok((RayStats { levels }.trimmed(), words[STATUS_WORD as usize]))
+    let wide = |i: u32| u64::from(words[i as usize]) | (u64::from(words[i as usize + 1]) << 32);
+    Ok((
+        RayStats { levels }.trimmed(),
+        words[STATUS_WORD as usize],
+        [wide(INNER_GROUPS_WORD), wide(LEAF_GROUPS_WORD)],
+    ))
 }

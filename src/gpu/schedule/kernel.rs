@@ -19,7 +19,8 @@ pub struct KernelDecl {
     /// The frame's buffers it writes (and may read).
     pub writes: &'static [Binding],
     /// The buffer whose words give its workgroup count, for a launch sized by the GPU
-    /// (indirect dispatch).
+    /// (indirect dispatch). Such a kernel may be launched with a size from the host too
+    /// (the thesis schedule's root).
     pub indirect: Option<Binding>,
 }
 

@@ -59,11 +59,13 @@ pub struct FrameSpec {
 pub enum KernelShape {
     /// A CPU driver (llvmpipe) runs a subgroup as one SIMD vector and pays, every turn of a
     /// loop, for all of its body whichever lanes take it: the BVH's walk takes a loop per
-    /// kind of step (`SPEC_WALK_BY_STEPS`), and the wavefront sorts the few shadow rays
-    /// that need it in a kernel of its own (`SPEC_SHADOWS_SORTED_APART`).
+    /// kind of step (`SPEC_WALK_BY_STEPS`), the wavefront sorts the few shadow rays that
+    /// need it in a kernel of its own (`SPEC_SHADOWS_SORTED_APART`), and the thesis
+    /// schedule launches a node only where it has rays (`SPEC_LIVE_GROUPS`).
     Cpu,
     /// A GPU skips what no lane of a warp takes and pays for more loops and launches
-    /// instead: one loop for the walk, and `shadow` sorts its own rays' crossings.
+    /// instead: one loop for the walk, `shadow` sorts its own rays' crossings, and the
+    /// thesis schedule launches every node for every pixel.
     Gpu,
 }
 
@@ -88,6 +90,14 @@ impl KernelShape {
     /// `shadow_sorted`, launched after every `shadow` (`SPEC_SHADOWS_SORTED_APART`), else
     /// `shadow` does.
     pub fn sorts_shadows_apart(self) -> bool {
+        self == KernelShape::Cpu
+    }
+
+    /// The thesis schedule launches each node below the root of its walk only for the
+    /// workgroups where the node's ray was spawned in some pixel (`SPEC_LIVE_GROUPS`, by
+    /// indirect dispatch), else for every pixel of the tile, as the thesis did: on a CPU
+    /// driver a slot without a ray costs its invocation what a traced one does.
+    pub fn launches_live_groups(self) -> bool {
         self == KernelShape::Cpu
     }
 
@@ -170,6 +180,16 @@ pub fn check_stream_depth(frame: &FrameSpec, schedule: &str) -> Result<()> {
     Ok(())
 }
 
+/// What a frame's kernels counted: its rays, and the workgroups the thesis schedule
+/// launched from its lists of live workgroups below the root of its walk (at the tree's
+/// inner nodes and at its leaves), whose sizes only the GPU knew.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameCounts<'a> {
+    pub rays: &'a RayStats,
+    pub inner_groups: u64,
+    pub leaf_groups: u64,
+}
+
 /// A way to organise a frame's work into kernel launches.
 pub trait Schedule {
     /// The name `--schedule` takes.
@@ -229,9 +249,9 @@ pub trait Schedule {
         None
     }
 
-    /// Invocations of `kernel` in a frame that traced `rays`, for kernels whose sizes the
-    /// GPU wrote (indirect dispatches); 0 for the others.
-    fn indirect_invocations(&self, _kernel: &'static KernelDecl, _rays: &RayStats) -> u64 {
+    /// Invocations of `kernel` in its launches whose sizes the GPU wrote (indirect
+    /// dispatches), from what the frame's kernels counted; 0 for the others.
+    fn indirect_invocations(&self, _kernel: &'static KernelDecl, _counts: &FrameCounts) -> u64 {
         0
     }
 }

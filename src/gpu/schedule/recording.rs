@@ -158,10 +158,14 @@ impl<'a> FrameRecording<'a> {
         }
     }
 
-    /// The barriers `kernel` needs after what was recorded before it.
-    fn order_before(&mut self, kernel: &KernelDecl) -> Result<()> {
+    /// The barriers `kernel` needs after what was recorded before it, launched with its
+    /// workgroup count read from its `indirect` buffer or not.
+    fn order_before(&mut self, kernel: &KernelDecl, sized_by_gpu: bool) -> Result<()> {
         let (reads, writes) = (bits(kernel.reads), bits(kernel.writes));
-        let indirect = kernel.indirect.map_or(0, |b| bits(&[b]));
+        let indirect = match kernel.indirect {
+            Some(b) if sized_by_gpu => bits(&[b]),
+            _ => 0,
+        };
         let p = &mut self.pending;
         if (reads | writes) & p.written != 0 || writes & p.read != 0 {
             self.recorder
@@ -204,7 +208,7 @@ impl<'a> FrameRecording<'a> {
         let pipeline = self.pipelines[index].1.clone();
         let groups = u32::try_from(invocations.div_ceil(u64::from(pipeline.workgroup_size[0])))
             .map_err(|_| Error::Gpu(format!("{invocations} invocations of {}", kernel.path)))?;
-        self.order_before(kernel)?;
+        self.order_before(kernel, false)?;
         let before = self.stamp()?;
         self.recorder.dispatch(
             &pipeline,
@@ -232,7 +236,7 @@ impl<'a> FrameRecording<'a> {
             .indirect
             .ok_or_else(|| Error::Gpu(format!("kernel {} declares no sizes", kernel.path)))?;
         let buffer = self.buffer(arguments)?.clone();
-        self.order_before(kernel)?;
+        self.order_before(kernel, true)?;
         let before = self.stamp()?;
         self.recorder.dispatch_indirect(
             &pipeline,

@@ -9,8 +9,8 @@ use crate::{Error, Result};
 use super::PlannedBuffer;
 
 /// What a schedule's tiles need: bytes per pixel of the tile in each of its buffers,
-/// buffers whose size does not grow with the tile, and a limit of its own on a tile's
-/// pixels.
+/// bytes that do not grow with the tile (in a buffer of their own or added to a per-pixel
+/// one of the same binding), and a limit of its own on a tile's pixels.
 #[derive(Debug, Clone, Copy)]
 pub struct TileNeeds<'a> {
     /// What the per-pixel buffers hold, for the refusal of a frame no tile fits.
@@ -62,7 +62,16 @@ pub fn plan_tiles(
     let limit = needs
         .per_pixel
         .iter()
-        .map(|&(binding, b)| range_of(binding) / b)
+        .filter(|&&(_, b)| b > 0)
+        .map(|&(binding, b)| {
+            let fixed_here: u64 = needs
+                .fixed
+                .iter()
+                .filter(|(f, _)| *f == binding)
+                .map(|(_, bytes)| bytes)
+                .sum();
+            range_of(binding).saturating_sub(fixed_here) / b
+        })
         .chain([
             budget.saturating_sub(fixed) / all.max(1),
             u64::from(device.max_workgroup_count_x) * group,
@@ -80,20 +89,19 @@ pub fn plan_tiles(
             budget,
         ));
     }
-    let buffers = needs
+    // A binding may need bytes per pixel and bytes per tile both: one buffer holds them.
+    let mut buffers: Vec<PlannedBuffer> = Vec::new();
+    let sized = needs
         .per_pixel
         .iter()
-        .map(|&(binding, bytes)| PlannedBuffer {
-            binding,
-            bytes: tile_pixels * bytes,
-        })
-        .chain(
-            needs
-                .fixed
-                .iter()
-                .map(|&(binding, bytes)| PlannedBuffer { binding, bytes }),
-        )
-        .collect();
+        .map(|&(binding, bytes)| (binding, tile_pixels * bytes))
+        .chain(needs.fixed.iter().copied());
+    for (binding, bytes) in sized {
+        match buffers.iter_mut().find(|b| b.binding == binding) {
+            Some(b) => b.bytes += bytes,
+            None => buffers.push(PlannedBuffer { binding, bytes }),
+        }
+    }
     Ok(Tiling {
         tile_pixels,
         tiles: pixels.div_ceil(tile_pixels),

@@ -1,14 +1,15 @@
 //! The thesis schedule (SPEC section 2, Table 5.1): six kernels, per-pixel hit and colour
 //! stacks in place of recursion, and the host walking the full ray tree of depth `d` in
 //! preorder, one launch per step for every pixel of a tile, with a barrier between
-//! launches.
+//! launches. In the CPU shape a launch below the root covers only the workgroups where
+//! its node has a ray, from lists the kernels keep (glsl/thesis/live_groups.glsl).
 
 mod tiles;
 pub mod walk;
 
 use crate::gpu::layout::StepParams;
 use crate::gpu::schedule::{
-    FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
+    FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
 };
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
@@ -58,9 +59,22 @@ impl Schedule for ThesisSchedule {
             frame.precision,
             budget,
             texel_reads,
+            frame.shape.launches_live_groups(),
         )?;
         plan.launches *= u64::from(frame.samples);
         Ok(plan)
+    }
+
+    fn indirect_invocations(&self, kernel: &'static KernelDecl, counts: &FrameCounts) -> u64 {
+        let group = u64::from(crate::constants::WORKGROUP_WIDTH);
+        let (inner, leaf) = (counts.inner_groups, counts.leaf_groups);
+        match ThesisKernel::from_name(kernel.name()) {
+            Some(ThesisKernel::FindIntersection | ThesisKernel::DirectLight) => {
+                group * (inner + leaf)
+            }
+            Some(ThesisKernel::ContinueRay | ThesisKernel::IndirectLight) => group * inner,
+            _ => 0,
+        }
     }
 
     fn record(
@@ -70,6 +84,7 @@ impl Schedule for ThesisSchedule {
         plan: &FramePlan,
     ) -> Result<()> {
         let walk = thesis_walk(frame.traced_depth());
+        let live_groups = frame.shape.launches_live_groups();
         for (tile, tile_start, tile_pixels) in plan.tile_spans(frame.pixels()) {
             for sample_index in 0..frame.samples {
                 for launch in &walk {
@@ -83,12 +98,20 @@ impl Schedule for ThesisSchedule {
                         queue_capacity: 0,
                         shadow_capacity: 0,
                         sample_index,
+                        node: launch.node,
                     };
                     let label = LaunchLabel {
                         level: launch.level,
                         tile,
                     };
-                    recording.dispatch(launch.kernel.decl(), &push, tile_pixels, label)?;
+                    let kernel = launch.kernel.decl();
+                    if live_groups && launch.level > 0 {
+                        // The workgroups on the node's list (glsl/thesis/live_groups.glsl).
+                        let sizes = 4 * 3 * u64::from(launch.node);
+                        recording.dispatch_indirect(kernel, &push, sizes, label)?;
+                    } else {
+                        recording.dispatch(kernel, &push, tile_pixels, label)?;
+                    }
                 }
             }
             recording.copy_tile_to_readback(tile_start, tile_pixels)?;

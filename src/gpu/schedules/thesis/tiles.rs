@@ -1,6 +1,7 @@
 //! Splitting a frame into tiles whose per-pixel stacks fit the device.
 
 use super::walk::{thesis_walk, ThesisKernel};
+use crate::constants::WORKGROUP_WIDTH;
 use crate::gpu::layout::{Binding, Precision, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{self, TileNeeds};
 use crate::gpu::schedule::FramePlan;
@@ -25,10 +26,21 @@ pub fn bytes_per_pixel(depth: u32, precision: Precision) -> [(Binding, u64); 3] 
     ]
 }
 
+/// Bytes of the lists of live workgroups (glsl/thesis/live_groups.glsl) at `depth`: per
+/// pixel of the tile, rounded up (two words per workgroup of the tile for each of the 2
+/// `depth` lists), and for the whole tile (three words per node of the full tree, and a
+/// workgroup's worth for the rounding of a tile that is not whole workgroups).
+pub fn live_group_bytes(depth: u32) -> (u64, u64) {
+    let (depth, group) = (u64::from(depth), u64::from(WORKGROUP_WIDTH));
+    let nodes = (1u64 << (depth + 1)) - 1;
+    let per_group = 4 * 2 * 2 * depth;
+    (per_group.div_ceil(group), 4 * 3 * nodes + per_group)
+}
+
 /// The largest tiles whose stacks fit `maxStorageBufferRange` (and a texel view, where the
 /// kernels read them as texels: `texel_reads`), the workgroup-count limit, and `budget`
-/// bytes for all three per-tile buffers together (by default half the largest
-/// device-local heap).
+/// bytes for all the per-tile buffers together (by default half the largest device-local
+/// heap), with the lists of live workgroups where the walk keeps them (`live_groups`).
 pub fn plan_tiles(
     device: &DeviceInfo,
     pixels: u64,
@@ -36,13 +48,21 @@ pub fn plan_tiles(
     precision: Precision,
     budget: Option<u64>,
     texel_reads: bool,
+    live_groups: bool,
 ) -> Result<FramePlan> {
-    let per_pixel = bytes_per_pixel(depth, precision);
+    let mut per_pixel = bytes_per_pixel(depth, precision).to_vec();
+    let mut fixed = Vec::new();
+    // A tree of depth 0 is its root, which is on no list.
+    if live_groups && depth > 0 {
+        let (each, whole) = live_group_bytes(depth);
+        per_pixel.push((Binding::LiveGroups, each));
+        fixed.push((Binding::LiveGroups, whole));
+    }
     let what = format!("stacks (depth {depth})");
     let needs = TileNeeds {
         what: &what,
         per_pixel: &per_pixel,
-        fixed: &[],
+        fixed: &fixed,
         most_pixels: u64::MAX,
         texel_reads,
     };

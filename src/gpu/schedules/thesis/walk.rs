@@ -54,32 +54,32 @@ pub static KERNELS: [&KernelDecl; 6] = [
     &KernelDecl {
         path: "thesis/prim_rays",
         reads: &[],
-        writes: &[Binding::HitStack],
+        writes: &[Binding::HitStack, Binding::LiveGroups],
         indirect: None,
     },
     &KernelDecl {
         path: "thesis/find_intersection",
-        reads: &[],
+        reads: &[Binding::LiveGroups],
         writes: &[Binding::HitStack, Binding::RayCounters],
-        indirect: None,
+        indirect: Some(Binding::LiveGroups),
     },
     &KernelDecl {
         path: "thesis/direct_light",
-        reads: &[Binding::HitStack],
+        reads: &[Binding::HitStack, Binding::LiveGroups],
         writes: &[Binding::ColorStack, Binding::RayCounters],
-        indirect: None,
+        indirect: Some(Binding::LiveGroups),
     },
     &KernelDecl {
         path: "thesis/continue_ray",
         reads: &[],
-        writes: &[Binding::HitStack],
-        indirect: None,
+        writes: &[Binding::HitStack, Binding::LiveGroups, Binding::RayCounters],
+        indirect: Some(Binding::LiveGroups),
     },
     &KernelDecl {
         path: "thesis/indirect_light",
-        reads: &[],
+        reads: &[Binding::LiveGroups],
         writes: &[Binding::ColorStack],
-        indirect: None,
+        indirect: Some(Binding::LiveGroups),
     },
     &KernelDecl {
         path: "thesis/final_color",
@@ -94,6 +94,8 @@ pub struct Launch {
     pub kernel: ThesisKernel,
     /// Tree level of the node (0 = primary ray).
     pub level: u32,
+    /// The node's place in the preorder of the full tree (0 = the root).
+    pub node: u32,
     /// Hit-stack slot of the node's ray.
     pub slot: u32,
     /// Colour-stack position the launch writes (or, for indirect_light, folds into).
@@ -110,40 +112,60 @@ pub fn thesis_walk(depth: u32) -> Vec<Launch> {
     let root = |kernel| Launch {
         kernel,
         level: 0,
+        node: 0,
         slot: 0,
         color_pos: 0,
         leaf: false,
         ray: RayKind::Primary,
     };
     launches.push(root(ThesisKernel::PrimRays));
-    let mut top = 0;
-    visit(depth, 0, 0, RayKind::Primary, &mut top, &mut launches);
+    let (mut top, mut nodes) = (0, 0);
+    let mut walk = Walk {
+        depth,
+        top: &mut top,
+        nodes: &mut nodes,
+        out: &mut launches,
+    };
+    walk.visit(0, 0, RayKind::Primary);
     launches.push(root(ThesisKernel::FinalColor));
     launches
 }
 
-fn visit(depth: u32, level: u32, slot: u32, ray: RayKind, top: &mut u32, out: &mut Vec<Launch>) {
-    let leaf = level == depth;
-    let pos = *top;
-    let at = |kernel| Launch {
-        kernel,
-        level,
-        slot,
-        color_pos: pos,
-        leaf,
-        ray,
-    };
-    out.push(at(ThesisKernel::FindIntersection));
-    out.push(at(ThesisKernel::DirectLight));
-    *top += 1;
-    if leaf {
-        return;
+/// The walk being made: the colour stack's top and the nodes numbered so far.
+struct Walk<'a> {
+    depth: u32,
+    top: &'a mut u32,
+    nodes: &'a mut u32,
+    out: &'a mut Vec<Launch>,
+}
+
+impl Walk<'_> {
+    fn visit(&mut self, level: u32, slot: u32, ray: RayKind) {
+        let leaf = level == self.depth;
+        let pos = *self.top;
+        let node = *self.nodes;
+        *self.nodes += 1;
+        let at = |kernel| Launch {
+            kernel,
+            level,
+            node,
+            slot,
+            color_pos: pos,
+            leaf,
+            ray,
+        };
+        self.out.push(at(ThesisKernel::FindIntersection));
+        self.out.push(at(ThesisKernel::DirectLight));
+        *self.top += 1;
+        if leaf {
+            return;
+        }
+        self.out.push(at(ThesisKernel::ContinueRay));
+        self.visit(level + 1, slot + 1, RayKind::Reflected); // reflected subtree first
+        self.visit(level + 1, slot, RayKind::Refracted); // then the refracted one
+        self.out.push(at(ThesisKernel::IndirectLight));
+        *self.top = pos + 1;
     }
-    out.push(at(ThesisKernel::ContinueRay));
-    visit(depth, level + 1, slot + 1, RayKind::Reflected, top, out); // reflected subtree first
-    visit(depth, level + 1, slot, RayKind::Refracted, top, out); // then the refracted one
-    out.push(at(ThesisKernel::IndirectLight));
-    *top = pos + 1;
 }
 
 /// How many times the walk launches `kernel` per tile at `depth` (`u64::MAX` past what a
@@ -258,5 +280,49 @@ mod tests {
             }
         }
         assert_eq!(finals.len(), (1 << depth) - 1);
+    }
+
+    /// What glsl/thesis/live_groups.glsl assumes of the numbering: nodes are numbered in
+    /// preorder, each once; a node's reflected child is the next number and its refracted
+    /// child `2^(d - level)` on (`child_node`); and between a node's `continue_ray` and its
+    /// `indirect_light` no other node of its level continues, so the lists and spawn words
+    /// of the level below, which every node of a level reuses, stay its own.
+    #[test]
+    fn nodes_are_numbered_as_the_live_group_lists_assume() {
+        for depth in 0..=6 {
+            let walk = thesis_walk(depth);
+            let mut numbers: Vec<u32> = walk
+                .iter()
+                .filter(|l| l.kernel == ThesisKernel::FindIntersection)
+                .map(|l| l.node)
+                .collect();
+            assert!(numbers.windows(2).all(|w| w[1] == w[0] + 1), "preorder");
+            numbers.dedup();
+            assert_eq!(numbers.len() as u64, (1 << (depth + 1)) - 1);
+            for (i, l) in walk.iter().enumerate() {
+                if l.kernel != ThesisKernel::ContinueRay {
+                    continue;
+                }
+                let children: Vec<&Launch> = walk[i + 1..]
+                    .iter()
+                    .filter(|c| c.kernel == ThesisKernel::FindIntersection)
+                    .filter(|c| c.level == l.level + 1)
+                    .take(2)
+                    .collect();
+                assert_eq!(children[0].ray, RayKind::Reflected);
+                assert_eq!(children[0].node, l.node + 1);
+                assert_eq!(children[1].ray, RayKind::Refracted);
+                assert_eq!(children[1].node, l.node + (1 << (depth - l.level)));
+                let fold = walk[i..]
+                    .iter()
+                    .position(|f| f.kernel == ThesisKernel::IndirectLight && f.node == l.node)
+                    .unwrap();
+                assert!(
+                    walk[i + 1..i + fold].iter().all(|o| o.level > l.level),
+                    "node {} at depth {depth}: only its subtree between",
+                    l.node
+                );
+            }
+        }
     }
 }

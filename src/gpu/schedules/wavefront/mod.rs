@@ -29,9 +29,9 @@ use crate::constants::{
 use crate::gpu::layout::{Binding, SceneMemory, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
 use crate::gpu::schedule::{
-    check_stream_depth, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel, Schedule,
+    check_stream_depth, FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel,
+    Schedule,
 };
-use crate::render::RayStats;
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -201,8 +201,8 @@ impl Schedule for WavefrontSchedule {
             .then(|| self.plan_with(device, frame, budget, plan.queue_rays_per_pixel * 2))
     }
 
-    fn indirect_invocations(&self, kernel: &'static KernelDecl, rays: &RayStats) -> u64 {
-        let r = rays.total();
+    fn indirect_invocations(&self, kernel: &'static KernelDecl, counts: &FrameCounts) -> u64 {
+        let r = counts.rays.total();
         if kernel.is(&TRACE) {
             r.primary + r.reflected + r.refracted
         } else if kernel.is(&SHADOW) {

@@ -457,6 +457,7 @@ layout(push_constant) uniform Step {
     uint shadow_capacity;  // wavefront: rays the shadow queue holds
     uint sample_index;     // which of the pixel's frame.counts.z samples is traced
     uint node;             // thesis: the node's place in the walk's preorder (0 = root)
+    uint tree_depth;       // thesis: the depth of the walk's full tree
 } step_params;
 
 // Step's members, in its order.
@@ -471,13 +472,15 @@ struct StepValues {
     uint shadow_capacity;
     uint sample_index;
     uint node;
+    uint tree_depth;
 };
 StepValues step = StepValues(
     opaque_uniform(step_params.slot), opaque_uniform(step_params.color_pos),
     opaque_uniform(step_params.tile_start), opaque_uniform(step_params.tile_pixels),
     opaque_uniform(step_params.level), opaque_uniform(step_params.ray_kind),
     opaque_uniform(step_params.queue_capacity), opaque_uniform(step_params.shadow_capacity),
-    opaque_uniform(step_params.sample_index), opaque_uniform(step_params.node));
+    opaque_uniform(step_params.sample_index), opaque_uniform(step_params.node),
+    opaque_uniform(step_params.tree_depth));
 
 const int NO_OBJECT = -1;
 const real FAR = 3.402823e38;

@@ -22,10 +22,7 @@
 #ifndef PAPRSEK_LIVE_GROUPS_GLSL
 #define PAPRSEK_LIVE_GROUPS_GLSL
 
-// SPEC_STACK_SIZE: the effective depth + 1, the levels of the walk's tree.
-layout(constant_id = 7) const uint STACK_SIZE = 1u;
-
-uint tree_depth() { return STACK_SIZE - 1u; }
+uint tree_depth() { return step.tree_depth; }
 uint tree_nodes() { return (2u << tree_depth()) - 1u; }
 uint tile_groups() { return (step.tile_pixels + WORKGROUP_WIDTH - 1u) / WORKGROUP_WIDTH; }
 

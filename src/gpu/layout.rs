@@ -422,6 +422,9 @@ shader_struct! {
         /// Thesis: the node's place in its walk's preorder of the full ray tree (0 = the
         /// primary ray), which numbers its list of live workgroups.
         pub node: u32,
+        /// Thesis: the depth of the walk's full tree. A push constant, not a
+        /// specialization constant, so that frames of every depth share the pipelines.
+        pub tree_depth: u32,
     }
 }
 

@@ -99,6 +99,7 @@ impl Schedule for ThesisSchedule {
                         shadow_capacity: 0,
                         sample_index,
                         node: launch.node,
+                        tree_depth: frame.traced_depth(),
                     };
                     let label = LaunchLabel {
                         level: launch.level,

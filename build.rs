@@ -6,7 +6,9 @@
 //! fails the build with the compiler's file:line message.
 //!
 //! Variants: a kernel is always compiled as itself (variant ""), and once more for every
-//! line `// variant NAME: DEFINE[=VALUE] ...` in its file, with those macros defined.
+//! line `// variant NAME: DEFINE[=VALUE] ...` in its file, with those macros defined. A line
+//! `// variants: render` stands for every entry of `constants::RENDER_VARIANTS`, the
+//! variants the host picks a render kernel's from.
 
 use std::cell::RefCell;
 use std::collections::BTreeSet;
@@ -191,10 +193,22 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
 fn variants(text: &str, source: &Path) -> Vec<(String, Vec<(String, String)>)> {
     let mut out = vec![(String::new(), Vec::new())];
     for (number, line) in text.lines().enumerate() {
+        let at = format!("{}:{}", source.display(), number + 1);
+        if let Some(set) = line.trim().strip_prefix("// variants: ") {
+            if set.trim() != "render" || out.len() > 1 {
+                fail(&format!(
+                    "{at}: expected `// variants: render`, once and before any `// variant` line"
+                ));
+            }
+            for (name, defines) in constants::RENDER_VARIANTS {
+                let defines = defines.iter().map(|d| (d.to_string(), "1".to_owned()));
+                out.push((name.to_owned(), defines.collect()));
+            }
+            continue;
+        }
         let Some(rest) = line.trim().strip_prefix("// variant ") else {
             continue;
         };
-        let at = format!("{}:{}", source.display(), number + 1);
         let (name, defines) = rest
             .split_once(':')
             .unwrap_or_else(|| fail(&format!("{at}: expected `// variant NAME: DEFINE ...`")));

@@ -100,6 +100,25 @@ const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 /// range lavapipe and most devices bind, though Vulkan promises only 16 KiB.
 pub const UNIFORM_BLOCK_BYTES: u32 = 65_536;
 
+/// The variants a render kernel is compiled in besides itself (variant "", float32 with the
+/// scene in storage buffers), by name, with the macros each defines: its file says
+/// `// variants: render`, and `build.rs` compiles it once more for each entry.
+/// `gpu::layout::kernel_variant` names the one a frame takes: PRECISION_F64 for
+/// `Precision::F64`, SCENE_IN_UNIFORMS for `SceneMemory::Uniform`, FRUGAL_SEARCHES for the
+/// searches that spend as few loop turns as they can.
+pub const RENDER_VARIANTS: [(&str, &[&str]); 7] = [
+    ("f64", &["PRECISION_F64"]),
+    ("uniform", &["SCENE_IN_UNIFORMS"]),
+    ("f64_uniform", &["PRECISION_F64", "SCENE_IN_UNIFORMS"]),
+    ("frugal", &["FRUGAL_SEARCHES"]),
+    ("f64_frugal", &["PRECISION_F64", "FRUGAL_SEARCHES"]),
+    ("uniform_frugal", &["SCENE_IN_UNIFORMS", "FRUGAL_SEARCHES"]),
+    (
+        "f64_uniform_frugal",
+        &["PRECISION_F64", "SCENE_IN_UNIFORMS", "FRUGAL_SEARCHES"],
+    ),
+];
+
 /// The macros every kernel is compiled with: name and value.
 pub const GLSL_DEFINES: [(&str, u32); 31] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),

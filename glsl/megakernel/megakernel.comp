@@ -4,13 +4,7 @@
 // is needed, and a ray is pushed only when its material and the cutoff call for it: the
 // invocation stops where the weights end.
 // Reads: frame, scene. Writes: the tile's frame buffer, the ray counters.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -8,13 +8,7 @@
 // some pixel (live_groups.glsl).
 // Reads: hit-stack slot `step.slot`, scene. Writes: slots `step.slot` and `step.slot + 1`,
 // LiveGroups, the counts of launched workgroups.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

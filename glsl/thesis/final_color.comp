@@ -1,13 +1,7 @@
 // Thesis kernel finalColor: the primary rays' final colours, from the bottom of the colour
 // stack to the tile's frame buffer (linear RGBA real).
 // Reads: colour-stack entry 0. Writes: frame buffer.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

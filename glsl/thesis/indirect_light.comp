@@ -7,13 +7,7 @@
 // weight 0 times the background, and so its children's), not what its entry holds.
 // Reads and writes: colour-stack entries `step.color_pos` .. `step.color_pos + 2`. Reads:
 // LiveGroups.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

@@ -1,13 +1,7 @@
 // Thesis step 1, kernel primRays: the primary ray of every pixel of the tile.
 // Reads: frame (camera). Writes: hit-stack slot 0 (ray, weight 1); with LIVE_GROUPS, the
 // walk's empty lists of live workgroups (live_groups.glsl).
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "../common/kernel.glsl"

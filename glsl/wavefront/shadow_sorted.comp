@@ -2,13 +2,7 @@
 // ShadowsToSort, whose crossings it walks again, keeping them to multiply in object order
 // (transmission_sorted); what reaches the light goes to the ray's pixel, as in `shadow`.
 // Reads: ShadowsToSort, the shadow queue, QueueState, scene. Writes: Accumulator.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #define SUBGROUP_KERNEL

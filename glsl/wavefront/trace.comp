@@ -5,13 +5,7 @@
 // rays that the material and the cutoff call for into the next level's queue.
 // Reads: level `step.level`'s queue, scene. Writes: the next level's queue, the shadow
 // queue, QueueState, Accumulator, the ray counters.
-// variant f64: PRECISION_F64
-// variant uniform: SCENE_IN_UNIFORMS
-// variant f64_uniform: PRECISION_F64 SCENE_IN_UNIFORMS
-// variant frugal: FRUGAL_SEARCHES
-// variant f64_frugal: PRECISION_F64 FRUGAL_SEARCHES
-// variant uniform_frugal: SCENE_IN_UNIFORMS FRUGAL_SEARCHES
-// variant f64_uniform_frugal: PRECISION_F64 SCENE_IN_UNIFORMS FRUGAL_SEARCHES
+// variants: render
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #define SUBGROUP_KERNEL

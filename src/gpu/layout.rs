@@ -216,9 +216,8 @@ impl std::str::FromStr for SceneMemory {
 }
 
 /// The compiled variant of a kernel for `precision` and `memory`, with the searches that
-/// spend as few loop turns as they can where `frugal` (its file's `// variant` lines): "",
-/// "f64", "uniform", "f64_uniform", "frugal", "f64_frugal", "uniform_frugal" or
-/// "f64_uniform_frugal". Frugal searches are for scenes of `FRUGAL_FROM_OBJECTS` objects
+/// spend as few loop turns as they can where `frugal`: "" or an entry of
+/// `constants::RENDER_VARIANTS` (a render kernel's `// variants: render` line). Frugal searches are for scenes of `FRUGAL_FROM_OBJECTS` objects
 /// or more on a driver that caps loops (`gpu::frugal_loops`).
 pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -> &'static str {
     match (precision, memory, frugal) {
@@ -778,6 +777,33 @@ impl Binding {
 
 #[cfg(test)]
 mod tests {
+    /// Each variant the host picks is built with the macros its precision, memory and
+    /// searches call for, and every built render variant is one the host can pick.
+    #[test]
+    fn the_variants_the_host_picks_are_the_ones_built() {
+        use crate::constants::RENDER_VARIANTS;
+        let mut picked = Vec::new();
+        for (precision, memory, frugal) in super::KERNEL_VARIANTS {
+            let name = super::kernel_variant(precision, memory, frugal);
+            let wanted: Vec<&str> = [
+                (precision == super::Precision::F64, "PRECISION_F64"),
+                (memory == super::SceneMemory::Uniform, "SCENE_IN_UNIFORMS"),
+                (frugal, "FRUGAL_SEARCHES"),
+            ]
+            .into_iter()
+            .filter_map(|(on, define)| on.then_some(define))
+            .collect();
+            let built = RENDER_VARIANTS
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(&[][..], |(_, defines)| *defines);
+            assert_eq!(built, &wanted[..], "variant `{name}`");
+            assert!(!picked.contains(&name), "`{name}` picked twice");
+            picked.push(name);
+        }
+        assert!(RENDER_VARIANTS.iter().all(|(n, _)| picked.contains(n)));
+    }
+
     use super::*;
     use crate::gpu::kernels::KERNELS;
     use crate::vk::spirv::{reflect, BindingLayout, StructLayout, TypeLayout};

@@ -37,13 +37,19 @@ fn scenes() -> Vec<(String, Scene, RenderSettings)> {
     scenes
 }
 
-fn invocations(profile: &FrameProfile, kernel: &str) -> u64 {
-    profile
-        .invocations
-        .iter()
+/// A kernel's entry in one of a profile's per-kernel lists (launches, invocations).
+fn of_kernel<N: Copy>(list: &[(&str, N)], kernel: &str) -> u64
+where
+    u64: TryFrom<N>,
+{
+    list.iter()
         .filter(|(name, _)| *name == kernel)
-        .map(|(_, n)| n)
+        .map(|&(_, n)| u64::try_from(n).unwrap_or(u64::MAX))
         .sum()
+}
+
+fn invocations(profile: &FrameProfile, kernel: &str) -> u64 {
+    of_kernel(&profile.invocations, kernel)
 }
 
 /// Rays traced (not shadow rays): one slot of a thesis walk each.
@@ -52,13 +58,8 @@ fn traced(profile: &FrameProfile) -> u64 {
     r.primary + r.reflected + r.refracted
 }
 
-fn launches(profile: &FrameProfile, kernel: &str) -> usize {
-    profile
-        .launches
-        .iter()
-        .filter(|(name, _)| *name == kernel)
-        .map(|(_, n)| n)
-        .sum()
+fn launches(profile: &FrameProfile, kernel: &str) -> u64 {
+    of_kernel(&profile.launches, kernel)
 }
 
 fn both_shapes_agree(schedule: &str) {

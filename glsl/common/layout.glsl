@@ -412,13 +412,17 @@ layout(constant_id = 13) const bool LIVE_GROUPS = false;
 // compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
 layout(constant_id = 10) const bool SMOOTH_NORMALS = false;
 
-// Adds n rays of a kind at a tree level, carrying into the high word when the low one
-// wraps.
-void count_rays(uint kind, uint level, uint n) {
-    if (!COUNT_RAYS || n == 0u) return;
-    uint i = 2u * (min(level, RAY_LEVELS - 1u) * RAY_KINDS + kind);
+// Adds n to the 64-bit count at words (i, i + 1) of the counters buffer, carrying into the
+// high word when the low one wraps.
+void add_to_count(uint i, uint n) {
     uint before = atomicAdd(ray_counts[i], n);
     if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[i + 1u], 1u);
+}
+
+// Adds n rays of a kind at a tree level.
+void count_rays(uint kind, uint level, uint n) {
+    if (!COUNT_RAYS || n == 0u) return;
+    add_to_count(2u * (min(level, RAY_LEVELS - 1u) * RAY_KINDS + kind), n);
 }
 
 // Writes pixel i of the tile.

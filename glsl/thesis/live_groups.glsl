@@ -53,7 +53,8 @@ uint launched_pixel() {
 
 // prim_rays, invocation i of the tile's: its share of making every list empty.
 void clear_live_groups(uint i) {
-    if (!LIVE_GROUPS) return;
+    // A tree of depth 0 is its root alone, which is on no list (nor has the host any).
+    if (!LIVE_GROUPS || tree_depth() == 0u) return;
     uint sizes = 3u * tree_nodes();
     for (uint w = i; w < live_group_words(); w += step.tile_pixels) {
         // Dispatch sizes (0, 1, 1); spawn words and entries 0.
@@ -77,9 +78,7 @@ void spawn_in_group(uint kind, uint group) {
     if (atomicExchange(live_groups[spawn_word(list, group)], child) == child) return;
     uint j = atomicAdd(live_groups[3u * child], 1u);
     live_groups[entry_word(list, j)] = group;
-    uint counter = step.level + 1u == tree_depth() ? LEAF_GROUPS_WORD : INNER_GROUPS_WORD;
-    uint before = atomicAdd(ray_counts[counter], 1u);
-    if (before == 0xFFFFFFFFu) atomicAdd(ray_counts[counter + 1u], 1u);
+    add_to_count(step.level + 1u == tree_depth() ? LEAF_GROUPS_WORD : INNER_GROUPS_WORD, 1u);
 }
 
 // indirect_light: whether the node's child of `kind` ran in `group` (was launched there),

@@ -217,8 +217,9 @@ impl std::str::FromStr for SceneMemory {
 
 /// The compiled variant of a kernel for `precision` and `memory`, with the searches that
 /// spend as few loop turns as they can where `frugal`: "" or an entry of
-/// `constants::RENDER_VARIANTS` (a render kernel's `// variants: render` line). Frugal searches are for scenes of `FRUGAL_FROM_OBJECTS` objects
-/// or more on a driver that caps loops (`gpu::frugal_loops`).
+/// `constants::RENDER_VARIANTS` (a render kernel's `// variants: render` line). Frugal
+/// searches are for scenes of `FRUGAL_FROM_OBJECTS` objects or more on a driver that caps
+/// loops (`gpu::frugal_loops`).
 pub fn kernel_variant(precision: Precision, memory: SceneMemory, frugal: bool) -> &'static str {
     match (precision, memory, frugal) {
         (Precision::F32, SceneMemory::Storage, false) => "",

@@ -377,12 +377,11 @@ pub(super) fn read_image(readback: &Buffer, settings: &RenderSettings) -> Result
 fn read_counters(readback: &Buffer) -> Result<(RayStats, u32, [u64; 2])> {
     let words: &[u32] = bytemuck::try_cast_slice(&readback.read()?[..RAY_COUNTER_BYTES as usize])
         .map_err(|e| Error::Gpu(format!("reading the ray counters: {e}")))?;
+    // A 64-bit count as the kernels keep it: low word at i, high word at i + 1.
+    let wide = |i: usize| u64::from(words[i]) | (u64::from(words[i + 1]) << 32);
     let levels = (0..RAY_LEVELS as usize)
         .map(|level| {
-            let count = |k: RayKind| {
-                let i = 2 * (level * RAY_KINDS as usize + k as usize);
-                u64::from(words[i]) | (u64::from(words[i + 1]) << 32)
-            };
+            let count = |k: RayKind| wide(2 * (level * RAY_KINDS as usize + k as usize));
             RayCounts {
                 primary: count(RayKind::Primary),
                 shadow: count(RayKind::Shadow),
@@ -391,10 +390,12 @@ fn read_counters(readback: &Buffer) -> Result<(RayStats, u32, [u64; 2])> {
             }
         })
         .collect();
-    let wide = |i: u32| u64::from(words[i as usize]) | (u64::from(words[i as usize + 1]) << 32);
     Ok((
         RayStats { levels }.trimmed(),
         words[STATUS_WORD as usize],
-        [wide(INNER_GROUPS_WORD), wide(LEAF_GROUPS_WORD)],
+        [
+            wide(INNER_GROUPS_WORD as usize),
+            wide(LEAF_GROUPS_WORD as usize),
+        ],
     ))
 }

@@ -68,7 +68,7 @@ impl Schedule for ThesisSchedule {
     fn indirect_invocations(&self, kernel: &'static KernelDecl, counts: &FrameCounts) -> u64 {
         let group = u64::from(crate::constants::WORKGROUP_WIDTH);
         let (inner, leaf) = (counts.inner_groups, counts.leaf_groups);
-        match ThesisKernel::from_name(kernel.name()) {
+        match ThesisKernel::ALL.into_iter().find(|k| k.decl().is(kernel)) {
             Some(ThesisKernel::FindIntersection | ThesisKernel::DirectLight) => {
                 group * (inner + leaf)
             }

@@ -108,7 +108,6 @@ pub struct Launch {
 
 /// Every launch for one tile at `depth`, in order.
 pub fn thesis_walk(depth: u32) -> Vec<Launch> {
-    let mut launches = Vec::new();
     let root = |kernel| Launch {
         kernel,
         level: 0,
@@ -118,33 +117,32 @@ pub fn thesis_walk(depth: u32) -> Vec<Launch> {
         leaf: false,
         ray: RayKind::Primary,
     };
-    launches.push(root(ThesisKernel::PrimRays));
-    let (mut top, mut nodes) = (0, 0);
     let mut walk = Walk {
         depth,
-        top: &mut top,
-        nodes: &mut nodes,
-        out: &mut launches,
+        top: 0,
+        nodes: 0,
+        out: vec![root(ThesisKernel::PrimRays)],
     };
     walk.visit(0, 0, RayKind::Primary);
-    launches.push(root(ThesisKernel::FinalColor));
-    launches
+    walk.out.push(root(ThesisKernel::FinalColor));
+    walk.out
 }
 
-/// The walk being made: the colour stack's top and the nodes numbered so far.
-struct Walk<'a> {
+/// The walk being made: the colour stack's top, the nodes numbered so far and the
+/// launches.
+struct Walk {
     depth: u32,
-    top: &'a mut u32,
-    nodes: &'a mut u32,
-    out: &'a mut Vec<Launch>,
+    top: u32,
+    nodes: u32,
+    out: Vec<Launch>,
 }
 
-impl Walk<'_> {
+impl Walk {
     fn visit(&mut self, level: u32, slot: u32, ray: RayKind) {
         let leaf = level == self.depth;
-        let pos = *self.top;
-        let node = *self.nodes;
-        *self.nodes += 1;
+        let pos = self.top;
+        let node = self.nodes;
+        self.nodes += 1;
         let at = |kernel| Launch {
             kernel,
             level,
@@ -156,7 +154,7 @@ impl Walk<'_> {
         };
         self.out.push(at(ThesisKernel::FindIntersection));
         self.out.push(at(ThesisKernel::DirectLight));
-        *self.top += 1;
+        self.top += 1;
         if leaf {
             return;
         }
@@ -164,7 +162,7 @@ impl Walk<'_> {
         self.visit(level + 1, slot + 1, RayKind::Reflected); // reflected subtree first
         self.visit(level + 1, slot, RayKind::Refracted); // then the refracted one
         self.out.push(at(ThesisKernel::IndirectLight));
-        *self.top = pos + 1;
+        self.top = pos + 1;
     }
 }
 

@@ -6,7 +6,9 @@
 #define PAPRSEK_KERNEL_GLSL
 
 #extension GL_EXT_control_flow_attributes : require
-#include "layout.glsl"
+// Declared before anything else: glslang gives gl_WorkGroupSize the size declared so far,
+// so a function above this line that used it would see (1, 1, 1), silently.
 layout(local_size_x = WORKGROUP_WIDTH) in;
+#include "layout.glsl"
 
 #endif

@@ -123,9 +123,13 @@ fn a_frame_makes_only_the_pipelines_it_does_not_find_kept() {
         (gpu.pipelines_made() - before, common::bits(&image))
     };
     let (first, picture) = made(&mut gpu, &settings);
+    // test.txt's glass lets shadow rays through, so the shape that sorts their crossings
+    // apart launches shadow_sorted.
+    let sorts_apart = paprsek::gpu::KernelShape::of(gpu.device()).sorts_shadows_apart();
     assert_eq!(
-        first, 5,
-        "generate, trace, shadow, shadow_sorted and resolve"
+        first,
+        if sorts_apart { 5 } else { 4 },
+        "generate, trace, shadow, (shadow_sorted) and resolve"
     );
     settings.depth = 3;
     assert_eq!(made(&mut gpu, &settings).0, 0, "another depth");
@@ -136,4 +140,32 @@ fn a_frame_makes_only_the_pipelines_it_does_not_find_kept() {
     let (again, same) = made(&mut gpu, &settings);
     assert_eq!(again, 0, "the first settings again");
     assert!(same == picture, "the first settings' picture changed");
+}
+
+/// A pipeline no launch of the frame uses is not made: in a scene whose every surface
+/// stops light, no shadow ray crosses one and goes on, so the wavefront has no crossings
+/// to sort (no shadow_sorted), and without lights no shadow rays at all (no shadow). The
+/// pictures and ray counts are still the CPU reference's.
+#[test]
+#[cfg_attr(paprsek_no_gpu, ignore = "PAPRSEK_NO_GPU=1")]
+fn a_frame_makes_no_pipeline_it_does_not_launch() {
+    let lit = paprsek::scene::parse_file("scenes/bench/time-matte.txt".as_ref())
+        .unwrap()
+        .scene;
+    let mut dark = lit.clone();
+    dark.lights.clear();
+    for (scene, wanted, what) in [
+        (&lit, 4, "generate, trace, shadow and resolve"),
+        (&dark, 3, "generate, trace and resolve"),
+    ] {
+        let settings = common::small(scene, 24);
+        let mut gpu = common::renderer().with_schedule("wavefront").unwrap();
+        let (image, profile) = gpu.render_profiled(scene, &settings).unwrap();
+        assert_eq!(gpu.pipelines_made(), wanted, "{what}");
+        let launches = |k: &str| profile.launches.iter().find(|l| l.0 == k).map(|l| l.1);
+        assert_eq!(launches("shadow_sorted"), Some(0), "{what}");
+        let (reference, counts) = paprsek::trace::render_counted(scene, &settings);
+        common::assert_matches_reference(&format!("unlaunched-{wanted}"), &reference, &image);
+        assert_eq!(profile.rays, counts, "{what}");
+    }
 }

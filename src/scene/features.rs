@@ -59,6 +59,9 @@ pub struct SceneEffects {
     pub specular: bool,
     /// Some triangle is shaded with its vertex normals.
     pub smooth: bool,
+    /// An object's material lets light through (a refracted weight above 0, in f64, so
+    /// in either precision of the kernels).
+    pub translucent: bool,
 }
 
 impl SceneEffects {
@@ -84,6 +87,7 @@ impl SceneEffects {
             e.refracted = e.refracted.max(refracted);
             e.branching = e.branching.max(reflected.min(refracted));
             e.specular |= m.specular > 0;
+            e.translucent |= m.refracted_weight() > 0.0;
         }
         e
     }
@@ -119,6 +123,7 @@ impl SceneEffects {
             shadows: self.lit,
             specular: self.lit && self.specular,
             smooth: self.smooth,
+            shadows_cross: self.lit && self.translucent,
             branching: effective_depth > 0 && kept(self.branching),
             depth,
             effective_depth,
@@ -144,6 +149,11 @@ pub struct Features {
     /// Some triangle is shaded with its vertex normals (docs/shading.md, "Smooth
     /// shading"); named among the effects only when it is.
     pub smooth: bool,
+    /// Shadow rays are traced and some object lets light through, so that a shadow ray
+    /// can cross surfaces on its way to the light (at any depth: a shadow ray's
+    /// transmission does not depend on refracted rays being traced). Without it a shadow
+    /// ray's first crossing stops it.
+    pub shadows_cross: bool,
     /// Some hit can spawn both a reflected and a refracted ray: the number of rays may
     /// double from one level to the next.
     pub branching: bool,
@@ -277,6 +287,21 @@ mod tests {
         let f = Features::of(&scene(0.001, 0.0), &settings(5), DEFAULT_CUTOFF);
         assert!(!f.reflection);
         assert_eq!(f.effective_depth, 0);
+    }
+
+    #[test]
+    fn shadow_rays_cross_surfaces_only_where_a_material_lets_light_through() {
+        // Glass, even at depth 0 and with its refracted rays cut off: its shadows still
+        // let light through.
+        for (depth, cutoff) in [(4, DEFAULT_CUTOFF), (0, DEFAULT_CUTOFF), (4, 1.0)] {
+            let f = Features::of(&scene(0.0, 0.5), &settings(depth), cutoff);
+            assert!(f.shadows_cross, "depth {depth}, cutoff {cutoff}");
+        }
+        // A weight too small for float32 is still light let through in f64.
+        assert!(Features::of(&scene(0.0, 1e-60), &settings(4), DEFAULT_CUTOFF).shadows_cross);
+        for opaque in [scene(0.0, 0.0), scene(0.5, 0.0), scene(1.0, 1.0)] {
+            assert!(!Features::of(&opaque, &settings(4), 0.0).shadows_cross);
+        }
     }
 
     #[test]

@@ -14,16 +14,14 @@ use crate::gpu::layout::{
 };
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
-    FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark, RecordedFrame, Schedule,
-    TileOutput,
+    FrameCounts, FramePipelines, FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark,
+    RecordedFrame, Schedule, TileOutput,
 };
 use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
 use crate::render::{RayCounts, RayStats};
 use crate::scene::RenderSettings;
-use crate::vk::{
-    vk, Access, Buffer, ComputePipeline, DescriptorSet, Specialization, TimestampPool,
-};
+use crate::vk::{vk, Access, Buffer, DescriptorSet, Specialization, TimestampPool};
 use crate::{Error, Result};
 
 impl GpuEngine {
@@ -45,7 +43,8 @@ impl GpuEngine {
             prepared.memory,
             frugal_loops(frame_spec, self.loop_cap.turns),
         );
-        let pipelines = self.pipelines_for(schedule, variant, prepared.memory, &spec)?;
+        let pipelines =
+            self.pipelines_for(schedule, frame_spec, variant, prepared.memory, &spec)?;
         let index = self.resources_for(schedule, attempt.plan, frame_spec, attempt.destination)?;
         let set = self.descriptor_set(index, prepared)?;
         let target = self.frames[index].target(attempt.destination);
@@ -78,16 +77,23 @@ impl GpuEngine {
     }
 
     /// The pipelines of `schedule`'s kernels in `variant` (`kernel_variant`) with the scene
-    /// in `memory`, specialized by `spec`, in the schedule's order.
+    /// in `memory`, specialized by `spec`, in the schedule's order: none for a kernel the
+    /// frame does not launch.
     fn pipelines_for(
         &mut self,
         schedule: &dyn Schedule,
+        frame_spec: &FrameSpec,
         variant: &str,
         memory: SceneMemory,
         spec: &[Specialization],
-    ) -> Result<Vec<(&'static KernelDecl, Arc<ComputePipeline>)>> {
-        let compiled = schedule
+    ) -> Result<FramePipelines> {
+        let launched: Vec<&'static KernelDecl> = schedule
             .kernels()
+            .iter()
+            .copied()
+            .filter(|&k| schedule.launches(k, frame_spec))
+            .collect();
+        let compiled = launched
             .iter()
             .map(|k| {
                 kernel(k.path, variant).ok_or_else(|| {
@@ -98,8 +104,18 @@ impl GpuEngine {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let pipelines = self.pipelines(&compiled, memory, spec)?;
-        Ok(schedule.kernels().iter().copied().zip(pipelines).collect())
+        let mut made = launched
+            .into_iter()
+            .zip(self.pipelines(&compiled, memory, spec)?)
+            .collect::<Vec<_>>();
+        Ok(schedule
+            .kernels()
+            .iter()
+            .map(|&k| {
+                let at = made.iter().position(|(m, _)| m.is(k));
+                (k, at.map(|i| made.swap_remove(i).1))
+            })
+            .collect())
     }
 
     /// Records the frame into the engine's recorder: its constants and zeroed counters,
@@ -287,7 +303,7 @@ struct Recording<'a> {
     set: &'a Arc<DescriptorSet>,
     /// Where the schedule's copies put the finished floats (none for a PNG's bytes).
     target: Option<&'a Arc<Buffer>>,
-    pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
+    pipelines: FramePipelines,
     /// The frame's constants.
     params: &'a [u8],
     /// Where the frame's pixels end up.

@@ -12,7 +12,9 @@ mod recording;
 pub mod tiles;
 
 pub use kernel::KernelDecl;
-pub use recording::{FrameRecording, LaunchLabel, Mark, Quantizer, RecordedFrame, TileOutput};
+pub use recording::{
+    FramePipelines, FrameRecording, LaunchLabel, Mark, Quantizer, RecordedFrame, TileOutput,
+};
 
 use super::layout::{Binding, Precision};
 use crate::constants::MAX_STREAM_DEPTH;
@@ -195,9 +197,17 @@ pub trait Schedule {
     /// The name `--schedule` takes.
     fn name(&self) -> &'static str;
 
-    /// Its kernels, in the order reports list them: the engine makes one pipeline for each,
-    /// and the recording finds it by the kernel's declaration.
+    /// Its kernels, in the order reports list them: the engine makes a pipeline for each
+    /// that the frame launches ([`Schedule::launches`]), and the recording finds it by the
+    /// kernel's declaration.
     fn kernels(&self) -> &'static [&'static KernelDecl];
+
+    /// Whether recording `frame` launches `kernel`, one of [`Schedule::kernels`]: a
+    /// pipeline no launch uses is not made (on lavapipe a large kernel's pipeline takes
+    /// tens of milliseconds to make). The schedule's `record` asks the same.
+    fn launches(&self, _kernel: &'static KernelDecl, _frame: &FrameSpec) -> bool {
+        true
+    }
 
     /// The kernel that traces the schedule's rays: its invocations against the rays
     /// traced say how much of the launched work was useful.

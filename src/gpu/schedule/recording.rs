@@ -85,12 +85,15 @@ pub struct Quantizer<'a> {
     pub bytes: &'a Arc<Buffer>,
 }
 
+/// The schedule's kernels, in its order, each with its pipeline for the frame: none for a
+/// kernel the frame does not launch (`Schedule::launches`).
+pub type FramePipelines = Vec<(&'static KernelDecl, Option<Arc<ComputePipeline>>)>;
+
 /// A frame being recorded.
 pub struct FrameRecording<'a> {
     recorder: &'a mut Recorder,
     set: &'a Arc<DescriptorSet>,
-    /// The schedule's kernels, in its order, with their pipelines for this frame.
-    pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
+    pipelines: FramePipelines,
     launches: Vec<usize>,
     invocations: Vec<u64>,
     timestamps: Option<&'a Arc<TimestampPool>>,
@@ -110,7 +113,7 @@ impl<'a> FrameRecording<'a> {
     pub fn new(
         recorder: &'a mut Recorder,
         set: &'a Arc<DescriptorSet>,
-        pipelines: Vec<(&'static KernelDecl, Arc<ComputePipeline>)>,
+        pipelines: FramePipelines,
         timestamps: Option<&'a Arc<TimestampPool>>,
         buffers: &'a HashMap<Binding, Arc<Buffer>>,
         output: TileOutput<'a>,
@@ -140,11 +143,20 @@ impl<'a> FrameRecording<'a> {
         (self.recorder, recorded)
     }
 
-    fn pipeline(&self, kernel: &'static KernelDecl) -> Result<usize> {
-        self.pipelines
+    /// The kernel's place in the schedule's list, and its pipeline.
+    fn pipeline(&self, kernel: &'static KernelDecl) -> Result<(usize, Arc<ComputePipeline>)> {
+        let index = self
+            .pipelines
             .iter()
             .position(|(k, _)| k.is(kernel))
-            .ok_or_else(|| Error::Gpu(format!("kernel {} is not in the schedule", kernel.path)))
+            .ok_or_else(|| Error::Gpu(format!("kernel {} is not in the schedule", kernel.path)))?;
+        let pipeline = self.pipelines[index].1.clone().ok_or_else(|| {
+            Error::Gpu(format!(
+                "kernel {} was launched in a frame that said it would not be",
+                kernel.path
+            ))
+        })?;
+        Ok((index, pipeline))
     }
 
     /// A timestamp where the queue has them.
@@ -204,8 +216,7 @@ impl<'a> FrameRecording<'a> {
         invocations: u64,
         label: LaunchLabel,
     ) -> Result<()> {
-        let index = self.pipeline(kernel)?;
-        let pipeline = self.pipelines[index].1.clone();
+        let (index, pipeline) = self.pipeline(kernel)?;
         let groups = u32::try_from(invocations.div_ceil(u64::from(pipeline.workgroup_size[0])))
             .map_err(|_| Error::Gpu(format!("{invocations} invocations of {}", kernel.path)))?;
         self.order_before(kernel, false)?;
@@ -230,8 +241,7 @@ impl<'a> FrameRecording<'a> {
         offset: u64,
         label: LaunchLabel,
     ) -> Result<()> {
-        let index = self.pipeline(kernel)?;
-        let pipeline = self.pipelines[index].1.clone();
+        let (index, pipeline) = self.pipeline(kernel)?;
         let arguments = kernel
             .indirect
             .ok_or_else(|| Error::Gpu(format!("kernel {} declares no sizes", kernel.path)))?;

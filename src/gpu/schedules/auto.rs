@@ -137,6 +137,7 @@ mod tests {
                 shadows: true,
                 specular: true,
                 smooth: false,
+                shadows_cross: branching,
                 branching,
                 depth: 4,
                 effective_depth,

@@ -177,6 +177,20 @@ impl Schedule for WavefrontSchedule {
         &TRACE
     }
 
+    /// `shadow` where there are shadow rays; `shadow_sorted` after it where the shape sorts
+    /// crossings apart (else `shadow` sorts its own) and a shadow ray can cross a surface
+    /// and go on: where none can, its first crossing stops it and nothing is to be sorted.
+    fn launches(&self, kernel: &'static KernelDecl, frame: &FrameSpec) -> bool {
+        let shadows = frame.features.shadows;
+        if kernel.is(&SHADOW) {
+            shadows
+        } else if kernel.is(&SHADOW_SORTED) {
+            shadows && frame.features.shadows_cross && frame.shape.sorts_shadows_apart()
+        } else {
+            true
+        }
+    }
+
     fn plan(
         &self,
         device: &DeviceInfo,
@@ -240,14 +254,13 @@ impl Schedule for WavefrontSchedule {
                 for level in 0..=frame.traced_depth() {
                     let step = push(level, sample)?;
                     recording.dispatch_indirect(&TRACE, &step, trace_args(level), label(level))?;
-                    if frame.features.shadows {
+                    if self.launches(&SHADOW, frame) {
                         let at = shadow_args(level);
                         recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;
-                        // Else `shadow` sorts its own rays' crossings.
-                        if frame.shape.sorts_shadows_apart() {
-                            let at = sorted_args(level);
-                            recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
-                        }
+                    }
+                    if self.launches(&SHADOW_SORTED, frame) {
+                        let at = sorted_args(level);
+                        recording.dispatch_indirect(&SHADOW_SORTED, &step, at, label(level))?;
                     }
                 }
                 recording.dispatch(&RESOLVE, &push(0, sample)?, tile_pixels, label(0))?;

@@ -114,12 +114,19 @@ fn both_shapes_agree(schedule: &str) {
             fewer_launched += usize::from(live < all);
         }
         if cpu.features.shadows && cpu.schedule == "wavefront" {
+            // Where every surface stops light nothing is to be sorted, and shadow_sorted is
+            // neither made nor launched.
+            let crossing = cpu.features.shadows_cross;
             assert_eq!(
                 launches(&cpu, "shadow_sorted"),
-                launches(&cpu, "shadow"),
-                "{label}: shadow_sorted after every shadow"
+                if crossing {
+                    launches(&cpu, "shadow")
+                } else {
+                    0
+                },
+                "{label}: shadow_sorted after every shadow where shadow rays cross surfaces"
             );
-            sorted_apart += 1;
+            sorted_apart += usize::from(crossing);
         }
     }
     if schedule == "wavefront" {

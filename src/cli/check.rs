@@ -64,16 +64,18 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
     }
     let features = Features::of(scene, settings, cutoff);
     data_line(format_args!("{}", features.summary()));
-    let preferred = paprsek::vk::list_devices().ok().and_then(|devices| {
-        devices
-            .into_iter()
-            .reduce(|a, b| if b.preferred_over(&a) { b } else { a })
-    });
-    if preferred.is_some() {
-        match estimate_on_gpu(scene, settings, cutoff) {
+    // The device `render` would use, opened once for both the estimate and the cost lines
+    // (an instance is a fifth of a small render's process on lavapipe). Where there is no
+    // Vulkan device at all, there is nothing to estimate on and nothing to say of it.
+    let gpu = paprsek::gpu::GpuRenderer::new(&paprsek::gpu::context_options(None));
+    let preferred = gpu.as_ref().ok().map(|r| r.device().clone());
+    match gpu {
+        Ok(renderer) => match estimate_on_gpu(renderer, scene, settings, cutoff) {
             Ok(line) => data_line(line),
             Err(e) => data_line(format_args!("GPU: not estimated: {e}")),
-        }
+        },
+        Err(paprsek::Error::NoVulkan(_)) => {}
+        Err(e) => data_line(format_args!("GPU: not estimated: {e}")),
     }
     let depth = u64::from(settings.depth);
     let bytes = thesis_stack_bytes(settings);
@@ -104,12 +106,12 @@ pub(crate) fn print_render_plan(scene: &paprsek::Scene, settings: &RenderSetting
 /// time, from a sample of a sixteenth of the pixels (at most the whole frame) rendered
 /// twice, the second timed, scaled by the pixels.
 fn estimate_on_gpu(
+    renderer: paprsek::gpu::GpuRenderer,
     scene: &paprsek::Scene,
     settings: &RenderSettings,
     cutoff: f32,
 ) -> Result<String> {
-    use paprsek::gpu::GpuRenderer;
-    let mut renderer = GpuRenderer::new(&paprsek::gpu::context_options(None))?.with_cutoff(cutoff);
+    let mut renderer = renderer.with_cutoff(cutoff);
     let prepared = renderer.prepare(scene)?;
     let (schedule, plan) = renderer.plan_for(&prepared, settings)?;
     let name = schedule.name();

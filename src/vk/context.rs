@@ -148,6 +148,8 @@ pub struct DeviceInfo {
     pub subgroup_arithmetic: bool,
     /// Index of a queue family with compute.
     queue_family: Option<u32>,
+    /// Where the device comes when none is named: discrete, then integrated, virtual, CPU
+    /// (then by index).
     kind_rank: u32,
 }
 
@@ -190,12 +192,6 @@ impl DeviceInfo {
             vk::api_version_minor(v),
             vk::api_version_patch(v)
         )
-    }
-
-    /// Whether paprsek picks this device before `other` when none is named: discrete,
-    /// then integrated, virtual, CPU; then by index.
-    pub fn preferred_over(&self, other: &DeviceInfo) -> bool {
-        (self.kind_rank, self.index) < (other.kind_rank, other.index)
     }
 
     pub fn has_timestamps(&self) -> bool {

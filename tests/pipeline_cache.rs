@@ -164,6 +164,11 @@ fn a_frame_makes_no_pipeline_it_does_not_launch() {
         assert_eq!(gpu.pipelines_made(), wanted, "{what}");
         let launches = |k: &str| profile.launches.iter().find(|l| l.0 == k).map(|l| l.1);
         assert_eq!(launches("shadow_sorted"), Some(0), "{what}");
+        let recorded: usize = profile.launches.iter().map(|l| l.1).sum();
+        assert_eq!(
+            recorded as u64, profile.plan.launches,
+            "{what}: the plan's launches"
+        );
         let (reference, counts) = paprsek::trace::render_counted(scene, &settings);
         common::assert_matches_reference(&format!("unlaunched-{wanted}"), &reference, &image);
         assert_eq!(profile.rays, counts, "{what}");

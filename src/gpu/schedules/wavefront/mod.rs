@@ -147,13 +147,12 @@ impl WavefrontSchedule {
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
-        // `shadow` at every level, and `shadow_sorted` after it where the shape says.
-        let shadow_kernels = 1 + u64::from(frame.shape.sorts_shadows_apart());
-        let shadow_launches = if frame.features.shadows {
-            shadow_kernels * levels
-        } else {
-            0
-        };
+        // `shadow` at every level, and `shadow_sorted` after it where the frame launches it.
+        let shadow_kernels = [&SHADOW, &SHADOW_SORTED]
+            .into_iter()
+            .filter(|&k| self.launches(k, frame))
+            .count() as u64;
+        let shadow_launches = shadow_kernels * levels;
         Ok(FramePlan {
             launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
             queue_rays_per_pixel: rays_per_pixel,

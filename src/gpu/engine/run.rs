@@ -14,8 +14,8 @@ use crate::gpu::layout::{
 };
 use crate::gpu::prepared::PreparedScene;
 use crate::gpu::schedule::{
-    FrameCounts, FramePipelines, FramePlan, FrameRecording, FrameSpec, KernelDecl, Mark,
-    RecordedFrame, Schedule, TileOutput,
+    FrameCounts, FramePipelines, FramePlan, FrameRecording, FrameSpec, Mark, RecordedFrame,
+    Schedule, TileOutput,
 };
 use crate::gpu::schedules::frugal_loops;
 use crate::image::Image;
@@ -87,15 +87,17 @@ impl GpuEngine {
         memory: SceneMemory,
         spec: &[Specialization],
     ) -> Result<FramePipelines> {
-        let launched: Vec<&'static KernelDecl> = schedule
+        let launched: Vec<bool> = schedule
             .kernels()
             .iter()
-            .copied()
-            .filter(|&k| schedule.launches(k, frame_spec))
+            .map(|&k| schedule.launches(k, frame_spec))
             .collect();
-        let compiled = launched
+        let compiled = schedule
+            .kernels()
             .iter()
-            .map(|k| {
+            .zip(&launched)
+            .filter(|(_, &launched)| launched)
+            .map(|(k, _)| {
                 kernel(k.path, variant).ok_or_else(|| {
                     Error::Gpu(format!(
                         "kernel {} (variant `{variant}`) was not built",
@@ -104,17 +106,13 @@ impl GpuEngine {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut made = launched
-            .into_iter()
-            .zip(self.pipelines(&compiled, memory, spec)?)
-            .collect::<Vec<_>>();
+        // Made in the schedule's order, so the launched kernels take them in turn.
+        let mut made = self.pipelines(&compiled, memory, spec)?.into_iter();
         Ok(schedule
             .kernels()
             .iter()
-            .map(|&k| {
-                let at = made.iter().position(|(m, _)| m.is(k));
-                (k, at.map(|i| made.swap_remove(i).1))
-            })
+            .zip(launched)
+            .map(|(&k, launched)| (k, launched.then(|| made.next()).flatten()))
             .collect())
     }
 

@@ -180,11 +180,11 @@ impl Schedule for WavefrontSchedule {
     /// crossings apart (else `shadow` sorts its own) and a shadow ray can cross a surface
     /// and go on: where none can, its first crossing stops it and nothing is to be sorted.
     fn launches(&self, kernel: &'static KernelDecl, frame: &FrameSpec) -> bool {
-        let shadows = frame.features.shadows;
         if kernel.is(&SHADOW) {
-            shadows
+            frame.features.shadows
         } else if kernel.is(&SHADOW_SORTED) {
-            shadows && frame.features.shadows_cross && frame.shape.sorts_shadows_apart()
+            // `shadows_cross` holds only where there are shadow rays.
+            frame.features.shadows_cross && frame.shape.sorts_shadows_apart()
         } else {
             true
         }

@@ -95,6 +95,17 @@ pub const MAX_SORTED_CROSSINGS: u32 = 8;
 // glsl/common/bvh.glsl sorts them with a network made for exactly 8.
 const _: () = assert!(MAX_SORTED_CROSSINGS == 8);
 
+/// The first level whose rays the wavefront traces beside the level before's shadow rays,
+/// in one launch, where the frame calls for that (`gpu::FrameSpec::traces_shadows_beside`,
+/// wavefront/trace_shadow.comp). The levels above it are the frame's largest launches,
+/// where each kernel at its own occupancy beats the two sharing one and the barrier
+/// between them costs little.
+pub const FIRST_LEVEL_BESIDE_SHADOWS: u32 = 2;
+/// The most pixels a frame may have for the wavefront to trace its shadow rays beside the
+/// next level's rays (`gpu::FrameSpec::traces_shadows_beside`): 2^20, between the 700x700
+/// frames it was measured to speed up and the 1920x1080 ones it slowed.
+pub const SHADOWS_BESIDE_MOST_PIXELS: u64 = 1 << 20;
+
 /// Bytes the materials' and the lights' uniform blocks are declared with in the kernels'
 /// `uniform` variants (`gpu::SceneMemory::Uniform`), the most a scene may put in one: the
 /// range lavapipe and most devices bind, though Vulkan promises only 16 KiB.
@@ -120,7 +131,7 @@ pub const RENDER_VARIANTS: [(&str, &[&str]); 7] = [
 ];
 
 /// The macros every kernel is compiled with: name and value.
-pub const GLSL_DEFINES: [(&str, u32); 31] = [
+pub const GLSL_DEFINES: [(&str, u32); 32] = [
     ("WORKGROUP_WIDTH", WORKGROUP_WIDTH),
     ("RAY_PRIMARY", RAY_PRIMARY),
     ("RAY_SHADOW", RAY_SHADOW),
@@ -151,6 +162,7 @@ pub const GLSL_DEFINES: [(&str, u32); 31] = [
     ("OBJECTS_PER_TURN", OBJECTS_PER_TURN),
     ("LOOP_GUARD_END", LOOP_GUARD_END),
     ("MAX_STREAM_DEPTH", MAX_STREAM_DEPTH),
+    ("FIRST_LEVEL_BESIDE_SHADOWS", FIRST_LEVEL_BESIDE_SHADOWS),
     ("UNIFORM_BLOCK_BYTES", UNIFORM_BLOCK_BYTES),
 ];
 

@@ -9,6 +9,7 @@ mod common;
 
 use common::generated::{glass_stack, random_scene};
 use common::{bits, committed_scenes, renderer, small};
+use paprsek::constants::FIRST_LEVEL_BESIDE_SHADOWS;
 use paprsek::gpu::{FrameProfile, KernelShape};
 use paprsek::profile::aggregate;
 use paprsek::scene::{RenderSettings, Scene};
@@ -62,9 +63,55 @@ fn launches(profile: &FrameProfile, kernel: &str) -> u64 {
     of_kernel(&profile.launches, kernel)
 }
 
+/// The GPU shape's wavefront traces level L's rays beside level L - 1's shadow rays in one
+/// launch of `trace_shadow` from `FIRST_LEVEL_BESIDE_SHADOWS` on, and the other levels'
+/// shadow rays in launches of `shadow`; the CPU shape never launches `trace_shadow`.
+/// Returns 1 where some ray or shadow ray was traced so.
+fn shadows_beside(label: &str, cpu: &FrameProfile, gpu: &FrameProfile) -> usize {
+    let depth = u64::from(gpu.features.effective_depth);
+    let first = u64::from(FIRST_LEVEL_BESIDE_SHADOWS);
+    let beside_levels = (depth + 1).saturating_sub(first);
+    let runs = gpu.plan.tiles * u64::from(gpu.samples);
+    assert_eq!(launches(cpu, "trace_shadow"), 0, "{label}");
+    assert_eq!(
+        launches(gpu, "trace_shadow"),
+        beside_levels * runs,
+        "{label}"
+    );
+    assert_eq!(
+        launches(gpu, "shadow"),
+        (depth + 1 - beside_levels) * runs,
+        "{label}"
+    );
+    assert_eq!(
+        launches(gpu, "trace"),
+        (depth + 1 - beside_levels) * runs,
+        "{label}"
+    );
+    // One invocation per ray of the levels it traces and per shadow ray of the levels above.
+    let levels = gpu.rays.levels.iter().zip(0u64..);
+    let side_by_side: u64 = levels
+        .map(|(l, level)| {
+            let rays = if level >= first {
+                l.primary + l.reflected + l.refracted
+            } else {
+                0
+            };
+            let shadows = if level + 1 >= first && level < depth {
+                l.shadow
+            } else {
+                0
+            };
+            rays + shadows
+        })
+        .sum();
+    assert_eq!(invocations(gpu, "trace_shadow"), side_by_side, "{label}");
+    usize::from(side_by_side > 0)
+}
+
 fn both_shapes_agree(schedule: &str) {
     let mut gpu = renderer().with_schedule(schedule).unwrap();
-    let (mut sorted_apart, mut fewer_launched) = (0, 0);
+    let (mut sorted_apart, mut fewer_launched, mut beside) = (0, 0, 0);
     for (name, scene, settings) in &scenes() {
         // The thesis's schedule walks the full tree: it stops at depth 12.
         let mut settings = *settings;
@@ -113,6 +160,9 @@ fn both_shapes_agree(schedule: &str) {
             );
             fewer_launched += usize::from(live < all);
         }
+        if gpu_shaped.features.shadows && gpu_shaped.schedule == "wavefront" {
+            beside += shadows_beside(&label, &cpu, &gpu_shaped);
+        }
         if cpu.features.shadows && cpu.schedule == "wavefront" {
             // Where every surface stops light nothing is to be sorted, and shadow_sorted is
             // neither made nor launched.
@@ -131,6 +181,10 @@ fn both_shapes_agree(schedule: &str) {
     }
     if schedule == "wavefront" {
         assert!(sorted_apart > 10, "{sorted_apart} scenes sorted apart");
+        assert!(
+            beside > 10,
+            "{beside} scenes traced shadow rays beside rays"
+        );
     }
     if schedule == "thesis" {
         assert!(

@@ -408,6 +408,14 @@ layout(constant_id = 12) const bool SHADOWS_SORTED_APART = false;
 // workgroups its parent spawned a ray in (glsl/thesis/live_groups.glsl), set in the CPU
 // shape: llvmpipe pays for an invocation whose slot holds no ray as for one that traces.
 layout(constant_id = 13) const bool LIVE_GROUPS = false;
+// SPEC_SHADOWS_BESIDE_TRACE: the wavefront traces each level's shadow rays in the launch
+// that traces the next level's rays (wavefront/trace_shadow.comp), all but the last
+// level's and those above FIRST_LEVEL_BESIDE_SHADOWS - 1 (wavefront.glsl, shadows_beside),
+// set in the GPU shape for frames of up to SHADOWS_BESIDE_MOST_PIXELS pixels: a GPU runs
+// the two side by side, where each would leave it part idle at the tail of its own launch
+// and at the barrier after it. A CPU driver gains nothing from it (llvmpipe gives each
+// thread a fixed half of a launch).
+layout(constant_id = 14) const bool SHADOWS_BESIDE_TRACE = false;
 // SPEC_SMOOTH_NORMALS: some triangle is shaded with vertex normals (smooth.glsl); false
 // compiles smooth shading out, so a scene without smooth meshes pays nothing for it.
 layout(constant_id = 10) const bool SMOOTH_NORMALS = false;

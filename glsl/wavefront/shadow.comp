@@ -10,37 +10,9 @@
 #extension GL_GOOGLE_include_directive : require
 #define SUBGROUP_KERNEL
 #include "../common/kernel.glsl"
-#include "../common/shading.glsl"
-#include "wavefront.glsl"
-
-void trace_shadow_ray() {
-    uint i = gl_GlobalInvocationID.x;
-    uint capacity = step.shadow_capacity;
-    // Invocations without a ray stay to the end: the list's entries are taken by the
-    // whole subgroup together (take_block).
-    bool has_ray = i < min(queue_state[shadow_count_word(step.level)], capacity);
-    bool sorts = false;
-    if (has_ray) {
-        ShadowRay s = shadow_ray(i);
-        real kept;
-        sorts = !transmission_in_order(s.origin_reach.xyz, s.direction, s.origin_reach.w,
-                                       s.leaving, kept);
-        if (sorts && !SHADOWS_SORTED_APART) {
-            kept = transmission_sorted(s.origin_reach.xyz, s.direction, s.origin_reach.w,
-                                       s.leaving);
-            sorts = false;
-        }
-        if (!sorts && kept > 0.0) accumulate(s.pixel, kept * s.contribution);
-    }
-    if (!SHADOWS_SORTED_APART) return;
-    uint first = take_block(sorted_count_word(step.level), sorted_args(step.level), capacity,
-                            subgroupAdd(sorts ? 1u : 0u));
-    uint listed;
-    uint entry = run_entry(first, sorts, listed);
-    if (sorts && entry < capacity) to_sort[entry] = i;
-}
+#include "shadow.glsl"
 
 void main() {
-    trace_shadow_ray();
+    trace_shadow_ray(gl_GlobalInvocationID.x, step.level);
     check_loops();
 }

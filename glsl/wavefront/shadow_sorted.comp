@@ -13,7 +13,7 @@
 void trace_sorted_shadow_ray() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= min(queue_state[sorted_count_word(step.level)], step.shadow_capacity)) return;
-    ShadowRay s = shadow_ray(to_sort[i]);
+    ShadowRay s = shadow_ray(shadow_slot(step.level, to_sort[i]));
     real kept = transmission_sorted(s.origin_reach.xyz, s.direction, s.origin_reach.w,
                                     s.leaving);
     if (kept > 0.0) accumulate(s.pixel, kept * s.contribution);

@@ -15,7 +15,11 @@
 // Every level has its own words, so no kernel resets a count that another reads: the
 // kernels that fill a queue also raise its dispatch size (atomicMax), and nothing goes
 // back to the host between levels. Ray queues of levels 1 and deeper alternate between two
-// halves of RayQueues (level L uses half L % 2); the shadow queue is reused by every level.
+// halves of RayQueues (level L uses half L % 2); the shadow queue is reused by every level,
+// or has halves of its own where a launch traces a level's shadow rays beside the next
+// level's rays (shadow_slot, shadows_beside). That launch (trace_shadow.comp, the GPU
+// shape) is sized by level L's trace words, which then count two workgroups per block of
+// 64 entries of either queue it drains: level L's rays and level L - 1's shadow rays.
 
 #ifndef PAPRSEK_WAVEFRONT_GLSL
 #define PAPRSEK_WAVEFRONT_GLSL
@@ -42,17 +46,38 @@ uint queue_slot(uint level, uint i) { return (level % 2u) * step.queue_capacity 
 // invocation; the caller writes those below `capacity`. An entry at or past `capacity`
 // raises the overflow flag, so the host renders the frame again with larger queues. Every
 // active invocation of the subgroup must call it together, with the same `total`.
-uint take_block(uint count_word, uint args_word, uint capacity, uint total) {
+// `roles`: the launch that drains the queue gives each of its workgroups one of that many
+// roles in turn (trace_shadow.comp's two), so it needs that many workgroups per block of
+// the queue's entries.
+uint take_block(uint count_word, uint args_word, uint roles, uint capacity, uint total) {
     uint base = 0u;
     if (subgroupElect() && total > 0u) {
         base = atomicAdd(queue_state[count_word], total);
         uint end = min(base + total, capacity);
         if (base + total > capacity) raise_status(STATUS_QUEUE_OVERFLOW);
         if (end > 0u) {
-            atomicMax(queue_state[args_word], (end - 1u) / WORKGROUP_WIDTH + 1u);
+            atomicMax(queue_state[args_word], roles * ((end - 1u) / WORKGROUP_WIDTH + 1u));
         }
     }
     return subgroupBroadcastFirst(base);
+}
+
+// Whether level `level`'s shadow rays are traced beside the next level's rays, in that
+// level's launch of trace_shadow.comp (SHADOWS_BESIDE_TRACE), from the level before
+// FIRST_LEVEL_BESIDE_SHADOWS on; the last level's never are (there is no next level), nor
+// any where a frame has no shadow rays. The host records the launches by the same rule
+// (gpu::schedules::wavefront).
+bool shadows_beside(uint level) {
+    return SHADOWS_BESIDE_TRACE && SHADOWS && level + 1u >= FIRST_LEVEL_BESIDE_SHADOWS
+        && level < frame.counts.y;
+}
+
+// Where entry `i` of level `level`'s shadow queue lies. In the shape that traces shadow
+// rays beside the next level's rays (SHADOWS_BESIDE_TRACE), the queue has a half per level
+// parity at every level, so that such a launch reads one half while it fills the other;
+// else every level reuses the one queue.
+uint shadow_slot(uint level, uint i) {
+    return SHADOWS_BESIDE_TRACE ? (level % 2u) * step.shadow_capacity + i : i;
 }
 
 // Where each of a subgroup's invocations puts one entry of a run it is adding to where

@@ -35,9 +35,10 @@ pub struct FrameProfile {
     pub launches: Vec<(&'static str, usize)>,
     /// Invocations of each kernel in the frame (the items its launches covered), same order.
     pub invocations: Vec<(&'static str, u64)>,
-    /// The schedule's kernel that traces its rays ([`Schedule::ray_kernel`]).
-    pub ray_kernel: &'static str,
-    /// Whether each of its invocations traces at most one ray
+    /// The invocations that traced a ray or idled in a ray's place
+    /// ([`Schedule::ray_slots`]).
+    pub ray_slots: u64,
+    /// Whether each of them traces at most one ray
     /// ([`Schedule::one_ray_per_invocation`]).
     pub one_ray_per_invocation: bool,
     pub plan: FramePlan,

@@ -487,9 +487,14 @@ pub const SPEC_SHADOWS_SORTED_APART: u32 = 12;
 /// kernels keep (glsl/thesis/live_groups.glsl). Set in the CPU shape
 /// (`KernelShape::launches_live_groups`).
 pub const SPEC_LIVE_GROUPS: u32 = 13;
+/// Specialization constant `SHADOWS_BESIDE_TRACE` (bool): the wavefront traces each
+/// level's shadow rays in the launch that traces the next level's rays, from a shadow
+/// queue with a half per level parity (wavefront/trace_shadow.comp). Set in the GPU shape
+/// for frames of up to `SHADOWS_BESIDE_MOST_PIXELS` pixels (`FrameSpec::traces_shadows_beside`).
+pub const SPEC_SHADOWS_BESIDE_TRACE: u32 = 14;
 
 /// Every specialization constant the kernels share, by GLSL name.
-pub const SPEC_CONSTANTS: [(&str, u32); 14] = [
+pub const SPEC_CONSTANTS: [(&str, u32); 15] = [
     ("ACCEL_BVH", SPEC_ACCEL_BVH),
     ("COUNT_RAYS", SPEC_COUNT_RAYS),
     ("INTERSECT_ROBUST", SPEC_INTERSECT_ROBUST),
@@ -499,6 +504,7 @@ pub const SPEC_CONSTANTS: [(&str, u32); 14] = [
     ("REFLECTION", SPEC_REFLECTION),
     ("REFRACTION", SPEC_REFRACTION),
     ("SHADOWS", SPEC_SHADOWS),
+    ("SHADOWS_BESIDE_TRACE", SPEC_SHADOWS_BESIDE_TRACE),
     ("SHADOWS_SORTED_APART", SPEC_SHADOWS_SORTED_APART),
     ("SMOOTH_NORMALS", SPEC_SMOOTH_NORMALS),
     ("SPECULAR", SPEC_SPECULAR),

@@ -321,7 +321,7 @@ pub fn aggregate(
         settings.depth,
         u64::from(last.lights),
     );
-    let slots = invocations_of(last, last.ray_kernel);
+    let slots = last.ray_slots;
     let rays_per_invocation =
         (last.ray_counting && slots > 0).then(|| traced as f64 / slots as f64);
     let useful_share = rays_per_invocation.filter(|_| last.one_ray_per_invocation);

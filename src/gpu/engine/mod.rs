@@ -32,8 +32,9 @@ use crate::gpu::frame::{DeviceFrame, FrameOptions, FrameProfile};
 use crate::gpu::layout::{
     Binding, Precision, SceneMemory, PIXEL_BYTES, SPEC_ACCEL_BVH, SPEC_COUNT_RAYS,
     SPEC_INTERSECT_ROBUST, SPEC_LIVE_GROUPS, SPEC_OFFSET_ROBUST, SPEC_OPAQUE_UNIFORMS,
-    SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SHADOWS_SORTED_APART, SPEC_SMOOTH_NORMALS,
-    SPEC_SPECULAR, SPEC_STACK_SIZE, SPEC_WALK_BY_STEPS,
+    SPEC_REFLECTION, SPEC_REFRACTION, SPEC_SHADOWS, SPEC_SHADOWS_BESIDE_TRACE,
+    SPEC_SHADOWS_SORTED_APART, SPEC_SMOOTH_NORMALS, SPEC_SPECULAR, SPEC_STACK_SIZE,
+    SPEC_WALK_BY_STEPS,
 };
 use crate::gpu::loop_cap::{self, LoopCap};
 use crate::gpu::pipeline_store;
@@ -460,7 +461,7 @@ impl GpuEngine {
         frame: &FrameSpec,
         options: &FrameOptions,
         cpu_device: bool,
-    ) -> [Specialization; 14] {
+    ) -> [Specialization; 15] {
         let f = &frame.features;
         let flag = |id, on: bool| Specialization {
             id,
@@ -490,6 +491,7 @@ impl GpuEngine {
             flag(SPEC_WALK_BY_STEPS, frame.shape.walks_by_steps()),
             flag(SPEC_SHADOWS_SORTED_APART, frame.shape.sorts_shadows_apart()),
             flag(SPEC_LIVE_GROUPS, frame.shape.launches_live_groups()),
+            flag(SPEC_SHADOWS_BESIDE_TRACE, frame.traces_shadows_beside()),
         ]
     }
 }

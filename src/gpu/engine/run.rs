@@ -241,13 +241,10 @@ impl GpuEngine {
             inner_groups,
             leaf_groups,
         };
-        let kernels = schedule.kernels();
-        let invocations = kernels
-            .iter()
-            .zip(recorded.invocations)
-            .map(|(&k, n)| (k.name(), n + schedule.indirect_invocations(k, &counts)))
-            .collect();
-        let launches = kernels
+        let (invocations, ray_slots) =
+            kernel_invocations(schedule, recorded.invocations, &counts, frame_spec);
+        let launches = schedule
+            .kernels()
             .iter()
             .map(|k| k.name())
             .zip(recorded.launches)
@@ -263,7 +260,7 @@ impl GpuEngine {
             dispatches,
             launches,
             invocations,
-            ray_kernel: schedule.ray_kernel().name(),
+            ray_slots,
             one_ray_per_invocation: schedule.one_ray_per_invocation(),
             plan: attempt.plan.clone(),
             download_ms,
@@ -285,6 +282,35 @@ impl GpuEngine {
         };
         Ok((image, profile, status))
     }
+}
+
+/// Each of `schedule`'s kernels with its invocations in the frame (`recorded` by the host,
+/// plus those of launches the GPU sized), and the ray slots among them
+/// (`Schedule::ray_slots`).
+fn kernel_invocations(
+    schedule: &dyn Schedule,
+    recorded: Vec<u64>,
+    counts: &FrameCounts,
+    frame_spec: &FrameSpec,
+) -> (Vec<(&'static str, u64)>, u64) {
+    let invocations: Vec<(&'static str, u64)> = schedule
+        .kernels()
+        .iter()
+        .zip(recorded)
+        .map(|(&k, n)| {
+            (
+                k.name(),
+                n + schedule.indirect_invocations(k, counts, frame_spec),
+            )
+        })
+        .collect();
+    let ray_kernel = schedule.ray_kernel().name();
+    let ray_kernel_invocations = invocations
+        .iter()
+        .find(|(k, _)| *k == ray_kernel)
+        .map_or(0, |&(_, n)| n);
+    let ray_slots = schedule.ray_slots(ray_kernel_invocations, counts, frame_spec);
+    (invocations, ray_slots)
 }
 
 /// A frame the GPU is done with: its resources, launches, timestamps and pixels.

@@ -17,7 +17,7 @@ pub use recording::{
 };
 
 use super::layout::{Binding, Precision};
-use crate::constants::MAX_STREAM_DEPTH;
+use crate::constants::{MAX_STREAM_DEPTH, SHADOWS_BESIDE_MOST_PIXELS};
 use crate::render::RayStats;
 use crate::scene::{Features, RenderSettings};
 use crate::vk::DeviceInfo;
@@ -66,8 +66,9 @@ pub enum KernelShape {
     /// schedule launches a node only where it has rays (`SPEC_LIVE_GROUPS`).
     Cpu,
     /// A GPU skips what no lane of a warp takes and pays for more loops and launches
-    /// instead: one loop for the walk, `shadow` sorts its own rays' crossings, and the
-    /// thesis schedule launches every node for every pixel.
+    /// instead: one loop for the walk, `shadow` sorts its own rays' crossings and runs
+    /// beside the next level's `trace` (`SPEC_SHADOWS_BESIDE_TRACE`), and the thesis
+    /// schedule launches every node for every pixel.
     Gpu,
 }
 
@@ -93,6 +94,14 @@ impl KernelShape {
     /// `shadow` does.
     pub fn sorts_shadows_apart(self) -> bool {
         self == KernelShape::Cpu
+    }
+
+    /// The wavefront traces each level's shadow rays in the launch that traces the next
+    /// level's rays (`SPEC_SHADOWS_BESIDE_TRACE`, wavefront/trace_shadow.comp), else in a
+    /// launch of their own after the level's: a GPU keeps both kinds of work side by side,
+    /// where a CPU driver gives each thread a fixed half of a launch and gains nothing.
+    pub fn traces_shadows_beside(self) -> bool {
+        self == KernelShape::Gpu
     }
 
     /// The thesis schedule launches each node below the root of its walk only for the
@@ -129,6 +138,16 @@ impl FrameSpec {
 
     pub fn pixels(&self) -> u64 {
         self.settings.pixel_count() as u64
+    }
+
+    /// Whether the wavefront traces shadow rays beside the next level's rays
+    /// (`SPEC_SHADOWS_BESIDE_TRACE`): where the shape does (`KernelShape`) and the frame
+    /// has at most `SHADOWS_BESIDE_MOST_PIXELS` pixels. Past that its launches are long
+    /// enough that the barriers between them cost less than the two kernels lose sharing
+    /// one launch (docs/BENCHMARKS.md, "A level's shadow rays beside the next level's
+    /// rays").
+    pub fn traces_shadows_beside(&self) -> bool {
+        self.shape.traces_shadows_beside() && self.pixels() <= SHADOWS_BESIDE_MOST_PIXELS
     }
 }
 
@@ -261,7 +280,24 @@ pub trait Schedule {
 
     /// Invocations of `kernel` in its launches whose sizes the GPU wrote (indirect
     /// dispatches), from what the frame's kernels counted; 0 for the others.
-    fn indirect_invocations(&self, _kernel: &'static KernelDecl, _counts: &FrameCounts) -> u64 {
+    fn indirect_invocations(
+        &self,
+        _kernel: &'static KernelDecl,
+        _counts: &FrameCounts,
+        _frame: &FrameSpec,
+    ) -> u64 {
         0
+    }
+
+    /// The invocations of `frame` that held a ray to trace or idled in its place (slots of
+    /// [`Schedule::ray_kernel`]), given the invocations `ray_kernel` launched; rays over
+    /// slots is the share of the launched work that was useful.
+    fn ray_slots(
+        &self,
+        ray_kernel_invocations: u64,
+        _counts: &FrameCounts,
+        _frame: &FrameSpec,
+    ) -> u64 {
+        ray_kernel_invocations
     }
 }

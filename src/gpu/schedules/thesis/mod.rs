@@ -65,7 +65,12 @@ impl Schedule for ThesisSchedule {
         Ok(plan)
     }
 
-    fn indirect_invocations(&self, kernel: &'static KernelDecl, counts: &FrameCounts) -> u64 {
+    fn indirect_invocations(
+        &self,
+        kernel: &'static KernelDecl,
+        counts: &FrameCounts,
+        _frame: &FrameSpec,
+    ) -> u64 {
         let group = u64::from(crate::constants::WORKGROUP_WIDTH);
         let (inner, leaf) = (counts.inner_groups, counts.leaf_groups);
         match ThesisKernel::ALL.into_iter().find(|k| k.decl().is(kernel)) {

@@ -7,6 +7,9 @@
 //! what reaches each light, walking again the few whose transparent crossings must be
 //! sorted to multiply (glsl/common/bvh.glsl, `Crossings`); in the CPU shape (`KernelShape`)
 //! `shadow_sorted` does that instead, so that the others' SIMD lanes do not pay for that walk.
+//! In the GPU shape, from `FIRST_LEVEL_BESIDE_SHADOWS` on and in frames of up to
+//! `SHADOWS_BESIDE_MOST_PIXELS` pixels, `trace_shadow` traces a level's rays and the level
+//! before's shadow rays in one launch (`FrameSpec::traces_shadows_beside`).
 //! `resolve` turns the pixels' sums into colours.
 //!
 //! - Queues are compacted on the GPU (each spawned ray takes the next entry with an atomic
@@ -23,8 +26,8 @@
 use bytemuck::Zeroable;
 
 use crate::constants::{
-    QUEUE_LEVEL_WORDS, QUEUE_SHADOW_ARGS, QUEUE_SORTED_ARGS, QUEUE_STATE_WORDS, QUEUE_TRACE_ARGS,
-    RAY_LEVELS,
+    FIRST_LEVEL_BESIDE_SHADOWS, QUEUE_LEVEL_WORDS, QUEUE_SHADOW_ARGS, QUEUE_SORTED_ARGS,
+    QUEUE_STATE_WORDS, QUEUE_TRACE_ARGS, RAY_LEVELS,
 };
 use crate::gpu::layout::{Binding, SceneMemory, StepParams, ACCUMULATOR_PIXEL_BYTES, PIXEL_BYTES};
 use crate::gpu::schedule::tiles::{plan_tiles, TileNeeds};
@@ -32,6 +35,7 @@ use crate::gpu::schedule::{
     check_stream_depth, FrameCounts, FramePlan, FrameRecording, FrameSpec, KernelDecl, LaunchLabel,
     Schedule,
 };
+use crate::render::RayCounts;
 use crate::vk::DeviceInfo;
 use crate::{Error, Result};
 
@@ -51,6 +55,19 @@ static TRACE: KernelDecl = KernelDecl {
     writes: &[
         Binding::RayQueues,
         Binding::ShadowQueue,
+        Binding::QueueState,
+        Binding::Accumulator,
+        Binding::RayCounters,
+    ],
+    indirect: Some(Binding::QueueState),
+};
+static TRACE_SHADOW: KernelDecl = KernelDecl {
+    path: "wavefront/trace_shadow",
+    reads: &[],
+    writes: &[
+        Binding::RayQueues,
+        Binding::ShadowQueue,
+        Binding::ShadowsToSort,
         Binding::QueueState,
         Binding::Accumulator,
         Binding::RayCounters,
@@ -85,7 +102,14 @@ static RESOLVE: KernelDecl = KernelDecl {
     indirect: None,
 };
 
-static KERNELS: [&KernelDecl; 5] = [&GENERATE, &TRACE, &SHADOW, &SHADOW_SORTED, &RESOLVE];
+static KERNELS: [&KernelDecl; 6] = [
+    &GENERATE,
+    &TRACE,
+    &TRACE_SHADOW,
+    &SHADOW,
+    &SHADOW_SORTED,
+    &RESOLVE,
+];
 
 /// Bytes of the queue state, which does not grow with the tile.
 const QUEUE_STATE_BYTES: u64 = 4 * QUEUE_STATE_WORDS as u64;
@@ -101,6 +125,30 @@ fn shadow_args(level: u32) -> u64 {
 
 fn sorted_args(level: u32) -> u64 {
     4 * u64::from(QUEUE_LEVEL_WORDS * level + QUEUE_SORTED_ARGS)
+}
+
+/// Whether level `level`'s shadow rays are traced beside the next level's rays, in that
+/// level's launch of `trace_shadow` (`FrameSpec::traces_shadows_beside`): where the frame
+/// calls for it, there are shadow rays and a next level, and the next level is
+/// `FIRST_LEVEL_BESIDE_SHADOWS` or deeper. The kernels size the launches by the same rule
+/// (`shadows_beside` in glsl/wavefront/wavefront.glsl).
+fn shadows_beside_at(frame: &FrameSpec, level: u32) -> bool {
+    frame.traces_shadows_beside()
+        && frame.features.shadows
+        && level + 1 >= FIRST_LEVEL_BESIDE_SHADOWS
+        && level < frame.traced_depth()
+}
+
+/// Whether level `level`'s rays are traced by `trace_shadow`, beside the level before's
+/// shadow rays, rather than by `trace`.
+fn traced_beside_shadows(frame: &FrameSpec, level: u32) -> bool {
+    level > 0 && shadows_beside_at(frame, level - 1)
+}
+
+/// Whether some level of `frame` traces its rays beside shadow rays: then the shadow queue
+/// has a half per level parity.
+fn shadows_beside(frame: &FrameSpec) -> bool {
+    (0..=frame.traced_depth()).any(|level| shadows_beside_at(frame, level))
 }
 
 impl WavefrontSchedule {
@@ -122,6 +170,14 @@ impl WavefrontSchedule {
             )));
         }
         let shadows_per_pixel = rays_per_pixel * u64::from(frame.lights.max(1));
+        // A half per level parity in the shape whose launches may read one level's shadow
+        // rays while they queue the next level's (shadow_slot in
+        // glsl/wavefront/wavefront.glsl, which takes the halves in that shape at any depth).
+        let shadow_halves = if frame.traces_shadows_beside() && frame.traced_depth() >= 1 {
+            2
+        } else {
+            1
+        };
         let per_pixel = [
             (
                 Binding::RayQueues,
@@ -129,7 +185,7 @@ impl WavefrontSchedule {
             ),
             (
                 Binding::ShadowQueue,
-                shadows_per_pixel * frame.precision.shadow_ray_bytes(),
+                shadow_halves * shadows_per_pixel * frame.precision.shadow_ray_bytes(),
             ),
             // One entry of the shadow queue, a u32, per shadow ray at most.
             (Binding::ShadowsToSort, shadows_per_pixel * 4),
@@ -147,12 +203,17 @@ impl WavefrontSchedule {
         };
         let tiling = plan_tiles(device, frame.pixels(), budget, needs)?;
         let levels = u64::from(frame.traced_depth()) + 1;
-        // `shadow` at every level, and `shadow_sorted` after it where the frame launches it.
+        // `trace` or `trace_shadow` at every level; `shadow` at every level whose shadow
+        // rays are not traced beside the next level's, and `shadow_sorted` after it where
+        // the frame launches it.
         let shadow_kernels = [&SHADOW, &SHADOW_SORTED]
             .into_iter()
             .filter(|&k| self.launches(k, frame))
             .count() as u64;
-        let shadow_launches = shadow_kernels * levels;
+        let levels_with_shadow_launches = (0..=frame.traced_depth())
+            .filter(|&level| !shadows_beside_at(frame, level))
+            .count() as u64;
+        let shadow_launches = shadow_kernels * levels_with_shadow_launches;
         Ok(FramePlan {
             launches: tiling.tiles * u64::from(frame.samples) * (2 + levels + shadow_launches),
             queue_rays_per_pixel: rays_per_pixel,
@@ -178,9 +239,12 @@ impl Schedule for WavefrontSchedule {
 
     /// `shadow` where there are shadow rays; `shadow_sorted` after it where the shape sorts
     /// crossings apart (else `shadow` sorts its own) and a shadow ray can cross a surface
-    /// and go on: where none can, its first crossing stops it and nothing is to be sorted.
+    /// and go on: where none can, its first crossing stops it and nothing is to be sorted;
+    /// `trace_shadow` where the shape traces shadow rays beside the next level's rays.
     fn launches(&self, kernel: &'static KernelDecl, frame: &FrameSpec) -> bool {
-        if kernel.is(&SHADOW) {
+        if kernel.is(&TRACE_SHADOW) {
+            shadows_beside(frame)
+        } else if kernel.is(&SHADOW) {
             frame.features.shadows
         } else if kernel.is(&SHADOW_SORTED) {
             // `shadows_cross` holds only where there are shadow rays.
@@ -214,15 +278,51 @@ impl Schedule for WavefrontSchedule {
             .then(|| self.plan_with(device, frame, budget, plan.queue_rays_per_pixel * 2))
     }
 
-    fn indirect_invocations(&self, kernel: &'static KernelDecl, counts: &FrameCounts) -> u64 {
-        let r = counts.rays.total();
+    /// One invocation per ray and per shadow ray, of `trace` and `shadow` or, for the rays
+    /// and shadow rays traced side by side, of `trace_shadow`.
+    fn indirect_invocations(
+        &self,
+        kernel: &'static KernelDecl,
+        counts: &FrameCounts,
+        frame: &FrameSpec,
+    ) -> u64 {
+        let levels = counts.rays.levels.iter().zip(0u32..);
+        let traced = |l: &RayCounts| l.primary + l.reflected + l.refracted;
         if kernel.is(&TRACE) {
-            r.primary + r.reflected + r.refracted
+            levels
+                .filter(|&(_, level)| !traced_beside_shadows(frame, level))
+                .map(|(l, _)| traced(l))
+                .sum()
+        } else if kernel.is(&TRACE_SHADOW) {
+            levels
+                .map(|(l, level)| {
+                    let rays = if traced_beside_shadows(frame, level) {
+                        traced(l)
+                    } else {
+                        0
+                    };
+                    let shadows = if shadows_beside_at(frame, level) {
+                        l.shadow
+                    } else {
+                        0
+                    };
+                    rays + shadows
+                })
+                .sum()
         } else if kernel.is(&SHADOW) {
-            r.shadow
+            levels
+                .filter(|&(_, level)| !shadows_beside_at(frame, level))
+                .map(|(l, _)| l.shadow)
+                .sum()
         } else {
             0
         }
+    }
+
+    /// Every queued ray takes one invocation, of `trace` or of `trace_shadow`.
+    fn ray_slots(&self, _trace_invocations: u64, counts: &FrameCounts, _frame: &FrameSpec) -> u64 {
+        let r = counts.rays.total();
+        r.primary + r.reflected + r.refracted
     }
 
     fn record(
@@ -252,7 +352,16 @@ impl Schedule for WavefrontSchedule {
                 recording.dispatch(&GENERATE, &push(0, sample)?, generate, label(0))?;
                 for level in 0..=frame.traced_depth() {
                     let step = push(level, sample)?;
-                    recording.dispatch_indirect(&TRACE, &step, trace_args(level), label(level))?;
+                    let tracer = if traced_beside_shadows(frame, level) {
+                        &TRACE_SHADOW
+                    } else {
+                        &TRACE
+                    };
+                    recording.dispatch_indirect(tracer, &step, trace_args(level), label(level))?;
+                    if shadows_beside_at(frame, level) {
+                        // The next level's launch traces them.
+                        continue;
+                    }
                     if self.launches(&SHADOW, frame) {
                         let at = shadow_args(level);
                         recording.dispatch_indirect(&SHADOW, &step, at, label(level))?;

@@ -173,11 +173,9 @@ impl WavefrontSchedule {
         // A half per level parity in the shape whose launches may read one level's shadow
         // rays while they queue the next level's (shadow_slot in
         // glsl/wavefront/wavefront.glsl, which takes the halves in that shape at any depth).
-        let shadow_halves = if frame.traces_shadows_beside() && frame.traced_depth() >= 1 {
-            2
-        } else {
-            1
-        };
+        let halves =
+            frame.traces_shadows_beside() && frame.features.shadows && frame.traced_depth() >= 1;
+        let shadow_halves = if halves { 2 } else { 1 };
         let per_pixel = [
             (
                 Binding::RayQueues,

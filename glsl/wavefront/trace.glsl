@@ -77,7 +77,7 @@ void trace_queued_ray(uint i, uint level) {
         bool beside = shadows_beside(level);
         uint first = take_block(shadow_count_word(level),
                                 beside ? trace_args(level + 1u) : shadow_args(level),
-                                beside ? 2u : 1u, step.shadow_capacity, lit_in_subgroup);
+                                roles_beside(level), step.shadow_capacity, lit_in_subgroup);
         // Every invocation takes every turn (the ballots are the subgroup's), while any
         // of its shadow rays is still to be queued.
         for (uint j = 0u; j < frame.counts.x && lit_in_subgroup > 0u; ++j) {
@@ -103,9 +103,8 @@ void trace_queued_ray(uint i, uint level) {
     uint next = level + 1u;
     // The subgroup's reflected rays side by side, then its refracted ones (run_entry).
     uint wanted = subgroupAdd((wr > 0.0 ? 1u : 0u) + (wt > 0.0 ? 1u : 0u));
-    uint first = take_block(ray_count_word(next), trace_args(next),
-                            shadows_beside(level) ? 2u : 1u, step.queue_capacity,
-                            wanted);
+    uint first = take_block(ray_count_word(next), trace_args(next), roles_beside(level),
+                            step.queue_capacity, wanted);
     uint reflected;
     uint entry = run_entry(first, wr > 0.0, reflected);
     real3 origin, direction;

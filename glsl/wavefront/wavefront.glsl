@@ -72,6 +72,11 @@ bool shadows_beside(uint level) {
         && level < frame.counts.y;
 }
 
+// The roles (take_block) of the launch that drains level `level`'s shadow rays and of the
+// one that drains level `level` + 1's rays: one launch of trace_shadow.comp with its two
+// roles where the shadow rays go beside those rays (shadows_beside), else one role each.
+uint roles_beside(uint level) { return shadows_beside(level) ? 2u : 1u; }
+
 // Where entry `i` of level `level`'s shadow queue lies. In the shape that traces shadow
 // rays beside the next level's rays (SHADOWS_BESIDE_TRACE), the queue has a half per level
 // parity at every level, so that such a launch reads one half while it fills the other;
